@@ -1,0 +1,59 @@
+# Two commands for a new user: `make demo` and `make test`. Each creates (or reuses) the
+# virtual environment in .venv, installs the package with bounded dependency versions, and
+# installs the system library open3d needs when it is missing and we are root.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.wba-installed
+BENCH_STAMP := $(VENV)/.wba-bench-installed
+
+.PHONY: demo test bench setup system-deps clean
+
+demo: $(STAMP)
+	$(VENV)/bin/wba demo
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+bench: $(STAMP) $(BENCH_STAMP)
+	$(PY) benchmarks/extraction.py
+
+setup: $(STAMP)
+
+# apt-get needs a fresh package list on a new machine, so update runs before install.
+system-deps:
+	@if ! ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0'; then \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    echo "Installing the system library libusb-1.0-0 (needed by open3d)"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libusb-1.0-0 >/dev/null; \
+	  else \
+	    echo "open3d needs the system library libusb-1.0-0. Run:"; \
+	    echo "  sudo apt-get update && sudo apt-get install -y libusb-1.0-0"; \
+	    exit 1; \
+	  fi; \
+	fi
+	@if ! $(PYTHON) -c 'import ensurepip, venv' 2>/dev/null; then \
+	  pkg="python3-venv"; \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    echo "Installing $$pkg"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$pkg >/dev/null; \
+	  else \
+	    echo "$(PYTHON) cannot create virtual environments. Run:"; \
+	    echo "  sudo apt-get update && sudo apt-get install -y $$pkg"; \
+	    exit 1; \
+	  fi; \
+	fi
+
+$(STAMP): pyproject.toml | system-deps
+	@[ -x $(PY) ] || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade "pip>=23,<27"
+	$(PY) -m pip install --quiet -e ".[test]"
+	@touch $@
+
+$(BENCH_STAMP): pyproject.toml | $(STAMP)
+	$(PY) -m pip install --quiet -e ".[test,bench]"
+	@touch $@
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache .hypothesis

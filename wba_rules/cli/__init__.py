@@ -1,0 +1,1 @@
+"""The ``wba`` command line: a thin layer over the library."""

@@ -1,0 +1,69 @@
+"""One exception root for the library, with one subclass per area.
+
+Each error carries what it concerns (a file, a parameter) and its ``str()`` is the single
+line the command line prints. Subclasses also inherit the matching builtin, so callers that
+already catch ``ValueError`` or ``FileNotFoundError`` keep working.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "WbaError",
+    "WbaWarning",
+    "UnitsWarning",
+    "CloudError",
+    "CloudNotFoundError",
+    "ParameterError",
+    "FrameError",
+    "DegenerateGeometryError",
+    "FormatError",
+]
+
+
+class WbaError(Exception):
+    """Root of every error raised on purpose by wba-rules.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong, in one line.
+    source : str, optional
+        The file, parameter or record the error concerns; it prefixes the message.
+    """
+
+    def __init__(self, message: str, *, source: str | None = None) -> None:
+        self.message = message
+        self.source = source
+        super().__init__(f"{source}: {message}" if source else message)
+
+
+class WbaWarning(UserWarning):
+    """Root of the warnings wba-rules emits."""
+
+
+class UnitsWarning(WbaWarning):
+    """The data look as if they were read in the wrong unit."""
+
+
+class CloudError(WbaError, ValueError):
+    """A point cloud that cannot be read or used: broken file, no valid points, too few."""
+
+
+class CloudNotFoundError(CloudError, FileNotFoundError):
+    """The cloud file does not exist."""
+
+
+class ParameterError(WbaError, ValueError):
+    """A parameter value outside its declared constraint (the source is its name)."""
+
+
+class FrameError(WbaError, ValueError):
+    """An up vector or sensor pose that does not define a world frame."""
+
+
+class DegenerateGeometryError(WbaError, ValueError):
+    """Points that define no surface: too few, coincident, or all on one line."""
+
+
+class FormatError(WbaError, ValueError):
+    """A wba-rules data file (e.g. primitives JSON) that is malformed or of a newer version."""

@@ -1,0 +1,112 @@
+"""``load_cloud``: any supported file to a :class:`Cloud` of valid points in metres."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from wba_rules.errors import CloudError, CloudNotFoundError, ParameterError
+from wba_rules.input.arrays import read_npy, read_xyz
+from wba_rules.input.cloud import Cloud
+from wba_rules.input.pcd import read_pcd
+from wba_rules.input.ply import read_ply
+from wba_rules.input.units import metres_per_unit, warn_if_implausible_extent
+
+__all__ = ["load_cloud", "cloud_from_array", "SUPPORTED_FORMATS"]
+
+SUPPORTED_FORMATS = ("pcd", "ply", "xyz", "npy")
+
+
+def _format_of(path: Path, file_format: str | None) -> str:
+    fmt = (file_format or path.suffix.lstrip(".")).lower()
+    if fmt == "txt":
+        fmt = "xyz"
+    if fmt not in SUPPORTED_FORMATS:
+        raise ParameterError(f"{path}: unsupported format {fmt!r}: expected one of {', '.join(SUPPORTED_FORMATS)}",
+                             source="format")
+    return fmt
+
+
+def cloud_from_array(points: np.ndarray, *, colors: np.ndarray | None = None, units: str = "m",
+                     source: str = "<array>", image_shape: tuple[int, int] | None = None,
+                     sensor_origin: np.ndarray | None = None) -> Cloud:
+    """Build a Cloud from raw points, dropping invalid ones.
+
+    A point is invalid when any coordinate is NaN or infinite, or when it is exactly the
+    origin: depth sensors cannot measure at their own centre, and several drivers write
+    (0, 0, 0) for a pixel without depth.
+
+    Parameters
+    ----------
+    points : (N, 3) array_like, in ``units``
+    colors : (N, 3) array_like in [0, 1], optional
+    units : {"m", "cm", "mm"}
+    """
+    scale = metres_per_unit(units)
+    points = np.asarray(points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise CloudError(f"expected points of shape (N, 3), got {points.shape}", source=source)
+    n_source = len(points)
+    if n_source == 0:
+        raise CloudError("the cloud contains no points", source=source)
+    valid = np.isfinite(points).all(axis=1) & np.any(points != 0.0, axis=1)
+    if not valid.any():
+        raise CloudError(f"the cloud has no valid points: all {n_source} are NaN, infinite or missing", source=source)
+    kept = points[valid] * scale
+    warn_if_implausible_extent(kept, source)
+    kept_colors = None if colors is None else np.asarray(colors, dtype=np.float64)[valid]
+    origin = np.zeros(3) if sensor_origin is None else np.asarray(sensor_origin, dtype=np.float64) * scale
+    height, width = image_shape if image_shape else (None, None)
+    return Cloud(points=kept, colors=kept_colors, source_indices=np.flatnonzero(valid).astype(np.int64),
+                 source=source, n_source_points=n_source, width=width, height=height,
+                 sensor_origin_m=origin, input_units=units)
+
+
+def load_cloud(path: str | Path, *, units: str = "m", file_format: str | None = None) -> Cloud:
+    """Read a PCD, PLY, XYZ or NPY point cloud.
+
+    Parameters
+    ----------
+    path : str or Path
+    units : {"m", "cm", "mm"}, default "m"
+        The unit the file is written in; points are converted to metres. A UnitsWarning is
+        issued when the result spans more than a room, the sign of millimetres read as metres.
+    file_format : {"pcd", "ply", "xyz", "npy"}, optional
+        Overrides the format guessed from the file name.
+
+    Raises
+    ------
+    CloudNotFoundError
+        The file does not exist.
+    CloudError
+        The file is truncated, garbage, empty, or has no valid point.
+    ParameterError
+        Unknown unit or format.
+    """
+    path = Path(path)
+    metres_per_unit(units)
+    fmt = _format_of(path, file_format)
+    source = str(path)
+    if not path.is_file():
+        raise CloudNotFoundError("no such file", source=source)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise CloudError(f"cannot read: {exc.strerror}", source=source) from None
+    if not raw:
+        raise CloudError("the file is empty", source=source)
+    shape = None
+    origin = None
+    if fmt == "pcd":
+        points, colors, header = read_pcd(source, raw)
+        shape = (header.height, header.width) if header.height > 1 else None
+        origin = np.asarray(header.viewpoint[:3])
+    elif fmt == "ply":
+        points, colors = read_ply(source, raw)
+    elif fmt == "xyz":
+        points, colors = read_xyz(source, raw)
+    else:
+        points, colors, shape = read_npy(source, raw)
+    return cloud_from_array(points, colors=colors, units=units, source=source, image_shape=shape,
+                            sensor_origin=origin)

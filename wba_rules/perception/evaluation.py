@@ -1,0 +1,87 @@
+"""Scores of extracted primitives against ground truth: type accuracy, angle, radius, IoU."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wba_rules.perception.primitive import Primitive
+from wba_rules.perception.synthetic import GroundTruth
+
+__all__ = ["Match", "Score", "match_primitives", "score"]
+
+
+@dataclass(frozen=True)
+class Match:
+    truth: int
+    primitive: str | None  # id, None when nothing overlaps the truth
+    iou: float
+    type_correct: bool
+    angle_error_deg: float | None  # plane normal or cylinder axis
+    radius_error_m: float | None
+
+
+@dataclass(frozen=True)
+class Score:
+    matches: tuple[Match, ...]
+
+    @property
+    def type_accuracy(self) -> float:
+        return float(np.mean([m.type_correct for m in self.matches]))
+
+    @property
+    def mean_iou(self) -> float:
+        return float(np.mean([m.iou for m in self.matches]))
+
+    def _worst(self, key: str) -> float:
+        values = [getattr(m, key) for m in self.matches if getattr(m, key) is not None]
+        return float(max(values)) if values else 0.0
+
+    @property
+    def max_angle_error_deg(self) -> float:
+        return self._worst("angle_error_deg")
+
+    @property
+    def max_radius_error_m(self) -> float:
+        return self._worst("radius_error_m")
+
+
+def _angle_deg(a, b) -> float:
+    cosine = abs(float(np.dot(a, b)) / (np.linalg.norm(a) * np.linalg.norm(b)))
+    return float(np.degrees(np.arccos(min(1.0, cosine))))
+
+
+def match_primitives(primitives: tuple[Primitive, ...], truths: tuple[GroundTruth, ...],
+                     labels: np.ndarray) -> Score:
+    """Match each truth to the primitive whose inliers overlap its points most (by IoU).
+
+    ``labels`` gives the truth index of each input point (-1 for none); primitive inlier
+    indices refer to the same points.
+    """
+    matches = []
+    for k, truth in enumerate(truths):
+        members = np.flatnonzero(labels == k)
+        best, best_iou = None, 0.0
+        for p in primitives:
+            overlap = len(np.intersect1d(p.inlier_indices, members, assume_unique=True))
+            if overlap:
+                iou = overlap / (len(members) + p.inlier_count - overlap)
+                if iou > best_iou:
+                    best, best_iou = p, iou
+        if best is None:
+            matches.append(Match(k, None, 0.0, False, None, None))
+            continue
+        same = best.type == truth.type
+        angle = radius = None
+        if same and truth.type == "plane":
+            angle = _angle_deg(best.normal, truth.model["normal"])
+        if same and truth.type == "cylinder":
+            angle = _angle_deg(best.axis, truth.model["axis"])
+        if same and truth.type in ("cylinder", "sphere"):
+            radius = abs(best.radius - truth.model["radius"])
+        matches.append(Match(k, best.id, best_iou, same, angle, radius))
+    return Score(tuple(matches))
+
+
+score = match_primitives

@@ -1,0 +1,220 @@
+"""Algorithm 1 of the seed paper: decompose each segment into planes, cylinders and spheres.
+
+For each segment, RANSAC fits a plane, a cylinder and a sphere to the points O not yet
+explained; the model with the most inliers wins, its inliers are split by euclidean
+clustering into separate primitives, and they are removed from O. This repeats while
+tau_min < |O| < tau_max and a model is found.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from wba_rules import _open3d
+from wba_rules.errors import CloudError, DegenerateGeometryError
+from wba_rules.input.cloud import Cloud
+from wba_rules.input.frames import WorldFrame, world_frame
+from wba_rules.perception.clustering import euclidean_clusters
+from wba_rules.perception.fitting import check_points
+from wba_rules.perception.measures import (axis_span, canonical_axis, occupied_area, oriented_extent,
+                                           plane_hull_area, surface_coordinates)
+from wba_rules.perception.params import ExtractionParams
+from wba_rules.perception.primitive import Primitive
+from wba_rules.perception.ransac import SHAPE_REGISTRY, Model, best_model, inlier_mask, refit, residuals_of
+from wba_rules.perception.voxels import VoxelGrid, voxelize
+
+__all__ = ["Extraction", "SkippedSegment", "extract_primitives"]
+
+# Ties in inlier count go to the model with fewer parameters.
+_SHAPE_PREFERENCE = ("plane", "sphere", "cylinder")
+
+
+@dataclass(frozen=True)
+class SkippedSegment:
+    segment: int
+    points: int
+    reason: str
+
+
+@dataclass(frozen=True, eq=False)
+class Extraction:
+    """The result of :func:`extract_primitives`.
+
+    Attributes
+    ----------
+    primitives : tuple of Primitive
+    frame : WorldFrame
+        The input-to-world transform used.
+    cloud : Cloud
+        The input (its frame, not the world's).
+    params : ExtractionParams
+    seed : int or None
+        The seed given, when an int was given.
+    sensor_position : (3,) float64 array
+        The sensor in the world frame.
+    voxels : int
+        Points left after voxel averaging: the working resolution.
+    skipped_segments : tuple of SkippedSegment
+        Segments Algorithm 1 did not decompose (more than tau_max points).
+    timings_s : dict
+        Wall time of each stage, in seconds.
+    """
+
+    primitives: tuple[Primitive, ...]
+    frame: WorldFrame
+    cloud: Cloud
+    params: ExtractionParams
+    seed: int | None
+    sensor_position: np.ndarray
+    voxels: int
+    skipped_segments: tuple[SkippedSegment, ...] = ()
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+
+def _check_not_degenerate(points: np.ndarray, source: str) -> None:
+    try:
+        check_points(points, 3, source)
+        spread = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+    except DegenerateGeometryError as exc:
+        raise DegenerateGeometryError(exc.message, source=source) from None
+    if spread[0] < 1e-9:
+        raise DegenerateGeometryError("all points coincide: no surface can be fitted", source=source)
+    if spread[1] < 1e-6 * spread[0]:
+        raise DegenerateGeometryError("all points lie on one line: no surface can be fitted", source=source)
+
+
+def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, normals: np.ndarray,
+                     sensor: np.ndarray, grid: VoxelGrid, cloud: Cloud, segment: int,
+                     params: ExtractionParams, rng: np.random.Generator) -> Primitive | None:
+    shape = SHAPE_REGISTRY[model.shape]
+    member_points = points[members]
+    fitted = refit(model, member_points, normals[members], rng)
+    if fitted is not None and shape.radius_ok(fitted, params):
+        model = fitted
+    arrays = {k: v[0] for k, v in model.arrays.items()}
+    distance, _ = residuals_of(model, member_points, normals[members])
+    rms = float(np.sqrt(np.mean(distance[0] ** 2)))
+    centroid = member_points.mean(axis=0)
+    lengths, axes = oriented_extent(member_points)
+    uv = surface_coordinates(model.shape, member_points, arrays)
+    area = occupied_area(uv, params.area_cell_m)
+    record: dict = {}
+    if model.shape == "plane":
+        normal, offset = arrays["normal"], float(arrays["offset"])
+        if normal @ (sensor - centroid) < 0:
+            normal, offset = -normal, -offset
+        record = {"normal": tuple(normal.tolist()), "offset": offset}
+        span_area = plane_hull_area(uv)
+    elif model.shape == "cylinder":
+        axis = canonical_axis(arrays["axis"] / np.linalg.norm(arrays["axis"]))
+        middle, length = axis_span(member_points, arrays["point"], axis)
+        radius = float(arrays["radius"])
+        record = {"point": tuple(middle.tolist()), "axis": tuple(axis.tolist()), "radius": radius, "length": length}
+        span_area = 2.0 * np.pi * radius * length
+    else:
+        radius = float(arrays["radius"])
+        record = {"center": tuple(arrays["center"].tolist()), "radius": radius}
+        span_area = 4.0 * np.pi * radius**2
+    coverage = float(min(1.0, area / span_area)) if span_area > 0 else 0.0
+    source_indices = cloud.source_indices[grid.points_of(members)]
+    return Primitive(id="", type=model.shape, area=area, centroid=tuple(centroid.tolist()),
+                     extent=tuple(lengths.tolist()), extent_axes=tuple(tuple(a) for a in axes.tolist()),
+                     inlier_count=int(len(source_indices)), inlier_indices=source_indices, rms=rms,
+                     coverage=coverage, segment=segment, **record)
+
+
+def _one_round(remaining: np.ndarray, points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
+               rng: np.random.Generator) -> tuple[Model, np.ndarray] | None:
+    """Best-of-three: the shape whose best hypothesis has the most inliers, refitted."""
+    pts, nrm = points[remaining], normals[remaining]
+    found = {}
+    for name in params.shape_list:
+        key = "sphere/four_points" if name == "sphere" and params.sphere_sampler == "four_points" else name
+        result = best_model(SHAPE_REGISTRY[key], pts, nrm, params, rng)
+        if result is not None:
+            found[name] = result
+    if not found:
+        return None
+    winner = max(found, key=lambda name: (int(found[name][1].sum()), -_SHAPE_PREFERENCE.index(name)))
+    model, mask = found[winner]
+    # One local optimisation step: refit on the inliers and keep it if it explains more.
+    fitted = refit(model, pts[mask], nrm[mask], rng)
+    if fitted is not None and SHAPE_REGISTRY[winner].radius_ok(fitted, params):
+        refitted_mask = inlier_mask(fitted, pts, nrm, params)[0]
+        if refitted_mask.sum() >= mask.sum():
+            model, mask = fitted, refitted_mask
+    return model, mask
+
+
+def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, frame: WorldFrame | None = None,
+                       rng: np.random.Generator | int | None = None) -> Extraction:
+    """Planes, cylinders and spheres of a cloud, in a z-up world frame.
+
+    Parameters
+    ----------
+    cloud : Cloud
+        From :func:`wba_rules.input.load_cloud` (metres).
+    params : ExtractionParams, optional
+        Defaults suit a Kinect-class frame.
+    frame : WorldFrame, optional
+        Input-to-world transform; by default up is estimated from the dominant plane.
+    rng : numpy Generator, int or None
+        The same cloud, parameters and int seed give the same primitives.
+
+    Raises
+    ------
+    CloudError
+        Fewer valid points than ``params.tau_min``.
+    DegenerateGeometryError
+        All points coincide or lie on one line.
+    """
+    params = params or ExtractionParams()
+    seed = int(rng) if isinstance(rng, (int, np.integer)) else None
+    rng = np.random.default_rng(rng)
+    if len(cloud) < params.tau_min:
+        raise CloudError(f"only {len(cloud)} valid points, fewer than tau_min = {params.tau_min}", source=cloud.source)
+    _check_not_degenerate(cloud.points, cloud.source)
+    clock = {"start": time.perf_counter()}
+    frame = frame or world_frame(cloud, up="auto", rng=rng)
+    world = frame.apply(cloud.points)
+    sensor = frame.apply(cloud.sensor_origin_m[None])[0]
+    grid = voxelize(world, params.voxel_size_m)
+    points = grid.centers
+    clock["voxels"] = time.perf_counter()
+    normals = _open3d.estimate_normals(points, params.normal_radius_m, params.normal_max_nn, sensor)
+    clock["normals"] = time.perf_counter()
+    labels = euclidean_clusters(points, params.segment_eps_m)
+    clock["segments"] = time.perf_counter()
+    primitives: list[Primitive] = []
+    skipped: list[SkippedSegment] = []
+    for segment in range(int(labels.max()) + 1):  # largest first
+        remaining = np.flatnonzero(labels == segment)
+        rounds = 0
+        while params.tau_min < len(remaining) < params.tau_max and rounds < params.max_rounds:
+            rounds += 1
+            result = _one_round(remaining, points, normals, params, rng)
+            if result is None:
+                break
+            model, mask = result
+            inliers = remaining[mask]
+            clusters = euclidean_clusters(points[inliers], params.cluster_eps_m)
+            for cluster in range(int(clusters.max(initial=-1)) + 1):
+                members = inliers[clusters == cluster]
+                if len(members) >= params.min_inliers:
+                    primitive = _build_primitive(model, members, points, normals, sensor, grid, cloud,
+                                                 int(segment), params, rng)
+                    if primitive is not None:
+                        primitives.append(primitive)
+            remaining = remaining[~mask]
+        if len(remaining) >= params.tau_max:
+            skipped.append(SkippedSegment(int(segment), int(len(remaining)),
+                                          f"{len(remaining)} points left, not fewer than tau_max = {params.tau_max}"))
+    clock["ransac"] = time.perf_counter()
+    named = tuple(replace(p, id=f"P{k:03d}") for k, p in enumerate(primitives))
+    stages = ["start", "voxels", "normals", "segments", "ransac"]
+    timings = {b: clock[b] - clock[a] for a, b in zip(stages, stages[1:])}
+    return Extraction(named, frame, cloud, params, seed, sensor, len(points), tuple(skipped), timings)
+

@@ -1,0 +1,75 @@
+"""Parameters of primitive extraction, with their defaults in metres and the reasons for them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from wba_rules.errors import ParameterError
+from wba_rules.params import Interval, Options, Subset, check_params, param
+
+__all__ = ["ExtractionParams", "SHAPES"]
+
+SHAPES = ("plane", "cylinder", "sphere")
+
+_POSITIVE_M = Interval(float, 0.0, 10.0, closed="right")
+_COUNT = Interval(int, 1, None)
+
+
+@dataclass(frozen=True)
+class ExtractionParams:
+    """Every tunable of :func:`wba_rules.perception.extract_primitives`.
+
+    The defaults suit a Kinect-class RGB-D frame of a room or a table top seen from 0.5 to
+    4 m: its depth noise is a few millimetres there, and the smallest parts a humanoid hand
+    acts on (handles, mugs, rails) are 1-5 cm in radius.
+    """
+
+    voxel_size_m: float = param(0.005, _POSITIVE_M, "edge of the voxel grid the cloud is averaged on "
+                                "before fitting; sets the working resolution", "m")
+    normal_radius_m: float = param(0.02, _POSITIVE_M, "radius of the neighbourhood for normal estimation", "m")
+    normal_max_nn: int = param(30, Interval(int, 3, 1000), "most neighbours used for one normal", "points")
+    segment_eps_m: float = param(0.02, _POSITIVE_M, "neighbour distance of the euclidean clustering that "
+                                 "splits the cloud into segments", "m")
+    tau_min: int = param(100, Interval(int, 3, None), "Algorithm 1's tau_min: a segment is decomposed "
+                         "while more than this many of its points remain unexplained; fewer points in "
+                         "the whole cloud is an error", "points")
+    tau_max: int = param(5_000_000, Interval(int, 4, None), "Algorithm 1's tau_max: a segment is decomposed "
+                         "only while fewer than this many points remain (bounds the work on one "
+                         "segment; larger ones are reported as skipped)", "points")
+    distance_threshold_m: float = param(0.01, _POSITIVE_M, "largest point-to-surface distance of an inlier", "m")
+    normal_threshold_deg: float = param(25.0, Interval(float, 0.0, 90.0, closed="right"),
+                                        "largest angle between a point's normal and the surface normal "
+                                        "for an inlier", "deg")
+    min_cylinder_radius_m: float = param(0.01, _POSITIVE_M, "smallest cylinder radius accepted", "m")
+    max_cylinder_radius_m: float = param(0.5, _POSITIVE_M, "largest cylinder radius accepted; wider "
+                                         "curved surfaces are better described as planes", "m")
+    min_sphere_radius_m: float = param(0.02, _POSITIVE_M, "smallest sphere radius accepted", "m")
+    max_sphere_radius_m: float = param(0.5, _POSITIVE_M, "largest sphere radius accepted", "m")
+    min_inliers: int = param(50, _COUNT, "fewest inliers for a model to be found, and fewest points "
+                             "for one euclidean cluster of its inliers to become a primitive", "points")
+    hypotheses: int = param(200, Interval(int, 1, 100_000), "RANSAC hypotheses drawn per shape per round", "")
+    score_sample_size: int = param(2000, Interval(int, 10, None), "random points the hypotheses are first "
+                                   "scored on; the best few are then scored on all points", "points")
+    refine_top: int = param(3, Interval(int, 1, 100), "hypotheses per shape scored on all points", "")
+    sample_radius_m: float = param(0.15, _POSITIVE_M, "the companions of a sample's first point are drawn "
+                                   "within this distance of it (local sampling)", "m")
+    cluster_eps_m: float = param(0.02, _POSITIVE_M, "neighbour distance of the euclidean clustering that "
+                                 "splits one model's inliers into separate primitives", "m")
+    area_cell_m: float = param(0.01, _POSITIVE_M, "cell edge of the grid on which a primitive's "
+                               "footprint area is counted", "m")
+    sphere_sampler: str = param("normals", Options(("normals", "four_points")),
+                                "minimal sample of a sphere: two points with normals, or four points")
+    shapes: str = param(",".join(SHAPES), Subset(SHAPES), "shapes RANSAC may fit")
+    max_rounds: int = param(100, Interval(int, 1, 100_000), "most RANSAC rounds on one segment", "")
+
+    def __post_init__(self) -> None:
+        check_params(self)
+        for low, high in (("min_cylinder_radius_m", "max_cylinder_radius_m"),
+                          ("min_sphere_radius_m", "max_sphere_radius_m"), ("tau_min", "tau_max")):
+            if getattr(self, low) >= getattr(self, high):
+                raise ParameterError(f"The {low!r} parameter ({getattr(self, low)!r}) must be smaller than "
+                                     f"{high!r} ({getattr(self, high)!r}).", source="ExtractionParams")
+
+    @property
+    def shape_list(self) -> tuple[str, ...]:
+        return tuple(s.strip() for s in self.shapes.split(","))

@@ -1,0 +1,242 @@
+"""Vectorized RANSAC for planes, cylinders and spheres, using point normals.
+
+Each shape provides three pure numpy functions over a batch of K hypotheses at once:
+``hypothesize`` (minimal samples to models), ``residuals`` (distance and normal agreement of
+M points to K models, as (K, M) arrays) and ``refit`` (least squares on the inliers). A
+hypothesis whose sample is degenerate (collinear points, parallel normals, a radius out of
+range) is marked invalid instead of raising. :func:`best_model` runs one round for one shape.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from wba_rules.errors import DegenerateGeometryError
+from wba_rules.perception.fitting import fit_cylinder, fit_plane, fit_sphere
+from wba_rules.perception.params import ExtractionParams
+
+__all__ = ["Model", "Shape", "SHAPE_REGISTRY", "best_model", "residuals_of", "inlier_mask"]
+
+_EPS = 1e-12
+_MAX_REFIT_POINTS = 4000
+# Normals closer than this are treated as parallel: their cross product gives no axis.
+_MIN_SINE_NORMALS = np.sin(np.deg2rad(3.0))
+
+
+@dataclass(frozen=True, eq=False)
+class Model:
+    """K models of one shape as arrays: plane (normal, offset), cylinder (point, axis,
+    radius), sphere (center, radius). ``valid`` flags usable hypotheses."""
+
+    shape: str
+    arrays: dict[str, np.ndarray]
+    valid: np.ndarray
+
+    def take(self, index: int) -> "Model":
+        return Model(self.shape, {k: v[index:index + 1] for k, v in self.arrays.items()}, self.valid[index:index + 1])
+
+    def scalar(self, key: str) -> np.ndarray:
+        return self.arrays[key][0]
+
+
+def _dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.einsum("ij,ij->i", a, b)
+
+
+def _unit_rows(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    norm = np.linalg.norm(v, axis=1)
+    return v / np.maximum(norm, _EPS)[:, None], norm
+
+
+def _plane_hypotheses(p: np.ndarray, n: np.ndarray, params: ExtractionParams) -> Model:
+    cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    normal, norm = _unit_rows(cross)
+    scale = np.linalg.norm(p[:, 1] - p[:, 0], axis=1) * np.linalg.norm(p[:, 2] - p[:, 0], axis=1)
+    valid = norm > 1e-3 * np.maximum(scale, _EPS)  # collinear samples span no plane
+    return Model("plane", {"normal": normal, "offset": -_dot_rows(normal, p[:, 0])}, valid)
+
+
+def _closest_between_lines(p1, d1, p2, d2):
+    """Parameters s, t of the closest points p1 + s d1 and p2 + t d2 (unit d1, d2)."""
+    w = p1 - p2
+    b = _dot_rows(d1, d2)
+    d = _dot_rows(d1, w)
+    e = _dot_rows(d2, w)
+    denom = 1.0 - b * b
+    safe = np.where(np.abs(denom) < _EPS, np.nan, denom)
+    return (b * e - d) / safe, (e - b * d) / safe
+
+
+def _cylinder_hypotheses(p: np.ndarray, n: np.ndarray, params: ExtractionParams) -> Model:
+    p1, p2, n1, n2 = p[:, 0], p[:, 1], n[:, 0], n[:, 1]
+    axis, sine = _unit_rows(np.cross(n1, n2))
+    # Both normal lines meet the axis; project the second into the first's cross-section.
+    p2_flat = p2 - _dot_rows(p2 - p1, axis)[:, None] * axis
+    s, t = _closest_between_lines(p1, n1, p2_flat, n2)
+    point = 0.5 * (p1 + s[:, None] * n1 + p2_flat + t[:, None] * n2)
+    r1 = np.abs(s)
+    r2 = np.abs(t)
+    radius = 0.5 * (r1 + r2)
+    valid = ((sine > _MIN_SINE_NORMALS) & np.isfinite(radius) & (np.abs(r1 - r2) < params.distance_threshold_m * 2)
+             & (radius >= params.min_cylinder_radius_m) & (radius <= params.max_cylinder_radius_m))
+    return Model("cylinder", {"point": np.nan_to_num(point), "axis": axis, "radius": np.nan_to_num(radius)}, valid)
+
+
+def _sphere_hypotheses_normals(p: np.ndarray, n: np.ndarray, params: ExtractionParams) -> Model:
+    p1, p2, n1, n2 = p[:, 0], p[:, 1], n[:, 0], n[:, 1]
+    s, t = _closest_between_lines(p1, n1, p2, n2)
+    q1 = p1 + s[:, None] * n1
+    q2 = p2 + t[:, None] * n2
+    center = 0.5 * (q1 + q2)
+    r1 = np.linalg.norm(p1 - center, axis=1)
+    r2 = np.linalg.norm(p2 - center, axis=1)
+    radius = 0.5 * (r1 + r2)
+    gap = np.linalg.norm(q1 - q2, axis=1)
+    sine = np.linalg.norm(np.cross(n1, n2), axis=1)
+    tolerance = params.distance_threshold_m * 2
+    valid = ((sine > _MIN_SINE_NORMALS) & np.isfinite(radius) & (gap < tolerance) & (np.abs(r1 - r2) < tolerance)
+             & (radius >= params.min_sphere_radius_m) & (radius <= params.max_sphere_radius_m))
+    return Model("sphere", {"center": np.nan_to_num(center), "radius": np.nan_to_num(radius)}, valid)
+
+
+def _sphere_hypotheses_points(p: np.ndarray, n: np.ndarray, params: ExtractionParams) -> Model:
+    # 2 (p_i - p_0) . c = |p_i|^2 - |p_0|^2 for i = 1..3: a 3x3 system per hypothesis.
+    a = 2.0 * (p[:, 1:] - p[:, :1])
+    b = np.einsum("kij,kij->ki", p[:, 1:], p[:, 1:]) - _dot_rows(p[:, 0], p[:, 0])[:, None]
+    det = np.linalg.det(a)
+    scale = np.prod(np.linalg.norm(a, axis=2), axis=1)
+    ok = np.abs(det) > 1e-6 * np.maximum(scale, _EPS)  # coplanar samples span no sphere
+    a_safe = np.where(ok[:, None, None], a, np.eye(3))
+    center = np.linalg.solve(a_safe, b[..., None])[..., 0]
+    radius = np.linalg.norm(p[:, 0] - center, axis=1)
+    valid = ok & (radius >= params.min_sphere_radius_m) & (radius <= params.max_sphere_radius_m)
+    return Model("sphere", {"center": center, "radius": radius}, valid)
+
+
+def residuals_of(model: Model, points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distances (K, M) in metres and |cos| (K, M) of the angle between each point's normal
+    and the model's surface normal at that point (NaN normals give NaN)."""
+    a = model.arrays
+    if model.shape == "plane":
+        distance = np.abs(a["normal"] @ points.T + a["offset"][:, None])
+        return distance, np.abs(a["normal"] @ normals.T)
+    xx = _dot_rows(points, points)[None, :]
+    nx = _dot_rows(normals, points)[None, :]
+    if model.shape == "sphere":
+        c = a["center"]
+        rho = np.sqrt(np.maximum(xx - 2.0 * (c @ points.T) + _dot_rows(c, c)[:, None], 0.0))
+        radial = nx - c @ normals.T
+    else:
+        c, axis = a["point"], a["axis"]
+        along = axis @ points.T - _dot_rows(c, axis)[:, None]
+        squared = xx - 2.0 * (c @ points.T) + _dot_rows(c, c)[:, None]
+        rho = np.sqrt(np.maximum(squared - along**2, 0.0))
+        radial = nx - c @ normals.T - along * (axis @ normals.T)
+    distance = np.abs(rho - a["radius"][:, None])
+    return distance, np.abs(radial) / np.maximum(rho, _EPS)
+
+
+def inlier_mask(model: Model, points: np.ndarray, normals: np.ndarray, params: ExtractionParams) -> np.ndarray:
+    """(K, M) boolean: within the distance threshold and the normal-angle threshold."""
+    distance, cosine = residuals_of(model, points, normals)
+    with np.errstate(invalid="ignore"):
+        return (distance <= params.distance_threshold_m) & (cosine >= np.cos(np.deg2rad(params.normal_threshold_deg)))
+
+
+def _refit(model: Model, points: np.ndarray, normals: np.ndarray) -> Model:
+    """Least-squares refit of one model on its inlier points, started from the model."""
+    if model.shape == "plane":
+        fit = fit_plane(points)
+        return Model("plane", {"normal": fit.normal[None], "offset": np.array([fit.offset])}, np.array([True]))
+    if model.shape == "sphere":
+        fit = fit_sphere(points, init=(model.scalar("center"), float(model.scalar("radius"))))
+        return Model("sphere", {"center": fit.center[None], "radius": np.array([fit.radius_m])}, np.array([True]))
+    fit = fit_cylinder(points, init=(model.scalar("point"), model.scalar("axis"), float(model.scalar("radius"))))
+    return Model("cylinder", {"point": fit.point[None], "axis": fit.axis[None], "radius": np.array([fit.radius_m])},
+                 np.array([True]))
+
+
+def refit(model: Model, points: np.ndarray, normals: np.ndarray, rng: np.random.Generator) -> Model | None:
+    """Refit on (at most a few thousand of) ``points``; None if they are degenerate."""
+    if len(points) > _MAX_REFIT_POINTS:
+        keep = rng.choice(len(points), _MAX_REFIT_POINTS, replace=False)
+        points, normals = points[keep], normals[keep]
+    try:
+        return _refit(model, points, normals)
+    except DegenerateGeometryError:
+        return None
+
+
+@dataclass(frozen=True)
+class Shape:
+    name: str
+    sample_size: int
+    hypothesize: Callable[[np.ndarray, np.ndarray, ExtractionParams], Model]
+
+    def radius_ok(self, model: Model, params: ExtractionParams) -> bool:
+        if self.name == "plane":
+            return True
+        low, high = ((params.min_cylinder_radius_m, params.max_cylinder_radius_m) if self.name == "cylinder"
+                     else (params.min_sphere_radius_m, params.max_sphere_radius_m))
+        return bool(low <= model.scalar("radius") <= high)
+
+
+SHAPE_REGISTRY = {
+    "plane": Shape("plane", 3, _plane_hypotheses),
+    "cylinder": Shape("cylinder", 2, _cylinder_hypotheses),
+    "sphere": Shape("sphere", 2, _sphere_hypotheses_normals),
+    "sphere/four_points": Shape("sphere", 4, _sphere_hypotheses_points),
+}
+
+
+def _local_samples(points: np.ndarray, count: int, companions: int, radius_m: float,
+                   rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` samples of 1 + ``companions`` point indices, companions near the first one.
+
+    Drawing the companions from a neighbourhood, not the whole segment, keeps the chance of
+    an all-inlier sample high for small parts of cluttered segments.
+    """
+    first = rng.integers(len(points), size=count)
+    candidates = rng.integers(len(points), size=(count, 8 * companions + 16))
+    distance = np.linalg.norm(points[candidates] - points[first][:, None, :], axis=2)
+    usable = (distance <= radius_m) & (candidates != first[:, None])
+    keys = np.where(usable, rng.random(candidates.shape), np.inf)
+    order = np.argsort(keys, axis=1)[:, :companions]
+    chosen = np.take_along_axis(candidates, order, axis=1)
+    found = np.isfinite(np.take_along_axis(keys, order, axis=1)).all(axis=1)
+    return np.column_stack([first, chosen]), found
+
+
+def best_model(shape: Shape, points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
+               rng: np.random.Generator) -> tuple[Model, np.ndarray] | None:
+    """One RANSAC round for one shape: the hypothesis with the most inliers and its mask.
+
+    The hypotheses are first scored on a random subset of the points; the best
+    ``refine_top`` are then scored on all of them. Returns None when no valid hypothesis
+    reaches ``min_inliers``.
+    """
+    if len(points) < max(shape.sample_size, params.min_inliers):
+        return None
+    samples, found = _local_samples(points, params.hypotheses, shape.sample_size - 1, params.sample_radius_m, rng)
+    sample_normals = normals[samples]
+    model = shape.hypothesize(points[samples], sample_normals, params)
+    valid = model.valid & found & np.isfinite(sample_normals).all(axis=(1, 2))
+    if not valid.any():
+        return None
+    subset = rng.choice(len(points), min(len(points), params.score_sample_size), replace=False)
+    scores = inlier_mask(model, points[subset], normals[subset], params).sum(axis=1)
+    scores[~valid] = -1
+    best: tuple[Model, np.ndarray] | None = None
+    for index in np.argsort(-scores, kind="stable")[:params.refine_top]:
+        if scores[index] < 0:
+            break
+        candidate = model.take(int(index))
+        mask = inlier_mask(candidate, points, normals, params)[0]
+        if best is None or mask.sum() > best[1].sum():
+            best = (candidate, mask)
+    if best is None or best[1].sum() < params.min_inliers:
+        return None
+    return best

@@ -1,0 +1,53 @@
+"""A voxel grid that remembers which input points fell into each voxel."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["VoxelGrid", "voxelize"]
+
+
+@dataclass(frozen=True, eq=False)
+class VoxelGrid:
+    """Voxel centroids and the map from voxels back to the points averaged into them.
+
+    Attributes
+    ----------
+    centers : (V, 3) float64 array
+        Mean of the points in each occupied voxel.
+    point_voxel : (N,) int64 array
+        The voxel of each input point.
+    """
+
+    centers: np.ndarray
+    point_voxel: np.ndarray
+    _order: np.ndarray
+    _starts: np.ndarray
+
+    def points_of(self, voxels: np.ndarray) -> np.ndarray:
+        """Sorted input-point indices of all points in ``voxels``."""
+        voxels = np.asarray(voxels, dtype=np.int64)
+        starts, stops = self._starts[voxels], self._starts[voxels + 1]
+        lengths = stops - starts
+        # Concatenate the ranges [start, stop) without a Python loop.
+        offsets = np.repeat(starts - np.cumsum(lengths) + lengths, lengths)
+        positions = offsets + np.arange(lengths.sum())
+        return np.sort(self._order[positions])
+
+
+def voxelize(points: np.ndarray, voxel_size_m: float) -> VoxelGrid:
+    """Average ``(N, 3)`` points on a grid of ``voxel_size_m`` cubes."""
+    cells = np.floor((points - points.min(axis=0)) / voxel_size_m).astype(np.int64)
+    dims = cells.max(axis=0) + 1
+    if float(np.prod(dims.astype(np.float64))) < 2.0**62:
+        keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
+        _, point_voxel, counts = np.unique(keys, return_inverse=True, return_counts=True)
+    else:  # a grid too large for one int64 key (a huge extent at a fine voxel size)
+        _, point_voxel, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
+    point_voxel = point_voxel.reshape(-1)
+    centers = np.column_stack([np.bincount(point_voxel, weights=points[:, k]) for k in range(3)]) / counts[:, None]
+    order = np.argsort(point_voxel, kind="stable")
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    return VoxelGrid(centers, point_voxel, order, starts)
