@@ -24,7 +24,7 @@ def _o3d():
 
 def _as_pcd(points: np.ndarray):
     o3d = _o3d()
-    return o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.ascontiguousarray(points, dtype=np.float64)))
+    return o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.array(points, dtype=np.float64)))
 
 
 def read_point_cloud(path: str, file_format: str) -> tuple[np.ndarray, np.ndarray | None]:

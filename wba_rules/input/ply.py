@@ -14,13 +14,16 @@ _SCALAR_SIZES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "usho
                  "double": 8, "float64": 8}
 
 
-def _parse_header(raw: bytes, source: str) -> tuple[str, list[tuple[str, int, list[str | None]]], int]:
+Element = tuple[str, int, list[tuple[str, str | None]]]
+
+
+def _parse_header(raw: bytes, source: str) -> tuple[str, list[Element], int]:
     end = raw.find(b"end_header")
     if not raw.startswith(b"ply") or end < 0:
         raise CloudError("not a PLY file: no 'ply' magic or no end_header", source=source)
     lines = raw[:end].decode("ascii", errors="replace").splitlines()[1:]
     fmt = None
-    elements: list[tuple[str, int, list[str | None]]] = []
+    elements: list[Element] = []
     for line in lines:
         words = line.split()
         if not words or words[0] in ("comment", "obj_info"):
@@ -31,8 +34,8 @@ def _parse_header(raw: bytes, source: str) -> tuple[str, list[tuple[str, int, li
             elif words[0] == "element":
                 elements.append((words[1], int(words[2]), []))
             elif words[0] == "property":
-                # A list property has no fixed size: recorded as None.
-                elements[-1][2].append(None if words[1] == "list" else words[1])
+                # A list property has no fixed size: its type is recorded as None.
+                elements[-1][2].append((words[-1], None if words[1] == "list" else words[1]))
                 if words[1] != "list" and words[1] not in _SCALAR_SIZES:
                     raise CloudError(f"not a valid PLY header: unknown property type {words[1]!r}", source=source)
         except (IndexError, ValueError):
@@ -45,12 +48,38 @@ def _parse_header(raw: bytes, source: str) -> tuple[str, list[tuple[str, int, li
     return fmt, elements, body_start
 
 
+def _read_ascii_vertices(raw: bytes, body_start: int, count: int, names: list[str],
+                         source: str) -> tuple[np.ndarray, np.ndarray | None]:
+    # Parsed here rather than by Open3D, which reads a malformed number as garbage silently.
+    lines = [line for line in raw[body_start:].split(b"\n", count)[:count] if line.strip()]
+    if len(lines) < count:
+        raise CloudError(f"truncated: the header declares {count} vertices but {len(lines)} lines follow",
+                         source=source)
+    try:
+        table = np.array([line.split() for line in lines], dtype=np.float64)
+    except ValueError as exc:
+        raise CloudError(f"garbage in the ascii vertices: {exc}", source=source) from None
+    if table.ndim != 2 or table.shape != (count, len(names)):
+        raise CloudError(f"each vertex line must hold {len(names)} numbers", source=source)
+    column = {name: table[:, k] for k, name in enumerate(names)}
+    if not {"x", "y", "z"} <= set(column):
+        raise CloudError("PLY vertices have no x, y, z properties", source=source)
+    points = np.column_stack([column["x"], column["y"], column["z"]])
+    colors = None
+    if {"red", "green", "blue"} <= set(column):
+        colors = np.column_stack([column["red"], column["green"], column["blue"]]) / 255.0
+    return points, colors
+
+
 def read_ply(path: str, raw: bytes) -> tuple[np.ndarray, np.ndarray | None]:
     """Decode a PLY file's vertices (points and colours)."""
     fmt, elements, body_start = _parse_header(raw, path)
     _, vertex_count, properties = elements[0]
-    if fmt != "ascii" and None not in properties:
-        need = vertex_count * sum(_SCALAR_SIZES[p] for p in properties)
+    types = [t for _, t in properties]
+    if fmt == "ascii" and None not in types:
+        return _read_ascii_vertices(raw, body_start, vertex_count, [n for n, _ in properties], path)
+    if fmt != "ascii" and None not in types:
+        need = vertex_count * sum(_SCALAR_SIZES[t] for t in types)
         if len(raw) - body_start < need:
             raise CloudError(f"truncated: the header declares {vertex_count} vertices ({need} bytes) "
                              f"but {len(raw) - body_start} bytes follow", source=path)

@@ -138,8 +138,11 @@ def _one_round(remaining: np.ndarray, points: np.ndarray, normals: np.ndarray, p
             found[name] = result
     if not found:
         return None
-    winner = max(found, key=lambda name: (int(found[name][1].sum()), -_SHAPE_PREFERENCE.index(name)))
-    model, mask = found[winner]
+    winner = max(found, key=lambda name: (found[name][1], -_SHAPE_PREFERENCE.index(name)))
+    model = found[winner][0]
+    mask = inlier_mask(model, pts, nrm, params)[0]
+    if mask.sum() < params.min_inliers:
+        return None
     # One local optimisation step: refit on the inliers and keep it if it explains more.
     fitted = refit(model, pts[mask], nrm[mask], rng)
     if fitted is not None and SHAPE_REGISTRY[winner].radius_ok(fitted, params):

@@ -48,7 +48,7 @@ class ExtractionParams:
     min_inliers: int = param(50, _COUNT, "fewest inliers for a model to be found, and fewest points "
                              "for one euclidean cluster of its inliers to become a primitive", "points")
     hypotheses: int = param(200, Interval(int, 1, 100_000), "RANSAC hypotheses drawn per shape per round", "")
-    score_sample_size: int = param(2000, Interval(int, 10, None), "random points the hypotheses are first "
+    score_sample_size: int = param(1000, Interval(int, 10, None), "random points the hypotheses are first "
                                    "scored on; the best few are then scored on all points", "points")
     refine_top: int = param(3, Interval(int, 1, 100), "hypotheses per shape scored on all points", "")
     sample_radius_m: float = param(0.15, _POSITIVE_M, "the companions of a sample's first point are drawn "

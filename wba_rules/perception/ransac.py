@@ -211,12 +211,13 @@ def _local_samples(points: np.ndarray, count: int, companions: int, radius_m: fl
 
 
 def best_model(shape: Shape, points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
-               rng: np.random.Generator) -> tuple[Model, np.ndarray] | None:
-    """One RANSAC round for one shape: the hypothesis with the most inliers and its mask.
+               rng: np.random.Generator) -> tuple[Model, float] | None:
+    """One RANSAC round for one shape: the best hypothesis and its estimated inlier count.
 
-    The hypotheses are first scored on a random subset of the points; the best
-    ``refine_top`` are then scored on all of them. Returns None when no valid hypothesis
-    reaches ``min_inliers``.
+    Scoring is preemptive: all hypotheses are scored on ``score_sample_size`` random points,
+    the best ``refine_top`` on ten times as many (or all points, if fewer), and the count is
+    scaled to the whole set. Only the winner across shapes is then scored on every point.
+    Returns None when no valid hypothesis is expected to reach ``min_inliers``.
     """
     if len(points) < max(shape.sample_size, params.min_inliers):
         return None
@@ -229,14 +230,15 @@ def best_model(shape: Shape, points: np.ndarray, normals: np.ndarray, params: Ex
     subset = rng.choice(len(points), min(len(points), params.score_sample_size), replace=False)
     scores = inlier_mask(model, points[subset], normals[subset], params).sum(axis=1)
     scores[~valid] = -1
-    best: tuple[Model, np.ndarray] | None = None
-    for index in np.argsort(-scores, kind="stable")[:params.refine_top]:
-        if scores[index] < 0:
-            break
-        candidate = model.take(int(index))
-        mask = inlier_mask(candidate, points, normals, params)[0]
-        if best is None or mask.sum() > best[1].sum():
-            best = (candidate, mask)
-    if best is None or best[1].sum() < params.min_inliers:
+    top = np.argsort(-scores, kind="stable")[:params.refine_top]
+    top = top[scores[top] > 0]
+    if len(top) == 0:
         return None
-    return best
+    wide = rng.choice(len(points), min(len(points), 10 * params.score_sample_size), replace=False)
+    candidates = Model(shape.name, {k: v[top] for k, v in model.arrays.items()}, model.valid[top])
+    counts = inlier_mask(candidates, points[wide], normals[wide], params).sum(axis=1)
+    best = int(np.argmax(counts))
+    estimate = counts[best] * len(points) / len(wide)
+    if estimate < params.min_inliers:
+        return None
+    return candidates.take(best), float(estimate)

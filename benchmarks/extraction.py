@@ -1,0 +1,506 @@
+"""Speed and accuracy of ``wba_rules.extract_primitives`` beside two baselines, in one run.
+
+What is measured (see docs/benchmarks.md for the discussion and the latest figures):
+
+* Real frames: every 640x480 PCD of the PCL sample data. For each, the wall time of our
+  whole extraction (``up="auto"``, ``rng=0``, default parameters; loading excluded) and
+  points per second (valid input points / time), beside
+  - open3d: iterative ``segment_plane`` (planes only) on the same voxel grid, and
+  - CGAL: ``efficient_RANSAC`` for planes, cylinders and spheres on the same voxel grid,
+    with normals estimated by open3d.
+* Synthetic scenes from ``scaled_scene`` of about 1e4, 1e5 and 1e6 points, with the same
+  three methods, and the accuracy of ours and CGAL's against the ground truth.
+
+Both baselines get exactly the points our extraction works on: the input in the world
+frame averaged on our 5 mm voxel grid (``wba_rules.perception.voxels.voxelize``). Their
+times include building that grid (and, for CGAL, the normals), so that all three columns
+time a whole job from valid points to shapes. CGAL's shape of a voxel is given to every
+input point in it, which makes its inliers comparable with ours (full resolution).
+
+Run it with ``make bench`` (installs the GPL ``cgal`` package, the ``bench`` extra) or
+``.venv/bin/python benchmarks/extraction.py [--quick] [--repeat N] [--markdown FILE]``.
+The library itself never imports CGAL; only this script does.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.metadata
+import os
+import platform
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import open3d as o3d
+
+import wba_rules
+from wba_rules.input import cloud_from_array, world_frame
+from wba_rules.perception import fitting
+from wba_rules.perception.evaluation import Score, match_primitives
+from wba_rules.perception.synthetic import scaled_scene
+from wba_rules.perception.voxels import VoxelGrid, voxelize
+
+REPO = Path(__file__).resolve().parents[1]
+REAL_FRAMES = ("table_scene_mug_stereo_textured.pcd", "milk_cartoon_all_small_clorox.pcd", "office1.pcd",
+               "grabber_sequence/*.pcd")
+FRAME_SHAPE = (640, 480)
+SYNTHETIC_SIZES = (10_000, 100_000, 1_000_000)
+SYNTHETIC_SEED = 0
+SYNTHETIC_NOISE_M = 0.003
+
+PARAMS = wba_rules.ExtractionParams()  # the defaults; the baselines reuse their values below
+# open3d's iterative plane segmentation.
+O3D_DISTANCE_M = 0.01
+O3D_ITERATIONS = 200
+O3D_MIN_REMAINING = 100
+O3D_MAX_PLANES = 50
+O3D_MIN_INLIERS = 50
+# CGAL's efficient RANSAC (same tolerances as our defaults).
+CGAL_SETTINGS = {"min_points": 50, "epsilon": 0.01, "cluster_epsilon": 0.02,
+                 "normal_threshold": float(np.cos(np.radians(25.0))), "planes": True, "cylinders": True,
+                 "spheres": True}
+
+TARGET_FRAME_S = 1.0
+TARGET_CGAL_RATIO = 1.5
+
+CGAL: Any = None  # the CGAL modules, imported by load_cgal()
+o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
+
+
+def load_cgal() -> None:
+    """Import CGAL's bindings or exit with a one-line hint."""
+    global CGAL
+    try:
+        from CGAL import CGAL_Point_set_3, CGAL_Shape_detection
+    except ImportError:
+        sys.exit("error: CGAL's Python bindings are missing; run `make bench` (it installs the 'bench' extra).")
+    CGAL = argparse.Namespace(Point_set_3=CGAL_Point_set_3.Point_set_3,
+                              efficient_RANSAC=CGAL_Shape_detection.efficient_RANSAC)
+
+
+# --------------------------------------------------------------------------- machine
+
+
+def machine_lines() -> list[str]:
+    cpuinfo = Path("/proc/cpuinfo").read_text() if Path("/proc/cpuinfo").exists() else ""
+    model = re.search(r"^model name\s*:\s*(.+)$", cpuinfo, re.M)
+    meminfo = Path("/proc/meminfo").read_text() if Path("/proc/meminfo").exists() else ""
+    ram = re.search(r"^MemTotal:\s*(\d+) kB", meminfo, re.M)
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+
+    def version(dist: str) -> str:
+        try:
+            return importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            return "not installed"
+
+    open3d_version = version("open3d-cpu") if version("open3d-cpu") != "not installed" else version("open3d")
+    coretype = os.environ.get("OPENBLAS_CORETYPE")
+    return [
+        f"CPU: {model.group(1).strip() if model else platform.processor() or 'unknown'}",
+        f"cores: {os.cpu_count()} logical, {usable} usable by this process",
+        f"RAM: {int(ram.group(1)) / 2**20:.1f} GiB" if ram else "RAM: unknown",
+        f"Python {platform.python_version()}, numpy {np.__version__}, scipy {version('scipy')}, "
+        f"open3d {open3d_version}, cgal {version('cgal')}, wba_rules {wba_rules.__version__}",
+        f"OPENBLAS_CORETYPE: {coretype if coretype else 'not set'}",
+        f"wba_rules source: {source_revision()}",
+    ]
+
+
+def source_revision() -> str:
+    """The git commit of the repository, marked when the library has uncommitted changes."""
+    def git(*args: str) -> str:
+        done = subprocess.run(["git", "-C", str(REPO), *args], capture_output=True, text=True, timeout=10)
+        return done.stdout.strip() if done.returncode == 0 else ""
+    try:
+        commit = git("rev-parse", "--short", "HEAD")
+        dirty = git("status", "--porcelain", "--", "wba_rules")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown (no git)"
+    if not commit:
+        return "unknown (not a git checkout)"
+    return f"commit {commit}" + (" with uncommitted changes in wba_rules/" if dirty else "")
+
+
+# --------------------------------------------------------------------------- timing
+
+
+def timed(run: Callable[[], Any], repeat: int) -> tuple[float, Any]:
+    """Median wall time of ``repeat`` calls, and the last call's result."""
+    times, result = [], None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        result = run()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), result
+
+
+# --------------------------------------------------------------------------- shared input of the baselines
+
+
+@dataclass(frozen=True, eq=False)
+class WorkingCloud:
+    """The points our extraction works on: world frame, averaged on its voxel grid."""
+
+    grid: VoxelGrid
+    normals: np.ndarray       # open3d, oriented toward the sensor; zero where undefined
+    source_indices: np.ndarray  # input index of each valid point (Cloud.source_indices)
+    n_input: int              # points in the input, invalid ones included
+    voxel_s: float
+    normals_s: float
+
+    @property
+    def points(self) -> np.ndarray:
+        return self.grid.centers
+
+    def input_labels(self, voxel_labels: np.ndarray) -> np.ndarray:
+        """A per-voxel label given to every input point of the voxel (-1 for invalid points)."""
+        labels = np.full(self.n_input, -1, dtype=np.int64)
+        labels[self.source_indices] = voxel_labels[self.grid.point_voxel]
+        return labels
+
+
+def working_cloud(cloud: wba_rules.Cloud, frame: wba_rules.WorldFrame, repeat: int) -> WorkingCloud:
+    world = frame.apply(cloud.points)
+    sensor = frame.apply(cloud.sensor_origin_m[None])[0]
+    voxel_s, grid = timed(lambda: voxelize(world, PARAMS.voxel_size_m), repeat)
+    normals_s, normals = timed(lambda: open3d_normals(grid.centers, sensor), repeat)
+    return WorkingCloud(grid, normals, cloud.source_indices, cloud.n_source_points, voxel_s, normals_s)
+
+
+def open3d_normals(points: np.ndarray, sensor: np.ndarray) -> np.ndarray:
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=PARAMS.normal_radius_m,
+                                                              max_nn=PARAMS.normal_max_nn))
+    pcd.orient_normals_towards_camera_location(sensor)
+    return np.asarray(pcd.normals).copy()
+
+
+# --------------------------------------------------------------------------- methods
+
+
+@dataclass(frozen=True, eq=False)
+class Detected:
+    """What :func:`match_primitives` reads of a primitive, for a baseline's shapes."""
+
+    id: str
+    type: str
+    inlier_indices: np.ndarray  # sorted int64 input indices
+    inlier_count: int
+    normal: np.ndarray | None = None
+    axis: np.ndarray | None = None
+    radius: float | None = None
+
+
+@dataclass(frozen=True)
+class Run:
+    seconds: float            # the whole job, input points to shapes
+    core_seconds: float       # the detector alone (for a baseline; equal to seconds for ours)
+    found: int
+    types: str                # e.g. "12p 3c 1s"
+    score: Score | None = None
+
+
+def type_counts(types: list[str]) -> str:
+    return " ".join(f"{types.count(t)}{t[0]}" for t in ("plane", "cylinder", "sphere") if types.count(t))
+
+
+def run_ours(cloud: wba_rules.Cloud, frame: wba_rules.WorldFrame | None, repeat: int,
+             truth=None) -> tuple[Run, wba_rules.Extraction]:
+    seconds, extraction = timed(lambda: wba_rules.extract_primitives(cloud, params=PARAMS, frame=frame, rng=0),
+                                repeat)
+    score = match_primitives(extraction.primitives, truth.truths, truth.labels) if truth is not None else None
+    types = [p.type for p in extraction.primitives]
+    return Run(seconds, seconds, len(types), type_counts(types), score), extraction
+
+
+def open3d_planes(points: np.ndarray) -> int:
+    """Planes found by repeated ``segment_plane``, removing each plane's inliers."""
+    o3d.utility.random.seed(0)
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    planes = 0
+    while len(pcd.points) >= O3D_MIN_REMAINING and planes < O3D_MAX_PLANES:
+        _, inliers = pcd.segment_plane(distance_threshold=O3D_DISTANCE_M, ransac_n=3,
+                                       num_iterations=O3D_ITERATIONS)
+        if len(inliers) < O3D_MIN_INLIERS:
+            break
+        planes += 1
+        pcd = pcd.select_by_index(inliers, invert=True)
+    return planes
+
+
+def run_open3d(work: WorkingCloud, repeat: int) -> Run:
+    seconds, planes = timed(lambda: open3d_planes(work.points), repeat)
+    return Run(work.voxel_s + seconds, seconds, planes, type_counts(["plane"] * planes))
+
+
+def cgal_point_set(points: np.ndarray, normals: np.ndarray):
+    """A CGAL Point_set_3 with a normal map, via a binary PLY (the binding has no array input,
+    and inserting a million points one call at a time takes seconds)."""
+    data = np.ascontiguousarray(np.hstack([points, normals]), dtype="<f8")
+    header = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(data)}\n"
+              + "".join(f"property double {name}\n" for name in ("x", "y", "z", "nx", "ny", "nz"))
+              + "end_header\n")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "points.ply"
+        path.write_bytes(header.encode("ascii") + data.tobytes())
+        point_set = CGAL.Point_set_3(str(path))
+    if point_set.size() != len(points) or not point_set.has_normal_map():
+        raise RuntimeError("CGAL did not read the points and normals back")
+    return point_set
+
+
+_FLOAT = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_VECTOR = rf"\(\s*({_FLOAT}),\s*({_FLOAT}),\s*({_FLOAT})\s*\)"
+
+
+def parse_cgal_shape(info: str) -> tuple[str, dict] | None:
+    """Type and parameters from a shape's ``info()`` string, e.g.
+    ``Type: cylinder center: (x, y, z) axis: (x, y, z) radius:0.03 #Pts: 123``."""
+    kind = re.match(r"Type:\s*(\w+)", info)
+    if not kind:
+        return None
+    vector = lambda m: np.array([float(v) for v in m.groups()[:3]])  # noqa: E731
+    if kind.group(1) == "plane" and (m := re.search(_VECTOR, info)):
+        return "plane", {"normal": vector(m)}
+    axis, radius = re.search(rf"axis:\s*{_VECTOR}", info), re.search(rf"radius:\s*({_FLOAT})", info)
+    if kind.group(1) == "cylinder" and axis and radius:
+        return "cylinder", {"axis": vector(axis), "radius": float(radius.group(1))}
+    if kind.group(1) == "sphere" and radius:
+        return "sphere", {"radius": float(radius.group(1))}
+    return None
+
+
+def fitted_shape(points: np.ndarray, normals: np.ndarray) -> tuple[str, dict]:
+    """Type by the smallest RMS of our least-squares fits, when CGAL's info string is unreadable."""
+    fits = {}
+    for name, fit in (("plane", lambda: fitting.fit_plane(points)), ("sphere", lambda: fitting.fit_sphere(points)),
+                      ("cylinder", lambda: fitting.fit_cylinder(points, normals))):
+        try:
+            fits[name] = fit()
+        except (wba_rules.DegenerateGeometryError, ValueError):
+            pass
+    name = min(fits, key=lambda k: fits[k].rms_m)
+    result = fits[name]
+    return name, {"plane": lambda: {"normal": result.normal},
+                  "sphere": lambda: {"radius": result.radius_m},
+                  "cylinder": lambda: {"axis": result.axis, "radius": result.radius_m}}[name]()
+
+
+def cgal_shapes(work: WorkingCloud, voxel_labels: np.ndarray, infos: list[str]) -> tuple[Detected, ...]:
+    """CGAL's shapes as stand-in primitives whose inliers are input-point indices."""
+    labels = work.input_labels(voxel_labels)
+    shapes = []
+    for k, info in enumerate(infos):
+        parsed = parse_cgal_shape(info)
+        if parsed is None:
+            members = voxel_labels == k
+            parsed = fitted_shape(work.points[members], work.normals[members])
+        inliers = np.flatnonzero(labels == k).astype(np.int64)
+        shapes.append(Detected(f"C{k:03d}", parsed[0], inliers, len(inliers), **parsed[1]))
+    return tuple(shapes)
+
+
+def cgal_labels(point_set, shape_map) -> np.ndarray:
+    """The shape of each point, by the point's index (the order it was given in).
+
+    efficient_RANSAC permutes the point set's iteration order (its octree sorts the index
+    range in place), and ``range(map)`` follows that order, so it is put back by ``indices()``.
+    """
+    count = point_set.size()
+    order = np.fromiter(point_set.indices(), dtype=np.int64, count=count)
+    labels = np.empty(count, dtype=np.int64)
+    labels[order] = np.fromiter(point_set.range(shape_map), dtype=np.int64, count=count)
+    return labels
+
+
+def run_cgal(work: WorkingCloud, repeat: int, truth=None) -> Run:
+    point_set = cgal_point_set(work.points, work.normals)
+    shape_map = point_set.add_int_map("shape")
+    seconds, infos = timed(lambda: list(CGAL.efficient_RANSAC(point_set, shape_map, **CGAL_SETTINGS)), repeat)
+    voxel_labels = cgal_labels(point_set, shape_map)
+    shapes = cgal_shapes(work, voxel_labels, infos)
+    score = match_primitives(shapes, truth.truths, truth.labels) if truth is not None else None
+    total = work.voxel_s + work.normals_s + seconds
+    return Run(total, seconds, len(shapes), type_counts([s.type for s in shapes]), score)
+
+
+def warm_up() -> None:
+    """Pay the one-time costs (open3d's import, first calls) before anything is timed."""
+    scene = scaled_scene(1, 5_000, noise_m=SYNTHETIC_NOISE_M)
+    cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
+    frame = world_frame(cloud, up=[0, 0, 1])
+    wba_rules.extract_primitives(cloud, frame=frame, rng=0)
+    work = working_cloud(cloud, frame, 1)
+    run_open3d(work, 1)
+    run_cgal(work, 1)
+
+
+# --------------------------------------------------------------------------- benchmarks
+
+
+@dataclass
+class Table:
+    title: str
+    headers: list[str]
+    rows: list[list[str]]
+    notes: list[str]
+
+
+def real_frame_paths(quick: bool) -> tuple[Path, list[Path]]:
+    shared = REPO.parent / "shared" / "data" / "pcl"
+    root = shared if shared.is_dir() else REPO / "examples" / "data" / "pcl"
+    paths = [p for pattern in REAL_FRAMES for p in sorted(root.glob(pattern))]
+    return root, paths[:2] if quick else paths
+
+
+def fmt_rate(points: int, seconds: float) -> str:
+    return f"{points / seconds / 1e3:,.0f}k"
+
+
+def ratio(ours: Run, cgal: Run) -> float:
+    return ours.seconds / cgal.seconds
+
+
+def bench_real(quick: bool, repeat: int, log: Callable[[str], None]) -> tuple[Table, list[float], list[float]]:
+    root, paths = real_frame_paths(quick)
+    headers = ["frame", "points", "voxels", "ours s", "ours pts/s", "ours found", "open3d s", "open3d planes",
+               "CGAL s", "CGAL RANSAC s", "CGAL found", "ours/CGAL"]
+    rows, notes, frame_times, ratios = [], [f"frames from {root}"], [], []
+    for path in paths:
+        cloud = wba_rules.load_cloud(path)
+        if (cloud.width, cloud.height) != FRAME_SHAPE:
+            notes.append(f"skipped {path.name}: {cloud.width}x{cloud.height}, not 640x480")
+            continue
+        log(f"  {path.relative_to(root)} ...")
+        ours, extraction = run_ours(cloud, None, repeat)
+        work = working_cloud(cloud, extraction.frame, repeat)  # the frame our run estimated
+        o3d_run, cgal_run = run_open3d(work, repeat), run_cgal(work, repeat)
+        frame_times.append(ours.seconds)
+        ratios.append(ratio(ours, cgal_run))
+        if extraction.skipped_segments:
+            notes.append(f"{path.name}: ours skipped {len(extraction.skipped_segments)} segment(s) over tau_max")
+        rows.append([str(path.relative_to(root)), f"{len(cloud):,}", f"{extraction.voxels:,}",
+                     f"{ours.seconds:.2f}", fmt_rate(len(cloud), ours.seconds), f"{ours.found} ({ours.types})",
+                     f"{o3d_run.seconds:.2f}", str(o3d_run.found), f"{cgal_run.seconds:.2f}",
+                     f"{cgal_run.core_seconds:.2f}", f"{cgal_run.found} ({cgal_run.types})",
+                     f"{ratios[-1]:.2f}"])
+    return Table("Real 640x480 frames", headers, rows, notes), frame_times, ratios
+
+
+def bench_synthetic(quick: bool, repeat: int, log: Callable[[str], None]) -> tuple[Table, Table, list[str]]:
+    sizes = SYNTHETIC_SIZES[:2] if quick else SYNTHETIC_SIZES
+    speed = Table("Synthetic scenes: speed", ["target", "points", "voxels", "ours s", "ours pts/s", "open3d s",
+                                              "open3d planes", "CGAL s", "CGAL RANSAC s", "CGAL pts/s",
+                                              "ours/CGAL"], [], [])
+    accuracy = Table("Synthetic scenes: accuracy against the ground truth",
+                     ["target", "method", "found", "type acc", "mean IoU", "max angle deg", "max radius err mm"],
+                     [], [])
+    verdicts = []
+    for size in sizes:
+        log(f"  {size:.0e} points ...")
+        scene = scaled_scene(SYNTHETIC_SEED, size, noise_m=SYNTHETIC_NOISE_M)
+        cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
+        frame = world_frame(cloud, up=[0, 0, 1])
+        ours, extraction = run_ours(cloud, frame, repeat, scene)
+        work = working_cloud(cloud, frame, repeat)
+        o3d_run, cgal_run = run_open3d(work, repeat), run_cgal(work, repeat, scene)
+        speed.rows.append([f"{size:.0e}", f"{len(cloud):,}", f"{extraction.voxels:,}", f"{ours.seconds:.2f}",
+                           fmt_rate(len(cloud), ours.seconds), f"{o3d_run.seconds:.2f}", str(o3d_run.found),
+                           f"{cgal_run.seconds:.2f}", f"{cgal_run.core_seconds:.2f}",
+                           fmt_rate(len(cloud), cgal_run.seconds), f"{ratio(ours, cgal_run):.2f}"])
+        for name, run in (("ours", ours), ("CGAL", cgal_run)):
+            s = run.score
+            accuracy.rows.append([f"{size:.0e}", name, f"{run.found} ({run.types})", f"{s.type_accuracy:.3f}",
+                                  f"{s.mean_iou:.3f}", f"{s.max_angle_error_deg:.2f}",
+                                  f"{s.max_radius_error_m * 1e3:.1f}"])
+        o, c = ours.score, cgal_run.score
+        better = o.type_accuracy >= c.type_accuracy and o.mean_iou >= c.mean_iou
+        verdicts.append(f"{size:.0e} points: ours {'equal or better' if better else 'WORSE'} than CGAL "
+                        f"(type accuracy {o.type_accuracy:.3f} vs {c.type_accuracy:.3f}, "
+                        f"mean IoU {o.mean_iou:.3f} vs {c.mean_iou:.3f})")
+    accuracy.notes.append(f"{len(scene.truths)} true primitives per scene ({type_counts([t.type for t in scene.truths])}),"
+                          f" seed {SYNTHETIC_SEED}, noise {SYNTHETIC_NOISE_M * 1e3:g} mm; angle and radius errors"
+                          " are over the truths whose best match has the right type")
+    return speed, accuracy, verdicts
+
+
+# --------------------------------------------------------------------------- output
+
+
+def text_table(table: Table) -> str:
+    widths = [max(len(h), *(len(r[k]) for r in table.rows)) if table.rows else len(h)
+              for k, h in enumerate(table.headers)]
+    line = lambda cells: "  ".join(c.rjust(w) if k else c.ljust(w) for k, (c, w) in enumerate(zip(cells, widths)))  # noqa: E731
+    body = [line(table.headers), line(["-" * w for w in widths])] + [line(r) for r in table.rows]
+    return "\n".join([table.title, *body, *(f"  note: {n}" for n in table.notes)])
+
+
+def markdown_table(table: Table) -> str:
+    body = ["| " + " | ".join(table.headers) + " |", "|" + "|".join(["---"] * len(table.headers)) + "|"]
+    body += ["| " + " | ".join(r) + " |" for r in table.rows]
+    return "\n".join([f"### {table.title}", "", *body, "", *(f"- {n}" for n in table.notes)])
+
+
+def target_lines(frame_times: list[float], ratios: list[float], verdicts: list[str]) -> list[str]:
+    lines = []
+    if frame_times:
+        worst, typical = max(frame_times), statistics.median(frame_times)
+        met = "met" if worst < TARGET_FRAME_S else "MISSED"
+        lines.append(f"640x480 frame under {TARGET_FRAME_S:g} s: {met} (median {typical:.2f} s, worst {worst:.2f} s,"
+                     f" {os.cpu_count()} cores)")
+        met = "met" if max(ratios) <= TARGET_CGAL_RATIO else "MISSED"
+        lines.append(f"at most {TARGET_CGAL_RATIO:g}x CGAL's time: {met} (ours/CGAL median "
+                     f"{statistics.median(ratios):.2f}, worst {max(ratios):.2f})")
+    lines += [f"accuracy, {v}" for v in verdicts]
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="1e4 and 1e5 synthetic points and two real frames")
+    parser.add_argument("--repeat", type=int, default=1, metavar="N", help="runs per measurement; the median is "
+                        "reported (default 1)")
+    parser.add_argument("--markdown", type=Path, metavar="FILE", help="also write the tables as Markdown")
+    args = parser.parse_args(argv)
+    if args.repeat < 1:
+        parser.error("--repeat must be at least 1")
+    load_cgal()
+
+    def log(message: str) -> None:
+        print(message, file=sys.stderr, flush=True)
+
+    machine = machine_lines()
+    print("\n".join(machine), end="\n\n", flush=True)
+    started = time.perf_counter()
+    warm_up()
+    log("real frames")
+    real, frame_times, ratios = bench_real(args.quick, args.repeat, log)
+    print(text_table(real), end="\n\n", flush=True)
+    log("synthetic scenes")
+    speed, accuracy, verdicts = bench_synthetic(args.quick, args.repeat, log)
+    print(text_table(speed), end="\n\n")
+    print(text_table(accuracy), end="\n\n")
+    targets = target_lines(frame_times, ratios, verdicts)
+    print("Targets\n" + "\n".join(f"  {t}" for t in targets))
+    elapsed = time.perf_counter() - started
+    print(f"\nrepeat {args.repeat} (median), total benchmark time {elapsed:.0f} s")
+    if args.markdown:
+        sections = ["### Machine", "", *(f"- {m}" for m in machine), "",
+                    *(markdown_table(t) + "\n" for t in (real, speed, accuracy)),
+                    "### Targets", "", *(f"- {t}" for t in targets), "",
+                    f"`--repeat {args.repeat}`{' --quick' if args.quick else ''}; total benchmark time {elapsed:.0f} s."]
+        args.markdown.write_text("\n".join(sections) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,53 @@
+"""Writers for test files in the formats the loader reads."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def write_pcd(path: Path, points: np.ndarray, *, data: str = "binary", width: int | None = None,
+              height: int = 1, rgb: np.ndarray | None = None) -> Path:
+    """A PCD v0.7 file with float32 x y z (and packed rgb), ascii or binary."""
+    points = np.asarray(points, dtype=np.float32)
+    fields = ["x", "y", "z"] + (["rgb"] if rgb is not None else [])
+    width = width or len(points)
+    header = ["# .PCD v0.7", "VERSION 0.7", "FIELDS " + " ".join(fields), "SIZE " + " ".join(["4"] * len(fields)),
+              "TYPE " + " ".join(["F"] * len(fields)), "COUNT " + " ".join(["1"] * len(fields)),
+              f"WIDTH {width}", f"HEIGHT {height}", "VIEWPOINT 0 0 0 1 0 0 0", f"POINTS {len(points)}",
+              f"DATA {data}"]
+    table = np.zeros(len(points), dtype=[(f, "<f4") for f in fields])
+    for k, name in enumerate("xyz"):
+        table[name] = points[:, k]
+    if rgb is not None:
+        packed = (rgb[:, 0].astype(np.uint32) << 16) | (rgb[:, 1].astype(np.uint32) << 8) | rgb[:, 2].astype(np.uint32)
+        table["rgb"] = packed.view(np.float32)
+    with open(path, "wb") as f:
+        f.write(("\n".join(header) + "\n").encode())
+        if data == "binary":
+            f.write(table.tobytes())
+        else:
+            for row in table:
+                f.write((" ".join(repr(float(v)) for v in row) + "\n").encode())
+    return path
+
+
+def write_ply(path: Path, points: np.ndarray, *, binary: bool = True) -> Path:
+    points = np.asarray(points, dtype=np.float32)
+    fmt = "binary_little_endian" if binary else "ascii"
+    header = f"ply\nformat {fmt} 1.0\nelement vertex {len(points)}\nproperty float x\nproperty float y\n" \
+             "property float z\nend_header\n"
+    with open(path, "wb") as f:
+        f.write(header.encode())
+        if binary:
+            f.write(points.astype("<f4").tobytes())
+        else:
+            for p in points:
+                f.write(" ".join(repr(float(v)) for v in p).encode() + b"\n")
+    return path
+
+
+def plane_points(rng: np.random.Generator, n: int = 2000, noise: float = 0.001) -> np.ndarray:
+    xy = rng.uniform(-0.5, 0.5, size=(n, 2))
+    return np.column_stack([xy, rng.normal(0, noise, n) + 1.0])

@@ -1,0 +1,69 @@
+"""Euclidean clustering, voxel maps and the primitives JSON format."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from wba_rules import FormatError, read_primitives
+from wba_rules.perception.clustering import euclidean_clusters
+from wba_rules.perception.records import decode_ranges, encode_ranges
+from wba_rules.perception.voxels import voxelize
+
+
+def test_two_blobs_are_two_clusters_largest_first(rng):
+    a = rng.normal(0, 0.01, (100, 3))
+    b = rng.normal(0, 0.01, (300, 3)) + [1.0, 0, 0]
+    labels = euclidean_clusters(np.vstack([a, b]), 0.05)
+    assert set(labels[:100]) == {1} and set(labels[100:]) == {0}
+
+
+def test_a_chain_of_close_points_is_one_cluster():
+    chain = np.column_stack([np.arange(100) * 0.01, np.zeros(100), np.zeros(100)])
+    assert set(euclidean_clusters(chain, 0.015)) == {0}
+
+
+def test_voxel_grid_maps_back_to_every_point(rng):
+    points = rng.uniform(0, 0.1, (1000, 3))
+    grid = voxelize(points, 0.02)
+    every = grid.points_of(np.arange(len(grid.centers)))
+    np.testing.assert_array_equal(every, np.arange(1000))
+    some = grid.points_of(np.array([3]))
+    assert set(grid.point_voxel[some]) == {3}
+    np.testing.assert_allclose(grid.centers[3], points[some].mean(axis=0))
+
+
+def test_ranges_round_trip():
+    indices = np.array([0, 1, 2, 5, 7, 8, 100])
+    assert encode_ranges(indices) == [[0, 3], [5, 6], [7, 9], [100, 101]]
+    np.testing.assert_array_equal(decode_ranges(encode_ranges(indices)), indices)
+
+
+def _write(path, data):
+    path.write_text(json.dumps(data))
+    return path
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"format": "something-else"}, "not a primitives file"),
+    ({"format": "wba-rules/primitives", "format_version": 99}, "format_version 99 is not supported"),
+    ({"format": "wba-rules/primitives", "format_version": 1, "world_from_input": [[1]]}, "4x4"),
+])
+def test_bad_primitive_files(tmp_path, data, message):
+    with pytest.raises(FormatError, match=message):
+        read_primitives(_write(tmp_path / "p.json", data))
+
+
+def test_not_json(tmp_path):
+    (tmp_path / "p.json").write_text("{nope")
+    with pytest.raises(FormatError, match=r"p\.json: not a JSON file"):
+        read_primitives(tmp_path / "p.json")
+
+
+def test_bad_record(tmp_path):
+    data = {"format": "wba-rules/primitives", "format_version": 1, "world_from_input": np.eye(4).tolist(),
+            "sensor_position": [0, 0, 0], "primitives": [{"type": "torus"}]}
+    with pytest.raises(FormatError, match=r"primitives\[0\]: unknown type 'torus'"):
+        read_primitives(_write(tmp_path / "p.json", data))

@@ -1,0 +1,82 @@
+"""The world frame: up vectors, poses, and the dominant-plane estimate."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.helpers import plane_points
+from wba_rules import FrameError, ParameterError, load_pose, world_frame
+from wba_rules.input import cloud_from_array, parse_up, rotation_between
+
+
+@pytest.mark.parametrize("a", [[0, 0, 1], [0, 0, -1], [1, 0, 0], [0.3, -0.8, 0.1], [0, -1e-3, -1]])
+def test_rotation_between_maps_a_to_z_and_is_a_rotation(a):
+    a = np.asarray(a, float) / np.linalg.norm(a)
+    r = rotation_between(a, np.array([0.0, 0.0, 1.0]))
+    np.testing.assert_allclose(r @ a, [0, 0, 1], atol=1e-12)
+    np.testing.assert_allclose(r.T @ r, np.eye(3), atol=1e-12)
+    assert np.linalg.det(r) == pytest.approx(1.0)
+
+
+def test_parse_up():
+    assert parse_up("auto") == "auto"
+    np.testing.assert_allclose(parse_up("0,-2,0"), [0, -1, 0])
+
+
+@pytest.mark.parametrize("text, message", [("0,0,0", "zero length"), ("1,2", "three finite numbers"),
+                                            ("nan,0,1", "three finite numbers"), ("up", "expected 'auto'")])
+def test_bad_up(text, message):
+    with pytest.raises(ParameterError, match=message):
+        parse_up(text)
+
+
+def test_up_vector_frame_puts_the_floor_level(rng):
+    # A floor seen by a camera with y down: its up is -y in the camera frame.
+    floor = plane_points(rng)[:, [0, 2, 1]]
+    cloud = cloud_from_array(floor)
+    frame = world_frame(cloud, up=[0, -1, 0])
+    world = frame.apply(cloud.points)
+    assert np.ptp(world[:, 2]) < 0.01
+    assert frame.method == "vector"
+
+
+def test_auto_up_recovers_a_tilted_floor(rng):
+    tilt = rotation_between(np.array([0.0, 0.0, 1.0]), np.array([0.2, -0.9, -0.3]))
+    points = plane_points(rng, 5000) @ tilt.T
+    clutter = rng.uniform(-0.5, 0.5, size=(300, 3))
+    cloud = cloud_from_array(np.vstack([points, clutter]))
+    frame = world_frame(cloud, up="auto", rng=0)
+    expected = tilt @ np.array([0.0, 0.0, 1.0])
+    sign = 1 if np.dot(frame.up_in_input, expected) > 0 else -1
+    np.testing.assert_allclose(frame.up_in_input, sign * expected, atol=0.02)
+    # Turned toward the sensor at the origin: the origin is above the floor.
+    centroid = points.mean(axis=0)
+    assert np.dot(frame.up_in_input, -centroid) > 0
+
+
+def test_pose_file(tmp_path):
+    pose = np.eye(4)
+    pose[:3, :3] = rotation_between(np.array([0.0, -1.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+    pose[:3, 3] = [1, 2, 3]
+    np.savetxt(tmp_path / "pose.txt", pose)
+    loaded = load_pose(tmp_path / "pose.txt")
+    np.testing.assert_allclose(loaded, pose)
+    frame = world_frame(cloud_from_array(np.eye(3) + 1), pose=loaded)
+    assert frame.method == "pose"
+    np.testing.assert_allclose(frame.up_in_input, [0, -1, 0], atol=1e-12)
+
+
+@pytest.mark.parametrize("content, message", [("1 2 3", "16 numbers"), ("\n".join(["2 0 0 0", "0 2 0 0", "0 0 2 0",
+                                                                                    "0 0 0 1"]), "not a rotation"),
+                                               ("a b c d", "not a pose matrix"),
+                                               ("\n".join(["1 0 0 0"] * 4), "last row")])
+def test_bad_pose_files(tmp_path, content, message):
+    (tmp_path / "p.txt").write_text(content)
+    with pytest.raises(FrameError, match=message):
+        load_pose(tmp_path / "p.txt")
+
+
+def test_missing_pose_file(tmp_path):
+    with pytest.raises(FrameError, match="no such pose file"):
+        load_pose(tmp_path / "none.txt")
