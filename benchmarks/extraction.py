@@ -25,6 +25,7 @@ The library itself never imports CGAL; only this script does.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import importlib.metadata
 import os
 import platform
@@ -111,23 +112,33 @@ def machine_lines() -> list[str]:
         f"Python {platform.python_version()}, numpy {np.__version__}, scipy {version('scipy')}, "
         f"open3d {open3d_version}, cgal {version('cgal')}, wba_rules {wba_rules.__version__}",
         f"OPENBLAS_CORETYPE: {coretype if coretype else 'not set'}",
-        f"wba_rules source: {source_revision()}",
+        f"wba_rules: {source_revision()}",
+        load_line(),
     ]
 
 
 def source_revision() -> str:
-    """The git commit of the repository, marked when the library has uncommitted changes."""
+    """The git commit, whether wba_rules/ has uncommitted changes, and a hash of the sources imported."""
+    package = Path(wba_rules.__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted(package.rglob("*.py")):
+        digest.update(path.relative_to(package).as_posix().encode() + b"\0" + path.read_bytes())
+
     def git(*args: str) -> str:
-        done = subprocess.run(["git", "-C", str(REPO), *args], capture_output=True, text=True, timeout=10)
+        try:
+            done = subprocess.run(["git", "-C", str(package), *args], capture_output=True, text=True, timeout=10)
+        except (OSError, subprocess.SubprocessError):
+            return ""
         return done.stdout.strip() if done.returncode == 0 else ""
-    try:
-        commit = git("rev-parse", "--short", "HEAD")
-        dirty = git("status", "--porcelain", "--", "wba_rules")
-    except (OSError, subprocess.SubprocessError):
-        return "unknown (no git)"
-    if not commit:
-        return "unknown (not a git checkout)"
-    return f"commit {commit}" + (" with uncommitted changes in wba_rules/" if dirty else "")
+
+    commit = git("rev-parse", "--short", "HEAD")
+    state = (f"git {commit}" + (", wba_rules/ modified" if git("status", "--porcelain", "--", ".") else "")
+             if commit else "not a git checkout")
+    return f"{package} ({state}; sources sha256 {digest.hexdigest()[:12]})"
+
+
+def load_line() -> str:
+    return "load average: " + " ".join(f"{v:.2f}" for v in os.getloadavg()) + " (1, 5, 15 min)"
 
 
 # --------------------------------------------------------------------------- timing
@@ -422,15 +433,31 @@ def bench_synthetic(quick: bool, repeat: int, log: Callable[[str], None]) -> tup
             accuracy.rows.append([f"{size:.0e}", name, f"{run.found} ({run.types})", f"{s.type_accuracy:.3f}",
                                   f"{s.mean_iou:.3f}", f"{s.max_angle_error_deg:.2f}",
                                   f"{s.max_radius_error_m * 1e3:.1f}"])
-        o, c = ours.score, cgal_run.score
-        better = o.type_accuracy >= c.type_accuracy and o.mean_iou >= c.mean_iou
-        verdicts.append(f"{size:.0e} points: ours {'equal or better' if better else 'WORSE'} than CGAL "
-                        f"(type accuracy {o.type_accuracy:.3f} vs {c.type_accuracy:.3f}, "
-                        f"mean IoU {o.mean_iou:.3f} vs {c.mean_iou:.3f})")
+        verdicts.append(f"{size:.0e} points: " + compare_accuracy(ours.score, cgal_run.score))
     accuracy.notes.append(f"{len(scene.truths)} true primitives per scene ({type_counts([t.type for t in scene.truths])}),"
                           f" seed {SYNTHETIC_SEED}, noise {SYNTHETIC_NOISE_M * 1e3:g} mm; angle and radius errors"
                           " are over the truths whose best match has the right type")
     return speed, accuracy, verdicts
+
+
+def compare_accuracy(ours: Score, cgal: Score) -> str:
+    """Each metric, ours vs CGAL, at the precision the tables print."""
+    metrics = (("type accuracy", ours.type_accuracy, cgal.type_accuracy, 3, True),
+               ("mean IoU", ours.mean_iou, cgal.mean_iou, 3, True),
+               ("max angle deg", ours.max_angle_error_deg, cgal.max_angle_error_deg, 2, False),
+               ("max radius err mm", ours.max_radius_error_m * 1e3, cgal.max_radius_error_m * 1e3, 1, False))
+    parts, worse = [], []
+    for name, mine, theirs, digits, higher_is_better in metrics:
+        mine, theirs = round(mine, digits), round(theirs, digits)
+        if mine == theirs:
+            sign = "="
+        else:
+            sign = "better" if (mine > theirs) == higher_is_better else "worse"
+        if sign == "worse":
+            worse.append(name)
+        parts.append(f"{name} {mine:.{digits}f} vs {theirs:.{digits}f} ({sign})")
+    verdict = "equal or better on all" if not worse else "WORSE on " + ", ".join(worse)
+    return f"ours {verdict}: " + "; ".join(parts)
 
 
 # --------------------------------------------------------------------------- output
@@ -492,12 +519,13 @@ def main(argv: list[str] | None = None) -> int:
     targets = target_lines(frame_times, ratios, verdicts)
     print("Targets\n" + "\n".join(f"  {t}" for t in targets))
     elapsed = time.perf_counter() - started
-    print(f"\nrepeat {args.repeat} (median), total benchmark time {elapsed:.0f} s")
+    print(f"\nrepeat {args.repeat} (median), total benchmark time {elapsed:.0f} s, at the end {load_line()}")
     if args.markdown:
         sections = ["### Machine", "", *(f"- {m}" for m in machine), "",
                     *(markdown_table(t) + "\n" for t in (real, speed, accuracy)),
                     "### Targets", "", *(f"- {t}" for t in targets), "",
-                    f"`--repeat {args.repeat}`{' --quick' if args.quick else ''}; total benchmark time {elapsed:.0f} s."]
+                    f"`--repeat {args.repeat}{' --quick' if args.quick else ''}`; total benchmark time {elapsed:.0f} s; "
+                    f"at the end {load_line()}."]
         args.markdown.write_text("\n".join(sections) + "\n")
     return 0
 

@@ -1,0 +1,124 @@
+"""The wba command line: outputs, exit codes, one-line errors, nothing stored lost."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tests.helpers import plane_points, write_pcd
+from wba_rules import read_primitives
+from wba_rules.cli.main import main
+from wba_rules.perception.synthetic import make_scene
+
+RECORD_KEYS = {"plane": {"normal", "offset"}, "cylinder": {"point", "axis", "radius", "length"},
+               "sphere": {"center", "radius"}}
+COMMON_KEYS = {"id", "type", "area", "centroid", "inlier_count", "rms"}
+
+
+@pytest.fixture(scope="module")
+def scene_file(tmp_path_factory):
+    scene = make_scene(0, noise_m=0.002, spacing_m=0.008)
+    path = tmp_path_factory.mktemp("cli") / "scene.xyz"
+    np.savetxt(path, scene.points)
+    return path
+
+
+def test_extract_writes_the_documented_json(scene_file, tmp_path, capsys):
+    out = tmp_path / "p.json"
+    assert main(["extract", str(scene_file), "--up", "0,0,1", "-o", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["format"] == "wba-rules/primitives" and data["format_version"] == 1
+    assert np.allclose(data["world_from_input"], np.eye(4))
+    assert data["parameters"]["voxel_size_m"] == 0.005 and data["seed"] == 0
+    assert {r["type"] for r in data["primitives"]} == {"plane", "cylinder", "sphere"}
+    for record in data["primitives"]:
+        assert COMMON_KEYS | RECORD_KEYS[record["type"]] <= set(record)
+        others = set().union(*RECORD_KEYS.values()) - RECORD_KEYS[record["type"]]
+        assert not others & set(record)
+    assert read_primitives(out).primitives
+
+
+def test_extract_prints_a_table_without_output(scene_file, capsys):
+    assert main(["extract", str(scene_file), "--up", "0,0,1", "--shapes", "plane"]) == 0
+    table = capsys.readouterr().out
+    assert table.splitlines()[0].split()[:3] == ["id", "type", "model"]
+    assert "plane" in table and "cylinder" not in table
+
+
+def test_parameters_are_settable_from_the_cli(scene_file, tmp_path):
+    out = tmp_path / "p.json"
+    main(["extract", str(scene_file), "--up", "0,0,1", "--voxel-size-m", "0.01", "--distance-threshold-m", "0.015",
+          "--seed", "3", "-o", str(out)])
+    data = json.loads(out.read_text())
+    assert data["parameters"]["voxel_size_m"] == 0.01 and data["parameters"]["distance_threshold_m"] == 0.015
+    assert data["seed"] == 3
+
+
+def test_pose_is_used_and_recorded(scene_file, tmp_path):
+    pose = np.eye(4)
+    pose[:3, 3] = [0, 0, 0.5]
+    np.savetxt(tmp_path / "pose.txt", pose)
+    out = tmp_path / "p.json"
+    main(["extract", str(scene_file), "--pose", str(tmp_path / "pose.txt"), "-o", str(out)])
+    data = json.loads(out.read_text())
+    assert data["frame"]["method"] == "pose" and data["world_from_input"][2][3] == 0.5
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, "-m", "wba_rules.cli.main", *args], capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("make, args, message", [
+    (None, ["missing.pcd"], "missing.pcd: no such file"),
+    ("garbage", [], "bad.pcd: not a PCD file"),
+    ("cloud", ["--units", "furlong"], "unknown unit 'furlong'"),
+    ("cloud", ["--up", "0,0,0"], "the vector 0,0,0 has zero length"),
+    ("cloud", ["--voxel-size-m", "-1"], "The 'voxel_size_m' parameter must be"),
+    ("few", [], "fewer than tau_min"),
+    ("nan", [], "no valid points"),
+])
+def test_bad_input_is_one_line_exit_2(tmp_path, make, args, message):
+    path = tmp_path / "bad.pcd"
+    if make == "garbage":
+        path.write_bytes(b"\x00\x01garbage" * 100)
+    elif make == "cloud":
+        write_pcd(path, plane_points(np.random.default_rng(0), 500))
+    elif make == "few":
+        write_pcd(path, plane_points(np.random.default_rng(0), 20))
+    elif make == "nan":
+        write_pcd(path, np.full((20, 3), np.nan))
+    target = args[0] if make is None else str(path)
+    result = _run("extract", target, *(args if make else args[1:]))
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0] and "Traceback" not in result.stderr
+
+
+def test_failed_extraction_keeps_an_existing_output(tmp_path):
+    out = tmp_path / "p.json"
+    out.write_text("previous results")
+    (tmp_path / "bad.pcd").write_bytes(b"garbage")
+    assert main(["extract", str(tmp_path / "bad.pcd"), "-o", str(out)]) == 2
+    assert out.read_text() == "previous results"
+
+
+def test_debug_shows_the_traceback(tmp_path):
+    result = _run("--debug", "extract", str(tmp_path / "missing.pcd"))
+    assert result.returncode != 0 and "Traceback" in result.stderr
+
+
+def test_millimetre_warning_is_one_line(data_dir):
+    result = _run("extract", str(data_dir / "sick-tof" / "static_scene.pcd"), "--shapes", "plane", "--up", "0,-1,0",
+                  "--voxel-size-m", "5", "--segment-eps-m", "10", "--cluster-eps-m", "10",
+                  "--distance-threshold-m", "5", "--normal-radius-m", "10", "--area-cell-m", "10",
+                  "--sample-radius-m", "10", "--max-rounds", "2")
+    warning = [line for line in result.stderr.splitlines() if "warning" in line]
+    assert len(warning) == 1 and warning[0].startswith("wba: warning:") and "--units mm" in warning[0]
+
+
+def test_usage_error_is_exit_2():
+    assert _run("extract").returncode == 2

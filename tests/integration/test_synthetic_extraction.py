@@ -1,0 +1,95 @@
+"""Extraction on synthetic scenes with ground truth: single views, 1-5 mm noise, clutter, outliers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wba_rules import CloudError, DegenerateGeometryError, ExtractionParams, extract_primitives
+from wba_rules.input import cloud_from_array, world_frame
+from wba_rules.perception.evaluation import match_primitives
+from wba_rules.perception.records import PrimitivesDocument
+from wba_rules.perception.synthetic import make_scene
+
+SPACING_M = 0.006  # about 150k points a scene: dense enough, quick enough
+
+
+def _extract(scene, params=None, seed=0):
+    cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
+    return extract_primitives(cloud, params, frame=world_frame(cloud, up=[0, 0, 1]), rng=seed)
+
+
+# noise, type accuracy, max normal/axis error (deg), max radius error (m), mean inlier IoU
+BOUNDS = [(0.001, 1.0, 1.0, 0.002, 0.9), (0.003, 1.0, 2.0, 0.003, 0.85), (0.005, 0.85, 4.0, 0.006, 0.65)]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("noise, accuracy, angle, radius, iou", BOUNDS)
+def test_ground_truth_is_recovered(seed, noise, accuracy, angle, radius, iou):
+    scene = make_scene(seed, noise_m=noise, spacing_m=SPACING_M)
+    score = match_primitives(_extract(scene).primitives, scene.truths, scene.labels)
+    assert score.type_accuracy >= accuracy, score.matches
+    assert score.max_angle_error_deg <= angle, score.matches
+    assert score.max_radius_error_m <= radius, score.matches
+    assert score.mean_iou >= iou, score.matches
+
+
+def test_four_point_sphere_sampler_also_finds_the_balls():
+    scene = make_scene(3, noise_m=0.002, spacing_m=SPACING_M)
+    result = _extract(scene, ExtractionParams(sphere_sampler="four_points"))
+    score = match_primitives(result.primitives, scene.truths, scene.labels)
+    balls = [m for m, t in zip(score.matches, scene.truths) if t.type == "sphere"]
+    assert all(m.type_correct and m.radius_error_m < 0.005 for m in balls), balls
+
+
+def test_same_seed_same_output_different_seed_may_differ():
+    scene = make_scene(4, noise_m=0.003, spacing_m=SPACING_M)
+    first = PrimitivesDocument.from_extraction(_extract(scene, seed=7)).to_json()
+    again = PrimitivesDocument.from_extraction(_extract(scene, seed=7)).to_json()
+    assert first == again
+
+
+def test_records_are_complete_and_in_the_world_frame():
+    scene = make_scene(5, noise_m=0.002, spacing_m=SPACING_M)
+    result = _extract(scene)
+    floor = max(result.primitives, key=lambda p: p.area)
+    assert floor.type == "plane" and floor.normal[2] > 0.999  # up, toward the sensor
+    assert 2.0 < floor.area < 1.8 * 1.6 * 1.05  # the visible floor, minus what objects hide
+    assert floor.offset == pytest.approx(0.0, abs=0.003)
+    for p in result.primitives:
+        assert p.inlier_count == len(p.inlier_indices) > 0
+        assert np.all(np.diff(p.inlier_indices) > 0)
+        assert 0.0 <= p.coverage <= 1.0 and p.rms < 0.01
+        assert p.extent[0] >= p.extent[1] >= p.extent[2]
+        if p.type == "cylinder":
+            assert p.axis[2] >= 0 and p.length > 0
+    upright = [p for p in result.primitives if p.type == "cylinder" and p.axis[2] > 0.99]
+    bin_truth = scene.truths[3].model
+    bin_found = min(upright, key=lambda p: abs(p.radius - bin_truth["radius"]))
+    assert bin_found.length == pytest.approx(np.ptp([0, bin_truth["length"]]), abs=0.02)
+    assert 0.35 < bin_found.coverage < 0.6  # one view sees about half a cylinder
+
+
+def test_only_requested_shapes_are_fitted():
+    scene = make_scene(6, noise_m=0.002, spacing_m=SPACING_M)
+    result = _extract(scene, ExtractionParams(shapes="plane"))
+    assert {p.type for p in result.primitives} == {"plane"}
+
+
+def test_fewer_points_than_tau_min(rng):
+    cloud = cloud_from_array(rng.uniform(size=(50, 3)))
+    with pytest.raises(CloudError, match="only 50 valid points, fewer than tau_min = 100"):
+        extract_primitives(cloud, rng=0)
+
+
+def test_points_on_one_line_are_refused():
+    line = np.outer(np.linspace(0.1, 2, 500), [1.0, 0.5, 0.2])
+    cloud = cloud_from_array(line, source="line.xyz")
+    with pytest.raises(DegenerateGeometryError, match="line.xyz: all points lie on one line"):
+        extract_primitives(cloud, frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
+
+
+def test_tau_max_skips_and_reports_a_huge_segment():
+    scene = make_scene(0, noise_m=0.002, spacing_m=0.02, clutter_blobs=0, outlier_fraction=0)
+    result = _extract(scene, ExtractionParams(voxel_size_m=0.02, tau_max=500, segment_eps_m=0.05))
+    assert result.skipped_segments and "tau_max = 500" in result.skipped_segments[0].reason

@@ -1,0 +1,119 @@
+"""Real scans: assert what a person sees in each scene, not numbers fitted to our output.
+
+The scans are bundled in examples/data, so these tests never skip.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wba_rules import extract_primitives, load_cloud
+from wba_rules.perception import Primitive
+
+pytestmark = pytest.mark.realdata
+
+
+def _extract(path, **kwargs):
+    cloud = load_cloud(path, **kwargs)
+    return extract_primitives(cloud, rng=0)
+
+
+def _upward(p: Primitive, tolerance_deg: float = 10.0) -> bool:
+    return p.type == "plane" and p.normal[2] > np.cos(np.deg2rad(tolerance_deg))
+
+
+def _vertical_plane(p: Primitive) -> bool:
+    return p.type == "plane" and abs(p.normal[2]) < np.sin(np.deg2rad(15))
+
+
+def _upright_cylinder(p: Primitive) -> bool:
+    return p.type == "cylinder" and p.axis[2] > np.cos(np.deg2rad(15))
+
+
+def _height_above(p: Primitive, plane: Primitive) -> float:
+    return float(np.dot(plane.normal, p.centroid) + plane.offset)
+
+
+@pytest.fixture(scope="module")
+def table_scene(data_dir):
+    return _extract(data_dir / "pcl" / "table_scene_mug_stereo_textured.pcd")
+
+
+@pytest.fixture(scope="module")
+def floor_scene(data_dir):
+    return _extract(data_dir / "pcl" / "milk_cartoon_all_small_clorox.pcd")
+
+
+def test_table_top_is_the_largest_upward_plane(table_scene):
+    upward = [p for p in table_scene.primitives if _upward(p, 5)]
+    table = max(upward, key=lambda p: p.area)
+    assert 0.1 < table.area < 1.0  # a desk seen from close by
+    # It fills the lower half of the image: no primitive has more inlier pixels.
+    assert table.inlier_count == max(p.inlier_count for p in table_scene.primitives)
+    assert table_scene.frame.method == "auto"
+
+
+def test_the_mug_is_an_upright_cylinder_of_mug_size_on_the_table(table_scene):
+    table = max((p for p in table_scene.primitives if _upward(p)), key=lambda p: p.area)
+    on_table = [p for p in table_scene.primitives if _upright_cylinder(p) and 0.0 < _height_above(p, table) < 0.2]
+    assert on_table, "no upright cylinder standing on the table"
+    mug = max(on_table, key=lambda p: p.inlier_count)
+    assert 0.03 <= mug.radius <= 0.055  # a mug is about 8 cm across
+    assert 0.04 <= mug.length <= 0.15
+    assert mug.coverage < 0.75  # one view of a mug never shows all of it
+
+
+def test_the_wall_behind_the_table_is_vertical_and_faces_the_camera(table_scene):
+    table = max((p for p in table_scene.primitives if _upward(p)), key=lambda p: p.area)
+    walls = [p for p in table_scene.primitives if _vertical_plane(p) and p.area > 0.1]
+    assert walls
+    wall = max(walls, key=lambda p: p.area)
+    sensor = table_scene.sensor_position
+    assert np.linalg.norm(np.subtract(wall.centroid, sensor)) > np.linalg.norm(np.subtract(table.centroid, sensor))
+    assert np.dot(wall.normal, sensor - np.asarray(wall.centroid)) > 0
+
+
+def test_the_floor_and_the_three_containers_standing_on_it(floor_scene):
+    floor = max(floor_scene.primitives, key=lambda p: p.area)
+    assert _upward(floor, 5) and floor.area > 1.0
+    standing = [p for p in floor_scene.primitives if 0.03 < _height_above(p, floor) < 0.35]
+    xs = sorted(p.centroid[0] for p in standing if p.inlier_count > 1000)
+    # Detergent bottle (left), milk carton (middle), bleach bottle (right), seen from the front.
+    assert len(xs) >= 3 and xs[-1] - xs[0] > 0.25
+
+
+def test_the_bleach_bottle_is_an_upright_cylinder(floor_scene):
+    floor = max(floor_scene.primitives, key=lambda p: p.area)
+    right = [p for p in floor_scene.primitives if _upright_cylinder(p) and p.centroid[0] > 0.05
+             and 0.05 < _height_above(p, floor) < 0.3]
+    bottle = max(right, key=lambda p: p.inlier_count)
+    assert 0.04 <= bottle.radius <= 0.09 and bottle.length > 0.15
+
+
+def test_the_milk_carton_has_a_vertical_face(floor_scene):
+    floor = max(floor_scene.primitives, key=lambda p: p.area)
+    faces = [p for p in floor_scene.primitives if _vertical_plane(p) and 0.05 < _height_above(p, floor) < 0.25
+             and p.extent[0] > 0.08]
+    assert faces
+
+
+def test_the_staircase_has_treads_at_rising_heights_and_risers(data_dir):
+    result = _extract(data_dir / "stair-perception" / "0000_cloud.pcd")
+    treads = [p for p in result.primitives if _upward(p) and p.extent[0] > 0.5]
+    heights = np.sort([p.centroid[2] for p in treads])
+    levels = [heights[0]]
+    for h in heights[1:]:
+        if h - levels[-1] > 0.05:
+            levels.append(h)
+    rises = np.diff(levels)
+    assert len(levels) >= 3, heights  # the floor and at least two steps
+    assert np.all((rises > 0.05) & (rises < 0.25)), levels
+    risers = [p for p in result.primitives if _vertical_plane(p) and p.extent[0] > 0.5]
+    assert len(risers) >= 2
+
+
+def test_time_of_flight_scan_in_millimetres_gives_a_table_of_table_size(data_dir):
+    result = _extract(data_dir / "sick-tof" / "static_scene.pcd", units="mm")
+    table = max(result.primitives, key=lambda p: p.area)
+    assert _upward(table) and 0.1 < table.area < 3.0
