@@ -31,8 +31,8 @@ class ExtractionParams:
     segment_eps_m: float = param(0.02, _POSITIVE_M, "neighbour distance of the euclidean clustering that "
                                  "splits the cloud into segments", "m")
     tau_min: int = param(100, Interval(int, 3, None), "Algorithm 1's tau_min: a segment is decomposed "
-                         "while more than this many of its points remain unexplained; fewer points in "
-                         "the whole cloud is an error", "points")
+                         "while more than this many of its voxel points remain unexplained; fewer valid "
+                         "points in the whole cloud is an error", "points")
     tau_max: int = param(5_000_000, Interval(int, 4, None), "Algorithm 1's tau_max: a segment is decomposed "
                          "only while fewer than this many points remain (bounds the work on one "
                          "segment; larger ones are reported as skipped)", "points")
@@ -45,12 +45,13 @@ class ExtractionParams:
                                          "curved surfaces are better described as planes", "m")
     min_sphere_radius_m: float = param(0.02, _POSITIVE_M, "smallest sphere radius accepted", "m")
     max_sphere_radius_m: float = param(0.5, _POSITIVE_M, "largest sphere radius accepted", "m")
-    min_inliers: int = param(50, _COUNT, "fewest inliers for a model to be found, and fewest points "
-                             "for one euclidean cluster of its inliers to become a primitive", "points")
+    min_inliers: int = param(50, _COUNT, "fewest inliers (voxel points) for a model to be found, "
+                             "and for one euclidean cluster of its inliers to become a primitive", "voxels")
     hypotheses: int = param(200, Interval(int, 1, 100_000), "RANSAC hypotheses drawn per shape per round", "")
-    score_sample_size: int = param(1000, Interval(int, 10, None), "random points the hypotheses are first "
-                                   "scored on; the best few are then scored on all points", "points")
-    refine_top: int = param(3, Interval(int, 1, 100), "hypotheses per shape scored on all points", "")
+    score_sample_size: int = param(1000, Interval(int, 10, None), "random points all hypotheses are first "
+                                   "scored on; the best refine_top are rescored on ten times as many", "points")
+    refine_top: int = param(3, Interval(int, 1, 100), "hypotheses per shape rescored on the wider "
+                             "sample; only the winner across shapes is scored on every point", "")
     sample_radius_m: float = param(0.15, _POSITIVE_M, "the companions of a sample's first point are drawn "
                                    "within this distance of it (local sampling)", "m")
     cluster_eps_m: float = param(0.02, _POSITIVE_M, "neighbour distance of the euclidean clustering that "
