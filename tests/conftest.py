@@ -18,23 +18,7 @@ settings.register_profile("default", derandomize=True, deadline=None, max_exampl
 settings.register_profile("explore", derandomize=False, deadline=None, max_examples=500)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
-_skipped: list[str] = []
-
-
-def pytest_runtest_logreport(report):
-    if report.skipped:
-        _skipped.append(report.nodeid)
-
-
-def pytest_sessionfinish(session, exitstatus):
-    if os.environ.get("CI", "").lower() == "true" and _skipped:
-        session.exitstatus = 1
-
-
-def pytest_terminal_summary(terminalreporter):
-    if os.environ.get("CI", "").lower() == "true" and _skipped:
-        terminalreporter.write_line(f"CI=true: {len(_skipped)} skipped test(s) fail the run: {', '.join(_skipped)}",
-                                    red=True)
+pytest_plugins = ["tests.ci_no_skips"]
 
 
 @pytest.fixture(scope="session")
