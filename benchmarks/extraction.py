@@ -57,23 +57,24 @@ SYNTHETIC_SIZES = (10_000, 100_000, 1_000_000)
 SYNTHETIC_SEED = 0
 SYNTHETIC_NOISE_M = 0.003
 
-PARAMS = wba_rules.ExtractionParams()  # the defaults; the baselines reuse their values below
-# open3d's iterative plane segmentation.
-O3D_DISTANCE_M = 0.01
+PARAMS = wba_rules.ExtractionParams()  # our defaults; both baselines take their tolerances from them
+# open3d: segment_plane, inliers removed, repeated while tau_min points remain, up to 50 planes.
 O3D_ITERATIONS = 200
-O3D_MIN_REMAINING = 100
 O3D_MAX_PLANES = 50
-O3D_MIN_INLIERS = 50
-# CGAL's efficient RANSAC (same tolerances as our defaults).
-CGAL_SETTINGS = {"min_points": 50, "epsilon": 0.01, "cluster_epsilon": 0.02,
-                 "normal_threshold": float(np.cos(np.radians(25.0))), "planes": True, "cylinders": True,
-                 "spheres": True}
+# CGAL's efficient_RANSAC; "probability" is the binding's default.
+CGAL_SETTINGS = {"min_points": PARAMS.min_inliers, "epsilon": PARAMS.distance_threshold_m,
+                 "cluster_epsilon": PARAMS.cluster_eps_m,
+                 "normal_threshold": float(np.cos(np.radians(PARAMS.normal_threshold_deg))),
+                 "probability": 0.01, "planes": True, "cylinders": True, "spheres": True}
+
+TIMES_NOTE = ("ours s: the whole extract_primitives call; open3d s: voxel grid + segment_plane loop; "
+              "CGAL s: voxel grid + open3d normals + efficient_RANSAC (CGAL RANSAC s: that call alone); "
+              "pts/s: valid input points / s")
 
 TARGET_FRAME_S = 1.0
 TARGET_CGAL_RATIO = 1.5
 
 CGAL: Any = None  # the CGAL modules, imported by load_cgal()
-o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
 
 
 def load_cgal() -> None:
@@ -141,6 +142,35 @@ def load_line() -> str:
     return "load average: " + " ".join(f"{v:.2f}" for v in os.getloadavg()) + " (1, 5, 15 min)"
 
 
+class CpuShare:
+    """How the machine's CPU time was spent while the benchmark ran (Linux /proc/stat)."""
+
+    def __init__(self) -> None:
+        self.start = self._sample()
+
+    @staticmethod
+    def _sample() -> tuple[list[int], float] | None:
+        try:
+            fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+        except (OSError, ValueError):
+            return None
+        own = os.times()
+        return fields, own.user + own.system + own.children_user + own.children_system
+
+    def summary(self) -> str:
+        end = self._sample()
+        if self.start is None or end is None:
+            return "CPU share: unknown (no /proc/stat)"
+        delta = [b - a for a, b in zip(self.start[0], end[0])]
+        ticks = os.sysconf("SC_CLK_TCK")
+        total = sum(delta[:8]) / ticks  # user nice system idle iowait irq softirq steal
+        idle, steal = (delta[3] + delta[4]) / ticks, delta[7] / ticks if len(delta) > 7 else 0.0
+        own = end[1] - self.start[1]
+        others = max(0.0, total - idle - steal - own)
+        return (f"CPU time during the run: this benchmark {own / total:.0%}, other processes {others / total:.0%}, "
+                f"hypervisor steal {steal / total:.0%}, idle {idle / total:.0%} (of all cores)")
+
+
 # --------------------------------------------------------------------------- timing
 
 
@@ -162,7 +192,7 @@ class WorkingCloud:
     """The points our extraction works on: world frame, averaged on its voxel grid."""
 
     grid: VoxelGrid
-    normals: np.ndarray       # open3d, oriented toward the sensor; zero where undefined
+    normals: np.ndarray       # open3d, toward the sensor; (0, 0, 1) at points with < 3 neighbours
     source_indices: np.ndarray  # input index of each valid point (Cloud.source_indices)
     n_input: int              # points in the input, invalid ones included
     voxel_s: float
@@ -238,10 +268,10 @@ def open3d_planes(points: np.ndarray) -> int:
     o3d.utility.random.seed(0)
     pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     planes = 0
-    while len(pcd.points) >= O3D_MIN_REMAINING and planes < O3D_MAX_PLANES:
-        _, inliers = pcd.segment_plane(distance_threshold=O3D_DISTANCE_M, ransac_n=3,
+    while len(pcd.points) >= PARAMS.tau_min and planes < O3D_MAX_PLANES:
+        _, inliers = pcd.segment_plane(distance_threshold=PARAMS.distance_threshold_m, ransac_n=3,
                                        num_iterations=O3D_ITERATIONS)
-        if len(inliers) < O3D_MIN_INLIERS:
+        if len(inliers) < PARAMS.min_inliers:
             break
         planes += 1
         pcd = pcd.select_by_index(inliers, invert=True)
@@ -291,19 +321,29 @@ def parse_cgal_shape(info: str) -> tuple[str, dict] | None:
 
 
 def fitted_shape(points: np.ndarray, normals: np.ndarray) -> tuple[str, dict]:
-    """Type by the smallest RMS of our least-squares fits, when CGAL's info string is unreadable."""
+    """Type by the smallest RMS of our least-squares fits, when CGAL's info string is unreadable.
+
+    A sphere or cylinder wider than our largest accepted radius counts as a plane (it fits a
+    flat patch marginally better only through its extra parameters).
+    """
     fits = {}
-    for name, fit in (("plane", lambda: fitting.fit_plane(points)), ("sphere", lambda: fitting.fit_sphere(points)),
-                      ("cylinder", lambda: fitting.fit_cylinder(points, normals))):
+    candidates = (("plane", lambda: fitting.fit_plane(points), np.inf),
+                  ("sphere", lambda: fitting.fit_sphere(points), PARAMS.max_sphere_radius_m),
+                  ("cylinder", lambda: fitting.fit_cylinder(points, normals), PARAMS.max_cylinder_radius_m))
+    for name, fit, widest in candidates:
         try:
-            fits[name] = fit()
+            result = fit()
         except (wba_rules.DegenerateGeometryError, ValueError):
-            pass
+            continue
+        if getattr(result, "radius_m", 0.0) <= widest:
+            fits[name] = result
     name = min(fits, key=lambda k: fits[k].rms_m)
     result = fits[name]
-    return name, {"plane": lambda: {"normal": result.normal},
-                  "sphere": lambda: {"radius": result.radius_m},
-                  "cylinder": lambda: {"axis": result.axis, "radius": result.radius_m}}[name]()
+    if name == "plane":
+        return name, {"normal": result.normal}
+    if name == "sphere":
+        return name, {"radius": result.radius_m}
+    return name, {"axis": result.axis, "radius": result.radius_m}
 
 
 def cgal_shapes(work: WorkingCloud, voxel_labels: np.ndarray, infos: list[str]) -> tuple[Detected, ...]:
@@ -313,6 +353,7 @@ def cgal_shapes(work: WorkingCloud, voxel_labels: np.ndarray, infos: list[str]) 
     for k, info in enumerate(infos):
         parsed = parse_cgal_shape(info)
         if parsed is None:
+            print(f"note: CGAL shape info not understood, type fitted instead: {info!r}", file=sys.stderr)
             members = voxel_labels == k
             parsed = fitted_shape(work.points[members], work.normals[members])
         inliers = np.flatnonzero(labels == k).astype(np.int64)
@@ -373,6 +414,10 @@ def real_frame_paths(quick: bool) -> tuple[Path, list[Path]]:
     return root, paths[:2] if quick else paths
 
 
+def size_label(size: int) -> str:
+    return f"{size:.0e}".replace("e+0", "e")  # 1e4
+
+
 def fmt_rate(points: int, seconds: float) -> str:
     return f"{points / seconds / 1e3:,.0f}k"
 
@@ -385,7 +430,8 @@ def bench_real(quick: bool, repeat: int, log: Callable[[str], None]) -> tuple[Ta
     root, paths = real_frame_paths(quick)
     headers = ["frame", "points", "voxels", "ours s", "ours pts/s", "ours found", "open3d s", "open3d planes",
                "CGAL s", "CGAL RANSAC s", "CGAL found", "ours/CGAL"]
-    rows, notes, frame_times, ratios = [], [f"frames from {root}"], [], []
+    rows, frame_times, ratios = [], [], []
+    notes = [f"frames from {root}" if paths else f"no PCD frames found under {root}", TIMES_NOTE]
     for path in paths:
         cloud = wba_rules.load_cloud(path)
         if (cloud.width, cloud.height) != FRAME_SHAPE:
@@ -411,33 +457,40 @@ def bench_synthetic(quick: bool, repeat: int, log: Callable[[str], None]) -> tup
     sizes = SYNTHETIC_SIZES[:2] if quick else SYNTHETIC_SIZES
     speed = Table("Synthetic scenes: speed", ["target", "points", "voxels", "ours s", "ours pts/s", "open3d s",
                                               "open3d planes", "CGAL s", "CGAL RANSAC s", "CGAL pts/s",
-                                              "ours/CGAL"], [], [])
+                                              "ours/CGAL"], [], [TIMES_NOTE])
     accuracy = Table("Synthetic scenes: accuracy against the ground truth",
                      ["target", "method", "found", "type acc", "mean IoU", "max angle deg", "max radius err mm"],
                      [], [])
     verdicts = []
     for size in sizes:
-        log(f"  {size:.0e} points ...")
+        log(f"  {size_label(size)} points ...")
         scene = scaled_scene(SYNTHETIC_SEED, size, noise_m=SYNTHETIC_NOISE_M)
         cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
         frame = world_frame(cloud, up=[0, 0, 1])
         ours, extraction = run_ours(cloud, frame, repeat, scene)
         work = working_cloud(cloud, frame, repeat)
         o3d_run, cgal_run = run_open3d(work, repeat), run_cgal(work, repeat, scene)
-        speed.rows.append([f"{size:.0e}", f"{len(cloud):,}", f"{extraction.voxels:,}", f"{ours.seconds:.2f}",
+        speed.rows.append([size_label(size), f"{len(cloud):,}", f"{extraction.voxels:,}", f"{ours.seconds:.2f}",
                            fmt_rate(len(cloud), ours.seconds), f"{o3d_run.seconds:.2f}", str(o3d_run.found),
                            f"{cgal_run.seconds:.2f}", f"{cgal_run.core_seconds:.2f}",
                            fmt_rate(len(cloud), cgal_run.seconds), f"{ratio(ours, cgal_run):.2f}"])
         for name, run in (("ours", ours), ("CGAL", cgal_run)):
             s = run.score
-            accuracy.rows.append([f"{size:.0e}", name, f"{run.found} ({run.types})", f"{s.type_accuracy:.3f}",
-                                  f"{s.mean_iou:.3f}", f"{s.max_angle_error_deg:.2f}",
-                                  f"{s.max_radius_error_m * 1e3:.1f}"])
-        verdicts.append(f"{size:.0e} points: " + compare_accuracy(ours.score, cgal_run.score))
-    accuracy.notes.append(f"{len(scene.truths)} true primitives per scene ({type_counts([t.type for t in scene.truths])}),"
+            accuracy.rows.append([size_label(size), name, f"{run.found} ({run.types})", f"{s.type_accuracy:.3f}",
+                                  f"{s.mean_iou:.3f}", worst(s, "angle_error_deg", 1.0, 2),
+                                  worst(s, "radius_error_m", 1e3, 1)])
+        verdicts.append(f"{size_label(size)} points: " + compare_accuracy(ours.score, cgal_run.score))
+    truth_types = type_counts([t.type for t in scene.truths])
+    accuracy.notes.append(f"{len(scene.truths)} true primitives per scene ({truth_types}),"
                           f" seed {SYNTHETIC_SEED}, noise {SYNTHETIC_NOISE_M * 1e3:g} mm; angle and radius errors"
                           " are over the truths whose best match has the right type")
     return speed, accuracy, verdicts
+
+
+def worst(score: Score, key: str, scale: float, digits: int) -> str:
+    """The largest error over the truths matched with the right type; n/a when there is none."""
+    values = [getattr(m, key) for m in score.matches if getattr(m, key) is not None]
+    return f"{max(values) * scale:.{digits}f}" if values else "n/a"
 
 
 def compare_accuracy(ours: Score, cgal: Score) -> str:
@@ -448,6 +501,8 @@ def compare_accuracy(ours: Score, cgal: Score) -> str:
                ("max radius err mm", ours.max_radius_error_m * 1e3, cgal.max_radius_error_m * 1e3, 1, False))
     parts, worse = [], []
     for name, mine, theirs, digits, higher_is_better in metrics:
+        if name.startswith("max") and not (mine or theirs):
+            continue  # no truth of that kind matched with the right type by either method
         mine, theirs = round(mine, digits), round(theirs, digits)
         if mine == theirs:
             sign = "="
@@ -466,7 +521,10 @@ def compare_accuracy(ours: Score, cgal: Score) -> str:
 def text_table(table: Table) -> str:
     widths = [max(len(h), *(len(r[k]) for r in table.rows)) if table.rows else len(h)
               for k, h in enumerate(table.headers)]
-    line = lambda cells: "  ".join(c.rjust(w) if k else c.ljust(w) for k, (c, w) in enumerate(zip(cells, widths)))  # noqa: E731
+
+    def line(cells: list[str]) -> str:  # first column left-aligned, the numbers right-aligned
+        return "  ".join(c.rjust(w) if k else c.ljust(w) for k, (c, w) in enumerate(zip(cells, widths)))
+
     body = [line(table.headers), line(["-" * w for w in widths])] + [line(r) for r in table.rows]
     return "\n".join([table.title, *body, *(f"  note: {n}" for n in table.notes)])
 
@@ -474,15 +532,16 @@ def text_table(table: Table) -> str:
 def markdown_table(table: Table) -> str:
     body = ["| " + " | ".join(table.headers) + " |", "|" + "|".join(["---"] * len(table.headers)) + "|"]
     body += ["| " + " | ".join(r) + " |" for r in table.rows]
-    return "\n".join([f"### {table.title}", "", *body, "", *(f"- {n}" for n in table.notes)])
+    notes = ["", *(f"- {n}" for n in table.notes)] if table.notes else []
+    return "\n".join([f"### {table.title}", "", *body, *notes])
 
 
 def target_lines(frame_times: list[float], ratios: list[float], verdicts: list[str]) -> list[str]:
     lines = []
     if frame_times:
-        worst, typical = max(frame_times), statistics.median(frame_times)
-        met = "met" if worst < TARGET_FRAME_S else "MISSED"
-        lines.append(f"640x480 frame under {TARGET_FRAME_S:g} s: {met} (median {typical:.2f} s, worst {worst:.2f} s,"
+        slowest, typical = max(frame_times), statistics.median(frame_times)
+        met = "met" if slowest < TARGET_FRAME_S else "MISSED"
+        lines.append(f"640x480 frame under {TARGET_FRAME_S:g} s: {met} (median {typical:.2f} s, worst {slowest:.2f} s,"
                      f" {os.cpu_count()} cores)")
         met = "met" if max(ratios) <= TARGET_CGAL_RATIO else "MISSED"
         lines.append(f"at most {TARGET_CGAL_RATIO:g}x CGAL's time: {met} (ours/CGAL median "
@@ -501,13 +560,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.repeat < 1:
         parser.error("--repeat must be at least 1")
     load_cgal()
+    o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
 
     def log(message: str) -> None:
         print(message, file=sys.stderr, flush=True)
 
     machine = machine_lines()
     print("\n".join(machine), end="\n\n", flush=True)
-    started = time.perf_counter()
+    started, share = time.perf_counter(), CpuShare()
     warm_up()
     log("real frames")
     real, frame_times, ratios = bench_real(args.quick, args.repeat, log)
@@ -519,13 +579,15 @@ def main(argv: list[str] | None = None) -> int:
     targets = target_lines(frame_times, ratios, verdicts)
     print("Targets\n" + "\n".join(f"  {t}" for t in targets))
     elapsed = time.perf_counter() - started
-    print(f"\nrepeat {args.repeat} (median), total benchmark time {elapsed:.0f} s, at the end {load_line()}")
+    print(f"\nrepeat {args.repeat} (median), total benchmark time {elapsed:.0f} s")
+    print(share.summary())
     if args.markdown:
         sections = ["### Machine", "", *(f"- {m}" for m in machine), "",
                     *(markdown_table(t) + "\n" for t in (real, speed, accuracy)),
                     "### Targets", "", *(f"- {t}" for t in targets), "",
-                    f"`--repeat {args.repeat}{' --quick' if args.quick else ''}`; total benchmark time {elapsed:.0f} s; "
-                    f"at the end {load_line()}."]
+                    f"`--repeat {args.repeat}{' --quick' if args.quick else ''}`; "
+                    f"total benchmark time {elapsed:.0f} s.", "",
+                    share.summary() + "."]
         args.markdown.write_text("\n".join(sections) + "\n")
     return 0
 
