@@ -11,7 +11,7 @@ import functools
 
 import numpy as np
 
-__all__ = ["read_point_cloud", "estimate_normals", "segment_plane"]
+__all__ = ["read_point_cloud", "estimate_normals"]
 
 
 @functools.cache
@@ -47,19 +47,22 @@ def estimate_normals(points: np.ndarray, radius_m: float, max_nn: int, sensor_m:
     o3d = _o3d()
     pcd = _as_pcd(points)
     pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=radius_m, max_nn=max_nn))
+    raw = np.asarray(pcd.normals)
+    # Open3D gives a point with fewer than 3 neighbours the normal (0, 0, 1). Such points must
+    # match no surface, so they get NaN; a real normal can be (0, 0, 1) too, so the
+    # neighbours of those candidates are counted to tell the two apart.
+    candidates = np.flatnonzero((raw[:, 0] == 0.0) & (raw[:, 1] == 0.0))
     pcd.orient_normals_towards_camera_location(np.asarray(sensor_m, dtype=np.float64))
     normals = np.asarray(pcd.normals, dtype=np.float64).copy()
-    # Isolated points get a zero normal from Open3D; give them one that matches nothing.
-    norm = np.linalg.norm(normals, axis=1)
-    normals[norm < 0.5] = np.nan
+    if len(candidates):
+        normals[candidates[_neighbour_counts(points, candidates, radius_m) < 3]] = np.nan
     return normals
 
 
-def segment_plane(points: np.ndarray, distance_threshold_m: float, iterations: int,
-                  seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Open3D's plane RANSAC; returns ``(a, b, c, d)`` with a unit normal and the inlier indices."""
+def _neighbour_counts(points: np.ndarray, queries: np.ndarray, radius_m: float) -> np.ndarray:
+    """Points within ``radius_m`` of each query point (itself included), capped at 3."""
     o3d = _o3d()
-    o3d.utility.random.seed(int(seed))
-    model, inliers = _as_pcd(points).segment_plane(distance_threshold=distance_threshold_m,
-                                                   ransac_n=3, num_iterations=iterations)
-    return np.asarray(model, dtype=np.float64), np.asarray(inliers, dtype=np.int64)
+    search = o3d.core.nns.NearestNeighborSearch(o3d.core.Tensor(np.array(points, dtype=np.float64)))
+    search.hybrid_index(radius_m)
+    _, _, counts = search.hybrid_search(o3d.core.Tensor(np.array(points[queries], dtype=np.float64)), radius_m, 3)
+    return counts.numpy().astype(np.int64)

@@ -19,19 +19,23 @@ def _extract(scene, params=None, seed=0):
     return extract_primitives(cloud, params, frame=world_frame(cloud, up=[0, 0, 1]), rng=seed)
 
 
-# noise, type accuracy, max normal/axis error (deg), max radius error (m), mean inlier IoU
-BOUNDS = [(0.001, 1.0, 1.0, 0.002, 0.9), (0.003, 1.0, 2.0, 0.003, 0.85), (0.005, 0.85, 4.0, 0.006, 0.65)]
+# noise, type accuracy, max normal/axis error (deg), max radius error (m), mean inlier IoU,
+# and the most primitives beyond the 8 true ones. At 5 mm noise the normals are noisy enough
+# that large surfaces break into fragments: a known weakness, bounded here so it cannot grow.
+BOUNDS = [(0.001, 1.0, 1.0, 0.002, 0.9, 2), (0.003, 1.0, 2.0, 0.003, 0.85, 5),
+          (0.005, 0.85, 4.0, 0.006, 0.65, 24)]
 
 
 @pytest.mark.parametrize("seed", [0, 1])
-@pytest.mark.parametrize("noise, accuracy, angle, radius, iou", BOUNDS)
-def test_ground_truth_is_recovered(seed, noise, accuracy, angle, radius, iou):
+@pytest.mark.parametrize("noise, accuracy, angle, radius, iou, extra", BOUNDS)
+def test_ground_truth_is_recovered(seed, noise, accuracy, angle, radius, iou, extra):
     scene = make_scene(seed, noise_m=noise, spacing_m=SPACING_M)
     score = match_primitives(_extract(scene).primitives, scene.truths, scene.labels)
     assert score.type_accuracy >= accuracy, score.matches
     assert score.max_angle_error_deg <= angle, score.matches
     assert score.max_radius_error_m <= radius, score.matches
     assert score.mean_iou >= iou, score.matches
+    assert score.extra_primitives <= extra
 
 
 def test_four_point_sphere_sampler_also_finds_the_balls():

@@ -10,6 +10,7 @@ import pytest
 
 from wba_rules import extract_primitives, load_cloud
 from wba_rules.perception import Primitive
+from wba_rules.perception.records import PrimitivesDocument
 
 pytestmark = pytest.mark.realdata
 
@@ -52,6 +53,12 @@ def test_table_top_is_the_largest_upward_plane(table_scene):
     # It fills the lower half of the image: no primitive has more inlier pixels.
     assert table.inlier_count == max(p.inlier_count for p in table_scene.primitives)
     assert table_scene.frame.method == "auto"
+
+
+def test_auto_up_and_extraction_are_reproducible(data_dir, table_scene):
+    again = _extract(data_dir / "pcl" / "table_scene_mug_stereo_textured.pcd")
+    first = PrimitivesDocument.from_extraction(table_scene).to_json()
+    assert PrimitivesDocument.from_extraction(again).to_json() == first
 
 
 def test_the_mug_is_an_upright_cylinder_of_mug_size_on_the_table(table_scene):
@@ -109,8 +116,12 @@ def test_the_staircase_has_treads_at_rising_heights_and_risers(data_dir):
     rises = np.diff(levels)
     assert len(levels) >= 3, heights  # the floor and at least two steps
     assert np.all((rises > 0.05) & (rises < 0.25)), levels
-    risers = [p for p in result.primitives if _vertical_plane(p) and p.extent[0] > 0.5]
-    assert len(risers) >= 2
+    # Between consecutive treads stands a riser with its carpeted, rounded nosing: a surface
+    # spanning the stair's width, fitted as a vertical plane or (the nosing) a cylinder.
+    spanning = [p for p in result.primitives if p.extent[0] > 0.5 and not _upward(p, 30)]
+    risers = [p for p in spanning if levels[0] + 0.02 < p.centroid[2] < levels[-1] + 0.15]
+    assert len(risers) >= 2, levels
+    assert any(_vertical_plane(p) for p in risers)
 
 
 def test_time_of_flight_scan_in_millimetres_gives_a_table_of_table_size(data_dir):

@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 
-from wba_rules import _open3d
 from wba_rules.errors import CloudError, FrameError, ParameterError
 from wba_rules.input.cloud import Cloud
 
@@ -20,7 +19,8 @@ __all__ = ["WorldFrame", "parse_up", "load_pose", "rotation_between", "world_fra
 
 _AUTO_SAMPLE_POINTS = 50_000
 _AUTO_DISTANCE_M = 0.02
-_AUTO_ITERATIONS = 1000
+_AUTO_HYPOTHESES = 512
+_AUTO_SCORE_POINTS = 2000
 _AUTO_MIN_FRACTION = 0.05
 _RIGID_TOLERANCE = 1e-4
 
@@ -131,17 +131,39 @@ def estimate_up(cloud: Cloud, rng: np.random.Generator) -> tuple[np.ndarray, str
         points = points[rng.choice(len(points), _AUTO_SAMPLE_POINTS, replace=False)]
     if len(points) < 3:
         raise CloudError("too few points to estimate up (--up auto); give --up X,Y,Z", source=cloud.source)
-    model, inliers = _open3d.segment_plane(points, _AUTO_DISTANCE_M, _AUTO_ITERATIONS,
-                                           int(rng.integers(2**31 - 1)))
+    normal, inliers = _dominant_plane(points, rng)
     fraction = len(inliers) / len(points)
     if fraction < _AUTO_MIN_FRACTION:
         raise CloudError(f"--up auto found no dominant plane (best has {fraction:.1%} of the points); "
                          "give --up X,Y,Z or --pose FILE", source=cloud.source)
-    normal = model[:3] / np.linalg.norm(model[:3])
     centroid = points[inliers].mean(axis=0)
     if np.dot(normal, cloud.sensor_origin_m - centroid) < 0:
         normal = -normal
     return normal, f"dominant plane with {fraction:.0%} of the points"
+
+
+def _dominant_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Seeded plane RANSAC on raw points (no normals needed): unit normal and inlier indices.
+
+    Open3D's segment_plane is not used here: it returns slightly different planes from call
+    to call with the same seed, and a different up moves every voxel of the extraction.
+    """
+    triples = points[rng.integers(len(points), size=(_AUTO_HYPOTHESES, 3))]
+    normals = np.cross(triples[:, 1] - triples[:, 0], triples[:, 2] - triples[:, 0])
+    length = np.linalg.norm(normals, axis=1)
+    valid = length > 1e-12
+    normals = normals / np.where(valid, length, 1.0)[:, None]
+    offsets = np.einsum("ij,ij->i", normals, triples[:, 0])
+    subset = points[rng.choice(len(points), min(len(points), _AUTO_SCORE_POINTS), replace=False)]
+    counts = (np.abs(subset @ normals.T - offsets) < _AUTO_DISTANCE_M).sum(axis=0)
+    best = int(np.argmax(np.where(valid, counts, -1)))
+    inliers = np.flatnonzero(np.abs(points @ normals[best] - offsets[best]) < _AUTO_DISTANCE_M)
+    if len(inliers) < 3:
+        return normals[best], inliers
+    # Total least squares on the inliers, and the inliers of that refined plane.
+    centroid = points[inliers].mean(axis=0)
+    normal = np.linalg.svd(points[inliers] - centroid, full_matrices=False)[2][2]
+    return normal, np.flatnonzero(np.abs((points - centroid) @ normal) < _AUTO_DISTANCE_M)
 
 
 def world_frame(cloud: Cloud, *, up: np.ndarray | str | None = "auto", pose: np.ndarray | None = None,

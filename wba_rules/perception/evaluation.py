@@ -25,6 +25,12 @@ class Match:
 @dataclass(frozen=True)
 class Score:
     matches: tuple[Match, ...]
+    primitives: int = 0  # how many primitives were scored
+
+    @property
+    def extra_primitives(self) -> int:
+        """Primitives that are no truth's best match: fragments, and fits to clutter."""
+        return self.primitives - len({m.primitive for m in self.matches if m.primitive is not None})
 
     @property
     def type_accuracy(self) -> float:
@@ -81,7 +87,7 @@ def match_primitives(primitives: tuple[Primitive, ...], truths: tuple[GroundTrut
         if same and truth.type in ("cylinder", "sphere"):
             radius = abs(best.radius - truth.model["radius"])
         matches.append(Match(k, best.id, best_iou, same, angle, radius))
-    return Score(tuple(matches))
+    return Score(tuple(matches), len(primitives))
 
 
 score = match_primitives

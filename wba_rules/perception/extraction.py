@@ -18,7 +18,7 @@ from wba_rules.errors import CloudError, DegenerateGeometryError
 from wba_rules.input.cloud import Cloud
 from wba_rules.input.frames import WorldFrame, world_frame
 from wba_rules.perception.clustering import euclidean_clusters
-from wba_rules.perception.fitting import check_points
+from wba_rules.perception.fitting import check_points, fit_plane
 from wba_rules.perception.measures import (axis_span, canonical_axis, occupied_area, oriented_extent,
                                            plane_hull_area, surface_coordinates)
 from wba_rules.perception.params import ExtractionParams
@@ -30,6 +30,12 @@ __all__ = ["Extraction", "SkippedSegment", "extract_primitives"]
 
 # Ties in inlier count go to the model with fewer parameters.
 _SHAPE_PREFERENCE = ("plane", "sphere", "cylinder")
+# The refit inside a round only steers the inlier set; the primitive's own fit uses more points.
+_LOCAL_REFIT_POINTS = 1500
+# Curved inliers that all lie this close to one plane (a fraction of the distance threshold,
+# for this quantile of them) are taken to be a plane.
+_FLAT_QUANTILE = 0.95
+_FLAT_FRACTION = 1.0
 
 
 @dataclass(frozen=True)
@@ -126,6 +132,24 @@ def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, norm
                      coverage=coverage, segment=segment, **record)
 
 
+def _plane_if_flat(points: np.ndarray, params: ExtractionParams, rng: np.random.Generator) -> Model | None:
+    """A plane through ``points`` if they are flat within the distance threshold, else None.
+
+    A cylinder or sphere of large radius seen over a small patch (a stair riser, a box
+    face) explains the points as well as a plane; the simpler model is the truer one.
+    """
+    if len(points) > _LOCAL_REFIT_POINTS:
+        points = points[rng.choice(len(points), _LOCAL_REFIT_POINTS, replace=False)]
+    try:
+        plane = fit_plane(points)
+    except DegenerateGeometryError:
+        return None
+    deviation = np.quantile(np.abs(points @ plane.normal + plane.offset), _FLAT_QUANTILE)
+    if deviation > params.distance_threshold_m * _FLAT_FRACTION:
+        return None
+    return Model("plane", {"normal": plane.normal[None], "offset": np.array([plane.offset])}, np.array([True]))
+
+
 def _one_round(remaining: np.ndarray, points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
                rng: np.random.Generator) -> tuple[Model, np.ndarray] | None:
     """Best-of-three: the shape whose best hypothesis has the most inliers, refitted."""
@@ -144,11 +168,17 @@ def _one_round(remaining: np.ndarray, points: np.ndarray, normals: np.ndarray, p
     if mask.sum() < params.min_inliers:
         return None
     # One local optimisation step: refit on the inliers and keep it if it explains more.
-    fitted = refit(model, pts[mask], nrm[mask], rng)
+    fitted = refit(model, pts[mask], nrm[mask], rng, max_points=_LOCAL_REFIT_POINTS)
     if fitted is not None and SHAPE_REGISTRY[winner].radius_ok(fitted, params):
         refitted_mask = inlier_mask(fitted, pts, nrm, params)[0]
         if refitted_mask.sum() >= mask.sum():
             model, mask = fitted, refitted_mask
+    if model.shape != "plane" and "plane" in params.shape_list:
+        flat = _plane_if_flat(pts[mask], params, rng)
+        if flat is not None:
+            flat_mask = inlier_mask(flat, pts, nrm, params)[0]
+            if flat_mask.sum() >= params.min_inliers:
+                model, mask = flat, flat_mask
     return model, mask
 
 

@@ -19,7 +19,9 @@ __all__ = ["PlaneFit", "SphereFit", "CylinderFit", "fit_plane", "fit_sphere", "f
            "orthonormal_basis", "check_points"]
 
 _RANK_TOLERANCE = 1e-9
-_TOLERANCES = {"xtol": 1e-10, "ftol": 1e-10, "gtol": 1e-10}
+# Relative tolerances; a fit that has not converged in max_nfev steps is near-degenerate
+# (a cylinder turning into a plane) and is judged by the caller on its radius and inliers.
+_TOLERANCES = {"xtol": 1e-8, "ftol": 1e-8, "gtol": 1e-8, "max_nfev": 60}
 
 
 @dataclass(frozen=True)
@@ -71,10 +73,17 @@ def _require_surface(singular: np.ndarray, what: str) -> None:
 
 def orthonormal_basis(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit vectors completing unit ``direction`` to a right-handed orthonormal basis."""
-    helper = np.eye(3)[np.argmin(np.abs(direction))]
-    e1 = np.cross(direction, helper)
+    x, y, z = (float(v) for v in direction)
+    # Cross with the coordinate axis least aligned with the direction (np.cross is slow on 3-vectors).
+    if abs(x) <= abs(y) and abs(x) <= abs(z):
+        e1 = np.array([0.0, z, -y])
+    elif abs(y) <= abs(z):
+        e1 = np.array([-z, 0.0, x])
+    else:
+        e1 = np.array([y, -x, 0.0])
     e1 /= np.linalg.norm(e1)
-    return e1, np.cross(direction, e1)
+    a, b, c = e1
+    return e1, np.array([y * c - z * b, z * a - x * c, x * b - y * a])
 
 
 def fit_plane(points: np.ndarray) -> PlaneFit:

@@ -159,10 +159,11 @@ def _refit(model: Model, points: np.ndarray, normals: np.ndarray) -> Model:
                  np.array([True]))
 
 
-def refit(model: Model, points: np.ndarray, normals: np.ndarray, rng: np.random.Generator) -> Model | None:
-    """Refit on (at most a few thousand of) ``points``; None if they are degenerate."""
-    if len(points) > _MAX_REFIT_POINTS:
-        keep = rng.choice(len(points), _MAX_REFIT_POINTS, replace=False)
+def refit(model: Model, points: np.ndarray, normals: np.ndarray, rng: np.random.Generator,
+          max_points: int = _MAX_REFIT_POINTS) -> Model | None:
+    """Refit on (a random ``max_points`` of) ``points``; None if they are degenerate."""
+    if len(points) > max_points:
+        keep = rng.choice(len(points), max_points, replace=False)
         points, normals = points[keep], normals[keep]
     try:
         return _refit(model, points, normals)
@@ -214,9 +215,9 @@ def best_model(shape: Shape, points: np.ndarray, normals: np.ndarray, params: Ex
                rng: np.random.Generator) -> tuple[Model, float] | None:
     """One RANSAC round for one shape: the best hypothesis and its estimated inlier count.
 
-    Scoring is preemptive: all hypotheses are scored on ``score_sample_size`` random points,
-    the best ``refine_top`` on ten times as many (or all points, if fewer), and the count is
-    scaled to the whole set. Only the winner across shapes is then scored on every point.
+    Scoring is preemptive: all hypotheses are scored on ``score_sample_size / 10`` random
+    points, the best fifth on ``score_sample_size``, the best ``refine_top`` of those on ten
+    times as many (or all points, if fewer), and the winner's count is scaled to the whole set. Only the winner across shapes is then scored on every point.
     Returns None when no valid hypothesis is expected to reach ``min_inliers``.
     """
     if len(points) < max(shape.sample_size, params.min_inliers):
@@ -227,18 +228,21 @@ def best_model(shape: Shape, points: np.ndarray, normals: np.ndarray, params: Ex
     valid = model.valid & found & np.isfinite(sample_normals).all(axis=(1, 2))
     if not valid.any():
         return None
-    subset = rng.choice(len(points), min(len(points), params.score_sample_size), replace=False)
-    scores = inlier_mask(model, points[subset], normals[subset], params).sum(axis=1)
-    scores[~valid] = -1
-    top = np.argsort(-scores, kind="stable")[:params.refine_top]
-    top = top[scores[top] > 0]
-    if len(top) == 0:
-        return None
-    wide = rng.choice(len(points), min(len(points), 10 * params.score_sample_size), replace=False)
-    candidates = Model(shape.name, {k: v[top] for k, v in model.arrays.items()}, model.valid[top])
-    counts = inlier_mask(candidates, points[wide], normals[wide], params).sum(axis=1)
-    best = int(np.argmax(counts))
-    estimate = counts[best] * len(points) / len(wide)
+    survivors = np.flatnonzero(valid)
+    # Preemptive scoring: each stage scores the survivors on more points and keeps fewer.
+    stages = ((params.score_sample_size // 10, max(params.refine_top, params.hypotheses // 5)),
+              (params.score_sample_size, params.refine_top), (10 * params.score_sample_size, 1))
+    for sample_size, keep in stages:
+        subset = rng.choice(len(points), min(len(points), max(sample_size, 20)), replace=False)
+        candidates = Model(shape.name, {k: v[survivors] for k, v in model.arrays.items()}, model.valid[survivors])
+        counts = inlier_mask(candidates, points[subset], normals[subset], params).sum(axis=1)
+        order = np.argsort(-counts, kind="stable")[:keep]
+        order = order[counts[order] > 0]
+        if len(order) == 0:
+            return None
+        survivors = survivors[order]
+    best = survivors[0]
+    estimate = counts[order[0]] * len(points) / len(subset)
     if estimate < params.min_inliers:
         return None
-    return candidates.take(best), float(estimate)
+    return model.take(int(best)), float(estimate)
