@@ -60,7 +60,9 @@ def surface_coordinates(shape: str, points: np.ndarray, model: dict[str, np.ndar
 def occupied_area(uv: np.ndarray, cell_m: float) -> float:
     """Area in m^2 of the grid cells of edge ``cell_m`` that hold at least one point."""
     cells = np.floor(uv / cell_m).astype(np.int64)
-    return float(len(np.unique(cells, axis=0))) * cell_m * cell_m
+    cells -= cells.min(axis=0)
+    keys = cells[:, 0] * (int(cells[:, 1].max()) + 1) + cells[:, 1]  # np.unique on rows is slow
+    return float(len(np.unique(keys))) * cell_m * cell_m
 
 
 def plane_hull_area(uv: np.ndarray) -> float:
