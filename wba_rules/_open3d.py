@@ -48,21 +48,46 @@ def estimate_normals(points: np.ndarray, radius_m: float, max_nn: int, sensor_m:
     pcd = _as_pcd(points)
     pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=radius_m, max_nn=max_nn))
     raw = np.asarray(pcd.normals)
-    # Open3D gives a point with fewer than 3 neighbours the normal (0, 0, 1). Such points must
-    # match no surface, so they get NaN; a real normal can be (0, 0, 1) too, so the
-    # neighbours of those candidates are counted to tell the two apart.
+    # Open3D gives a point with fewer than 3 neighbours the normal (0, 0, 1). A real normal
+    # can be (0, 0, 1) too, so those candidates are looked at again with a wider search.
     candidates = np.flatnonzero((raw[:, 0] == 0.0) & (raw[:, 1] == 0.0))
     pcd.orient_normals_towards_camera_location(np.asarray(sensor_m, dtype=np.float64))
     normals = np.asarray(pcd.normals, dtype=np.float64).copy()
     if len(candidates):
-        normals[candidates[_neighbour_counts(points, candidates, radius_m) < 3]] = np.nan
+        normals[candidates] = _sparse_normals(points, candidates, radius_m, sensor_m, normals[candidates])
     return normals
 
 
-def _neighbour_counts(points: np.ndarray, queries: np.ndarray, radius_m: float) -> np.ndarray:
-    """Points within ``radius_m`` of each query point (itself included), capped at 3."""
+_SPARSE_RADIUS_FACTOR = 3.0
+_SPARSE_NEIGHBOURS = 10
+
+
+def _sparse_normals(points: np.ndarray, queries: np.ndarray, radius_m: float, sensor_m: np.ndarray,
+                    current: np.ndarray) -> np.ndarray:
+    """Normals of points with few neighbours, from up to 10 neighbours within 3x the radius.
+
+    A point with at least 3 neighbours within ``radius_m`` keeps the normal it has; one with
+    fewer than 3 even within the wider radius is isolated and gets NaN, so it matches no
+    surface.
+    """
     o3d = _o3d()
     search = o3d.core.nns.NearestNeighborSearch(o3d.core.Tensor(np.array(points, dtype=np.float64)))
-    search.hybrid_index(radius_m)
-    _, _, counts = search.hybrid_search(o3d.core.Tensor(np.array(points[queries], dtype=np.float64)), radius_m, 3)
-    return counts.numpy().astype(np.int64)
+    wide = _SPARSE_RADIUS_FACTOR * radius_m
+    search.hybrid_index(wide)
+    index, distance, counts = search.hybrid_search(o3d.core.Tensor(np.array(points[queries], dtype=np.float64)),
+                                                   wide, _SPARSE_NEIGHBOURS)
+    index, counts = index.numpy().astype(np.int64), counts.numpy().astype(np.int64)
+    found = index >= 0
+    close = found & (distance.numpy() <= radius_m**2)  # distances come squared
+    redo = close.sum(axis=1) < 3
+    neighbours = points[np.where(found, index, 0)]
+    weight = found[..., None].astype(np.float64)
+    mean = (neighbours * weight).sum(axis=1) / np.maximum(counts, 1)[:, None]
+    centered = (neighbours - mean[:, None, :]) * weight
+    fresh = np.linalg.eigh(np.einsum("kni,knj->kij", centered, centered))[1][:, :, 0]
+    away = np.einsum("ij,ij->i", fresh, sensor_m - points[queries]) < 0
+    fresh[away] *= -1.0
+    result = current.copy()
+    result[redo] = fresh[redo]
+    result[redo & (counts < 3)] = np.nan
+    return result

@@ -80,6 +80,8 @@ def _run(*args):
     ("cloud", ["--voxel-size-m", "-1"], "The 'voxel_size_m' parameter must be"),
     ("few", [], "fewer than tau_min"),
     ("nan", [], "no valid points"),
+    ("line", [], "all points lie on one line"),
+    ("empty", [], "the file is empty"),
 ])
 def test_bad_input_is_one_line_exit_2(tmp_path, make, args, message):
     path = tmp_path / "bad.pcd"
@@ -91,6 +93,11 @@ def test_bad_input_is_one_line_exit_2(tmp_path, make, args, message):
         write_pcd(path, plane_points(np.random.default_rng(0), 20))
     elif make == "nan":
         write_pcd(path, np.full((20, 3), np.nan))
+    elif make == "line":
+        write_pcd(path, np.outer(np.linspace(0.5, 2.0, 400), [0.2, -0.1, 1.0]))
+        args = ["--up", "0,-1,0"]
+    elif make == "empty":
+        path.write_bytes(b"")
     target = args[0] if make is None else str(path)
     result = _run("extract", target, *(args if make else args[1:]))
     assert result.returncode == 2, result.stderr

@@ -80,3 +80,11 @@ def test_bad_pose_files(tmp_path, content, message):
 def test_missing_pose_file(tmp_path):
     with pytest.raises(FrameError, match="no such pose file"):
         load_pose(tmp_path / "none.txt")
+
+
+def test_auto_up_on_collinear_points_is_refused():
+    from wba_rules import CloudError
+
+    cloud = cloud_from_array(np.outer(np.linspace(0.5, 2.0, 200), [0.2, -0.1, 1.0]), source="line.xyz")
+    with pytest.raises(CloudError, match="line.xyz: --up auto found no plane"):
+        world_frame(cloud, up="auto", rng=0)

@@ -131,7 +131,10 @@ def estimate_up(cloud: Cloud, rng: np.random.Generator) -> tuple[np.ndarray, str
         points = points[rng.choice(len(points), _AUTO_SAMPLE_POINTS, replace=False)]
     if len(points) < 3:
         raise CloudError("too few points to estimate up (--up auto); give --up X,Y,Z", source=cloud.source)
-    normal, inliers = _dominant_plane(points, rng)
+    try:
+        normal, inliers = _dominant_plane(points, rng)
+    except CloudError as exc:
+        raise CloudError(exc.message, source=cloud.source) from None
     fraction = len(inliers) / len(points)
     if fraction < _AUTO_MIN_FRACTION:
         raise CloudError(f"--up auto found no dominant plane (best has {fraction:.1%} of the points); "
@@ -152,6 +155,8 @@ def _dominant_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[np.nd
     normals = np.cross(triples[:, 1] - triples[:, 0], triples[:, 2] - triples[:, 0])
     length = np.linalg.norm(normals, axis=1)
     valid = length > 1e-12
+    if not valid.any():
+        raise CloudError("--up auto found no plane: the points are collinear or coincide", source="cloud")
     normals = normals / np.where(valid, length, 1.0)[:, None]
     offsets = np.einsum("ij,ij->i", normals, triples[:, 0])
     subset = points[rng.choice(len(points), min(len(points), _AUTO_SCORE_POINTS), replace=False)]

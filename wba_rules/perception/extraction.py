@@ -94,7 +94,7 @@ def _check_not_degenerate(points: np.ndarray, source: str) -> None:
 
 def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, normals: np.ndarray,
                      sensor: np.ndarray, grid: VoxelGrid, cloud: Cloud, segment: int,
-                     params: ExtractionParams, rng: np.random.Generator) -> Primitive | None:
+                     params: ExtractionParams, rng: np.random.Generator) -> Primitive:
     shape = SHAPE_REGISTRY[model.shape]
     member_points = points[members]
     fitted = refit(model, member_points, normals[members], rng)
@@ -237,10 +237,8 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
             for cluster in range(int(clusters.max(initial=-1)) + 1):
                 members = inliers[clusters == cluster]
                 if len(members) >= params.min_inliers:
-                    primitive = _build_primitive(model, members, points, normals, sensor, grid, cloud,
-                                                 int(segment), params, rng)
-                    if primitive is not None:
-                        primitives.append(primitive)
+                    primitives.append(_build_primitive(model, members, points, normals, sensor, grid, cloud,
+                                                       int(segment), params, rng))
             remaining = remaining[~mask]
         if len(remaining) >= params.tau_max:
             skipped.append(SkippedSegment(int(segment), int(len(remaining)),

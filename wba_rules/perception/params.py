@@ -26,7 +26,9 @@ class ExtractionParams:
 
     voxel_size_m: float = param(0.005, _POSITIVE_M, "edge of the voxel grid the cloud is averaged on "
                                 "before fitting; sets the working resolution", "m")
-    normal_radius_m: float = param(0.02, _POSITIVE_M, "radius of the neighbourhood for normal estimation", "m")
+    normal_radius_m: float = param(0.02, _POSITIVE_M, "radius of the neighbourhood for normal "
+                                 "estimation; a point with fewer than 3 neighbours in it uses up to 10 within "
+                                 "3x the radius, and with fewer still gets no normal and fits nothing", "m")
     normal_max_nn: int = param(30, Interval(int, 3, 1000), "most neighbours used for one normal", "points")
     segment_eps_m: float = param(0.02, _POSITIVE_M, "neighbour distance of the euclidean clustering that "
                                  "splits the cloud into segments", "m")
