@@ -495,14 +495,20 @@ def worst(score: Score, key: str, scale: float, digits: int) -> str:
 
 def compare_accuracy(ours: Score, cgal: Score) -> str:
     """Each metric, ours vs CGAL, at the precision the tables print."""
-    metrics = (("type accuracy", ours.type_accuracy, cgal.type_accuracy, 3, True),
-               ("mean IoU", ours.mean_iou, cgal.mean_iou, 3, True),
-               ("max angle deg", ours.max_angle_error_deg, cgal.max_angle_error_deg, 2, False),
-               ("max radius err mm", ours.max_radius_error_m * 1e3, cgal.max_radius_error_m * 1e3, 1, False))
+    metrics = (("type accuracy", ours.type_accuracy, cgal.type_accuracy, 3, True, None),
+               ("mean IoU", ours.mean_iou, cgal.mean_iou, 3, True, None),
+               ("max angle deg", ours.max_angle_error_deg, cgal.max_angle_error_deg, 2, False, "angle_error_deg"),
+               ("max radius err mm", ours.max_radius_error_m * 1e3, cgal.max_radius_error_m * 1e3, 1, False,
+                "radius_error_m"))
     parts, worse = [], []
-    for name, mine, theirs, digits, higher_is_better in metrics:
-        if name.startswith("max") and not (mine or theirs):
-            continue  # no truth of that kind matched with the right type by either method
+    for name, mine, theirs, digits, higher_is_better, key in metrics:
+        if key is not None:
+            have = [any(getattr(m, key) is not None for m in s.matches) for s in (ours, cgal)]
+            if not all(have):
+                # An error over no correctly typed match is not zero: there is nothing to compare.
+                if any(have):
+                    parts.append(f"{name} n/a for {'CGAL' if have[0] else 'ours'} (no match of the right type)")
+                continue
         mine, theirs = round(mine, digits), round(theirs, digits)
         if mine == theirs:
             sign = "="
