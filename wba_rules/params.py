@@ -15,7 +15,7 @@ from typing import Any
 
 from wba_rules.errors import ParameterError
 
-__all__ = ["Interval", "Options", "param", "check_params", "describe_params", "params_to_dict"]
+__all__ = ["Interval", "Options", "Subset", "param", "check_params", "describe_params", "params_to_dict"]
 
 
 @dataclass(frozen=True)
@@ -119,5 +119,3 @@ class Subset:
     def invalid_values(self) -> list[Any]:
         return ["", "plane,torus", "plane,plane"]
 
-
-__all__.append("Subset")

@@ -17,7 +17,7 @@ from wba_rules.params import Interval, Options, Subset, describe_params
 
 __all__ = ["main", "build_parser"]
 
-EXIT_OK, EXIT_FINDINGS, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_BAD_INPUT = 0, 2
 
 
 def _add_extraction_options(parser: argparse.ArgumentParser) -> None:

@@ -9,7 +9,7 @@ import numpy as np
 from wba_rules.perception.primitive import Primitive
 from wba_rules.perception.synthetic import GroundTruth
 
-__all__ = ["Match", "Score", "match_primitives", "score"]
+__all__ = ["Match", "Score", "match_primitives"]
 
 
 @dataclass(frozen=True)
@@ -89,5 +89,3 @@ def match_primitives(primitives: tuple[Primitive, ...], truths: tuple[GroundTrut
         matches.append(Match(k, best.id, best_iou, same, angle, radius))
     return Score(tuple(matches), len(primitives))
 
-
-score = match_primitives
