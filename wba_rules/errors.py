@@ -17,6 +17,8 @@ __all__ = [
     "FrameError",
     "DegenerateGeometryError",
     "FormatError",
+    "KnowledgeBaseError",
+    "QueryError",
 ]
 
 
@@ -67,3 +69,11 @@ class DegenerateGeometryError(WbaError, ValueError):
 
 class FormatError(WbaError, ValueError):
     """A wba-rules data file (e.g. primitives JSON) that is malformed or of a newer version."""
+
+
+class KnowledgeBaseError(WbaError, ValueError):
+    """A knowledge base that cannot be opened or written: not a KB, a newer format, locked."""
+
+
+class QueryError(WbaError, ValueError):
+    """A malformed SPARQL query or update (the message gives line and column), or an unknown prefix."""

@@ -23,7 +23,7 @@ COMMON_KEYS = {"id", "type", "area", "centroid", "inlier_count", "rms"}
 def scene_file(tmp_path_factory):
     scene = make_scene(0, noise_m=0.002, spacing_m=0.008)
     path = tmp_path_factory.mktemp("cli") / "scene.xyz"
-    np.savetxt(path, scene.points)
+    np.savetxt(path, scene.points - scene.sensor)  # an XYZ file's sensor is at its origin
     return path
 
 

@@ -1,4 +1,4 @@
-"""``wba``: extract primitives from clouds, and run the demo on bundled real data.
+"""``wba``: extract primitives from clouds, keep them in a knowledge base, query it with SPARQL.
 
 Exit status: 0 success, 1 a check found problems, 2 bad input or usage. Errors are one line
 on stderr; ``--debug`` shows the traceback too.
@@ -69,6 +69,10 @@ def build_parser() -> argparse.ArgumentParser:
                       "(default: examples/data of this checkout)")
     demo.add_argument("-o", "--output", default=None, metavar="FILE", help="also write the primitives JSON")
     demo.set_defaults(handler=_demo)
+
+    from wba_rules.cli import kb
+
+    kb.register(commands)
     return parser
 
 

@@ -1,0 +1,189 @@
+"""The embedded knowledge base: facts in, SPARQL out, formats, SHACL, persistence, bad input."""
+
+from __future__ import annotations
+
+import sqlite3
+
+import numpy as np
+import pytest
+import rdflib
+
+from wba_rules import KnowledgeBaseError, QueryError, extract_primitives
+from wba_rules.input import cloud_from_array, world_frame
+from wba_rules.kb import KnowledgeBase
+from wba_rules.perception.records import PrimitivesDocument
+from wba_rules.perception.synthetic import make_scene
+
+
+@pytest.fixture(scope="module")
+def document():
+    scene = make_scene(0, noise_m=0.002, spacing_m=0.01)
+    cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor, source="scene.xyz")
+    return PrimitivesDocument.from_extraction(extract_primitives(cloud, frame=world_frame(cloud, up=[0, 0, 1]),
+                                                                 rng=0))
+
+
+@pytest.fixture
+def kb(document):
+    with KnowledgeBase.open() as kb:
+        kb.assert_primitives(document)
+        yield kb
+
+
+def test_assert_twice_creates_no_duplicates(kb, document):
+    before = kb.stats()
+    kb.assert_primitives(document)
+    assert kb.stats() == before
+    assert before["scenes"] == 1 and before["primitives"] == len(document.primitives)
+
+
+def test_primitives_read_back_as_arrays(kb, document):
+    table = kb.primitives()
+    by_id = {iri.rsplit("/", 1)[1]: k for k, iri in enumerate(table["iri"])}
+    for p in document.primitives:
+        k = by_id[p.id]
+        assert table["type"][k] == p.type
+        np.testing.assert_array_equal(table["centroid"][k], p.centroid)
+        assert table["area"][k] == p.area
+        if p.type == "plane":
+            np.testing.assert_array_equal(table["normal"][k], p.normal)
+            assert np.isnan(table["radius"][k])
+        else:
+            assert table["radius"][k] == p.radius
+
+
+def test_select_runs_natively_and_bound_queries_on_rdflib(kb):
+    native = kb.query("SELECT ?p ?r WHERE { ?p a wba:Cylinder ; wba:radius ?r }")
+    assert native.engine == "owlready2" and len(native.rows) >= 3
+    bound = kb.query("SELECT ?p WHERE { ?p a wba:Cylinder ; wba:radius ?r FILTER(?r < ?max) }", {"max": 0.06})
+    assert bound.engine == "rdflib"
+    radii = sorted(float(row[1]) for row in native.rows)
+    assert len(bound.rows) == sum(r < 0.06 for r in radii)
+
+
+@pytest.mark.parametrize("text, check", [
+    ("ASK { ?s a wba:Sphere }", lambda r: r.kind == "ask" and r.boolean is True),
+    ("CONSTRUCT { ?s a wba:Thing } WHERE { ?s a wba:Sphere }", lambda r: r.kind == "graph" and len(r.graph) == 2),
+    ("DESCRIBE ?s WHERE { ?s a wba:Sphere }", lambda r: r.kind == "graph" and len(r.graph) > 10),
+    ("SELECT ?s WHERE { ?s a wba:Plane MINUS { ?s wba:area ?a FILTER(?a > 0.5) } }",
+     lambda r: len(r.rows) >= 1),
+    ("SELECT (COUNT(?s) AS ?n) WHERE { ?s a/rdfs:subClassOf* wba:EnvironmentalPrimitive }",
+     lambda r: int(r.rows[0][0]) >= 8),
+    ("SELECT ?type (MAX(?a) AS ?largest) WHERE { ?s a ?type ; wba:area ?a } GROUP BY ?type",
+     lambda r: len(r.rows) == 3),
+])
+def test_full_sparql_1_1(kb, text, check):
+    assert check(kb.query(text))
+
+
+def test_bound_values_are_never_code(kb):
+    evil = 'x" } ; DROP ALL ; SELECT * WHERE { "'
+    result = kb.query("SELECT ?s WHERE { ?s wba:primitiveId ?id }", {"id": evil})
+    assert result.rows == ()
+    assert kb.stats()["primitives"] > 0
+
+
+def test_update_inserts_and_deletes(kb):
+    kb.update("INSERT DATA { wbad:h1 a wba:AffordanceHypothesis , wba:Grasp ; wba:confidence 0.8 }")
+    assert kb.query("ASK { wbad:h1 a wba:Grasp }").boolean
+    kb.update("DELETE WHERE { wbad:h1 ?p ?o }")
+    assert not kb.query("ASK { wbad:h1 ?p ?o }").boolean
+
+
+@pytest.mark.parametrize("fmt", ["ttl", "nt", "jsonld"])
+def test_export_and_import_round_trip(kb, tmp_path, fmt):
+    path = tmp_path / f"kb.{fmt}"
+    path.write_text(kb.export(fmt))
+    with KnowledgeBase.open() as other:
+        other.import_rdf(path)
+        assert other.stats()["primitives"] == kb.stats()["primitives"]
+        assert _facts(other) == _facts(kb)
+
+
+def _facts(kb):
+    """The asserted facts (subjects in the data namespace), as a set of triples."""
+    from wba_rules.kb import DATA
+
+    return {t for t in kb.to_graph() if str(t[0]).startswith(str(DATA))}
+
+
+def test_result_formats(kb):
+    result = kb.query("SELECT ?s ?a WHERE { ?s a wba:Sphere ; wba:area ?a }")
+    data = result.to_json()
+    assert data["head"]["vars"] == ["s", "a"]
+    first = data["results"]["bindings"][0]
+    assert first["s"]["type"] == "uri" and first["a"]["datatype"].endswith("#double")
+    assert result.to_csv().splitlines()[0] == "s,a"
+    assert kb.query("ASK { ?s a wba:Sphere }").to_json() == {"head": {}, "boolean": True}
+
+
+def test_shacl_shapes_accept_the_kb_and_reject_a_broken_one(kb):
+    conforms, report = kb.validate()
+    assert conforms, report
+    kb.update('DELETE { ?p wba:radius ?r } INSERT { ?p wba:radius "-1.0"^^xsd:double } '
+              "WHERE { ?p a wba:Sphere ; wba:radius ?r }")
+    conforms, report = kb.validate()
+    assert not conforms and "MinExclusive" in report
+
+
+def test_persistence_across_reopening(tmp_path, document):
+    path = tmp_path / "kb.sqlite"
+    with KnowledgeBase.open(path) as kb:
+        kb.assert_primitives(document)
+        count = kb.stats()["primitives"]
+    with KnowledgeBase.open(path) as kb:
+        assert kb.stats()["primitives"] == count
+        kb.assert_primitives(document)
+        assert kb.stats()["primitives"] == count
+
+
+@pytest.mark.parametrize("text, message", [
+    ("SELECT ?s WHERE {\n  ?s a wba:Plane .\n  FILTER(?x > }", "line 3"),
+    ("SELECT ?s WHERE { ?s a nope:Plane }", "unknown prefix 'nope'"),
+    ("SELEKT ?s WHERE { ?s ?p ?o }", "syntax error"),
+])
+def test_malformed_queries(kb, text, message):
+    with pytest.raises(QueryError, match=message):
+        kb.query(text)
+
+
+def test_malformed_update(kb):
+    with pytest.raises(QueryError, match="syntax error"):
+        kb.update("INSERT DATTA { wbad:x a wba:Scene }")
+
+
+def test_a_file_that_is_not_a_kb(tmp_path):
+    path = tmp_path / "notes.sqlite"
+    path.write_text("hello")
+    with pytest.raises(KnowledgeBaseError, match="notes.sqlite: not a wba-rules knowledge base"):
+        KnowledgeBase.open(path)
+    other = tmp_path / "other.sqlite"
+    sqlite3.connect(other).execute("CREATE TABLE t (x)").connection.commit()
+    with pytest.raises(KnowledgeBaseError, match="no wba_meta table"):
+        KnowledgeBase.open(other)
+
+
+def test_a_newer_kb_format_is_refused(tmp_path):
+    path = tmp_path / "kb.sqlite"
+    KnowledgeBase.open(path).close()
+    with sqlite3.connect(path) as db:
+        db.execute("UPDATE wba_meta SET value = '99' WHERE key = 'format_version'")
+    with pytest.raises(KnowledgeBaseError, match="format version 99 is newer"):
+        KnowledgeBase.open(path)
+
+
+def test_example_queries_run(kb, data_dir):
+    from tests.conftest import REPO
+
+    kb.update("INSERT DATA { wbad:h2 a wba:AffordanceHypothesis , wba:Push ; wba:confidence 0.7 ; "
+              "wba:hasStatus wba:hypothesized ; wba:onPrimitive wbad:nothing }")
+    for path in sorted((REPO / "examples" / "queries").glob("*.rq")):
+        bindings = {"min_area": 0.5} if "support" in path.name else \
+            {"primitive": rdflib.URIRef("https://w3id.org/wba-rules/data/nothing")} if "of-primitive" in path.name \
+            else None
+        result = kb.query(path.read_text(), bindings, source=str(path))
+        assert result.kind == "select", path
+    floors = kb.query((REPO / "examples/queries/large-support-surfaces.rq").read_text(), {"min_area": 1.5})
+    assert len(floors.rows) == 1  # the floor, and nothing else that large
+    waiting = kb.query((REPO / "examples/queries/awaiting-validation.rq").read_text())
+    assert [str(r[0]).rsplit("/", 1)[1] for r in waiting.rows] == ["h2"]

@@ -1,0 +1,119 @@
+"""``wba kb ...`` and ``wba query``: the knowledge base from the command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+__all__ = ["register"]
+
+RESULT_FORMATS = ("table", "csv", "json")
+
+
+def register(commands) -> None:
+    kb = commands.add_parser("kb", help="assert, export and count facts in a knowledge base",
+                             description="The knowledge base: an OWL quadstore in one SQLite file.")
+    actions = kb.add_subparsers(dest="kb_command", required=True, metavar="ACTION")
+
+    assert_ = actions.add_parser("assert", help="assert a primitives JSON as facts")
+    assert_.add_argument("primitives", nargs="+", help="primitives JSON files (from wba extract -o)")
+    assert_.add_argument("--kb", required=True, help="the KB file (created if missing)")
+    assert_.set_defaults(handler=_assert)
+
+    export = actions.add_parser("export", help="write the whole KB as RDF")
+    export.add_argument("--kb", required=True)
+    export.add_argument("--format", dest="rdf_format", default="ttl", choices=("ttl", "nt", "jsonld"))
+    export.add_argument("-o", "--output", default=None, metavar="FILE", help="default: stdout")
+    export.set_defaults(handler=_export)
+
+    stats = actions.add_parser("stats", help="count scenes, primitives and triples")
+    stats.add_argument("--kb", required=True)
+    stats.set_defaults(handler=_stats)
+
+    query = commands.add_parser("query", help="run a SPARQL 1.1 query on a KB",
+                                description="Run a SPARQL 1.1 query (text, or a .rq file). The prefixes "
+                                "wba, wbad, rdf, rdfs, owl, xsd and prov are predeclared.")
+    query.add_argument("query", help="the query text, or a path to a .rq file")
+    query.add_argument("--kb", required=True)
+    query.add_argument("--format", dest="result_format", default="table", choices=RESULT_FORMATS,
+                       help="table, csv, or json (SPARQL 1.1 Query Results JSON)")
+    query.add_argument("--bind", action="append", default=[], metavar="NAME=VALUE",
+                       help="bind a variable to a number or string (repeatable); values are never "
+                       "spliced into the query")
+    query.set_defaults(handler=_query)
+
+
+def _open_existing(path: str):
+    from wba_rules.errors import KnowledgeBaseError
+    from wba_rules.kb import KnowledgeBase
+
+    if not Path(path).is_file():
+        raise KnowledgeBaseError("no such knowledge base", source=path)
+    return KnowledgeBase.open(path)
+
+
+def _assert(args: argparse.Namespace) -> int:
+    from wba_rules.kb import KnowledgeBase
+    from wba_rules.perception.records import read_primitives
+
+    documents = [read_primitives(p) for p in args.primitives]  # all read before anything is written
+    with KnowledgeBase.open(args.kb) as kb:
+        for path, document in zip(args.primitives, documents):
+            scene = kb.assert_primitives(document)
+            print(f"asserted {len(document.primitives)} primitives of {path} as {scene}", file=sys.stderr)
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    with _open_existing(args.kb) as kb:
+        text = kb.export(args.rdf_format)
+    if args.output:
+        Path(args.output).write_text(text, encoding="utf-8")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def _stats(args: argparse.Namespace) -> int:
+    with _open_existing(args.kb) as kb:
+        for key, value in kb.stats().items():
+            print(f"{key}: {value}")
+    return 0
+
+
+def _parse_binding(text: str):
+    from wba_rules.errors import ParameterError
+
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise ParameterError(f"expected NAME=VALUE, got {text!r}", source="bind")
+    for kind in (int, float):
+        try:
+            return name, kind(value)
+        except ValueError:
+            pass
+    return name, value
+
+
+def _query(args: argparse.Namespace) -> int:
+    from wba_rules.errors import QueryError
+
+    source = "query"
+    text = args.query
+    if text.endswith(".rq") or (len(text) < 4096 and Path(text).is_file()):
+        path = Path(text)
+        if not path.is_file():
+            raise QueryError("no such query file", source=text)
+        text, source = path.read_text(encoding="utf-8"), str(path)
+    bindings = dict(_parse_binding(b) for b in args.bind)
+    with _open_existing(args.kb) as kb:
+        result = kb.query(text, bindings, source=source)
+    if args.result_format == "json":
+        print(json.dumps(result.to_json(), indent=1))
+    elif args.result_format == "csv":
+        sys.stdout.write(result.to_csv())
+    else:
+        print(result.to_table())
+    return 0

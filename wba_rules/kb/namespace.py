@@ -1,0 +1,117 @@
+"""The wba-rules ontology's vocabulary as a closed namespace: a misspelt term fails at once.
+
+Generated from ``ontology/wba.ttl``; ``tests/unit/test_ontology.py`` checks that the two agree.
+"""
+
+from __future__ import annotations
+
+from rdflib import URIRef
+from rdflib.namespace import DefinedNamespace, Namespace
+
+__all__ = ["WBA", "ONTOLOGY_IRI", "ONTOLOGY_VERSION_IRI", "ONTOLOGY_VERSION", "DATA", "PREFIXES"]
+
+ONTOLOGY_IRI = "https://w3id.org/wba-rules/ontology"
+ONTOLOGY_VERSION = "0.1.0"
+ONTOLOGY_VERSION_IRI = f"{ONTOLOGY_IRI}/{ONTOLOGY_VERSION}"
+# Individuals asserted by wba-rules (scenes, primitives, hypotheses) live under this namespace.
+DATA = Namespace("https://w3id.org/wba-rules/data/")
+
+
+class WBA(DefinedNamespace):
+    """Terms of ``https://w3id.org/wba-rules/ontology#``."""
+
+    _NS = Namespace("https://w3id.org/wba-rules/ontology#")
+    _fail = True
+
+    Affordance: URIRef
+    AffordanceHypothesis: URIRef
+    Cylinder: URIRef
+    Derivation: URIRef
+    EnvironmentalPrimitive: URIRef
+    Grasp: URIRef
+    Hold: URIRef
+    HypothesisStatus: URIRef
+    Lean: URIRef
+    Lift: URIRef
+    ObjectActionComplex: URIRef
+    Plane: URIRef
+    Push: URIRef
+    Robot: URIRef
+    Rule: URIRef
+    Ruleset: URIRef
+    Scene: URIRef
+    Sphere: URIRef
+    Support: URIRef
+    ValidationObservation: URIRef
+    ValidationStrategy: URIRef
+    area: URIRef
+    axisX: URIRef
+    axisY: URIRef
+    axisZ: URIRef
+    belief: URIRef
+    byRobot: URIRef
+    centerX: URIRef
+    centerY: URIRef
+    centerZ: URIRef
+    centroidX: URIRef
+    centroidY: URIRef
+    centroidZ: URIRef
+    confidence: URIRef
+    confirms: URIRef
+    coverage: URIRef
+    derivedByRule: URIRef
+    derivedWithRuleset: URIRef
+    displacementM: URIRef
+    extentMajor: URIRef
+    extentMiddle: URIRef
+    extentMinor: URIRef
+    forRobot: URIRef
+    hasStatus: URIRef
+    hypothesized: URIRef
+    inRuleset: URIRef
+    inScene: URIRef
+    inlierCount: URIRef
+    instantiates: URIRef
+    length: URIRef
+    measuredForceN: URIRef
+    normalX: URIRef
+    normalY: URIRef
+    normalZ: URIRef
+    observes: URIRef
+    offset: URIRef
+    onPrimitive: URIRef
+    pointX: URIRef
+    pointY: URIRef
+    pointZ: URIRef
+    primitiveId: URIRef
+    radius: URIRef
+    rejected: URIRef
+    rms: URIRef
+    ruleName: URIRef
+    rulesetVersion: URIRef
+    sensorX: URIRef
+    sensorY: URIRef
+    sensorZ: URIRef
+    sourcePath: URIRef
+    strategy1a: URIRef
+    strategy1b: URIRef
+    strategy2a: URIRef
+    strategy2b: URIRef
+    strategy3: URIRef
+    thresholdForceN: URIRef
+    upMethod: URIRef
+    usedStrategy: URIRef
+    validated: URIRef
+    validatedBy: URIRef
+    worldFromInput: URIRef
+
+
+PREFIXES = {
+    "wba": str(WBA._NS),
+    "wbad": str(DATA),
+    "rdf": "http://www.w3.org/1999/02/22-rdf-syntax-ns#",
+    "rdfs": "http://www.w3.org/2000/01/rdf-schema#",
+    "owl": "http://www.w3.org/2002/07/owl#",
+    "xsd": "http://www.w3.org/2001/XMLSchema#",
+    "prov": "http://www.w3.org/ns/prov#",
+}

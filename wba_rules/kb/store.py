@@ -1,0 +1,277 @@
+"""The embedded knowledge base: an owlready2 quadstore in one SQLite file (or in memory).
+
+The file holds the ontology, the asserted facts and a small ``wba_meta`` table with the KB
+format version, so that a file that is not a KB, or one written by a newer wba-rules, is
+refused with a message instead of being misread. SELECT queries run on owlready2's native
+SPARQL engine when it can answer them; the forms it lacks (ASK, CONSTRUCT, DESCRIBE, MINUS,
+bound values) run on rdflib over the same store; updates run natively.
+"""
+
+from __future__ import annotations
+
+import io
+import sqlite3
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import owlready2
+import rdflib
+from rdflib import RDF, XSD, URIRef
+
+from wba_rules.errors import KnowledgeBaseError, QueryError
+from wba_rules.kb.facts import CLASS_OF_TYPE, SCALAR_PROPERTIES, TYPE_OF_CLASS, VECTOR_PROPERTIES, scene_triples
+from wba_rules.kb.namespace import DATA, ONTOLOGY_IRI, ONTOLOGY_VERSION, PREFIXES, WBA
+from wba_rules.kb.sparql import QueryResult, bindings_of, check_query, check_update, prefix_header
+from wba_rules.perception.records import PrimitivesDocument, read_primitives
+
+__all__ = ["KnowledgeBase", "KB_FORMAT_VERSION", "ONTOLOGY_FILE", "EXPORT_FORMATS"]
+
+KB_FORMAT_VERSION = 1
+ONTOLOGY_FILE = Path(__file__).resolve().parents[2] / "ontology" / "wba.ttl"
+SHAPES_FILE = ONTOLOGY_FILE.with_name("shapes.ttl")
+EXPORT_FORMATS = {"ttl": "turtle", "nt": "nt", "jsonld": "json-ld"}
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def _check_existing(path: Path) -> None:
+    """Refuse a file that is not a wba-rules KB, or one of a newer format version."""
+    with open(path, "rb") as f:
+        if f.read(16) != _SQLITE_MAGIC:
+            raise KnowledgeBaseError("not a wba-rules knowledge base (not an SQLite file)", source=str(path))
+    try:
+        with sqlite3.connect(f"file:{path}?mode=ro", uri=True) as db:
+            row = db.execute("SELECT value FROM wba_meta WHERE key = 'format_version'").fetchone()
+    except sqlite3.DatabaseError:
+        raise KnowledgeBaseError("not a wba-rules knowledge base (no wba_meta table)", source=str(path)) from None
+    version = int(row[0]) if row else None
+    if version is None or version > KB_FORMAT_VERSION:
+        raise KnowledgeBaseError(f"KB format version {version} is newer than this wba-rules reads "
+                                 f"({KB_FORMAT_VERSION}); upgrade wba-rules", source=str(path))
+
+
+class KnowledgeBase:
+    """Facts about scenes, primitives and (later) hypotheses, queryable with SPARQL 1.1.
+
+    Use :meth:`open`; the KB is a context manager that saves and closes on exit.
+    """
+
+    def __init__(self, world: owlready2.World, path: Path | None) -> None:
+        self._world = world
+        self.path = path
+        self._data = world.get_ontology(str(DATA))
+        self._graph = world.as_rdflib_graph()
+
+    # --------------------------------------------------------------- opening and closing
+    @classmethod
+    def open(cls, path: str | Path | None = None) -> "KnowledgeBase":
+        """Open (or create) the KB at ``path``; ``None`` keeps it in memory."""
+        path = Path(path) if path is not None else None
+        existing = path is not None and path.exists() and path.stat().st_size > 0
+        if existing:
+            _check_existing(path)
+        world = owlready2.World()
+        try:
+            if path is not None:
+                world.set_backend(filename=str(path), exclusive=False)
+        except Exception as exc:  # owlready2 raises plain Exceptions for a locked or odd database
+            raise KnowledgeBaseError(f"cannot open: {exc}", source=str(path)) from None
+        kb = cls(world, path)
+        if not existing:
+            kb._initialise()
+        return kb
+
+    def _initialise(self) -> None:
+        if not ONTOLOGY_FILE.is_file():
+            raise KnowledgeBaseError(f"the ontology file is missing: {ONTOLOGY_FILE}")
+        ontology = rdflib.Graph().parse(ONTOLOGY_FILE, format="turtle")
+        self._world.get_ontology(ONTOLOGY_IRI).load(
+            fileobj=io.BytesIO(ontology.serialize(format="nt", encoding="utf-8")), format="ntriples")
+        db = self._world.graph.db
+        db.execute("CREATE TABLE IF NOT EXISTS wba_meta (key TEXT PRIMARY KEY, value TEXT)")
+        db.executemany("INSERT OR REPLACE INTO wba_meta VALUES (?, ?)",
+                       [("format_version", str(KB_FORMAT_VERSION)), ("ontology_version", ONTOLOGY_VERSION)])
+        self.save()
+
+    def save(self) -> None:
+        """Commit: everything asserted so far survives a crash from here on."""
+        if self.path is not None:
+            self._world.save()
+
+    def close(self) -> None:
+        self.save()
+        self._world.close()
+
+    def __enter__(self) -> "KnowledgeBase":
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+    # --------------------------------------------------------------- facts
+    def assert_primitives(self, document: PrimitivesDocument | str | Path) -> URIRef:
+        """Assert a scene and its primitives; asserting the same scene again changes nothing.
+
+        Returns the scene's IRI.
+        """
+        if not isinstance(document, PrimitivesDocument):
+            document = read_primitives(document)
+        scene, triples = scene_triples(document)
+        if (scene, RDF.type, WBA.Scene) in self._graph:
+            self._remove_scene(scene)
+        with self._data:
+            self._graph.addN((s, p, o, self._graph) for s, p, o in triples)
+        self.save()
+        return scene
+
+    def _remove_scene(self, scene: URIRef) -> None:
+        members = [s for s in self._graph.subjects(WBA.inScene, scene)]
+        for subject in [*members, scene]:
+            self._graph.remove((subject, None, None))
+
+    def scenes(self) -> list[str]:
+        return sorted(str(s) for s in self._graph.subjects(RDF.type, WBA.Scene))
+
+    def primitives(self, scene: str | URIRef | None = None) -> dict[str, np.ndarray]:
+        """All primitives (of one scene, or all) as columns for the rule engine.
+
+        Returns a dict of arrays of equal length N: ``iri`` and ``type`` (str), ``normal``,
+        ``point``, ``axis``, ``center``, ``centroid`` (N, 3), and ``offset``, ``radius``,
+        ``length``, ``area``, ``rms``, ``coverage`` (N,); NaN where a key does not apply.
+        """
+        filter_scene = "" if scene is None else "?p wba:inScene ?scene ."
+        columns = ["p", "type"] + [f"{k}{c}" for k in VECTOR_PROPERTIES for c in "XYZ"] + list(SCALAR_PROPERTIES)
+        optional = "\n".join(f"OPTIONAL {{ ?p wba:{name} ?{name} }}" for name in columns[2:])
+        text = f"SELECT ?{' ?'.join(columns)} WHERE {{ ?p a ?type . VALUES ?type {{ wba:Plane wba:Cylinder " \
+               f"wba:Sphere }} {filter_scene}\n{optional} }} ORDER BY ?p"
+        bindings = None if scene is None else {"scene": URIRef(str(scene))}
+        result = self.query(text, bindings)
+        table: dict[str, np.ndarray] = {"iri": np.array(result.column("p"), dtype=object),
+                                        "type": np.array([TYPE_OF_CLASS[URIRef(t)] for t in result.column("type")],
+                                                         dtype=object)}
+        as_float = lambda name: np.array([np.nan if v is None else float(v) for v in result.column(name)])  # noqa: E731
+        for key in VECTOR_PROPERTIES:
+            table[key] = np.column_stack([as_float(f"{key}{c}") for c in "XYZ"]) if result.rows else np.zeros((0, 3))
+        for key in SCALAR_PROPERTIES:
+            table[key] = as_float(key)
+        return table
+
+    # --------------------------------------------------------------- SPARQL
+    def query(self, text: str, bindings: Mapping[str, Any] | None = None, *, source: str = "query") -> QueryResult:
+        """Run a SPARQL 1.1 query with the project's prefixes predeclared.
+
+        ``bindings`` maps variable names to values (Python numbers and strings, or rdflib
+        terms); they are bound, never formatted into the text.
+        """
+        prepared = check_query(text, source)
+        if not bindings and prepared.algebra.name == "SelectQuery":
+            native = self._native_select(text)
+            if native is not None:
+                return native
+        try:
+            result = self._graph.query(prepared, initBindings=bindings_of(bindings))
+        except Exception as exc:
+            raise QueryError(f"query failed: {exc}", source=source) from None
+        return QueryResult.from_rdflib(result)
+
+    def _native_select(self, text: str) -> QueryResult | None:
+        """owlready2's own engine, for the SELECT forms it understands; None for the others."""
+        try:
+            prepared = self._world.prepare_sparql(prefix_header() + text)
+            raw = list(prepared.execute())
+        except Exception:  # a form the native engine lacks: rdflib answers instead
+            return None
+        variables = tuple(name.lstrip("?") for name in prepared.column_names)
+        rows = tuple(tuple(_native_term(v) for v in row) for row in raw)
+        return QueryResult("select", variables, rows, engine="owlready2")
+
+    def update(self, text: str, *, source: str = "update") -> None:
+        """Run a SPARQL 1.1 Update (INSERT DATA, DELETE/INSERT ... WHERE) and commit it.
+
+        owlready2's native engine runs DELETE/INSERT ... WHERE; the forms it lacks (INSERT DATA,
+        DELETE DATA, DELETE WHERE) run on rdflib over the same store. The text is parsed and
+        checked before either runs.
+        """
+        prepared = check_update(text, source)
+        with self._data:
+            try:
+                self._world.sparql(prefix_header() + text)
+            except Exception:  # a form the native engine lacks
+                try:
+                    self._graph.update(prepared)
+                except Exception as exc:
+                    raise QueryError(f"update failed: {exc}", source=source) from None
+        self.save()
+
+    # --------------------------------------------------------------- exchange
+    def to_graph(self) -> rdflib.Graph:
+        """A copy of the whole KB (ontology and facts) as an in-memory rdflib graph."""
+        out = rdflib.Graph()
+        for name, iri in PREFIXES.items():
+            out.bind(name, iri)
+        for triple in self._graph.triples((None, None, None)):
+            out.add(triple)
+        return out
+
+    def export(self, file_format: str = "ttl") -> str:
+        """The whole KB (ontology and facts) as Turtle, N-Triples or JSON-LD."""
+        if file_format not in EXPORT_FORMATS:
+            raise KnowledgeBaseError(f"unknown export format {file_format!r}: expected one of "
+                                     f"{', '.join(EXPORT_FORMATS)}")
+        graph = self.to_graph()
+        if file_format == "ttl":
+            graph = _exact_doubles(graph)
+        return graph.serialize(format=EXPORT_FORMATS[file_format])
+
+    def validate(self) -> tuple[bool, str]:
+        """Check the KB against ``ontology/shapes.ttl`` with pySHACL: (conforms, report text)."""
+        import pyshacl
+
+        shapes = rdflib.Graph().parse(SHAPES_FILE, format="turtle")
+        conforms, _, report = pyshacl.validate(self.to_graph(), shacl_graph=shapes, inference="none")
+        return bool(conforms), str(report)
+
+    def import_rdf(self, path: str | Path, file_format: str | None = None) -> int:
+        """Add the triples of a Turtle, N-Triples or JSON-LD file; returns how many were read."""
+        path = Path(path)
+        fmt = EXPORT_FORMATS.get(file_format or path.suffix.lstrip("."), file_format)
+        try:
+            incoming = rdflib.Graph().parse(path, format=fmt)
+        except Exception as exc:
+            raise KnowledgeBaseError(f"cannot read RDF: {str(exc).splitlines()[0]}", source=str(path)) from None
+        with self._data:
+            self._graph.addN((s, p, o, self._graph) for s, p, o in incoming)
+        self.save()
+        return len(incoming)
+
+    def stats(self) -> dict[str, Any]:
+        """Counts of scenes, primitives by type, and triples."""
+        counts = {name: len(list(self._graph.subjects(RDF.type, cls))) for name, cls in CLASS_OF_TYPE.items()}
+        return {"path": str(self.path) if self.path else ":memory:", "format_version": KB_FORMAT_VERSION,
+                "ontology_version": ONTOLOGY_VERSION, "scenes": len(self.scenes()),
+                "primitives": sum(counts.values()), **{f"{k}s": v for k, v in counts.items()},
+                "triples": len(self._graph)}
+
+
+class _ExactLiteral(rdflib.Literal):
+    """A literal that Turtle writes in full: rdflib shortens xsd:double to six digits."""
+
+    def _literal_n3(self, use_plain: bool = False, qname_callback=None) -> str:
+        return super()._literal_n3(False, qname_callback)
+
+
+def _exact_doubles(graph: rdflib.Graph) -> rdflib.Graph:
+    out = rdflib.Graph(namespace_manager=graph.namespace_manager)
+    for s, p, o in graph:
+        if isinstance(o, rdflib.Literal) and o.datatype == XSD.double:
+            o = _ExactLiteral(str(o), datatype=XSD.double)
+        out.add((s, p, o))
+    return out
+
+
+def _native_term(value: Any):
+    if value is None:
+        return None
+    if hasattr(value, "iri"):
+        return URIRef(value.iri)
+    return rdflib.Literal(value)
