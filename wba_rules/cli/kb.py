@@ -19,24 +19,24 @@ def register(commands) -> None:
 
     assert_ = actions.add_parser("assert", help="assert a primitives JSON as facts")
     assert_.add_argument("primitives", nargs="+", help="primitives JSON files (from wba extract -o)")
-    assert_.add_argument("--kb", required=True, help="the KB file (created if missing)")
+    _add_store(assert_, "the KB file (created if missing)")
     assert_.set_defaults(handler=_assert)
 
     export = actions.add_parser("export", help="write the whole KB as RDF")
-    export.add_argument("--kb", required=True)
+    _add_store(export)
     export.add_argument("--format", dest="rdf_format", default="ttl", choices=("ttl", "nt", "jsonld"))
     export.add_argument("-o", "--output", default=None, metavar="FILE", help="default: stdout")
     export.set_defaults(handler=_export)
 
     stats = actions.add_parser("stats", help="count scenes, primitives and triples")
-    stats.add_argument("--kb", required=True)
+    _add_store(stats)
     stats.set_defaults(handler=_stats)
 
     query = commands.add_parser("query", help="run a SPARQL 1.1 query on a KB",
                                 description="Run a SPARQL 1.1 query (text, or a .rq file). The prefixes "
                                 "wba, wbad, rdf, rdfs, owl, xsd and prov are predeclared.")
     query.add_argument("query", help="the query text, or a path to a .rq file")
-    query.add_argument("--kb", required=True)
+    _add_store(query)
     query.add_argument("--format", dest="result_format", default="table", choices=RESULT_FORMATS,
                        help="table, csv, or json (SPARQL 1.1 Query Results JSON)")
     query.add_argument("--bind", action="append", default=[], metavar="NAME=VALUE",
@@ -45,21 +45,32 @@ def register(commands) -> None:
     query.set_defaults(handler=_query)
 
 
-def _open_existing(path: str):
+def _add_store(parser: argparse.ArgumentParser, kb_help: str = "the KB file") -> None:
+    where = parser.add_mutually_exclusive_group(required=True)
+    where.add_argument("--kb", help=kb_help)
+    where.add_argument("--endpoint", metavar="URL", help="a SPARQL 1.1 Protocol endpoint instead of a file: "
+                       "an Oxigraph server's base URL, or a query URL with --update-endpoint")
+    parser.add_argument("--update-endpoint", metavar="URL", default=None,
+                        help="the endpoint's update URL (default: derived for Oxigraph)")
+
+
+def _open_store(args: argparse.Namespace, *, create: bool = False):
     from wba_rules.errors import KnowledgeBaseError
     from wba_rules.kb import KnowledgeBase
+    from wba_rules.kb.remote import RemoteKnowledgeBase
 
-    if not Path(path).is_file():
-        raise KnowledgeBaseError("no such knowledge base", source=path)
-    return KnowledgeBase.open(path)
+    if args.endpoint:
+        return RemoteKnowledgeBase.open(args.endpoint, args.update_endpoint)
+    if not create and not Path(args.kb).is_file():
+        raise KnowledgeBaseError("no such knowledge base", source=args.kb)
+    return KnowledgeBase.open(args.kb)
 
 
 def _assert(args: argparse.Namespace) -> int:
-    from wba_rules.kb import KnowledgeBase
     from wba_rules.perception.records import read_primitives
 
     documents = [read_primitives(p) for p in args.primitives]  # all read before anything is written
-    with KnowledgeBase.open(args.kb) as kb:
+    with _open_store(args, create=True) as kb:
         for path, document in zip(args.primitives, documents):
             scene = kb.assert_primitives(document)
             print(f"asserted {len(document.primitives)} primitives of {path} as {scene}", file=sys.stderr)
@@ -67,7 +78,7 @@ def _assert(args: argparse.Namespace) -> int:
 
 
 def _export(args: argparse.Namespace) -> int:
-    with _open_existing(args.kb) as kb:
+    with _open_store(args) as kb:
         text = kb.export(args.rdf_format)
     if args.output:
         Path(args.output).write_text(text, encoding="utf-8")
@@ -77,7 +88,7 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _stats(args: argparse.Namespace) -> int:
-    with _open_existing(args.kb) as kb:
+    with _open_store(args) as kb:
         for key, value in kb.stats().items():
             print(f"{key}: {value}")
     return 0
@@ -108,7 +119,7 @@ def _query(args: argparse.Namespace) -> int:
             raise QueryError("no such query file", source=text)
         text, source = path.read_text(encoding="utf-8"), str(path)
     bindings = dict(_parse_binding(b) for b in args.bind)
-    with _open_existing(args.kb) as kb:
+    with _open_store(args) as kb:
         result = kb.query(text, bindings, source=source)
     if args.result_format == "json":
         print(json.dumps(result.to_json(), indent=1))

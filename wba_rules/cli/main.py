@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Sequence
 
 from wba_rules.errors import WbaError
-from wba_rules.params import Interval, Options, Subset, describe_params
+from wba_rules.params import Interval, Options, describe_params
 
 __all__ = ["main", "build_parser"]
 

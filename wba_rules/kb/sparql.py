@@ -14,13 +14,13 @@ from typing import Any, Mapping
 
 import rdflib
 from pyparsing import ParseException
-from rdflib import BNode, Literal, URIRef
+from rdflib import XSD, BNode, Literal, URIRef
 from rdflib.plugins.sparql import prepareQuery, prepareUpdate
 
 from wba_rules.errors import QueryError
 from wba_rules.kb.namespace import PREFIXES
 
-__all__ = ["QueryResult", "check_query", "check_update", "to_term", "prefix_header"]
+__all__ = ["QueryResult", "check_query", "check_update", "to_term", "prefix_header", "exact_doubles"]
 
 Term = URIRef | Literal | BNode
 
@@ -153,3 +153,20 @@ def _short(term: Term | None) -> str:
         if isinstance(term, URIRef) and text.startswith(iri):
             return f"{name}:{text[len(iri):]}"
     return text
+
+
+class _ExactLiteral(rdflib.Literal):
+    """A literal that Turtle writes in full: rdflib shortens xsd:double to six digits."""
+
+    def _literal_n3(self, use_plain: bool = False, qname_callback=None) -> str:
+        return super()._literal_n3(False, qname_callback)
+
+
+def exact_doubles(graph: rdflib.Graph) -> rdflib.Graph:
+    """A copy of ``graph`` whose doubles Turtle writes in full."""
+    out = rdflib.Graph(namespace_manager=graph.namespace_manager)
+    for s, p, o in graph:
+        if isinstance(o, rdflib.Literal) and o.datatype == XSD.double:
+            o = _ExactLiteral(str(o), datatype=XSD.double)
+        out.add((s, p, o))
+    return out

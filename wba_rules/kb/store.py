@@ -14,15 +14,15 @@ import sqlite3
 from pathlib import Path
 from typing import Any, Mapping
 
-import numpy as np
 import owlready2
 import rdflib
-from rdflib import RDF, XSD, URIRef
+from rdflib import RDF, URIRef
 
 from wba_rules.errors import KnowledgeBaseError, QueryError
-from wba_rules.kb.facts import CLASS_OF_TYPE, SCALAR_PROPERTIES, TYPE_OF_CLASS, VECTOR_PROPERTIES, scene_triples
+from wba_rules.kb.base import FactStore
+from wba_rules.kb.facts import scene_triples
 from wba_rules.kb.namespace import DATA, ONTOLOGY_IRI, ONTOLOGY_VERSION, PREFIXES, WBA
-from wba_rules.kb.sparql import QueryResult, bindings_of, check_query, check_update, prefix_header
+from wba_rules.kb.sparql import QueryResult, bindings_of, check_query, check_update, exact_doubles, prefix_header
 from wba_rules.perception.records import PrimitivesDocument, read_primitives
 
 __all__ = ["KnowledgeBase", "KB_FORMAT_VERSION", "ONTOLOGY_FILE", "EXPORT_FORMATS"]
@@ -50,7 +50,7 @@ def _check_existing(path: Path) -> None:
                                  f"({KB_FORMAT_VERSION}); upgrade wba-rules", source=str(path))
 
 
-class KnowledgeBase:
+class KnowledgeBase(FactStore):
     """Facts about scenes, primitives and (later) hypotheses, queryable with SPARQL 1.1.
 
     Use :meth:`open`; the KB is a context manager that saves and closes on exit.
@@ -59,6 +59,7 @@ class KnowledgeBase:
     def __init__(self, world: owlready2.World, path: Path | None) -> None:
         self._world = world
         self.path = path
+        self.location = str(path) if path is not None else ":memory:"
         self._data = world.get_ontology(str(DATA))
         self._graph = world.as_rdflib_graph()
 
@@ -129,33 +130,6 @@ class KnowledgeBase:
         for subject in [*members, scene]:
             self._graph.remove((subject, None, None))
 
-    def scenes(self) -> list[str]:
-        return sorted(str(s) for s in self._graph.subjects(RDF.type, WBA.Scene))
-
-    def primitives(self, scene: str | URIRef | None = None) -> dict[str, np.ndarray]:
-        """All primitives (of one scene, or all) as columns for the rule engine.
-
-        Returns a dict of arrays of equal length N: ``iri`` and ``type`` (str), ``normal``,
-        ``point``, ``axis``, ``center``, ``centroid`` (N, 3), and ``offset``, ``radius``,
-        ``length``, ``area``, ``rms``, ``coverage`` (N,); NaN where a key does not apply.
-        """
-        filter_scene = "" if scene is None else "?p wba:inScene ?scene ."
-        columns = ["p", "type"] + [f"{k}{c}" for k in VECTOR_PROPERTIES for c in "XYZ"] + list(SCALAR_PROPERTIES)
-        optional = "\n".join(f"OPTIONAL {{ ?p wba:{name} ?{name} }}" for name in columns[2:])
-        text = f"SELECT ?{' ?'.join(columns)} WHERE {{ ?p a ?type . VALUES ?type {{ wba:Plane wba:Cylinder " \
-               f"wba:Sphere }} {filter_scene}\n{optional} }} ORDER BY ?p"
-        bindings = None if scene is None else {"scene": URIRef(str(scene))}
-        result = self.query(text, bindings)
-        table: dict[str, np.ndarray] = {"iri": np.array(result.column("p"), dtype=object),
-                                        "type": np.array([TYPE_OF_CLASS[URIRef(t)] for t in result.column("type")],
-                                                         dtype=object)}
-        as_float = lambda name: np.array([np.nan if v is None else float(v) for v in result.column(name)])  # noqa: E731
-        for key in VECTOR_PROPERTIES:
-            table[key] = np.column_stack([as_float(f"{key}{c}") for c in "XYZ"]) if result.rows else np.zeros((0, 3))
-        for key in SCALAR_PROPERTIES:
-            table[key] = as_float(key)
-        return table
-
     # --------------------------------------------------------------- SPARQL
     def query(self, text: str, bindings: Mapping[str, Any] | None = None, *, source: str = "query") -> QueryResult:
         """Run a SPARQL 1.1 query with the project's prefixes predeclared.
@@ -220,7 +194,7 @@ class KnowledgeBase:
                                      f"{', '.join(EXPORT_FORMATS)}")
         graph = self.to_graph()
         if file_format == "ttl":
-            graph = _exact_doubles(graph)
+            graph = exact_doubles(graph)
         return graph.serialize(format=EXPORT_FORMATS[file_format])
 
     def validate(self) -> tuple[bool, str]:
@@ -245,28 +219,8 @@ class KnowledgeBase:
         return len(incoming)
 
     def stats(self) -> dict[str, Any]:
-        """Counts of scenes, primitives by type, and triples."""
-        counts = {name: len(list(self._graph.subjects(RDF.type, cls))) for name, cls in CLASS_OF_TYPE.items()}
-        return {"path": str(self.path) if self.path else ":memory:", "format_version": KB_FORMAT_VERSION,
-                "ontology_version": ONTOLOGY_VERSION, "scenes": len(self.scenes()),
-                "primitives": sum(counts.values()), **{f"{k}s": v for k, v in counts.items()},
-                "triples": len(self._graph)}
-
-
-class _ExactLiteral(rdflib.Literal):
-    """A literal that Turtle writes in full: rdflib shortens xsd:double to six digits."""
-
-    def _literal_n3(self, use_plain: bool = False, qname_callback=None) -> str:
-        return super()._literal_n3(False, qname_callback)
-
-
-def _exact_doubles(graph: rdflib.Graph) -> rdflib.Graph:
-    out = rdflib.Graph(namespace_manager=graph.namespace_manager)
-    for s, p, o in graph:
-        if isinstance(o, rdflib.Literal) and o.datatype == XSD.double:
-            o = _ExactLiteral(str(o), datatype=XSD.double)
-        out.add((s, p, o))
-    return out
+        """Counts of scenes, primitives by type and triples, and the KB format version."""
+        return {**super().stats(), "format_version": KB_FORMAT_VERSION, "triples": len(self._graph)}
 
 
 def _native_term(value: Any):

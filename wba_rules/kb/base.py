@@ -1,0 +1,71 @@
+"""What every store offers once it can run SPARQL: primitives as arrays, scenes, counts.
+
+The embedded store (:class:`~wba_rules.kb.store.KnowledgeBase`) and the remote one
+(:class:`~wba_rules.kb.remote.RemoteKnowledgeBase`) implement ``query``, ``update`` and
+``assert_primitives``; everything here is written once in SPARQL on top of them.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Any, Mapping
+
+import numpy as np
+from rdflib import URIRef
+
+from wba_rules.kb.facts import CLASS_OF_TYPE, SCALAR_PROPERTIES, TYPE_OF_CLASS, VECTOR_PROPERTIES
+from wba_rules.kb.namespace import ONTOLOGY_VERSION
+from wba_rules.kb.sparql import QueryResult
+
+__all__ = ["FactStore"]
+
+_COLUMNS = ["p", "type"] + [f"{k}{c}" for k in VECTOR_PROPERTIES for c in "XYZ"] + list(SCALAR_PROPERTIES)
+_PRIMITIVES_QUERY = (
+    f"SELECT ?{' ?'.join(_COLUMNS)} WHERE {{\n  ?p a ?type ; wba:inScene ?scene .\n"
+    "  VALUES ?type { wba:Plane wba:Cylinder wba:Sphere }\n"
+    + "".join(f"  OPTIONAL {{ ?p wba:{name} ?{name} }}\n" for name in _COLUMNS[2:]) + "} ORDER BY ?p")
+_COUNT_QUERY = "SELECT ?type (COUNT(?s) AS ?n) WHERE { ?s a ?type . VALUES ?type { wba:Scene wba:Plane " \
+               "wba:Cylinder wba:Sphere } } GROUP BY ?type"
+
+
+class FactStore(ABC):
+    """Shared behaviour of the knowledge-base stores (see the module doc)."""
+
+    location: str = ""
+
+    @abstractmethod
+    def query(self, text: str, bindings: Mapping[str, Any] | None = None, *, source: str = "query") -> QueryResult:
+        """Run a SPARQL 1.1 query; each store answers it its own way."""
+
+    def scenes(self) -> list[str]:
+        return sorted(str(s) for s in self.query("SELECT ?s WHERE { ?s a wba:Scene }").column("s"))
+
+    def primitives(self, scene: str | URIRef | None = None) -> dict[str, np.ndarray]:
+        """All primitives (of one scene, or all) as columns for the rule engine.
+
+        Returns a dict of arrays of equal length N: ``iri`` and ``type`` (str), ``normal``,
+        ``point``, ``axis``, ``center``, ``centroid`` (N, 3), and ``offset``, ``radius``,
+        ``length``, ``area``, ``rms``, ``coverage`` (N,); NaN where a key does not apply.
+        """
+        bindings = None if scene is None else {"scene": URIRef(str(scene))}
+        result = self.query(_PRIMITIVES_QUERY, bindings)
+        table: dict[str, np.ndarray] = {
+            "iri": np.array(result.column("p"), dtype=object),
+            "type": np.array([TYPE_OF_CLASS[URIRef(t)] for t in result.column("type")], dtype=object)}
+
+        def as_float(name: str) -> np.ndarray:
+            return np.array([np.nan if v is None else float(v) for v in result.column(name)], dtype=np.float64)
+
+        for key in VECTOR_PROPERTIES:
+            table[key] = np.column_stack([as_float(f"{key}{c}") for c in "XYZ"]) if result.rows else np.zeros((0, 3))
+        for key in SCALAR_PROPERTIES:
+            table[key] = as_float(key)
+        return table
+
+    def stats(self) -> dict[str, Any]:
+        """Counts of scenes and primitives by type."""
+        counts = {str(t): int(n) for t, n in zip(*(self.query(_COUNT_QUERY).column(c) for c in ("type", "n")))}
+        by_type = {f"{name}s": counts.get(str(cls), 0) for name, cls in CLASS_OF_TYPE.items()}
+        scenes = counts.get("https://w3id.org/wba-rules/ontology#Scene", 0)
+        return {"location": self.location, "ontology_version": ONTOLOGY_VERSION, "scenes": scenes,
+                "primitives": sum(by_type.values()), **by_type}

@@ -1,0 +1,139 @@
+"""A knowledge base behind any SPARQL 1.1 Protocol endpoint: many robots, one shared map.
+
+Tested against an Oxigraph server (``oxigraph serve``: query at ``/query``, update at
+``/update``). For Apache Jena Fuseki use ``http://HOST:3030/DATASET/query`` and
+``.../update``; for GraphDB ``http://HOST:7200/repositories/REPO`` and
+``.../repositories/REPO/statements``. Requests follow the protocol directly (POST of
+``application/sparql-query`` and ``application/sparql-update``); results are parsed by rdflib.
+"""
+
+from __future__ import annotations
+
+import io
+import re
+import urllib.request
+from pathlib import Path
+from typing import Any, Mapping
+from urllib.error import HTTPError, URLError
+
+import rdflib
+from rdflib.query import Result
+
+from wba_rules.errors import KnowledgeBaseError, QueryError
+from wba_rules.kb.base import FactStore
+from wba_rules.kb.facts import scene_triples
+from wba_rules.kb.namespace import PREFIXES, WBA
+from wba_rules.kb.sparql import QueryResult, bindings_of, check_query, check_update, exact_doubles, prefix_header
+from wba_rules.kb.store import EXPORT_FORMATS
+from wba_rules.perception.records import PrimitivesDocument, read_primitives
+
+__all__ = ["RemoteKnowledgeBase"]
+
+_TIMEOUT_S = 30.0
+_WHERE = re.compile(r"\bWHERE\s*\{", re.IGNORECASE)
+
+
+def _with_values(text: str, terms: Mapping[str, Any], source: str) -> str:
+    match = _WHERE.search(text)
+    if match is None:
+        raise QueryError("bound values need an explicit WHERE { ... } for a remote endpoint", source=source)
+    names = " ".join(f"?{name}" for name in terms)
+    values = f" VALUES ({names}) {{ ({' '.join(t.n3() for t in terms.values())}) }} "
+    return text[:match.end()] + values + text[match.end():]
+
+
+class RemoteKnowledgeBase(FactStore):
+    """The :class:`~wba_rules.kb.store.KnowledgeBase` API over HTTP.
+
+    Parameters
+    ----------
+    query_endpoint : str
+        URL of the SPARQL query service; for a bare Oxigraph URL (``http://host:port``),
+        ``/query`` and ``/update`` are appended.
+    update_endpoint : str, optional
+        URL of the SPARQL update service (default: derived as above).
+    """
+
+    def __init__(self, query_endpoint: str, update_endpoint: str | None = None, *,
+                 timeout_s: float = _TIMEOUT_S) -> None:
+        base = query_endpoint.rstrip("/")
+        if update_endpoint is None and not base.endswith("/query"):
+            query_endpoint, update_endpoint = base + "/query", base + "/update"
+        self.location = query_endpoint
+        self._update_endpoint = update_endpoint or base.rsplit("/", 1)[0] + "/update"
+        self._timeout_s = timeout_s
+
+    @classmethod
+    def open(cls, endpoint: str, update_endpoint: str | None = None) -> "RemoteKnowledgeBase":
+        kb = cls(endpoint, update_endpoint)
+        kb.query("ASK { ?s ?p ?o }")  # fails now, with a clear message, if nothing answers
+        return kb
+
+    def close(self) -> None:
+        """Nothing to release: every request is its own HTTP exchange."""
+
+    def __enter__(self) -> "RemoteKnowledgeBase":
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+    def _post(self, url: str, body: str, content_type: str, accept: str, source: str) -> bytes:
+        request = urllib.request.Request(url, data=body.encode("utf-8"), method="POST",
+                                         headers={"Content-Type": content_type, "Accept": accept})
+        try:
+            with urllib.request.urlopen(request, timeout=self._timeout_s) as response:
+                return response.read()
+        except HTTPError as exc:
+            detail = exc.read().decode("utf-8", errors="replace").strip().splitlines()
+            raise QueryError(f"the endpoint refused it (HTTP {exc.code}): {detail[0] if detail else exc.reason}",
+                             source=source) from None
+        except (URLError, OSError) as exc:
+            raise KnowledgeBaseError(f"cannot reach the SPARQL endpoint: {getattr(exc, 'reason', exc)}",
+                                     source=self.location) from None
+
+    def query(self, text: str, bindings: Mapping[str, Any] | None = None, *, source: str = "query") -> QueryResult:
+        """Run a query on the endpoint; it is checked locally first (line and column of errors).
+
+        Bound values travel as a VALUES block, written by rdflib from RDF terms, at the start
+        of the outermost WHERE group, so that they are bound before its filters run, as
+        rdflib's ``initBindings`` are (a remote endpoint has no other way to receive them).
+        """
+        prepared = check_query(text, source)
+        terms = bindings_of(bindings)
+        body = prefix_header() + (_with_values(text, terms, source) if terms else text)
+        kind = prepared.algebra.name
+        if kind in ("ConstructQuery", "DescribeQuery"):
+            data = self._post(self.location, body, "application/sparql-query", "application/n-triples", source)
+            graph = rdflib.Graph()
+            for name, iri in PREFIXES.items():
+                graph.bind(name, iri)
+            graph.parse(data=data.decode("utf-8"), format="nt")
+            return QueryResult("graph", graph=graph, engine="remote")
+        data = self._post(self.location, body, "application/sparql-query", "application/sparql-results+json", source)
+        return QueryResult.from_rdflib(Result.parse(io.BytesIO(data), format="json"), engine="remote")
+
+    def update(self, text: str, *, source: str = "update") -> None:
+        check_update(text, source)
+        self._post(self._update_endpoint, prefix_header() + text, "application/sparql-update", "*/*", source)
+
+    def assert_primitives(self, document: PrimitivesDocument | str | Path) -> rdflib.URIRef:
+        """Replace the scene's facts in one update request (idempotent)."""
+        if not isinstance(document, PrimitivesDocument):
+            document = read_primitives(document)
+        scene, triples = scene_triples(document)
+        body = "\n".join(f"{s.n3()} {p.n3()} {o.n3()} ." for s, p, o in triples)
+        scene_term = scene.n3()
+        self.update(f"DELETE WHERE {{ ?p {WBA.inScene.n3()} {scene_term} ; ?pp ?o }} ;\n"
+                    f"DELETE WHERE {{ {scene_term} ?sp ?so }} ;\n"
+                    f"INSERT DATA {{\n{body}\n}}", source="assert")
+        return scene
+
+    def export(self, file_format: str = "ttl") -> str:
+        if file_format not in EXPORT_FORMATS:
+            raise KnowledgeBaseError(f"unknown export format {file_format!r}: expected one of "
+                                     f"{', '.join(EXPORT_FORMATS)}")
+        graph = self.query("CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o }").graph
+        if file_format == "ttl":
+            graph = exact_doubles(graph)
+        return graph.serialize(format=EXPORT_FORMATS[file_format])
