@@ -51,3 +51,16 @@ def write_ply(path: Path, points: np.ndarray, *, binary: bool = True) -> Path:
 def plane_points(rng: np.random.Generator, n: int = 2000, noise: float = 0.001) -> np.ndarray:
     xy = rng.uniform(-0.5, 0.5, size=(n, 2))
     return np.column_stack([xy, rng.normal(0, noise, n) + 1.0])
+
+
+def synthetic_document(seed: int, spacing_m: float = 0.01):
+    """The primitives document of a synthetic scene (world frame given), for KB tests."""
+    from wba_rules import extract_primitives
+    from wba_rules.input import cloud_from_array, world_frame
+    from wba_rules.perception.records import PrimitivesDocument
+    from wba_rules.perception.synthetic import make_scene
+
+    scene = make_scene(seed, noise_m=0.002, spacing_m=spacing_m)
+    cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor, source="scene.xyz")
+    extraction = extract_primitives(cloud, frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
+    return PrimitivesDocument.from_extraction(extraction)

@@ -12,12 +12,10 @@ from pathlib import Path
 
 import pytest
 
-from wba_rules import KnowledgeBaseError, QueryError, extract_primitives
-from wba_rules.input import cloud_from_array, world_frame
+from wba_rules import KnowledgeBaseError, QueryError
 from wba_rules.kb import KnowledgeBase
 from wba_rules.kb.remote import RemoteKnowledgeBase
-from wba_rules.perception.records import PrimitivesDocument
-from wba_rules.perception.synthetic import make_scene
+from tests.helpers import synthetic_document
 
 
 def _oxigraph() -> str:
@@ -58,10 +56,7 @@ def server(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def document():
-    scene = make_scene(2, noise_m=0.002, spacing_m=0.01)
-    cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor, source="scene.xyz")
-    return PrimitivesDocument.from_extraction(extract_primitives(cloud, frame=world_frame(cloud, up=[0, 0, 1]),
-                                                                 rng=0))
+    return synthetic_document(2)
 
 
 @pytest.fixture
