@@ -1,6 +1,7 @@
 # Two commands for a new user: `make demo` and `make test`. Each creates (or reuses) the
 # virtual environment in .venv, installs the package with bounded dependency versions, and
-# installs the system library open3d needs when it is missing and we are root.
+# installs the system libraries it needs (libusb for open3d, a Java runtime for the OWL
+# reasoners) when they are missing and we are root.
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV ?= .venv
@@ -30,6 +31,16 @@ system-deps:
 	  else \
 	    echo "open3d needs the system library libusb-1.0-0. Run:"; \
 	    echo "  sudo apt-get update && sudo apt-get install -y libusb-1.0-0"; \
+	    exit 1; \
+	  fi; \
+	fi
+	@if ! command -v java >/dev/null 2>&1 && [ -z "$${JAVA_HOME:-}" ] && ! ls /usr/lib/jvm/*/bin/java >/dev/null 2>&1; then \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    echo "Installing a Java runtime (the OWL reasoners need it)"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq default-jre-headless >/dev/null; \
+	  else \
+	    echo "The OWL reasoners need Java 17+ (Pellet: 25+). Run:"; \
+	    echo "  sudo apt-get update && sudo apt-get install -y default-jre-headless"; \
 	    exit 1; \
 	  fi; \
 	fi

@@ -32,6 +32,14 @@ def register(commands) -> None:
     _add_store(stats)
     stats.set_defaults(handler=_stats)
 
+    reason = actions.add_parser("reason", help="check consistency and classify with HermiT or Pellet",
+                                description="Run an OWL reasoner through owlready2 (needs Java: 17+ for "
+                                "HermiT, 25+ for Pellet; found via JAVA_HOME, PATH, then the newest JDK "
+                                "installed). Exit status 1 when the KB is inconsistent.")
+    reason.add_argument("--kb", required=True)
+    reason.add_argument("--reasoner", default="hermit", choices=("hermit", "pellet"))
+    reason.set_defaults(handler=_reason)
+
     query = commands.add_parser("query", help="run a SPARQL 1.1 query on a KB",
                                 description="Run a SPARQL 1.1 query (text, or a .rq file). The prefixes "
                                 "wba, wbad, rdf, rdfs, owl, xsd and prov are predeclared.")
@@ -59,7 +67,7 @@ def _open_store(args: argparse.Namespace, *, create: bool = False):
     from wba_rules.kb import KnowledgeBase
     from wba_rules.kb.remote import RemoteKnowledgeBase
 
-    if args.endpoint:
+    if getattr(args, "endpoint", None):
         return RemoteKnowledgeBase.open(args.endpoint, args.update_endpoint)
     if not create and not Path(args.kb).is_file():
         raise KnowledgeBaseError("no such knowledge base", source=args.kb)
@@ -92,6 +100,19 @@ def _stats(args: argparse.Namespace) -> int:
         for key, value in kb.stats().items():
             print(f"{key}: {value}")
     return 0
+
+
+def _reason(args: argparse.Namespace) -> int:
+    with _open_store(args) as kb:
+        report = kb.reason(args.reasoner)
+    print(f"{report.reasoner} on Java {report.java.major} ({report.java.executable})")
+    if report.consistent:
+        print("consistent")
+        return 0
+    print("INCONSISTENT" + (f": {report.detail}" if report.detail else ""))
+    for iri in report.inconsistent_classes:
+        print(f"  unsatisfiable: {iri}")
+    return 1
 
 
 def _parse_binding(text: str):

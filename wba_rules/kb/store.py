@@ -177,6 +177,14 @@ class KnowledgeBase(FactStore):
                     raise QueryError(f"update failed: {exc}", source=source) from None
         self.save()
 
+    def reason(self, reasoner: str = "hermit"):
+        """Consistency check and classification with HermiT or Pellet (see :mod:`wba_rules.kb.reasoning`)."""
+        from wba_rules.kb.reasoning import reason
+
+        report = reason(self._world, reasoner)
+        self.save()
+        return report
+
     # --------------------------------------------------------------- exchange
     def to_graph(self) -> rdflib.Graph:
         """A copy of the whole KB (ontology and facts) as an in-memory rdflib graph."""
