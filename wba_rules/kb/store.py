@@ -9,8 +9,11 @@ bound values) run on rdflib over the same store; updates run natively.
 
 from __future__ import annotations
 
+import fcntl
 import io
+import os
 import sqlite3
+import time
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -32,6 +35,43 @@ ONTOLOGY_FILE = Path(__file__).resolve().parents[2] / "ontology" / "wba.ttl"
 SHAPES_FILE = ONTOLOGY_FILE.with_name("shapes.ttl")
 EXPORT_FORMATS = {"ttl": "turtle", "nt": "nt", "jsonld": "json-ld"}
 _SQLITE_MAGIC = b"SQLite format 3\x00"
+_LOCK_POLL_S = 0.05
+DEFAULT_WAIT_S = 30.0
+
+
+class _ProcessLock:
+    """An exclusive lock on ``KB.lock`` beside the KB file, held while the KB is open.
+
+    owlready2 caches the map from IRIs to row ids in each process, so two processes writing
+    one file at once could hand out the same id twice. One process at a time has the file;
+    another waits up to ``wait_s`` seconds and then fails with a clear message.
+    """
+
+    def __init__(self, path: Path, wait_s: float) -> None:
+        self.path = path.with_name(path.name + ".lock")
+        self._file = open(self.path, "a+")
+        deadline = time.monotonic() + wait_s
+        while True:
+            try:
+                fcntl.flock(self._file, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() >= deadline:
+                    self._file.seek(0)
+                    holder = self._file.read().strip() or "another process"
+                    self._file.close()
+                    raise KnowledgeBaseError(f"in use by {holder}; waited {wait_s:g} s", source=str(path)) from None
+                time.sleep(_LOCK_POLL_S)
+        self._file.seek(0)
+        self._file.truncate()
+        self._file.write(f"process {os.getpid()}")
+        self._file.flush()
+
+    def release(self) -> None:
+        if not self._file.closed:
+            self._file.truncate(0)
+            fcntl.flock(self._file, fcntl.LOCK_UN)
+            self._file.close()
 
 
 def _check_existing(path: Path) -> None:
@@ -56,8 +96,9 @@ class KnowledgeBase(FactStore):
     Use :meth:`open`; the KB is a context manager that saves and closes on exit.
     """
 
-    def __init__(self, world: owlready2.World, path: Path | None) -> None:
+    def __init__(self, world: owlready2.World, path: Path | None, lock: _ProcessLock | None = None) -> None:
         self._world = world
+        self._lock = lock
         self.path = path
         self.location = str(path) if path is not None else ":memory:"
         self._data = world.get_ontology(str(DATA))
@@ -65,21 +106,31 @@ class KnowledgeBase(FactStore):
 
     # --------------------------------------------------------------- opening and closing
     @classmethod
-    def open(cls, path: str | Path | None = None) -> "KnowledgeBase":
-        """Open (or create) the KB at ``path``; ``None`` keeps it in memory."""
+    def open(cls, path: str | Path | None = None, *, wait_s: float = DEFAULT_WAIT_S) -> "KnowledgeBase":
+        """Open (or create) the KB at ``path``; ``None`` keeps it in memory.
+
+        A file KB is held by one process at a time: another process opening it waits up to
+        ``wait_s`` seconds, then fails with a KnowledgeBaseError that names the holder.
+        """
         path = Path(path) if path is not None else None
-        existing = path is not None and path.exists() and path.stat().st_size > 0
-        if existing:
-            _check_existing(path)
-        world = owlready2.World()
+        lock = _ProcessLock(path, wait_s) if path is not None else None
         try:
+            existing = path is not None and path.exists() and path.stat().st_size > 0
+            if existing:
+                _check_existing(path)
+            world = owlready2.World()
             if path is not None:
-                world.set_backend(filename=str(path), exclusive=False)
-        except Exception as exc:  # owlready2 raises plain Exceptions for a locked or odd database
-            raise KnowledgeBaseError(f"cannot open: {exc}", source=str(path)) from None
-        kb = cls(world, path)
-        if not existing:
-            kb._initialise()
+                try:
+                    world.set_backend(filename=str(path), exclusive=False)
+                except Exception as exc:  # owlready2 raises plain Exceptions for an odd database
+                    raise KnowledgeBaseError(f"cannot open: {exc}", source=str(path)) from None
+            kb = cls(world, path, lock)
+            if not existing:
+                kb._initialise()
+        except BaseException:
+            if lock is not None:
+                lock.release()
+            raise
         return kb
 
     def _initialise(self) -> None:
@@ -100,8 +151,12 @@ class KnowledgeBase(FactStore):
             self._world.save()
 
     def close(self) -> None:
-        self.save()
-        self._world.close()
+        try:
+            self.save()
+            self._world.close()
+        finally:
+            if self._lock is not None:
+                self._lock.release()
 
     def __enter__(self) -> "KnowledgeBase":
         return self
