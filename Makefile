@@ -19,6 +19,7 @@ test: $(STAMP)
 
 bench: $(STAMP) $(BENCH_STAMP)
 	$(PY) benchmarks/extraction.py
+	$(PY) benchmarks/knowledge_base.py
 
 setup: $(STAMP)
 

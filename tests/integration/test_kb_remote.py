@@ -2,56 +2,19 @@
 
 from __future__ import annotations
 
-import shutil
-import socket
-import subprocess
-import sys
-import time
-import urllib.request
-from pathlib import Path
-
 import pytest
 
 from wba_rules import KnowledgeBaseError, QueryError
 from wba_rules.kb import KnowledgeBase
+from wba_rules.kb.oxigraph import free_port, serve
 from wba_rules.kb.remote import RemoteKnowledgeBase
 from tests.helpers import synthetic_document
 
 
-def _oxigraph() -> str:
-    # The test extra installs the oxigraph package; its binary sits beside this Python.
-    candidate = Path(sys.executable).with_name("oxigraph")
-    found = str(candidate) if candidate.exists() else shutil.which("oxigraph")
-    assert found, "the oxigraph server is missing: install the test extra (make test does)"
-    return found
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
-    port = _free_port()
-    location = tmp_path_factory.mktemp("oxigraph")
-    process = subprocess.Popen([_oxigraph(), "serve", "--location", str(location), "--bind", f"127.0.0.1:{port}"],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 20
-    while True:
-        try:
-            urllib.request.urlopen(f"{url}/query?query=ASK%7B%7D", timeout=1).read()
-            break
-        except OSError:
-            if process.poll() is not None or time.monotonic() > deadline:
-                process.kill()
-                raise RuntimeError(f"oxigraph did not start: {process.stderr.read().decode()[:500]}")
-            time.sleep(0.1)
-    yield url
-    process.terminate()
-    process.wait(timeout=10)
+    with serve(tmp_path_factory.mktemp("oxigraph")) as url:
+        yield url
 
 
 @pytest.fixture(scope="module")
@@ -102,7 +65,7 @@ def test_malformed_query_is_caught_before_the_server(remote):
 
 def test_an_endpoint_that_is_not_there():
     with pytest.raises(KnowledgeBaseError, match="cannot reach the SPARQL endpoint"):
-        RemoteKnowledgeBase.open(f"http://127.0.0.1:{_free_port()}")
+        RemoteKnowledgeBase.open(f"http://127.0.0.1:{free_port()}")
 
 
 def test_cli_against_the_endpoint(server, tmp_path, document, capsys):

@@ -115,6 +115,11 @@ class RemoteKnowledgeBase(FactStore):
 
     def update(self, text: str, *, source: str = "update") -> None:
         check_update(text, source)
+        self._send_update(text, source)
+
+    def _send_update(self, text: str, source: str) -> None:
+        # Unchecked: for updates this module writes itself from rdflib terms. rdflib's parser
+        # takes quadratic time on a large INSERT DATA, so checking those would dominate.
         self._post(self._update_endpoint, prefix_header() + text, "application/sparql-update", "*/*", source)
 
     def assert_primitives(self, document: PrimitivesDocument | str | Path) -> rdflib.URIRef:
@@ -124,9 +129,9 @@ class RemoteKnowledgeBase(FactStore):
         scene, triples = scene_triples(document)
         body = "\n".join(f"{s.n3()} {p.n3()} {o.n3()} ." for s, p, o in triples)
         scene_term = scene.n3()
-        self.update(f"DELETE WHERE {{ ?p {WBA.inScene.n3()} {scene_term} ; ?pp ?o }} ;\n"
-                    f"DELETE WHERE {{ {scene_term} ?sp ?so }} ;\n"
-                    f"INSERT DATA {{\n{body}\n}}", source="assert")
+        self._send_update(f"DELETE WHERE {{ ?p {WBA.inScene.n3()} {scene_term} ; ?pp ?o }} ;\n"
+                          f"DELETE WHERE {{ {scene_term} ?sp ?so }} ;\n"
+                          f"INSERT DATA {{\n{body}\n}}", source="assert")
         return scene
 
     def export(self, file_format: str = "ttl") -> str:

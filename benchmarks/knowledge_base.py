@@ -1,0 +1,132 @@
+"""Knowledge-base throughput and query latency, embedded store beside Oxigraph and rdflib.
+
+For 10^3 to 10^5 primitives (copies of a synthetic scene's primitives with distinct ids and
+sizes) it times asserting one scene of that many primitives into:
+
+* the embedded KB (owlready2 quadstore in an SQLite file, ``KnowledgeBase.assert_primitives``),
+* an Oxigraph server on loopback (``RemoteKnowledgeBase``; one INSERT DATA per 20k triples),
+* rdflib's own in-memory graph (``Graph.addN``), the engine the embedded KB falls back to,
+
+then, at the largest size, the p50 and p95 latency of a selective query (one primitive by
+id) and an aggregate query (count and mean area by type) on each. Run it with
+``.venv/bin/python benchmarks/knowledge_base.py [--quick] [--markdown FILE]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import rdflib
+
+from extraction import Table, machine_lines, markdown_table, text_table  # noqa: E402  (same folder)
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from tests.helpers import synthetic_document  # noqa: E402
+from wba_rules.kb import KnowledgeBase  # noqa: E402
+from wba_rules.kb.facts import scene_triples  # noqa: E402
+from wba_rules.kb.oxigraph import serve  # noqa: E402
+from wba_rules.kb.remote import RemoteKnowledgeBase  # noqa: E402
+from wba_rules.kb.sparql import prefix_header  # noqa: E402
+
+SIZES = (1_000, 10_000, 100_000)
+QUICK_SIZES = (1_000, 10_000)
+QUERY_RUNS = 30
+CHUNK_TRIPLES = 20_000
+SELECTIVE = 'SELECT ?p ?a WHERE { ?p wba:primitiveId "P000777" ; wba:area ?a }'
+AGGREGATE = "SELECT ?type (COUNT(?p) AS ?n) (AVG(?a) AS ?mean) WHERE { ?p a ?type ; wba:area ?a } GROUP BY ?type"
+
+
+def document_of(size: int):
+    base = synthetic_document(0, spacing_m=0.02)
+    rng = np.random.default_rng(0)
+    primitives = []
+    for k in range(size):
+        p = base.primitives[k % len(base.primitives)]
+        scale = float(rng.uniform(0.5, 1.5))
+        changes = {"id": f"P{k:06d}", "area": p.area * scale}
+        if p.radius is not None:
+            changes["radius"] = p.radius * scale
+        primitives.append(dataclasses.replace(p, **changes))
+    return dataclasses.replace(base, primitives=tuple(primitives))
+
+
+def timed(run) -> float:
+    start = time.perf_counter()
+    run()
+    return time.perf_counter() - start
+
+
+def latencies(run) -> tuple[float, float]:
+    run()  # warm: the first run pays for caches and query preparation
+    samples = sorted(timed(run) for _ in range(QUERY_RUNS))
+    return statistics.median(samples), samples[int(0.95 * (len(samples) - 1))]
+
+
+def assert_remote(remote: RemoteKnowledgeBase, document) -> None:
+    _, triples = scene_triples(document)
+    for start in range(0, len(triples), CHUNK_TRIPLES):
+        body = "\n".join(f"{s.n3()} {p.n3()} {o.n3()} ." for s, p, o in triples[start:start + CHUNK_TRIPLES])
+        remote._send_update(f"INSERT DATA {{\n{body}\n}}", "benchmark")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="only 10^3 and 10^4 primitives")
+    parser.add_argument("--markdown", metavar="FILE", default=None)
+    args = parser.parse_args(argv)
+    sizes = QUICK_SIZES if args.quick else SIZES
+    print("\n".join(machine_lines()) + "\n")
+    throughput = Table("Assertion of one scene", ["primitives", "triples", "embedded s", "embedded triples/s",
+                                                  "Oxigraph s", "rdflib s"], [],
+                       ["embedded: KnowledgeBase.assert_primitives into an SQLite file (committed); Oxigraph: "
+                        f"INSERT DATA over HTTP in chunks of {CHUNK_TRIPLES} triples; rdflib: Graph.addN in memory"])
+    latency = Table(f"Query latency at {sizes[-1]:,} primitives ({QUERY_RUNS} runs)",
+                    ["store", "selective p50 ms", "selective p95 ms", "aggregate p50 ms", "aggregate p95 ms"], [],
+                    ["selective: one primitive by id; aggregate: count and mean area by type"])
+    with tempfile.TemporaryDirectory() as folder:
+        for size in sizes:
+            print(f"  {size:,} primitives ...", file=sys.stderr)
+            document = document_of(size)
+            _, triples = scene_triples(document)
+            kb_path = Path(folder) / f"kb-{size}.sqlite"
+            kb = KnowledgeBase.open(kb_path)
+            embedded_s = timed(lambda: kb.assert_primitives(document))
+            graph = rdflib.Graph()
+            rdflib_s = timed(lambda: graph.addN((s, p, o, graph) for s, p, o in triples))
+            with serve(Path(folder) / f"oxigraph-{size}") as url:
+                remote = RemoteKnowledgeBase.open(url)
+                oxigraph_s = timed(lambda: assert_remote(remote, document))
+                if size == sizes[-1]:
+                    for name, run in (("embedded (native SELECT)", kb.query), ("Oxigraph", remote.query),
+                                      ("rdflib in memory", lambda q: graph.query(prefix_header() + q))):
+                        sel = latencies(lambda: run(SELECTIVE))
+                        agg = latencies(lambda: run(AGGREGATE))
+                        latency.rows.append([name, *(f"{1000 * v:.1f}" for v in (*sel, *agg))])
+            kb.close()
+            throughput.rows.append([f"{size:,}", f"{len(triples):,}", f"{embedded_s:.2f}",
+                                    f"{len(triples) / embedded_s:,.0f}", f"{oxigraph_s:.2f}", f"{rdflib_s:.2f}"])
+    tables = [throughput, latency]
+    print("\n\n".join(text_table(t) for t in tables))
+    target_assert = next((float(r[2]) for r in throughput.rows if r[0] == "100,000"), None)
+    embedded_p50 = float(latency.rows[0][1])
+    targets = [f"10^5 primitives asserted in under 3 s: "
+               + ("not measured (--quick)" if target_assert is None else
+                  ("met" if target_assert < 3 else "MISSED") + f" ({target_assert:.2f} s)"),
+               f"selective query p50 under 20 ms at {sizes[-1]:,}: "
+               + ("met" if embedded_p50 < 20 else "MISSED") + f" ({embedded_p50:.1f} ms)"]
+    print("\nTargets\n" + "\n".join(f"  {t}" for t in targets))
+    if args.markdown:
+        Path(args.markdown).write_text("\n\n".join(markdown_table(t) for t in tables) + "\n\n### Targets\n\n"
+                                       + "\n".join(f"- {t}" for t in targets) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
