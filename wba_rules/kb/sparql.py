@@ -8,6 +8,7 @@ malformed query fails with its line and column before any engine sees it. Values
 from __future__ import annotations
 
 import csv
+import functools
 import io
 from dataclasses import dataclass
 from typing import Any, Mapping
@@ -40,10 +41,18 @@ def _query_error(exc: Exception, source: str) -> QueryError:
     return QueryError(f"invalid SPARQL: {message}", source=source)
 
 
+@functools.lru_cache(maxsize=256)
+def _prepared_query(text: str):
+    return prepareQuery(text, initNs=PREFIXES)
+
+
 def check_query(text: str, source: str = "query"):
-    """Parse a SPARQL query (prefixes predeclared); QueryError with line and column if malformed."""
+    """Parse a SPARQL query (prefixes predeclared); QueryError with line and column if malformed.
+
+    Parsed queries are cached by text, so a query run again is prepared only once.
+    """
     try:
-        return prepareQuery(text, initNs=PREFIXES)
+        return _prepared_query(text)
     except Exception as exc:  # rdflib raises plain Exceptions for some semantic errors
         raise _query_error(exc, source) from None
 

@@ -37,6 +37,7 @@ EXPORT_FORMATS = {"ttl": "turtle", "nt": "nt", "jsonld": "json-ld"}
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 _LOCK_POLL_S = 0.05
 DEFAULT_WAIT_S = 30.0
+_PREPARED_CACHE_SIZE = 256
 
 
 class _ProcessLock:
@@ -103,6 +104,7 @@ class KnowledgeBase(FactStore):
         self.location = str(path) if path is not None else ":memory:"
         self._data = world.get_ontology(str(DATA))
         self._graph = world.as_rdflib_graph()
+        self._native_prepared: dict[str, Any] = {}  # query text -> owlready2 prepared query
 
     # --------------------------------------------------------------- opening and closing
     @classmethod
@@ -146,7 +148,12 @@ class KnowledgeBase(FactStore):
         self.save()
 
     def save(self) -> None:
-        """Commit: everything asserted so far survives a crash from here on."""
+        """Commit: everything asserted so far survives a crash from here on.
+
+        Native prepared queries are dropped too: owlready2 resolves the IRIs of a query when
+        it prepares it, and a write may have added IRIs that a cached query resolved to none.
+        """
+        self._native_prepared.clear()
         if self.path is not None:
             self._world.save()
 
@@ -206,7 +213,11 @@ class KnowledgeBase(FactStore):
     def _native_select(self, text: str) -> QueryResult | None:
         """owlready2's own engine, for the SELECT forms it understands; None for the others."""
         try:
-            prepared = self._world.prepare_sparql(prefix_header() + text)
+            prepared = self._native_prepared.get(text)
+            if prepared is None:
+                prepared = self._world.prepare_sparql(prefix_header() + text)
+                if len(self._native_prepared) < _PREPARED_CACHE_SIZE:
+                    self._native_prepared[text] = prepared
             raw = list(prepared.execute())
         except Exception:  # a form the native engine lacks: rdflib answers instead
             return None
