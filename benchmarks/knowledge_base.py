@@ -30,7 +30,7 @@ from extraction import Table, machine_lines, markdown_table, text_table  # noqa:
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tests.helpers import synthetic_document  # noqa: E402
 from wba_rules.kb import KnowledgeBase  # noqa: E402
-from wba_rules.kb.facts import scene_triples  # noqa: E402
+from wba_rules.kb.facts import fact_to_ntriples, scene_facts, scene_triples  # noqa: E402
 from wba_rules.kb.oxigraph import serve  # noqa: E402
 from wba_rules.kb.remote import RemoteKnowledgeBase  # noqa: E402
 from wba_rules.kb.sparql import prefix_header  # noqa: E402
@@ -70,9 +70,9 @@ def latencies(run) -> tuple[float, float]:
 
 
 def assert_remote(remote: RemoteKnowledgeBase, document) -> None:
-    _, triples = scene_triples(document)
-    for start in range(0, len(triples), CHUNK_TRIPLES):
-        body = "\n".join(f"{s.n3()} {p.n3()} {o.n3()} ." for s, p, o in triples[start:start + CHUNK_TRIPLES])
+    _, facts = scene_facts(document)
+    for start in range(0, len(facts), CHUNK_TRIPLES):
+        body = "\n".join(fact_to_ntriples(f) for f in facts[start:start + CHUNK_TRIPLES])
         remote._send_update(f"INSERT DATA {{\n{body}\n}}", "benchmark")
 
 
@@ -116,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     print("\n\n".join(text_table(t) for t in tables))
     target_assert = next((float(r[2]) for r in throughput.rows if r[0] == "100,000"), None)
     embedded_p50 = float(latency.rows[0][1])
-    targets = [f"10^5 primitives asserted in under 3 s: "
+    targets = ["10^5 primitives asserted in under 3 s: "
                + ("not measured (--quick)" if target_assert is None else
                   ("met" if target_assert < 3 else "MISSED") + f" ({target_assert:.2f} s)"),
                f"selective query p50 under 20 ms at {sizes[-1]:,}: "

@@ -182,3 +182,16 @@ def test_example_queries_run(kb, data_dir):
     assert len(floors.rows) == 1  # the floor, and nothing else that large
     waiting = kb.query((REPO / "examples/queries/awaiting-validation.rq").read_text())
     assert [str(r[0]).rsplit("/", 1)[1] for r in waiting.rows] == ["h2"]
+
+
+def test_bulk_writes_store_exactly_what_owlready2s_rdflib_store_would(document):
+    from wba_rules.kb.facts import scene_triples
+
+    _, triples = scene_triples(document)
+    with KnowledgeBase.open() as bulk, KnowledgeBase.open() as slow:
+        bulk.assert_primitives(document)
+        with slow._data:
+            slow._graph.addN((s, p, o, slow._graph) for s, p, o in triples)
+        assert _facts(bulk) == _facts(slow)
+        text = "SELECT ?p ?a WHERE { ?p wba:area ?a } ORDER BY ?p"
+        assert bulk.query(text).rows == slow.query(text).rows

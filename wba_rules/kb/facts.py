@@ -18,7 +18,8 @@ from wba_rules.kb.namespace import DATA, WBA
 from wba_rules.perception.primitive import Primitive
 from wba_rules.perception.records import PrimitivesDocument
 
-__all__ = ["scene_key", "scene_iri", "primitive_iri", "scene_triples", "CLASS_OF_TYPE", "VECTOR_PROPERTIES"]
+__all__ = ["scene_key", "scene_iri", "primitive_iri", "scene_facts", "scene_triples", "fact_to_triple",
+           "fact_to_ntriples", "CLASS_OF_TYPE", "VECTOR_PROPERTIES"]
 
 CLASS_OF_TYPE = {"plane": WBA.Plane, "cylinder": WBA.Cylinder, "sphere": WBA.Sphere}
 TYPE_OF_CLASS = {v: k for k, v in CLASS_OF_TYPE.items()}
@@ -50,41 +51,79 @@ def primitive_iri(key: str, primitive_id: str) -> URIRef:
     return DATA[f"scene/{key}/{primitive_id}"]
 
 
-def _double(value: float) -> Literal:
-    return Literal(float(value), datatype=XSD.double)
+_XSD_DOUBLE, _XSD_INTEGER = str(XSD.double), str(XSD.integer)
+_RDF_TYPE = str(RDF.type)
+# Resolved once: DefinedNamespace attribute lookups cost more than the rest of a fact.
+_P = {name: str(WBA[name]) for name in ("inScene", "primitiveId", "inlierCount", "sourcePath", "worldFromInput",
+                                        "upMethod", "sensorX", "sensorY", "sensorZ")}
+_VECTOR_P = {key: tuple(str(p) for p in props) for key, props in VECTOR_PROPERTIES.items()}
+_SCALAR_P = {key: str(p) for key, p in SCALAR_PROPERTIES.items()}
+_EXTENT_P = tuple(str(p) for p in EXTENT_PROPERTIES)
+_CLASS = {key: str(c) for key, c in CLASS_OF_TYPE.items()}
+
+Fact = tuple  # (subject IRI, predicate IRI, object, datatype IRI | "" for a plain string | None for an IRI object)
 
 
-def _primitive_triples(p: Primitive, subject: URIRef, scene: URIRef) -> Iterator[tuple]:
-    yield subject, RDF.type, CLASS_OF_TYPE[p.type]
-    yield subject, WBA.inScene, scene
-    yield subject, WBA.primitiveId, Literal(p.id)
-    yield subject, WBA.inlierCount, Literal(int(p.inlier_count), datatype=XSD.integer)
-    for key, properties in VECTOR_PROPERTIES.items():
+def _primitive_facts(p: Primitive, subject: str, scene: str) -> Iterator[Fact]:
+    yield subject, _RDF_TYPE, _CLASS[p.type], None
+    yield subject, _P["inScene"], scene, None
+    yield subject, _P["primitiveId"], p.id, ""
+    yield subject, _P["inlierCount"], int(p.inlier_count), _XSD_INTEGER
+    for key, properties in _VECTOR_P.items():
         value = getattr(p, key)
         if value is not None:
             for prop, component in zip(properties, value):
-                yield subject, prop, _double(component)
-    for key, prop in SCALAR_PROPERTIES.items():
+                yield subject, prop, float(component), _XSD_DOUBLE
+    for key, prop in _SCALAR_P.items():
         value = getattr(p, key)
         if value is not None:
-            yield subject, prop, _double(value)
-    for prop, length in zip(EXTENT_PROPERTIES, p.extent):
-        yield subject, prop, _double(length)
+            yield subject, prop, float(value), _XSD_DOUBLE
+    for prop, length in zip(_EXTENT_P, p.extent):
+        yield subject, prop, float(length), _XSD_DOUBLE
+
+
+def scene_facts(document: PrimitivesDocument) -> tuple[str, list[Fact]]:
+    """The scene's IRI and its facts as plain tuples (see ``Fact``), the fast form for bulk writes."""
+    key = scene_key(document)
+    scene = str(scene_iri(key))
+    matrix = " ".join(repr(float(v)) for v in document.world_from_input.reshape(-1))
+    facts: list[Fact] = [
+        (scene, _RDF_TYPE, str(WBA.Scene), None),
+        (scene, _P["sourcePath"], str(document.source.get("path", "")), ""),
+        (scene, _P["worldFromInput"], matrix, ""),
+        (scene, _P["upMethod"], str(document.frame.get("method", "")), ""),
+    ]
+    for name, value in zip(("sensorX", "sensorY", "sensorZ"), document.sensor_position):
+        facts.append((scene, _P[name], float(value), _XSD_DOUBLE))
+    for p in document.primitives:
+        facts.extend(_primitive_facts(p, str(primitive_iri(key, p.id)), scene))
+    return scene, facts
+
+
+def fact_to_triple(fact: Fact) -> tuple:
+    s, p, o, datatype = fact
+    if datatype is None:
+        obj = URIRef(o)
+    elif datatype == "":
+        obj = Literal(o)
+    else:
+        obj = Literal(o, datatype=URIRef(datatype))
+    return URIRef(s), URIRef(p), obj
+
+
+def fact_to_ntriples(fact: Fact) -> str:
+    """One N-Triples line; numbers are written with repr, so they round-trip exactly."""
+    s, p, o, datatype = fact
+    if datatype is None:
+        obj = f"<{o}>"
+    elif datatype == "":
+        obj = Literal(o).n3()
+    else:
+        obj = f'"{o!r}"^^<{datatype}>'
+    return f"<{s}> <{p}> {obj} ."
 
 
 def scene_triples(document: PrimitivesDocument) -> tuple[URIRef, list[tuple]]:
-    """The scene's IRI and all triples of the scene and its primitives."""
-    key = scene_key(document)
-    scene = scene_iri(key)
-    matrix = " ".join(repr(float(v)) for v in document.world_from_input.reshape(-1))
-    triples: list[tuple] = [
-        (scene, RDF.type, WBA.Scene),
-        (scene, WBA.sourcePath, Literal(str(document.source.get("path", "")))),
-        (scene, WBA.worldFromInput, Literal(matrix)),
-        (scene, WBA.upMethod, Literal(str(document.frame.get("method", "")))),
-    ]
-    for prop, value in zip((WBA.sensorX, WBA.sensorY, WBA.sensorZ), document.sensor_position):
-        triples.append((scene, prop, _double(value)))
-    for p in document.primitives:
-        triples.extend(_primitive_triples(p, primitive_iri(key, p.id), scene))
-    return scene, triples
+    """The scene's IRI and its facts as rdflib triples."""
+    scene, facts = scene_facts(document)
+    return URIRef(scene), [fact_to_triple(f) for f in facts]

@@ -21,7 +21,7 @@ from rdflib.query import Result
 
 from wba_rules.errors import KnowledgeBaseError, QueryError
 from wba_rules.kb.base import FactStore
-from wba_rules.kb.facts import scene_triples
+from wba_rules.kb.facts import fact_to_ntriples, scene_facts
 from wba_rules.kb.namespace import PREFIXES, WBA
 from wba_rules.kb.sparql import QueryResult, bindings_of, check_query, check_update, exact_doubles, prefix_header
 from wba_rules.kb.store import EXPORT_FORMATS
@@ -126,13 +126,13 @@ class RemoteKnowledgeBase(FactStore):
         """Replace the scene's facts in one update request (idempotent)."""
         if not isinstance(document, PrimitivesDocument):
             document = read_primitives(document)
-        scene, triples = scene_triples(document)
-        body = "\n".join(f"{s.n3()} {p.n3()} {o.n3()} ." for s, p, o in triples)
-        scene_term = scene.n3()
+        scene, facts = scene_facts(document)
+        body = "\n".join(fact_to_ntriples(f) for f in facts)
+        scene_term = f"<{scene}>"
         self._send_update(f"DELETE WHERE {{ ?p {WBA.inScene.n3()} {scene_term} ; ?pp ?o }} ;\n"
                           f"DELETE WHERE {{ {scene_term} ?sp ?so }} ;\n"
                           f"INSERT DATA {{\n{body}\n}}", source="assert")
-        return scene
+        return rdflib.URIRef(scene)
 
     def export(self, file_format: str = "ttl") -> str:
         if file_format not in EXPORT_FORMATS:

@@ -19,11 +19,12 @@ from typing import Any, Mapping
 
 import owlready2
 import rdflib
-from rdflib import RDF, URIRef
+from rdflib import URIRef
 
 from wba_rules.errors import KnowledgeBaseError, QueryError
 from wba_rules.kb.base import FactStore
-from wba_rules.kb.facts import scene_triples
+from wba_rules.kb.bulk import delete_subjects, insert_facts, storid_of
+from wba_rules.kb.facts import scene_facts
 from wba_rules.kb.namespace import DATA, ONTOLOGY_IRI, ONTOLOGY_VERSION, PREFIXES, WBA
 from wba_rules.kb.sparql import QueryResult, bindings_of, check_query, check_update, exact_doubles, prefix_header
 from wba_rules.perception.records import PrimitivesDocument, read_primitives
@@ -179,18 +180,20 @@ class KnowledgeBase(FactStore):
         """
         if not isinstance(document, PrimitivesDocument):
             document = read_primitives(document)
-        scene, triples = scene_triples(document)
-        if (scene, RDF.type, WBA.Scene) in self._graph:
-            self._remove_scene(scene)
-        with self._data:
-            self._graph.addN((s, p, o, self._graph) for s, p, o in triples)
+        scene, facts = scene_facts(document)
+        self._remove_scene(scene)
+        insert_facts(self._world, self._data, facts)
         self.save()
-        return scene
+        return URIRef(scene)
 
-    def _remove_scene(self, scene: URIRef) -> None:
-        members = [s for s in self._graph.subjects(WBA.inScene, scene)]
-        for subject in [*members, scene]:
-            self._graph.remove((subject, None, None))
+    def _remove_scene(self, scene: str) -> None:
+        scene_id = storid_of(self._world, str(scene))
+        in_scene = storid_of(self._world, str(WBA.inScene))
+        if scene_id is None or in_scene is None:
+            return
+        members = [row[0] for row in self._world.graph.db.execute(
+            "SELECT s FROM objs WHERE p = ? AND o = ?", (in_scene, scene_id))]
+        delete_subjects(self._world, [*members, scene_id])
 
     # --------------------------------------------------------------- SPARQL
     def query(self, text: str, bindings: Mapping[str, Any] | None = None, *, source: str = "query") -> QueryResult:
