@@ -129,3 +129,10 @@ def test_millimetre_warning_is_one_line(data_dir):
 
 def test_usage_error_is_exit_2():
     assert _run("extract").returncode == 2
+
+
+def test_demo_finds_the_table_and_the_mug_and_queries_the_kb(capsys):
+    assert main(["demo"]) == 0
+    out = capsys.readouterr().out
+    assert "the table top" in out and "the mug" in out
+    assert "primitives asserted as OWL facts" in out and "(1 rows)" in out  # the desk is the one large support

@@ -135,6 +135,7 @@ def _demo(args: argparse.Namespace) -> int:
     print(f"World frame: up from {extraction.frame.method} ({extraction.frame.detail})\n")
     print(primitive_table(extraction.primitives))
     print("\n" + _demo_summary(extraction))
+    print("\n" + _demo_query(extraction))
     if args.output:
         write_primitives(extraction, args.output)
         print(f"wrote {args.output}")
@@ -155,6 +156,23 @@ def _demo_summary(extraction) -> str:
             lines.append(f"Largest upright cylinder standing on it ({mug.id}): radius {100 * mug.radius:.1f} cm, "
                          f"{100 * mug.length:.1f} cm of it seen - the mug.")
     return "\n".join(lines)
+
+
+DEMO_QUERY = Path("queries") / "large-support-surfaces.rq"
+
+
+def _demo_query(extraction) -> str:
+    """The facts in a knowledge base (in memory), and one of the example SPARQL queries."""
+    from wba_rules.kb import KnowledgeBase
+    from wba_rules.perception.records import PrimitivesDocument
+
+    query_file = default_data_dir().parent / DEMO_QUERY
+    with KnowledgeBase.open() as kb:
+        kb.assert_primitives(PrimitivesDocument.from_extraction(extraction))
+        result = kb.query(query_file.read_text(encoding="utf-8"), {"min_area": 0.1}, source=str(query_file))
+        stats = kb.stats()
+    return (f"Knowledge base: {stats['primitives']} primitives asserted as OWL facts ({stats['triples']} triples).\n"
+            f"SPARQL {DEMO_QUERY} with min_area = 0.1 m2:\n{result.to_table()}")
 
 
 def _format_warning(message, category, filename, lineno, file=None, line=None) -> str:
