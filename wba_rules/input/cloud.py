@@ -57,7 +57,3 @@ class Cloud:
 
     def __len__(self) -> int:
         return len(self.points)
-
-    @property
-    def organized(self) -> bool:
-        return self.width is not None and self.height is not None and self.height > 1

@@ -14,9 +14,8 @@ __all__ = ["oriented_extent", "occupied_area", "surface_coordinates", "plane_hul
 def oriented_extent(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Lengths (3,) of the principal-axis bounding box, longest first, and its axes (3, 3)."""
     centered = points - points.mean(axis=0)
-    _, _, vt = np.linalg.svd(centered, full_matrices=False)
-    if vt.shape[0] < 3:
-        vt = np.vstack([vt, np.cross(vt[0], vt[1]) if vt.shape[0] == 2 else np.eye(3)[1:]])[:3]
+    # Eigenvectors of the 3x3 scatter: always three axes, however few the points.
+    vt = np.linalg.eigh(centered.T @ centered)[1].T
     projected = centered @ vt.T
     lengths = projected.max(axis=0) - projected.min(axis=0)
     order = np.argsort(-lengths, kind="stable")
