@@ -15,20 +15,19 @@ id) and an aggregate query (count and mean area by type) on each. Run it with
 from __future__ import annotations
 
 import argparse
-import dataclasses
+import sqlite3
 import statistics
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 import rdflib
 
 from extraction import Table, machine_lines, markdown_table, text_table  # noqa: E402  (same folder)
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from tests.helpers import synthetic_document  # noqa: E402
+from tests.helpers import many_primitives  # noqa: E402
 from wba_rules.kb import KnowledgeBase  # noqa: E402
 from wba_rules.kb.facts import fact_to_ntriples, scene_facts, scene_triples  # noqa: E402
 from wba_rules.kb.oxigraph import serve  # noqa: E402
@@ -41,20 +40,6 @@ QUERY_RUNS = 30
 CHUNK_TRIPLES = 20_000
 SELECTIVE = 'SELECT ?p ?a WHERE { ?p wba:primitiveId "P000777" ; wba:area ?a }'
 AGGREGATE = "SELECT ?type (COUNT(?p) AS ?n) (AVG(?a) AS ?mean) WHERE { ?p a ?type ; wba:area ?a } GROUP BY ?type"
-
-
-def document_of(size: int):
-    base = synthetic_document(0, spacing_m=0.02)
-    rng = np.random.default_rng(0)
-    primitives = []
-    for k in range(size):
-        p = base.primitives[k % len(base.primitives)]
-        scale = float(rng.uniform(0.5, 1.5))
-        changes = {"id": f"P{k:06d}", "area": p.area * scale}
-        if p.radius is not None:
-            changes["radius"] = p.radius * scale
-        primitives.append(dataclasses.replace(p, **changes))
-    return dataclasses.replace(base, primitives=tuple(primitives))
 
 
 def timed(run) -> float:
@@ -76,6 +61,34 @@ def assert_remote(remote: RemoteKnowledgeBase, document) -> None:
         remote._send_update(f"INSERT DATA {{\n{body}\n}}", "benchmark")
 
 
+def sqlite_floor(kb_path: Path, folder: Path) -> float:
+    """Seconds to write the KB's quad rows into a fresh file with owlready2's schema and no Python
+    work per row: rows already abbreviated, one executemany per table, indexes built once after."""
+    source = sqlite3.connect(kb_path)
+    tables = {name: source.execute(f"SELECT * FROM {name}").fetchall() for name in ("objs", "datas")}
+    schema = source.execute("SELECT type, sql FROM sqlite_master WHERE tbl_name IN ('objs', 'datas') "
+                            "AND sql IS NOT NULL").fetchall()
+    source.close()
+    target = sqlite3.connect(folder / "floor.sqlite", isolation_level=None)
+    target.execute("PRAGMA page_size = 32768")
+    target.execute("PRAGMA cache_size = -200000")
+    for kind, sql in schema:
+        if kind == "table":
+            target.execute(sql)
+    start = time.perf_counter()
+    target.execute("BEGIN")
+    for name, rows in tables.items():
+        target.executemany(f"INSERT INTO {name} VALUES ({', '.join('?' * len(rows[0]))})", rows)
+    for kind, sql in schema:
+        if kind == "index":
+            target.execute(sql)
+    target.execute("COMMIT")
+    seconds = time.perf_counter() - start
+    target.close()
+    (folder / "floor.sqlite").unlink()
+    return seconds
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="only 10^3 and 10^4 primitives")
@@ -84,8 +97,10 @@ def main(argv: list[str] | None = None) -> int:
     sizes = QUICK_SIZES if args.quick else SIZES
     print("\n".join(machine_lines()) + "\n")
     throughput = Table("Assertion of one scene", ["primitives", "triples", "embedded s", "embedded triples/s",
-                                                  "Oxigraph s", "rdflib s"], [],
-                       ["embedded: KnowledgeBase.assert_primitives into an SQLite file (committed); Oxigraph: "
+                                                  "SQLite floor s", "Oxigraph s", "rdflib s"], [],
+                       ["embedded: KnowledgeBase.assert_primitives into an SQLite file (committed); SQLite floor: "
+                        "the same rows written into owlready2's tables with no Python per row and the indexes "
+                        "built once (the least any assertion into this schema can take); Oxigraph: "
                         f"INSERT DATA over HTTP in chunks of {CHUNK_TRIPLES} triples; rdflib: Graph.addN in memory"])
     latency = Table(f"Query latency at {sizes[-1]:,} primitives ({QUERY_RUNS} runs)",
                     ["store", "selective p50 ms", "selective p95 ms", "aggregate p50 ms", "aggregate p95 ms"], [],
@@ -93,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as folder:
         for size in sizes:
             print(f"  {size:,} primitives ...", file=sys.stderr)
-            document = document_of(size)
+            document = many_primitives(size)
             _, triples = scene_triples(document)
             kb_path = Path(folder) / f"kb-{size}.sqlite"
             kb = KnowledgeBase.open(kb_path)
@@ -110,8 +125,10 @@ def main(argv: list[str] | None = None) -> int:
                         agg = latencies(lambda: run(AGGREGATE))
                         latency.rows.append([name, *(f"{1000 * v:.1f}" for v in (*sel, *agg))])
             kb.close()
+            floor_s = sqlite_floor(kb_path, Path(folder))
             throughput.rows.append([f"{size:,}", f"{len(triples):,}", f"{embedded_s:.2f}",
-                                    f"{len(triples) / embedded_s:,.0f}", f"{oxigraph_s:.2f}", f"{rdflib_s:.2f}"])
+                                    f"{len(triples) / embedded_s:,.0f}", f"{floor_s:.2f}", f"{oxigraph_s:.2f}",
+                                    f"{rdflib_s:.2f}"])
     tables = [throughput, latency]
     print("\n\n".join(text_table(t) for t in tables))
     target_assert = next((float(r[2]) for r in throughput.rows if r[0] == "100,000"), None)

@@ -64,3 +64,20 @@ def synthetic_document(seed: int, spacing_m: float = 0.01):
     cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor, source="scene.xyz")
     extraction = extract_primitives(cloud, frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
     return PrimitivesDocument.from_extraction(extraction)
+
+
+def many_primitives(size: int, seed: int = 0):
+    """A document of ``size`` primitives: copies of a synthetic scene's, with distinct ids and sizes."""
+    import dataclasses
+
+    base = synthetic_document(0, spacing_m=0.02)
+    rng = np.random.default_rng(seed)
+    primitives = []
+    for k in range(size):
+        p = base.primitives[k % len(base.primitives)]
+        scale = float(rng.uniform(0.5, 1.5))
+        changes = {"id": f"P{k:06d}", "area": p.area * scale}
+        if p.radius is not None:
+            changes["radius"] = p.radius * scale
+        primitives.append(dataclasses.replace(p, **changes))
+    return dataclasses.replace(base, primitives=tuple(primitives))

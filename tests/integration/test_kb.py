@@ -195,3 +195,50 @@ def test_bulk_writes_store_exactly_what_owlready2s_rdflib_store_would(document):
         assert _facts(bulk) == _facts(slow)
         text = "SELECT ?p ?a WHERE { ?p wba:area ?a } ORDER BY ?p"
         assert bulk.query(text).rows == slow.query(text).rows
+
+
+def _indexes(kb):
+    return sorted(kb._world.graph.db.execute("SELECT name, sql FROM sqlite_master WHERE type = 'index'"))
+
+
+def test_a_large_write_rebuilds_the_indexes_it_dropped(tmp_path):
+    """Over 10^4 rows in one write take the drop-and-rebuild path; the result is the same."""
+    from tests.helpers import many_primitives
+
+    from wba_rules.kb.facts import scene_triples
+
+    document = many_primitives(1500)
+    _, triples = scene_triples(document)
+    with KnowledgeBase.open(tmp_path / "bulk.sqlite") as bulk, KnowledgeBase.open() as slow:
+        before = _indexes(bulk)
+        bulk.assert_primitives(document)
+        assert _indexes(bulk) == before
+        with slow._data:
+            slow._graph.addN((s, p, o, slow._graph) for s, p, o in triples)
+        assert _facts(bulk) == _facts(slow)
+        text = 'SELECT ?a WHERE { ?p wba:primitiveId "P001234" ; wba:area ?a }'
+        assert bulk.query(text).rows == slow.query(text).rows != ()
+
+
+def test_a_failed_write_leaves_the_kb_as_committed(tmp_path, document, monkeypatch):
+    from tests.helpers import many_primitives
+
+    from wba_rules.kb import bulk
+
+    path = tmp_path / "kb.sqlite"
+    with KnowledgeBase.open(path) as kb:
+        kb.assert_primitives(document)
+        before, indexes = _facts(kb), _indexes(kb)
+        real = bulk._indexes_rebuilt_if_larger.__exit__
+
+        def fail_after_rebuild(self, *exc_info):
+            real(self, *exc_info)
+            if self.table == "datas":
+                raise OSError("disk full")
+
+        monkeypatch.setattr(bulk._indexes_rebuilt_if_larger, "__exit__", fail_after_rebuild)
+        with pytest.raises(OSError):
+            kb.assert_primitives(many_primitives(1500))
+    with KnowledgeBase.open(path) as kb:
+        assert _facts(kb) == before
+        assert _indexes(kb) == indexes

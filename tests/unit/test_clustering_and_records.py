@@ -67,3 +67,15 @@ def test_bad_record(tmp_path):
             "sensor_position": [0, 0, 0], "primitives": [{"type": "torus"}]}
     with pytest.raises(FormatError, match=r"primitives\[0\]: unknown type 'torus'"):
         read_primitives(_write(tmp_path / "p.json", data))
+
+
+def test_duplicate_primitive_ids_are_refused(tmp_path):
+    from wba_rules.perception.records import write_primitives
+    from tests.helpers import many_primitives
+
+    document = many_primitives(3)
+    write_primitives(document, tmp_path / "p.json")
+    data = json.loads((tmp_path / "p.json").read_text())
+    data["primitives"][2]["id"] = data["primitives"][0]["id"]
+    with pytest.raises(FormatError, match=r"p\.json: primitives\[2\]: duplicate id 'P000000'"):
+        read_primitives(_write(tmp_path / "p.json", data))

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from typing import Iterator
+from dataclasses import dataclass
 
 from rdflib import RDF, Literal, URIRef
 from rdflib.namespace import XSD
@@ -18,7 +18,7 @@ from wba_rules.kb.namespace import DATA, WBA
 from wba_rules.perception.primitive import Primitive
 from wba_rules.perception.records import PrimitivesDocument
 
-__all__ = ["scene_key", "scene_iri", "primitive_iri", "scene_facts", "scene_triples", "fact_to_triple",
+__all__ = ["scene_key", "scene_iri", "primitive_iri", "scene_columns", "SceneFacts", "Column", "scene_facts", "scene_triples", "fact_to_triple",
            "fact_to_ntriples", "CLASS_OF_TYPE", "VECTOR_PROPERTIES"]
 
 CLASS_OF_TYPE = {"plane": WBA.Plane, "cylinder": WBA.Cylinder, "sphere": WBA.Sphere}
@@ -64,40 +64,70 @@ _CLASS = {key: str(c) for key, c in CLASS_OF_TYPE.items()}
 Fact = tuple  # (subject IRI, predicate IRI, object, datatype IRI | "" for a plain string | None for an IRI object)
 
 
-def _primitive_facts(p: Primitive, subject: str, scene: str) -> Iterator[Fact]:
-    yield subject, _RDF_TYPE, _CLASS[p.type], None
-    yield subject, _P["inScene"], scene, None
-    yield subject, _P["primitiveId"], p.id, ""
-    yield subject, _P["inlierCount"], int(p.inlier_count), _XSD_INTEGER
-    for key, properties in _VECTOR_P.items():
-        value = getattr(p, key)
-        if value is not None:
-            for prop, component in zip(properties, value):
-                yield subject, prop, float(component), _XSD_DOUBLE
-    for key, prop in _SCALAR_P.items():
-        value = getattr(p, key)
-        if value is not None:
-            yield subject, prop, float(value), _XSD_DOUBLE
-    for prop, length in zip(_EXTENT_P, p.extent):
-        yield subject, prop, float(length), _XSD_DOUBLE
+@dataclass(frozen=True)
+class Column:
+    """One predicate's facts: ``subjects[k] predicate objects[k]`` (indices into SceneFacts.subjects)."""
+
+    predicate: str
+    datatype: str | None  # as in Fact
+    subjects: list[int]
+    objects: list
+
+
+@dataclass(frozen=True)
+class SceneFacts:
+    """A scene's facts by predicate, the form bulk writers use (a few long columns, not 10^6 tuples)."""
+
+    scene: str
+    subjects: list[str]  # subject IRIs; subjects[0] is the scene
+    columns: list[Column]
+
+    def __len__(self) -> int:
+        return sum(len(c.subjects) for c in self.columns)
+
+    def facts(self) -> list[Fact]:
+        return [(self.subjects[i], c.predicate, o, c.datatype)
+                for c in self.columns for i, o in zip(c.subjects, c.objects)]
+
+
+def scene_columns(document: PrimitivesDocument) -> SceneFacts:
+    """The scene's facts as columns (see :class:`SceneFacts`)."""
+    key = scene_key(document)
+    scene = str(scene_iri(key))
+    primitives = document.primitives
+    prefix = str(primitive_iri(key, ""))  # IRIs by concatenation: rdflib's Namespace lookup costs 3 us each
+    subjects = [scene, *(prefix + p.id for p in primitives)]
+    every = list(range(1, len(subjects)))
+    matrix = " ".join(repr(float(v)) for v in document.world_from_input.reshape(-1))
+    columns = [
+        Column(_RDF_TYPE, None, [0], [str(WBA.Scene)]),
+        Column(_P["sourcePath"], "", [0], [str(document.source.get("path", ""))]),
+        Column(_P["worldFromInput"], "", [0], [matrix]),
+        Column(_P["upMethod"], "", [0], [str(document.frame.get("method", ""))]),
+        *(Column(_P[name], _XSD_DOUBLE, [0], [float(value)])
+          for name, value in zip(("sensorX", "sensorY", "sensorZ"), document.sensor_position)),
+        Column(_RDF_TYPE, None, every, [_CLASS[p.type] for p in primitives]),
+        Column(_P["inScene"], None, every, [scene] * len(primitives)),
+        Column(_P["primitiveId"], "", every, [p.id for p in primitives]),
+        Column(_P["inlierCount"], _XSD_INTEGER, every, [int(p.inlier_count) for p in primitives]),
+    ]
+    for key_, properties in _VECTOR_P.items():
+        have = [(i, v) for i, v in enumerate((getattr(p, key_) for p in primitives), 1) if v is not None]
+        rows = [i for i, _ in have]
+        for axis, prop in enumerate(properties):
+            columns.append(Column(prop, _XSD_DOUBLE, rows, [float(v[axis]) for _, v in have]))
+    for key_, prop in _SCALAR_P.items():
+        have = [(i, v) for i, v in enumerate((getattr(p, key_) for p in primitives), 1) if v is not None]
+        columns.append(Column(prop, _XSD_DOUBLE, [i for i, _ in have], [float(v) for _, v in have]))
+    for axis, prop in enumerate(_EXTENT_P):
+        columns.append(Column(prop, _XSD_DOUBLE, every, [float(p.extent[axis]) for p in primitives]))
+    return SceneFacts(scene, subjects, [c for c in columns if c.subjects])
 
 
 def scene_facts(document: PrimitivesDocument) -> tuple[str, list[Fact]]:
-    """The scene's IRI and its facts as plain tuples (see ``Fact``), the fast form for bulk writes."""
-    key = scene_key(document)
-    scene = str(scene_iri(key))
-    matrix = " ".join(repr(float(v)) for v in document.world_from_input.reshape(-1))
-    facts: list[Fact] = [
-        (scene, _RDF_TYPE, str(WBA.Scene), None),
-        (scene, _P["sourcePath"], str(document.source.get("path", "")), ""),
-        (scene, _P["worldFromInput"], matrix, ""),
-        (scene, _P["upMethod"], str(document.frame.get("method", "")), ""),
-    ]
-    for name, value in zip(("sensorX", "sensorY", "sensorZ"), document.sensor_position):
-        facts.append((scene, _P[name], float(value), _XSD_DOUBLE))
-    for p in document.primitives:
-        facts.extend(_primitive_facts(p, str(primitive_iri(key, p.id)), scene))
-    return scene, facts
+    """The scene's IRI and its facts as plain tuples (see ``Fact``)."""
+    table = scene_columns(document)
+    return table.scene, table.facts()
 
 
 def fact_to_triple(fact: Fact) -> tuple:

@@ -23,8 +23,8 @@ from rdflib import URIRef
 
 from wba_rules.errors import KnowledgeBaseError, QueryError
 from wba_rules.kb.base import FactStore
-from wba_rules.kb.bulk import delete_subjects, insert_facts, storid_of
-from wba_rules.kb.facts import scene_facts
+from wba_rules.kb.bulk import delete_subjects, insert_scene, storid_of
+from wba_rules.kb.facts import scene_columns
 from wba_rules.kb.namespace import DATA, ONTOLOGY_IRI, ONTOLOGY_VERSION, PREFIXES, WBA
 from wba_rules.kb.sparql import QueryResult, bindings_of, check_query, check_update, exact_doubles, prefix_header
 from wba_rules.perception.records import PrimitivesDocument, read_primitives
@@ -180,11 +180,15 @@ class KnowledgeBase(FactStore):
         """
         if not isinstance(document, PrimitivesDocument):
             document = read_primitives(document)
-        scene, facts = scene_facts(document)
-        self._remove_scene(scene)
-        insert_facts(self._world, self._data, facts)
+        table = scene_columns(document)
+        try:
+            self._remove_scene(table.scene)
+            insert_scene(self._world, self._data, table)
+        except BaseException:
+            self._world.graph.db.rollback()  # a failed write leaves the KB as it was committed
+            raise
         self.save()
-        return URIRef(scene)
+        return URIRef(table.scene)
 
     def _remove_scene(self, scene: str) -> None:
         scene_id = storid_of(self._world, str(scene))

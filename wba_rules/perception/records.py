@@ -204,8 +204,14 @@ def _document(data: Any) -> PrimitivesDocument:
     primitives = data.get("primitives")
     if not isinstance(primitives, list):
         raise FormatError("'primitives' must be a list")
+    parsed = tuple(_primitive(r, k) for k, r in enumerate(primitives))
+    seen: set[str] = set()
+    for k, p in enumerate(parsed):
+        if p.id in seen:
+            raise FormatError(f"primitives[{k}]: duplicate id {p.id!r}")
+        seen.add(p.id)
     return PrimitivesDocument(
-        primitives=tuple(_primitive(r, k) for k, r in enumerate(primitives)), source=dict(data.get("source", {})),
+        primitives=parsed, source=dict(data.get("source", {})),
         world_from_input=matrix, frame=dict(data.get("frame", {})),
         sensor_position=_vector(data, "sensor_position", "document"), parameters=dict(data.get("parameters", {})),
         seed=data.get("seed"), voxels=int(data.get("voxels", 0)),
