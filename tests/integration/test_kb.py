@@ -85,6 +85,44 @@ def test_update_inserts_and_deletes(kb):
     assert not kb.query("ASK { wbad:h1 ?p ?o }").boolean
 
 
+BOUND_UPDATES = [
+    ('INSERT { ?p rdfs:comment "large" } WHERE { ?p wba:area ?a FILTER(?a > ?min) }', {"min": 0.05}),
+    ('DELETE { ?p wba:radius ?r } INSERT { ?p wba:radius ?new } WHERE { ?p a ?type ; wba:radius ?r }',
+     {"type": rdflib.URIRef("https://w3id.org/wba-rules/ontology#Sphere"), "new": 0.5}),
+    ('DELETE { ?p ?q ?o } WHERE { ?p wba:primitiveId ?id ; ?q ?o }', {"id": "P001"}),
+]
+
+
+@pytest.mark.parametrize("text, bindings", BOUND_UPDATES)
+def test_bound_updates_do_what_rdflib_initbindings_do(kb, text, bindings):
+    from wba_rules.kb.namespace import PREFIXES
+    from wba_rules.kb.sparql import bindings_of
+
+    before = set(kb.to_graph())
+    expected = kb.to_graph()
+    expected.update(text, initNs=PREFIXES, initBindings=bindings_of(bindings))
+    assert set(expected) != before  # each of these updates changes something
+    kb.update(text, bindings)
+    after = set(kb.to_graph())
+    assert after - before == set(expected) - before and before - after == before - set(expected)
+
+
+def test_bound_values_in_updates_are_never_code(kb):
+    before = kb.stats()
+    evil = 'x" } ; DELETE WHERE { ?s ?p ?o } ; INSERT DATA { wbad:y a wba:Scene } #'
+    kb.update('DELETE { ?p ?q ?o } WHERE { ?p wba:primitiveId ?id ; ?q ?o }', {"id": evil})
+    assert kb.stats() == before
+
+
+@pytest.mark.parametrize("text, message", [
+    ("INSERT DATA { wbad:x a wba:Scene }", "single DELETE/INSERT ... WHERE"),
+    ("DELETE WHERE { ?s wba:primitiveId ?id } ; DELETE WHERE { ?s wba:area ?id }", "single DELETE/INSERT"),
+])
+def test_bindings_need_one_update_with_a_where_clause(kb, text, message):
+    with pytest.raises(QueryError, match=message):
+        kb.update(text, {"id": "P001"})
+
+
 @pytest.mark.parametrize("fmt", ["ttl", "nt", "jsonld"])
 def test_export_and_import_round_trip(kb, tmp_path, fmt):
     path = tmp_path / f"kb.{fmt}"

@@ -85,7 +85,7 @@ def primitives(draw, index=0):
                      segment=draw(st.integers(0, 1000)), **model)
 
 
-@given(st.lists(primitives(), max_size=5), st.integers(0, 2**31))
+@given(st.lists(primitives(), max_size=5, unique_by=lambda p: p.id), st.integers(0, 2**31))
 def test_json_round_trip_is_exact(tmp_path_factory, items, seed):
     document = PrimitivesDocument(primitives=tuple(items), source={"path": "x.pcd", "points": 1},
                                   world_from_input=np.random.default_rng(seed).normal(size=(4, 4)),

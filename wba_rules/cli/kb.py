@@ -40,17 +40,38 @@ def register(commands) -> None:
     reason.add_argument("--reasoner", default="hermit", choices=("hermit", "pellet"))
     reason.set_defaults(handler=_reason)
 
+    from wba_rules.kb.namespace import ALIGNMENTS
+
+    align = actions.add_parser("align", help="add a shipped alignment module (soma: SOMA 2.1.0)",
+                               description="Add an alignment module from ontology/ to the KB; adding it "
+                               "again changes nothing.")
+    align.add_argument("name", choices=sorted(ALIGNMENTS))
+    _add_store(align)
+    align.set_defaults(handler=_align)
+
     query = commands.add_parser("query", help="run a SPARQL 1.1 query on a KB",
                                 description="Run a SPARQL 1.1 query (text, or a .rq file). The prefixes "
-                                "wba, wbad, rdf, rdfs, owl, xsd and prov are predeclared.")
+                                "wba, wbad, rdf, rdfs, owl, xsd, prov, soma and dul are predeclared.")
     query.add_argument("query", help="the query text, or a path to a .rq file")
     _add_store(query)
     query.add_argument("--format", dest="result_format", default="table", choices=RESULT_FORMATS,
                        help="table, csv, or json (SPARQL 1.1 Query Results JSON)")
-    query.add_argument("--bind", action="append", default=[], metavar="NAME=VALUE",
-                       help="bind a variable to a number or string (repeatable); values are never "
-                       "spliced into the query")
+    _add_bind(query)
     query.set_defaults(handler=_query)
+
+    update = commands.add_parser("update", help="run a SPARQL 1.1 Update on a KB",
+                                 description="Run a SPARQL 1.1 Update (text, or a .ru file) and commit it. "
+                                 "The same prefixes as for query are predeclared.")
+    update.add_argument("update", help="the update text, or a path to a .ru file")
+    _add_store(update)
+    _add_bind(update)
+    update.set_defaults(handler=_update)
+
+
+def _add_bind(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--bind", action="append", default=[], metavar="NAME=VALUE",
+                        help="bind a variable to a number, a string, or an IRI written <...> (repeatable); "
+                        "values are never spliced into the text")
 
 
 def _add_store(parser: argparse.ArgumentParser, kb_help: str = "the KB file") -> None:
@@ -102,6 +123,13 @@ def _stats(args: argparse.Namespace) -> int:
     return 0
 
 
+def _align(args: argparse.Namespace) -> int:
+    with _open_store(args) as kb:
+        iri = kb.align(args.name)
+    print(f"aligned with {args.name}: {iri}", file=sys.stderr)
+    return 0
+
+
 def _reason(args: argparse.Namespace) -> int:
     with _open_store(args) as kb:
         report = kb.reason(args.reasoner)
@@ -121,6 +149,10 @@ def _parse_binding(text: str):
     name, sep, value = text.partition("=")
     if not sep or not name:
         raise ParameterError(f"expected NAME=VALUE, got {text!r}", source="bind")
+    if value.startswith("<") and value.endswith(">"):
+        from rdflib import URIRef
+
+        return name, URIRef(value[1:-1])
     for kind in (int, float):
         try:
             return name, kind(value)
@@ -129,16 +161,28 @@ def _parse_binding(text: str):
     return name, value
 
 
-def _query(args: argparse.Namespace) -> int:
+def _text_or_file(text: str, suffix: str, kind: str) -> tuple[str, str]:
+    """(SPARQL text, its source name) from the argument: the text itself, or a file's."""
     from wba_rules.errors import QueryError
 
-    source = "query"
-    text = args.query
-    if text.endswith(".rq") or (len(text) < 4096 and Path(text).is_file()):
+    if text.endswith(suffix) or (len(text) < 4096 and Path(text).is_file()):
         path = Path(text)
         if not path.is_file():
-            raise QueryError("no such query file", source=text)
-        text, source = path.read_text(encoding="utf-8"), str(path)
+            raise QueryError(f"no such {kind} file", source=text)
+        return path.read_text(encoding="utf-8"), str(path)
+    return text, kind
+
+
+def _update(args: argparse.Namespace) -> int:
+    text, source = _text_or_file(args.update, ".ru", "update")
+    bindings = dict(_parse_binding(b) for b in args.bind)
+    with _open_store(args) as kb:
+        kb.update(text, bindings, source=source)
+    return 0
+
+
+def _query(args: argparse.Namespace) -> int:
+    text, source = _text_or_file(args.query, ".rq", "query")
     bindings = dict(_parse_binding(b) for b in args.bind)
     with _open_store(args) as kb:
         result = kb.query(text, bindings, source=source)

@@ -8,16 +8,31 @@ The embedded store (:class:`~wba_rules.kb.store.KnowledgeBase`) and the remote o
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 from rdflib import URIRef
 
 from wba_rules.kb.facts import CLASS_OF_TYPE, SCALAR_PROPERTIES, TYPE_OF_CLASS, VECTOR_PROPERTIES
-from wba_rules.kb.namespace import ONTOLOGY_VERSION
+from wba_rules.errors import KnowledgeBaseError
+from wba_rules.kb.namespace import ALIGNMENTS, ONTOLOGY_VERSION
 from wba_rules.kb.sparql import QueryResult
 
-__all__ = ["FactStore"]
+__all__ = ["FactStore", "alignment_file"]
+
+ONTOLOGY_FOLDER = Path(__file__).resolve().parents[2] / "ontology"
+
+
+def alignment_file(name: str) -> tuple[str, Path]:
+    """The ontology IRI and file of a shipped alignment module, or KnowledgeBaseError."""
+    if name not in ALIGNMENTS:
+        raise KnowledgeBaseError(f"unknown alignment {name!r}: expected one of {', '.join(ALIGNMENTS)}")
+    iri, file_name = ALIGNMENTS[name]
+    path = ONTOLOGY_FOLDER / file_name
+    if not path.is_file():
+        raise KnowledgeBaseError("the alignment file is missing", source=str(path))
+    return iri, path
 
 _COLUMNS = ["p", "type"] + [f"{k}{c}" for k in VECTOR_PROPERTIES for c in "XYZ"] + list(SCALAR_PROPERTIES)
 _PRIMITIVES_QUERY = (
@@ -36,6 +51,17 @@ class FactStore(ABC):
     @abstractmethod
     def query(self, text: str, bindings: Mapping[str, Any] | None = None, *, source: str = "query") -> QueryResult:
         """Run a SPARQL 1.1 query; each store answers it its own way."""
+
+    @abstractmethod
+    def update(self, text: str, bindings: Mapping[str, Any] | None = None, *, source: str = "update") -> None:
+        """Run a SPARQL 1.1 Update; bound values are allowed in a single DELETE/INSERT ... WHERE."""
+
+    @abstractmethod
+    def align(self, name: str) -> str:
+        """Add a shipped alignment module (see :data:`~wba_rules.kb.namespace.ALIGNMENTS`); returns its IRI.
+
+        Adding it again changes nothing.
+        """
 
     def scenes(self) -> list[str]:
         return sorted(str(s) for s in self.query("SELECT ?s WHERE { ?s a wba:Scene }").column("s"))

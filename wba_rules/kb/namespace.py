@@ -8,11 +8,13 @@ from __future__ import annotations
 from rdflib import URIRef
 from rdflib.namespace import DefinedNamespace, Namespace
 
-__all__ = ["WBA", "ONTOLOGY_IRI", "ONTOLOGY_VERSION_IRI", "ONTOLOGY_VERSION", "DATA", "PREFIXES"]
+__all__ = ["WBA", "ONTOLOGY_IRI", "ONTOLOGY_VERSION_IRI", "ONTOLOGY_VERSION", "DATA", "PREFIXES", "ALIGNMENTS"]
 
 ONTOLOGY_IRI = "https://w3id.org/wba-rules/ontology"
 ONTOLOGY_VERSION = "0.1.0"
 ONTOLOGY_VERSION_IRI = f"{ONTOLOGY_IRI}/{ONTOLOGY_VERSION}"
+# Alignment modules shipped in ontology/: name -> (ontology IRI, file name).
+ALIGNMENTS = {"soma": (f"{ONTOLOGY_IRI}/soma-alignment", "wba-soma.ttl")}
 # Individuals asserted by wba-rules (scenes, primitives, hypotheses) live under this namespace.
 DATA = Namespace("https://w3id.org/wba-rules/data/")
 
@@ -114,4 +116,6 @@ PREFIXES = {
     "owl": "http://www.w3.org/2002/07/owl#",
     "xsd": "http://www.w3.org/2001/XMLSchema#",
     "prov": "http://www.w3.org/ns/prov#",
+    "soma": "http://www.ease-crc.org/ont/SOMA.owl#",  # for the SOMA alignment (ontology/wba-soma.ttl)
+    "dul": "http://www.ontologydesignpatterns.org/ont/dul/DUL.owl#",
 }

@@ -10,7 +10,6 @@ Tested against an Oxigraph server (``oxigraph serve``: query at ``/query``, upda
 from __future__ import annotations
 
 import io
-import re
 import urllib.request
 from pathlib import Path
 from typing import Any, Mapping
@@ -20,26 +19,17 @@ import rdflib
 from rdflib.query import Result
 
 from wba_rules.errors import KnowledgeBaseError, QueryError
-from wba_rules.kb.base import FactStore
+from wba_rules.kb.base import FactStore, alignment_file
 from wba_rules.kb.facts import fact_to_ntriples, scene_facts
 from wba_rules.kb.namespace import PREFIXES, WBA
-from wba_rules.kb.sparql import QueryResult, bindings_of, check_query, check_update, exact_doubles, prefix_header
+from wba_rules.kb.sparql import (QueryResult, check_bindable_update, check_query, exact_doubles, prefix_header,
+                                 with_bindings)
 from wba_rules.kb.store import EXPORT_FORMATS
 from wba_rules.perception.records import PrimitivesDocument, read_primitives
 
 __all__ = ["RemoteKnowledgeBase"]
 
 _TIMEOUT_S = 30.0
-_WHERE = re.compile(r"\bWHERE\s*\{", re.IGNORECASE)
-
-
-def _with_values(text: str, terms: Mapping[str, Any], source: str) -> str:
-    match = _WHERE.search(text)
-    if match is None:
-        raise QueryError("bound values need an explicit WHERE { ... } for a remote endpoint", source=source)
-    names = " ".join(f"?{name}" for name in terms)
-    values = f" VALUES ({names}) {{ ({' '.join(t.n3() for t in terms.values())}) }} "
-    return text[:match.end()] + values + text[match.end():]
 
 
 class RemoteKnowledgeBase(FactStore):
@@ -95,13 +85,12 @@ class RemoteKnowledgeBase(FactStore):
     def query(self, text: str, bindings: Mapping[str, Any] | None = None, *, source: str = "query") -> QueryResult:
         """Run a query on the endpoint; it is checked locally first (line and column of errors).
 
-        Bound values travel as a VALUES block, written by rdflib from RDF terms, at the start
-        of the outermost WHERE group, so that they are bound before its filters run, as
-        rdflib's ``initBindings`` are (a remote endpoint has no other way to receive them).
+        Bound values travel as BINDs of RDF terms written by rdflib, opening the outermost
+        WHERE group (see :func:`~wba_rules.kb.sparql.with_bindings`): a remote endpoint has
+        no other way to receive them.
         """
         prepared = check_query(text, source)
-        terms = bindings_of(bindings)
-        body = prefix_header() + (_with_values(text, terms, source) if terms else text)
+        body = prefix_header() + with_bindings(text, bindings, source)
         kind = prepared.algebra.name
         if kind in ("ConstructQuery", "DescribeQuery"):
             data = self._post(self.location, body, "application/sparql-query", "application/n-triples", source)
@@ -113,9 +102,10 @@ class RemoteKnowledgeBase(FactStore):
         data = self._post(self.location, body, "application/sparql-query", "application/sparql-results+json", source)
         return QueryResult.from_rdflib(Result.parse(io.BytesIO(data), format="json"), engine="remote")
 
-    def update(self, text: str, *, source: str = "update") -> None:
-        check_update(text, source)
-        self._send_update(text, source)
+    def update(self, text: str, bindings: Mapping[str, Any] | None = None, *, source: str = "update") -> None:
+        """Run a SPARQL 1.1 Update on the endpoint (bound values as for :meth:`query`)."""
+        check_bindable_update(text, bindings, source)
+        self._send_update(with_bindings(text, bindings, source), source)
 
     def _send_update(self, text: str, source: str) -> None:
         # Unchecked: for updates this module writes itself from rdflib terms. rdflib's parser
@@ -133,6 +123,13 @@ class RemoteKnowledgeBase(FactStore):
                           f"DELETE WHERE {{ {scene_term} ?sp ?so }} ;\n"
                           f"INSERT DATA {{\n{body}\n}}", source="assert")
         return rdflib.URIRef(scene)
+
+    def align(self, name: str) -> str:
+        iri, path = alignment_file(name)
+        if not self.query("ASK { ?o a owl:Ontology }", {"o": rdflib.URIRef(iri)}).boolean:
+            body = rdflib.Graph().parse(path, format="turtle").serialize(format="nt")
+            self._send_update(f"INSERT DATA {{\n{body}\n}}", source=str(path))
+        return iri
 
     def export(self, file_format: str = "ttl") -> str:
         if file_format not in EXPORT_FORMATS:

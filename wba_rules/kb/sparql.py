@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import functools
 import io
+import re
 from dataclasses import dataclass
 from typing import Any, Mapping
 
@@ -21,7 +22,8 @@ from rdflib.plugins.sparql import prepareQuery, prepareUpdate
 from wba_rules.errors import QueryError
 from wba_rules.kb.namespace import PREFIXES
 
-__all__ = ["QueryResult", "check_query", "check_update", "to_term", "prefix_header", "exact_doubles"]
+__all__ = ["QueryResult", "check_query", "check_update", "check_bindable_update", "with_bindings", "to_term",
+           "prefix_header", "exact_doubles"]
 
 Term = URIRef | Literal | BNode
 
@@ -63,6 +65,51 @@ def check_update(text: str, source: str = "update"):
         return prepareUpdate(text, initNs=PREFIXES)
     except Exception as exc:
         raise _query_error(exc, source) from None
+
+
+# Tokens that may hold the text "WHERE {" without being it: strings, IRIs, comments.
+_SKIPPED = re.compile("|".join((
+    r'"""(?:[^"\\]|\\.|"(?!""))*"""', r"'''(?:[^'\\]|\\.|'(?!''))*'''",  # long strings
+    r'"(?:[^"\\\n]|\\.)*"', r"'(?:[^'\\\n]|\\.)*'",  # strings
+    r'<[^<>"{}|^`\\\s]*>', r"#[^\n]*")))  # IRIs, comments
+_WHERE_GROUP = re.compile(r"\bWHERE\s*\{", re.IGNORECASE)
+
+
+def with_bindings(text: str, bindings: Mapping[str, Any] | None, source: str = "query") -> str:
+    """``text`` with each bound value as a ``BIND(term AS ?name)`` opening its outermost WHERE group.
+
+    This is how values reach an engine that takes no ``initBindings`` (a remote endpoint,
+    owlready2's update engine, whose VALUES support in updates writes invalid SQL). The
+    terms are written by rdflib (``n3()``, escaped), so a value is always one RDF term, never
+    SPARQL. A BIND opening a group joins the single solution it makes with the rest of the
+    group, before the group's filters, which is what ``initBindings`` means. Strings, IRIs
+    and comments are skipped when looking for ``WHERE {``.
+    """
+    terms = bindings_of(bindings)
+    if not terms:
+        return text
+    position, match = 0, None
+    while position < len(text):
+        skipped = _SKIPPED.search(text, position)
+        end = skipped.start() if skipped else len(text)
+        match = _WHERE_GROUP.search(text, position, end)
+        if match or skipped is None:
+            break
+        position = skipped.end()
+    if match is None:
+        raise QueryError("bound values need an explicit WHERE { ... } to bind into", source=source)
+    binds = "".join(f" BIND({term.n3()} AS ?{name})" for name, term in terms.items())
+    return text[:match.end()] + binds + " " + text[match.end():]
+
+
+def check_bindable_update(text: str, bindings: Mapping[str, Any] | None, source: str = "update"):
+    """Parse an update; with bindings, it must be one operation with a WHERE clause."""
+    prepared = check_update(text, source)
+    if bindings:
+        operations = list(prepared.algebra)
+        if len(operations) != 1 or operations[0].name not in ("Modify", "DeleteWhere"):
+            raise QueryError("bound values apply to a single DELETE/INSERT ... WHERE update", source=source)
+    return prepared
 
 
 def to_term(value: Any) -> Term:

@@ -22,17 +22,18 @@ import rdflib
 from rdflib import URIRef
 
 from wba_rules.errors import KnowledgeBaseError, QueryError
-from wba_rules.kb.base import FactStore
+from wba_rules.kb.base import ONTOLOGY_FOLDER, FactStore, alignment_file
 from wba_rules.kb.bulk import delete_subjects, insert_scene, storid_of
 from wba_rules.kb.facts import scene_columns
 from wba_rules.kb.namespace import DATA, ONTOLOGY_IRI, ONTOLOGY_VERSION, PREFIXES, WBA
-from wba_rules.kb.sparql import QueryResult, bindings_of, check_query, check_update, exact_doubles, prefix_header
+from wba_rules.kb.sparql import (QueryResult, bindings_of, check_bindable_update, check_query, exact_doubles,
+                                 prefix_header)
 from wba_rules.perception.records import PrimitivesDocument, read_primitives
 
 __all__ = ["KnowledgeBase", "KB_FORMAT_VERSION", "ONTOLOGY_FILE", "EXPORT_FORMATS"]
 
 KB_FORMAT_VERSION = 1
-ONTOLOGY_FILE = Path(__file__).resolve().parents[2] / "ontology" / "wba.ttl"
+ONTOLOGY_FILE = ONTOLOGY_FOLDER / "wba.ttl"
 SHAPES_FILE = ONTOLOGY_FILE.with_name("shapes.ttl")
 EXPORT_FORMATS = {"ttl": "turtle", "nt": "nt", "jsonld": "json-ld"}
 _SQLITE_MAGIC = b"SQLite format 3\x00"
@@ -139,14 +140,24 @@ class KnowledgeBase(FactStore):
     def _initialise(self) -> None:
         if not ONTOLOGY_FILE.is_file():
             raise KnowledgeBaseError(f"the ontology file is missing: {ONTOLOGY_FILE}")
-        ontology = rdflib.Graph().parse(ONTOLOGY_FILE, format="turtle")
-        self._world.get_ontology(ONTOLOGY_IRI).load(
-            fileobj=io.BytesIO(ontology.serialize(format="nt", encoding="utf-8")), format="ntriples")
+        self._load_ontology(ONTOLOGY_IRI, ONTOLOGY_FILE)
         db = self._world.graph.db
         db.execute("CREATE TABLE IF NOT EXISTS wba_meta (key TEXT PRIMARY KEY, value TEXT)")
         db.executemany("INSERT OR REPLACE INTO wba_meta VALUES (?, ?)",
                        [("format_version", str(KB_FORMAT_VERSION)), ("ontology_version", ONTOLOGY_VERSION)])
         self.save()
+
+    def _load_ontology(self, iri: str, path: Path) -> None:
+        ontology = rdflib.Graph().parse(path, format="turtle")
+        self._world.get_ontology(iri).load(
+            fileobj=io.BytesIO(ontology.serialize(format="nt", encoding="utf-8")), format="ntriples")
+
+    def align(self, name: str) -> str:
+        iri, path = alignment_file(name)
+        if not self.query("ASK { ?o a owl:Ontology }", {"o": URIRef(iri)}).boolean:
+            self._load_ontology(iri, path)
+            self.save()
+        return iri
 
     def save(self) -> None:
         """Commit: everything asserted so far survives a crash from here on.
@@ -232,23 +243,33 @@ class KnowledgeBase(FactStore):
         rows = tuple(tuple(_native_term(v) for v in row) for row in raw)
         return QueryResult("select", variables, rows, engine="owlready2")
 
-    def update(self, text: str, *, source: str = "update") -> None:
+    def update(self, text: str, bindings: Mapping[str, Any] | None = None, *, source: str = "update") -> None:
         """Run a SPARQL 1.1 Update (INSERT DATA, DELETE/INSERT ... WHERE) and commit it.
 
         owlready2's native engine runs DELETE/INSERT ... WHERE; the forms it lacks (INSERT DATA,
         DELETE DATA, DELETE WHERE) run on rdflib over the same store. The text is parsed and
-        checked before either runs.
+        checked before either runs. ``bindings`` are allowed in a single DELETE/INSERT ... WHERE
+        (or DELETE WHERE); rdflib evaluates it with them as ``initBindings``, since
+        owlready2's update engine takes no parameters.
         """
-        prepared = check_update(text, source)
+        prepared = check_bindable_update(text, bindings, source)
         with self._data:
             try:
-                self._world.sparql(prefix_header() + text)
-            except Exception:  # a form the native engine lacks
-                try:
-                    self._graph.update(prepared)
-                except Exception as exc:
-                    raise QueryError(f"update failed: {exc}", source=source) from None
+                if bindings:
+                    _modify_with_bindings(self._graph, prepared, bindings_of(bindings))
+                else:
+                    self._update_unbound(text, prepared)
+            except QueryError:
+                raise
+            except Exception as exc:
+                raise QueryError(f"update failed: {exc}", source=source) from None
         self.save()
+
+    def _update_unbound(self, text: str, prepared) -> None:
+        try:
+            self._world.sparql(prefix_header() + text)
+        except Exception:  # a form the native engine lacks
+            self._graph.update(prepared)
 
     def reason(self, reasoner: str = "hermit"):
         """Consistency check and classification with HermiT or Pellet (see :mod:`wba_rules.kb.reasoning`)."""
@@ -302,6 +323,38 @@ class KnowledgeBase(FactStore):
     def stats(self) -> dict[str, Any]:
         """Counts of scenes, primitives by type and triples, and the KB format version."""
         return {**super().stats(), "format_version": KB_FORMAT_VERSION, "triples": len(self._graph)}
+
+
+class _DefaultGraphOnly:
+    """The dataset rdflib's update code asks for: the KB is one default graph (no named graphs)."""
+
+    def __init__(self, graph) -> None:
+        self.default_context = graph
+
+    def get_context(self, name):
+        raise QueryError(f"named graphs (GRAPH {name}) are not supported by the embedded KB")
+
+
+def _modify_with_bindings(graph, prepared, terms: Mapping[str, Any]) -> None:
+    """Evaluate a DELETE/INSERT ... WHERE with rdflib and ``initBindings`` over owlready2's graph.
+
+    rdflib's ``Graph.update`` refuses this: it wants a dataset unless the graph is a plain
+    ``rdflib.Graph``, and owlready2's is a subclass. The context below answers that request
+    with the one graph the KB has.
+    """
+    from rdflib import Variable
+    from rdflib.plugins.sparql.sparql import QueryContext
+    from rdflib.plugins.sparql.update import evalDeleteWhere, evalModify
+
+    class Context(QueryContext):
+        @property
+        def dataset(self):
+            return _DefaultGraphOnly(self.graph)
+
+    for operation in prepared.algebra:
+        ctx = Context(graph, initBindings={Variable(k): v for k, v in terms.items()})
+        ctx.prologue = operation.prologue
+        (evalModify if operation.name == "Modify" else evalDeleteWhere)(ctx, operation)
 
 
 def _native_term(value: Any):

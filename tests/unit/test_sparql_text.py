@@ -1,0 +1,45 @@
+"""Bound values as BINDs: where they go, and what they never touch."""
+
+from __future__ import annotations
+
+import pytest
+from rdflib import URIRef
+
+from wba_rules import QueryError
+from wba_rules.kb.sparql import check_query, with_bindings
+
+
+def test_binds_open_the_outermost_where_group():
+    text = 'SELECT ?p WHERE { ?p wba:area ?a FILTER(?a > ?min) }'
+    out = with_bindings(text, {"min": 0.5, "type": URIRef("https://example.org/T")})
+    assert out.startswith('SELECT ?p WHERE { BIND("0.5"^^<http://www.w3.org/2001/XMLSchema#double> AS ?min)'
+                          ' BIND(<https://example.org/T> AS ?type) ')
+    check_query(out)
+
+
+@pytest.mark.parametrize("decoy", ['"WHERE {"', "'where {'", '"""a\nWHERE { b"""', "# WHERE {\n",
+                                   "<http://x/WHERE{>"])
+def test_strings_iris_and_comments_are_skipped(decoy):
+    text = f"SELECT ?p {decoy} WHERE {{ ?p ?q ?o }}" if decoy.startswith("#") else \
+        f"SELECT ?p WHERE {{ ?p ?q {decoy} }}"
+    out = with_bindings(text, {"q": 1})
+    if decoy.startswith("#"):
+        assert out.index("BIND") > out.index("\n")  # not inside the comment
+    else:
+        assert out.index("BIND") < out.index(decoy)
+    assert out.count("BIND") == 1
+
+
+def test_no_bindings_leave_the_text_alone():
+    assert with_bindings("ASK { ?s ?p ?o }", {}) == "ASK { ?s ?p ?o }"
+
+
+def test_bindings_need_a_where_clause():
+    with pytest.raises(QueryError, match="explicit WHERE"):
+        with_bindings("ASK { ?s ?p ?o }", {"s": 1}, "q.rq")
+
+
+def test_an_evil_string_stays_one_literal():
+    out = with_bindings("SELECT ?s WHERE { ?s wba:primitiveId ?id }", {"id": 'x" ) } DROP ALL #'})
+    assert 'BIND("x\\" ) } DROP ALL #" AS ?id)' in out
+    check_query(out)
