@@ -19,6 +19,7 @@ __all__ = [
     "FormatError",
     "KnowledgeBaseError",
     "QueryError",
+    "RulesetError",
 ]
 
 
@@ -77,3 +78,12 @@ class KnowledgeBaseError(WbaError, ValueError):
 
 class QueryError(WbaError, ValueError):
     """A malformed SPARQL query or update (the message gives line and column), or an unknown prefix."""
+
+
+class RulesetError(WbaError, ValueError):
+    """A ruleset that does not lint: ``problems`` lists every ``file:line:col: key: message``."""
+
+    def __init__(self, problems: list[str]) -> None:
+        self.problems = list(problems)
+        extra = f" (and {len(problems) - 1} more problems)" if len(problems) > 1 else ""
+        super().__init__(problems[0] + extra)

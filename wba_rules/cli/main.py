@@ -70,9 +70,10 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("-o", "--output", default=None, metavar="FILE", help="also write the primitives JSON")
     demo.set_defaults(handler=_demo)
 
-    from wba_rules.cli import kb
+    from wba_rules.cli import kb, rules
 
     kb.register(commands)
+    rules.register(commands, _add_input_options, _add_extraction_options)
     return parser
 
 
@@ -192,6 +193,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # output piped into head and the like
+        sys.stderr.close()
+        return EXIT_OK
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ from typing import Any, Mapping
 import numpy as np
 from rdflib import URIRef
 
-from wba_rules.kb.facts import CLASS_OF_TYPE, SCALAR_PROPERTIES, TYPE_OF_CLASS, VECTOR_PROPERTIES
+from wba_rules.kb.facts import CLASS_OF_TYPE, SCALAR_PROPERTIES, TYPE_OF_CLASS, VECTOR_PROPERTIES, SceneFacts
 from wba_rules.errors import KnowledgeBaseError
 from wba_rules.kb.namespace import ALIGNMENTS, ONTOLOGY_VERSION
 from wba_rules.kb.sparql import QueryResult
@@ -34,11 +34,13 @@ def alignment_file(name: str) -> tuple[str, Path]:
         raise KnowledgeBaseError("the alignment file is missing", source=str(path))
     return iri, path
 
-_COLUMNS = ["p", "type"] + [f"{k}{c}" for k in VECTOR_PROPERTIES for c in "XYZ"] + list(SCALAR_PROPERTIES)
+_EXTENTS = ("extentMajor", "extentMiddle", "extentMinor")
+_COLUMNS = ["p", "type", "scene", "primitiveId"] + [f"{k}{c}" for k in VECTOR_PROPERTIES for c in "XYZ"] \
+    + list(SCALAR_PROPERTIES) + list(_EXTENTS)
 _PRIMITIVES_QUERY = (
-    f"SELECT ?{' ?'.join(_COLUMNS)} WHERE {{\n  ?p a ?type ; wba:inScene ?scene .\n"
+    f"SELECT ?{' ?'.join(_COLUMNS)} WHERE {{\n  ?p a ?type ; wba:inScene ?scene ; wba:primitiveId ?primitiveId .\n"
     "  VALUES ?type { wba:Plane wba:Cylinder wba:Sphere }\n"
-    + "".join(f"  OPTIONAL {{ ?p wba:{name} ?{name} }}\n" for name in _COLUMNS[2:]) + "} ORDER BY ?p")
+    + "".join(f"  OPTIONAL {{ ?p wba:{name} ?{name} }}\n" for name in _COLUMNS[4:]) + "} ORDER BY ?p")
 _COUNT_QUERY = "SELECT ?type (COUNT(?s) AS ?n) WHERE { ?s a ?type . VALUES ?type { wba:Scene wba:Plane " \
                "wba:Cylinder wba:Sphere } } GROUP BY ?type"
 
@@ -57,6 +59,15 @@ class FactStore(ABC):
         """Run a SPARQL 1.1 Update; bound values are allowed in a single DELETE/INSERT ... WHERE."""
 
     @abstractmethod
+    def replace_derived(self, ruleset: str, scenes: list[str], facts: SceneFacts, described: list[str]) -> None:
+        """Replace what a ruleset derived about these scenes by ``facts``, in one transaction.
+
+        Removes the hypotheses derived with ``ruleset`` (an IRI) on primitives of ``scenes``
+        and every fact about the ``described`` subjects (the ruleset, its rules, ...), then
+        writes ``facts``. Hypotheses of other rulesets, and of this one on other scenes, stay.
+        """
+
+    @abstractmethod
     def align(self, name: str) -> str:
         """Add a shipped alignment module (see :data:`~wba_rules.kb.namespace.ALIGNMENTS`); returns its IRI.
 
@@ -69,14 +80,17 @@ class FactStore(ABC):
     def primitives(self, scene: str | URIRef | None = None) -> dict[str, np.ndarray]:
         """All primitives (of one scene, or all) as columns for the rule engine.
 
-        Returns a dict of arrays of equal length N: ``iri`` and ``type`` (str), ``normal``,
-        ``point``, ``axis``, ``center``, ``centroid`` (N, 3), and ``offset``, ``radius``,
-        ``length``, ``area``, ``rms``, ``coverage`` (N,); NaN where a key does not apply.
+        Returns a dict of arrays of equal length N, ordered by IRI: ``iri``, ``scene``, ``id``
+        and ``type`` (str), ``normal``, ``point``, ``axis``, ``center``, ``centroid`` and
+        ``extent`` (N, 3), and ``offset``, ``radius``, ``length``, ``area``, ``rms``,
+        ``coverage`` (N,); NaN where a key does not apply.
         """
         bindings = None if scene is None else {"scene": URIRef(str(scene))}
         result = self.query(_PRIMITIVES_QUERY, bindings)
         table: dict[str, np.ndarray] = {
             "iri": np.array(result.column("p"), dtype=object),
+            "scene": np.array(result.column("scene"), dtype=object),
+            "id": np.array(result.column("primitiveId"), dtype=object),
             "type": np.array([TYPE_OF_CLASS[URIRef(t)] for t in result.column("type")], dtype=object)}
 
         def as_float(name: str) -> np.ndarray:
@@ -86,6 +100,7 @@ class FactStore(ABC):
             table[key] = np.column_stack([as_float(f"{key}{c}") for c in "XYZ"]) if result.rows else np.zeros((0, 3))
         for key in SCALAR_PROPERTIES:
             table[key] = as_float(key)
+        table["extent"] = np.column_stack([as_float(name) for name in _EXTENTS]) if result.rows else np.zeros((0, 3))
         return table
 
     def stats(self) -> dict[str, Any]:

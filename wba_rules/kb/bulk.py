@@ -69,7 +69,11 @@ class _Abbreviator:
 
 
 def insert_scene(world: owlready2.World, ontology: owlready2.Ontology, table: SceneFacts) -> int:
-    """Insert a scene's facts into ``ontology``; returns the number of triples written."""
+    """Insert a scene's facts into ``ontology``; returns the number of triples written.
+
+    Subjects are expected under ``table.scene + "/"`` (looked up in one range scan); others
+    are looked up one by one.
+    """
     db = world.graph.db
     context = ontology.graph.c
     abbreviate = _Abbreviator(db)

@@ -91,6 +91,9 @@ class WBA(DefinedNamespace):
     rms: URIRef
     ruleName: URIRef
     rulesetVersion: URIRef
+    rulesetDigest: URIRef
+    ruleForceThresholdN: URIRef
+    explanation: URIRef
     sensorX: URIRef
     sensorY: URIRef
     sensorZ: URIRef

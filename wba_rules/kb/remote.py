@@ -20,7 +20,7 @@ from rdflib.query import Result
 
 from wba_rules.errors import KnowledgeBaseError, QueryError
 from wba_rules.kb.base import FactStore, alignment_file
-from wba_rules.kb.facts import fact_to_ntriples, scene_facts
+from wba_rules.kb.facts import SceneFacts, fact_to_ntriples, scene_facts
 from wba_rules.kb.namespace import PREFIXES, WBA
 from wba_rules.kb.sparql import (QueryResult, check_bindable_update, check_query, exact_doubles, prefix_header,
                                  with_bindings)
@@ -123,6 +123,17 @@ class RemoteKnowledgeBase(FactStore):
                           f"DELETE WHERE {{ {scene_term} ?sp ?so }} ;\n"
                           f"INSERT DATA {{\n{body}\n}}", source="assert")
         return rdflib.URIRef(scene)
+
+    def replace_derived(self, ruleset: str, scenes: list[str], facts: SceneFacts, described: list[str]) -> None:
+        """One update request: the stale hypotheses and descriptions out, the new facts in."""
+        values = " ".join(f"<{s}>" for s in scenes)
+        parts = [f"DELETE {{ ?h ?p ?o }} WHERE {{ VALUES ?scene {{ {values} }} ?prim {WBA.inScene.n3()} ?scene . "
+                 f"?h {WBA.onPrimitive.n3()} ?prim ; {WBA.derivedWithRuleset.n3()} <{ruleset}> ; ?p ?o }}"] \
+            if scenes else []
+        parts += [f"DELETE WHERE {{ <{s}> ?p ?o }}" for s in described]
+        body = "\n".join(fact_to_ntriples(f) for f in facts.facts())
+        parts.append(f"INSERT DATA {{\n{body}\n}}")
+        self._send_update(" ;\n".join(parts), source="derive")
 
     def align(self, name: str) -> str:
         iri, path = alignment_file(name)

@@ -24,7 +24,7 @@ from rdflib import URIRef
 from wba_rules.errors import KnowledgeBaseError, QueryError
 from wba_rules.kb.base import ONTOLOGY_FOLDER, FactStore, alignment_file
 from wba_rules.kb.bulk import delete_subjects, insert_scene, storid_of
-from wba_rules.kb.facts import scene_columns
+from wba_rules.kb.facts import SceneFacts, scene_columns
 from wba_rules.kb.namespace import DATA, ONTOLOGY_IRI, ONTOLOGY_VERSION, PREFIXES, WBA
 from wba_rules.kb.sparql import (QueryResult, bindings_of, check_bindable_update, check_query, exact_doubles,
                                  prefix_header)
@@ -201,6 +201,31 @@ class KnowledgeBase(FactStore):
         self.save()
         return URIRef(table.scene)
 
+    def replace_derived(self, ruleset: str, scenes: list[str], facts: SceneFacts, described: list[str]) -> None:
+        try:
+            stale = self._derived_on(ruleset, scenes)
+            stale += [s for s in (storid_of(self._world, iri) for iri in described) if s is not None]
+            delete_subjects(self._world, stale)
+            insert_scene(self._world, self._data, facts)
+        except BaseException:
+            self._world.graph.db.rollback()
+            raise
+        self.save()
+
+    def _derived_on(self, ruleset: str, scenes: list[str]) -> list[int]:
+        """Row ids of the hypotheses derived with ``ruleset`` on primitives of ``scenes``."""
+        ids = {name: storid_of(self._world, str(iri)) for name, iri in
+               (("ruleset", ruleset), ("with", WBA.derivedWithRuleset), ("on", WBA.onPrimitive),
+                ("in", WBA.inScene))}
+        scene_ids = [s for s in (storid_of(self._world, str(iri)) for iri in scenes) if s is not None]
+        if None in ids.values() or not scene_ids:
+            return []
+        marks = ",".join("?" * len(scene_ids))
+        return [row[0] for row in self._world.graph.db.execute(
+            "SELECT h.s FROM objs h JOIN objs onp ON onp.s = h.s JOIN objs sc ON sc.s = onp.o "
+            f"WHERE h.p = ? AND h.o = ? AND onp.p = ? AND sc.p = ? AND sc.o IN ({marks})",
+            (ids["with"], ids["ruleset"], ids["on"], ids["in"], *scene_ids))]
+
     def _remove_scene(self, scene: str) -> None:
         scene_id = storid_of(self._world, str(scene))
         in_scene = storid_of(self._world, str(WBA.inScene))
@@ -269,7 +294,10 @@ class KnowledgeBase(FactStore):
         try:
             self._world.sparql(prefix_header() + text)
         except Exception:  # a form the native engine lacks
-            self._graph.update(prepared)
+            if all(op.name in ("Modify", "DeleteWhere") for op in prepared.algebra):
+                _modify_with_bindings(self._graph, prepared, {})
+            else:
+                self._graph.update(prepared)
 
     def reason(self, reasoner: str = "hermit"):
         """Consistency check and classification with HermiT or Pellet (see :mod:`wba_rules.kb.reasoning`)."""

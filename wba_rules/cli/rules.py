@@ -1,0 +1,249 @@
+"""``wba derive``, ``wba run`` and ``wba rules lint|show|explain``: rulesets from the command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+__all__ = ["register"]
+
+
+def register(commands, add_input_options, add_extraction_options) -> None:
+    derive = commands.add_parser(
+        "derive", help="derive affordance hypotheses with a ruleset",
+        description="Evaluate a ruleset over the primitives of a KB (hypotheses asserted there) or of a "
+        "primitives JSON (hypotheses written with -o). An invalid ruleset is refused (exit 2) and nothing "
+        "is written.")
+    derive.add_argument("primitives", nargs="?", default=None, help="a primitives JSON (instead of --kb)")
+    derive.add_argument("--ruleset", required=True, help="the ruleset YAML")
+    derive.add_argument("--kb", default=None, help="the KB whose primitives to use; hypotheses are asserted there")
+    derive.add_argument("--endpoint", metavar="URL", default=None, help="a SPARQL endpoint instead of --kb")
+    derive.add_argument("--update-endpoint", metavar="URL", default=None)
+    derive.add_argument("--scene", default=None, help="only this scene's primitives (its IRI)")
+    derive.add_argument("--engine", choices=("numpy", "sparql"), default="numpy",
+                        help="numpy (default), or sparql: run the ruleset compiled to SPARQL Update in the store")
+    derive.add_argument("-o", "--output", default=None, metavar="FILE", help="write the hypotheses JSON here")
+    derive.set_defaults(handler=_derive)
+
+    run = commands.add_parser("run", help="extract, assert and derive in one go",
+                              description="Extract primitives from a cloud, assert them into a KB and derive "
+                              "hypotheses with a ruleset.")
+    run.add_argument("cloud", help="the point cloud file")
+    run.add_argument("--ruleset", required=True)
+    run.add_argument("--kb", required=True)
+    run.add_argument("-o", "--output", default=None, metavar="FILE", help="also write the hypotheses JSON")
+    add_input_options(run)
+    add_extraction_options(run)
+    run.set_defaults(handler=_run)
+
+    rules = commands.add_parser("rules", help="lint, show and explain rulesets")
+    actions = rules.add_subparsers(dest="action", required=True, metavar="ACTION")
+    lint = actions.add_parser("lint", help="check rulesets; every problem as file:line:col: key: message")
+    lint.add_argument("files", nargs="+")
+    lint.set_defaults(handler=_lint)
+    show = actions.add_parser("show", help="the resolved constants and rules, after extends")
+    show.add_argument("file")
+    show.add_argument("--format", dest="out_format", choices=("text", "json"), default="text")
+    show.set_defaults(handler=_show)
+    explain = actions.add_parser("explain", help="why a primitive has (or lacks) each affordance")
+    explain.add_argument("primitive", help="a primitive id (P003) or IRI")
+    explain.add_argument("--kb", required=True)
+    explain.add_argument("--ruleset", default=None, help="evaluate this ruleset on the primitive, including the "
+                         "rules that do not fire (default: the hypotheses stored in the KB)")
+    explain.add_argument("--scene", default=None, help="the scene IRI, when the id is in several scenes")
+    explain.set_defaults(handler=_explain)
+
+
+def _open(args, create=False):
+    from wba_rules.cli.kb import _open_store
+
+    return _open_store(args, create=create)
+
+
+def _report(derivation, where: str) -> None:
+    from collections import Counter
+
+    counts = Counter(r.rule.affordance for r in derivation.results for _ in r.rows)
+    summary = ", ".join(f"{n} {a}" for a, n in sorted(counts.items())) or "none"
+    print(f"{len(derivation)} hypotheses from {len(derivation.table['iri'])} primitives with "
+          f"{derivation.ruleset.name} {derivation.ruleset.version} ({summary}){where}", file=sys.stderr)
+
+
+def _derive(args: argparse.Namespace) -> int:
+    from wba_rules.errors import ParameterError
+    from wba_rules.perception.records import read_primitives
+    from wba_rules.rules import derive, derive_into, hypotheses_document, load_ruleset, write_hypotheses
+
+    ruleset = load_ruleset(args.ruleset)  # refused before anything is read or written
+    if (args.primitives is None) == (args.kb is None and args.endpoint is None):
+        raise ParameterError("give either a primitives JSON or --kb/--endpoint", source="derive")
+    if args.primitives is not None:
+        if args.engine == "sparql":
+            raise ParameterError("--engine sparql runs in a store: give --kb or --endpoint", source="derive")
+        derivation = derive(ruleset, read_primitives(args.primitives))
+        source = str(args.primitives)
+        where = ""
+    else:
+        with _open(args) as kb:
+            if args.engine == "sparql":
+                from wba_rules.rules.sparql import derive_in_store
+
+                derivation = derive_in_store(kb, ruleset, args.scene)
+            else:
+                derivation = derive_into(kb, ruleset, args.scene)
+            source = kb.location
+        where = f", asserted into {source}"
+    _report(derivation, where)
+    if args.output:
+        write_hypotheses(hypotheses_document(derivation, source), args.output)
+        print(f"wrote {args.output}", file=sys.stderr)
+    elif args.primitives is not None:
+        json.dump(hypotheses_document(derivation, source), sys.stdout, indent=1)
+        print()
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from wba_rules.cli.main import _params_from, _run_extraction
+    from wba_rules.kb import KnowledgeBase
+    from wba_rules.perception.records import PrimitivesDocument
+    from wba_rules.rules import derive_into, hypotheses_document, load_ruleset, write_hypotheses
+
+    ruleset = load_ruleset(args.ruleset)
+    extraction = _run_extraction(args.cloud, args, _params_from(args), units=args.units)
+    document = PrimitivesDocument.from_extraction(extraction)
+    with KnowledgeBase.open(args.kb) as kb:
+        scene = kb.assert_primitives(document)
+        print(f"asserted {len(document.primitives)} primitives of {args.cloud} as {scene}", file=sys.stderr)
+        derivation = derive_into(kb, ruleset, str(scene))
+    _report(derivation, f", asserted into {args.kb}")
+    if args.output:
+        write_hypotheses(hypotheses_document(derivation, args.kb), args.output)
+    return 0
+
+
+def _lint(args: argparse.Namespace) -> int:
+    from wba_rules.rules import lint_ruleset
+
+    failed = 0
+    for path in args.files:
+        ruleset, problems = lint_ruleset(path)
+        for problem in problems:
+            print(problem, file=sys.stderr)
+        if ruleset is not None:
+            print(f"{path}: ok ({ruleset.name} {ruleset.version}: {len(ruleset.rules)} rules, "
+                  f"{len(ruleset.constants)} constants)")
+        failed += ruleset is None
+    return 2 if failed else 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from wba_rules.rules import load_ruleset
+
+    ruleset = load_ruleset(args.file)
+    if args.out_format == "json":
+        print(json.dumps(ruleset.to_json(), indent=1))
+        return 0
+    print(f"{ruleset.name} {ruleset.version}: {ruleset.robot}")
+    print(f"files: {' <- '.join(ruleset.files)}   digest: {ruleset.digest}\n")
+    print("body:")
+    for name, value in ruleset.body.items():
+        from wba_rules.rules.ruleset import BODY_PARAMETERS
+
+        print(f"  {name:16s} {value:g} {BODY_PARAMETERS[name][0]}")
+    print("\nconstants:")
+    for c in ruleset.constants.values():
+        print(f"  {c.name:9s} = {c.expression} = {c.value:.6g} {c.unit}   ({c.reason})")
+    print(f"\nfit quality: q = clip(1 - rms / {ruleset.rms_limit_m:g} m, 0, 1)")
+    print("confidence = prior * min(condition degrees) * q\n\nrules:")
+    for r in ruleset.rules:
+        print(f"  {r.name}: {r.affordance} on a {r.shape}, prior {r.prior:g}, validation {r.strategy} at "
+              f"{r.force_threshold_n:.4g} N")
+        for c in r.conditions:
+            detail = f"within {c.tolerance_deg:g} deg (margin {c.margin_deg:g} deg)" if c.kind == "direction" \
+                else f"(margin {c.margin:.4g})"
+            print(f"    - {c.label} {detail}")
+    return 0
+
+
+def _explain(args: argparse.Namespace) -> int:
+    from wba_rules.errors import KnowledgeBaseError
+    from wba_rules.rules import derive, load_ruleset
+
+    ruleset = load_ruleset(args.ruleset) if args.ruleset else None
+    with _open(args) as kb:
+        table = kb.primitives(args.scene)
+        matches = [i for i, (iri, pid) in enumerate(zip(table["iri"], table["id"]))
+                   if args.primitive in (str(iri), str(pid))]
+        if not matches:
+            raise KnowledgeBaseError(f"no primitive {args.primitive!r}", source=args.kb)
+        if len(matches) > 1:
+            scenes = ", ".join(sorted(str(table["scene"][i]) for i in matches))
+            raise KnowledgeBaseError(f"primitive id {args.primitive!r} is in several scenes ({scenes}); give "
+                                     f"--scene or the IRI", source=args.kb)
+        row = matches[0]
+        iri = str(table["iri"][row])
+        print(f"{iri}: {table['type'][row]}")
+        if ruleset is None:
+            stored = kb.query("SELECT ?h ?type ?rule ?c ?e WHERE { ?h wba:onPrimitive ?p ; wba:confidence ?c ; "
+                              "wba:derivedByRule ?r ; wba:explanation ?e ; a ?type . ?r wba:ruleName ?rule . "
+                              "?type rdfs:subClassOf* wba:Affordance } ORDER BY ?rule", {"p": _iri(iri)})
+            if not stored.rows:
+                print("  no hypotheses stored (derive first, or give --ruleset)")
+            for h, kind, rule, confidence, explanation in stored.rows:
+                print(f"  {str(kind).rsplit('#', 1)[-1].rsplit('/', 1)[-1]} by {rule}: confidence "
+                      f"{float(confidence):.3f}")
+                _print_explanation(json.loads(str(explanation)))
+            return 0
+        single = {k: v[row:row + 1] for k, v in table.items()}
+        derivation = derive(ruleset, single)
+        fired = {r["rule"]: r for r in derivation.records()}
+        for rule in ruleset.rules:
+            if rule.shape != table["type"][row]:
+                continue
+            if rule.name in fired:
+                print(f"  {rule.affordance} by {rule.name}: confidence {fired[rule.name]['confidence']:.3f}")
+                _print_explanation(fired[rule.name]["explanation"])
+            else:
+                print(f"  {rule.affordance} by {rule.name}: no")
+                _print_failures(rule, single)
+    return 0
+
+
+def _iri(text: str):
+    from rdflib import URIRef
+
+    return URIRef(text)
+
+
+def _print_explanation(explanation: dict) -> None:
+    for c in explanation["conditions"]:
+        print(f"      {c['condition']}: measured {_measured(c)}, threshold {_threshold(c)}, degree {c['degree']:.3f}")
+    q = explanation["fit_quality"]
+    print(f"      fit: rms {q['rms_m'] * 1000:.2f} mm of {q['rms_limit_m'] * 1000:g} mm, quality {q['quality']:.3f}")
+
+
+def _print_failures(rule, single) -> None:
+    from wba_rules.rules.engine import _evaluate, _explain
+
+    for c in rule.conditions:
+        ok, degree, value = _evaluate(c, single)
+        text = _explain(c, float(value[0]), float(degree[0]))
+        print(f"      {'ok  ' if ok[0] else 'FAIL'} {text['condition']}: measured {_measured(text)}, "
+              f"threshold {_threshold(text)}")
+
+
+def _measured(c: dict) -> str:
+    m = c["measured"]
+    if isinstance(m, dict):
+        return f"{m['deviation_deg']:.1f} deg off"
+    return f"{m:.4g} {c['unit']}"
+
+
+def _threshold(c: dict) -> str:
+    t = c["threshold"]
+    if "max_deviation_deg" in t:
+        return f"<= {t['max_deviation_deg']:g} deg"
+    return " and ".join(f"{'>=' if k == 'min' else '<='} {v:.4g}" for k, v in t.items() if k != "margin")

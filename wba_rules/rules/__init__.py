@@ -1,0 +1,29 @@
+"""Rulesets and the rule engine: affordance hypotheses with confidence from primitives.
+
+:func:`load_ruleset` reads and checks a YAML ruleset; :func:`derive` evaluates it over a
+table of primitives (NumPy, all at once); :func:`derive_into` does that for the primitives of
+a knowledge base and asserts the hypotheses there with their provenance.
+"""
+
+from __future__ import annotations
+
+from wba_rules.rules.engine import Derivation, derive, table_from_document
+from wba_rules.rules.hypotheses import derivation_facts, hypotheses_document, ruleset_iri, write_hypotheses
+from wba_rules.rules.ruleset import Rule, Ruleset, lint_ruleset, load_ruleset
+
+__all__ = ["Ruleset", "Rule", "load_ruleset", "lint_ruleset", "derive", "derive_into", "Derivation",
+           "table_from_document", "hypotheses_document", "write_hypotheses", "ruleset_iri"]
+
+
+def derive_into(kb, ruleset: Ruleset, scene: str | None = None, *, generated_at: str | None = None) -> Derivation:
+    """Derive over the KB's primitives (one scene, or all) and assert the hypotheses.
+
+    Re-deriving replaces this ruleset's hypotheses on those scenes (idempotent); other
+    rulesets' hypotheses stay.
+    """
+    table = kb.primitives(scene)
+    derivation = derive(ruleset, table)
+    facts, described = derivation_facts(derivation, generated_at)
+    scenes = sorted({str(s) for s in table["scene"]} | ({str(scene)} if scene else set()))
+    kb.replace_derived(ruleset_iri(ruleset), scenes, facts, described)
+    return derivation

@@ -1,0 +1,146 @@
+"""Store-native evaluation: a ruleset compiled to SPARQL 1.1 Update, one INSERT ... WHERE per rule.
+
+Each rule becomes a WHERE clause that matches the primitives of its shape with the measures
+its conditions read, FILTERs on the crisp tests, and BINDs the degrees, the fit quality and
+the confidence with the formulas of :mod:`wba_rules.rules.engine`; the INSERT template
+writes the same hypothesis facts as the NumPy path (IRIs, provenance, status), except the
+explanation, which is JSON the NumPy engine writes (``wba rules explain --ruleset``
+recomputes it). Every number is written as an exact ``xsd:double`` (``repr``), so the store
+computes with the same doubles as NumPy. Only SPARQL 1.1 built-ins are used (``IF``,
+``ABS``, ``IRI``, ``CONCAT``, ``STRAFTER``), so the text runs on the embedded KB and on any
+endpoint.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rdflib import URIRef
+
+from wba_rules.kb.namespace import DATA
+from wba_rules.rules.engine import MEASURE_COLUMNS, condition_terms
+from wba_rules.rules.hypotheses import affordance_class, derivation_facts, now, ruleset_iri
+from wba_rules.rules.ruleset import Condition, Rule, Ruleset
+
+__all__ = ["compile_rule", "compile_ruleset", "derive_in_store", "stored_hypotheses"]
+
+_SHAPE_CLASS = {"plane": "wba:Plane", "cylinder": "wba:Cylinder", "sphere": "wba:Sphere"}
+# Measure -> the property holding it.
+_PROPERTY = {"area": "area", "radius": "radius", "length": "length", "height": "centroidZ",
+             "extent_major": "extentMajor", "extent_middle": "extentMiddle", "extent_minor": "extentMinor",
+             "coverage": "coverage"}
+_DIRECTION_PROPERTY = {"normal": "normalZ", "axis": "axisZ"}
+assert set(_PROPERTY) == set(MEASURE_COLUMNS)
+
+
+def _d(x: float) -> str:
+    """An exact xsd:double literal."""
+    return f'"{float(x)!r}"^^xsd:double'
+
+
+def _clip01(expr: str) -> str:
+    return f"IF({expr} < {_d(0)}, {_d(0)}, IF({expr} > {_d(1)}, {_d(1)}, {expr}))"
+
+
+def _min(exprs: list[str]) -> str:
+    out = exprs[0]
+    for e in exprs[1:]:
+        out = f"IF({e} < {out}, {e}, {out})"
+    return out
+
+
+def _condition(c: Condition, k: int) -> tuple[list[str], list[str], list[str]]:
+    """(triple patterns, filters, binds) of one condition; its degree is bound to ?d{k}."""
+    terms = condition_terms(c)
+    binds: list[str] = []
+
+    def ramp(raw: str, name: str) -> str:  # clip(0.5 + raw, 0, 1), bound once, as the engine's _ramp
+        binds.append(f"BIND(({_d(0.5)} + {raw}) AS ?{name}r)")
+        binds.append(f"BIND({_clip01(f'?{name}r')} AS ?{name})")
+        return f"?{name}"
+
+    if c.kind == "direction":
+        var, threshold, width = f"?v{k}", _d(terms["threshold"]), _d(terms["width"])
+        pattern = f"?p wba:{_DIRECTION_PROPERTY[c.subject]} {var} ."
+        if c.relation == "parallel_to":
+            test, degree = f"{var} >= {threshold}", ramp(f"(({var} - {threshold}) / {width})", f"d{k}")
+        else:
+            test, degree = f"ABS({var}) <= {threshold}", ramp(f"(({threshold} - ABS({var})) / {width})", f"d{k}")
+        return [pattern], [test], binds
+    var, width = f"?m{k}", _d(terms["width"])
+    pattern = f"?p wba:{_PROPERTY[c.subject]} {var} ."
+    tests, ramps = [], []
+    if c.lower is not None:
+        tests.append(f"{var} >= {_d(c.lower)}")
+        ramps.append(ramp(f"(({var} - {_d(c.lower)}) / {width})", f"d{k}lo"))
+    if c.upper is not None:
+        tests.append(f"{var} <= {_d(c.upper)}")
+        ramps.append(ramp(f"(({_d(c.upper)} - {var}) / {width})", f"d{k}hi"))
+    # The engine starts from a degree of 1 and takes the minimum with each bound's ramp.
+    binds.append(f"BIND({_min([_d(1), *ramps])} AS ?d{k})")
+    return [pattern], tests, binds
+
+
+def compile_rule(ruleset: Ruleset, rule: Rule, scene: str | None = None, generated_at: str | None = None) -> str:
+    """The SPARQL Update that derives ``rule``'s hypotheses (on one scene, or all)."""
+    base = ruleset_iri(ruleset)
+    patterns = [f"?p a {_SHAPE_CLASS[rule.shape]} ; wba:rms ?rms ."]
+    if scene is not None:
+        patterns.append(f"?p wba:inScene <{scene}> .")
+    filters, binds = [], []
+    for k, c in enumerate(rule.conditions):
+        p, f, b = _condition(c, k)
+        patterns += p
+        filters += f
+        binds += b
+    quality = _clip01(f"({_d(1)} - (?rms / {_d(ruleset.rms_limit_m)}))")
+    degrees = _min([f"?d{k}" for k in range(len(rule.conditions))])
+    binds += [f"BIND({quality} AS ?q)", f"BIND((({_d(rule.prior)} * {degrees}) * ?q) AS ?conf)",
+              f'BIND(IRI(CONCAT("{base}/hypothesis/{rule.name}/", STRAFTER(STR(?p), "{DATA}"))) AS ?h)']
+    generated_at = generated_at or now()
+    template = "\n    ".join([
+        f"?h a wba:AffordanceHypothesis , <{affordance_class(ruleset, rule.affordance)}> ;",
+        "wba:onPrimitive ?p ; prov:wasDerivedFrom ?p ; wba:confidence ?conf ; wba:belief ?conf ;",
+        f"wba:hasStatus wba:hypothesized ; wba:derivedByRule <{base}/rule/{rule.name}> ;",
+        f"wba:derivedWithRuleset <{base}> ; wba:validatedBy wba:strategy{rule.strategy} ;",
+        f'prov:wasGeneratedBy <{base}/derivation> ; prov:generatedAtTime "{generated_at}"^^xsd:dateTime .'])
+    where = "\n  ".join([*patterns, f"FILTER({' && '.join(filters)})", *binds])
+    return f"# {ruleset.name} {ruleset.version}: rule {rule.name}\nINSERT {{\n    {template}\n}}\n" \
+           f"WHERE {{\n  {where}\n}}"
+
+
+def compile_ruleset(ruleset: Ruleset, scene: str | None = None, generated_at: str | None = None) -> list[str]:
+    """One update per rule (see :func:`compile_rule`)."""
+    generated_at = generated_at or now()
+    return [compile_rule(ruleset, rule, scene, generated_at) for rule in ruleset.rules]
+
+
+def derive_in_store(kb, ruleset: Ruleset, scene: str | None = None, *,
+                    generated_at: str | None = None) -> list[dict[str, Any]]:
+    """Derive inside the store (embedded or remote) with the compiled updates; returns what was stored.
+
+    The ruleset's own facts (rules, derivation) and the removal of its earlier hypotheses on
+    these scenes go through :meth:`FactStore.replace_derived`, as for the NumPy path.
+    """
+    from wba_rules.rules.engine import Derivation
+
+    generated_at = generated_at or now()
+    scenes = [str(scene)] if scene else kb.scenes()
+    empty = Derivation(ruleset, {"iri": [], "id": [], "type": [], "rms": []}, ())
+    facts, described = derivation_facts(empty, generated_at)
+    kb.replace_derived(ruleset_iri(ruleset), scenes, facts, described)
+    for text in compile_ruleset(ruleset, scene, generated_at):
+        kb.update(text, source=f"{ruleset.name}: compiled rule")
+    return stored_hypotheses(kb, ruleset)
+
+
+def stored_hypotheses(kb, ruleset: Ruleset) -> list[dict[str, Any]]:
+    """The hypotheses of ``ruleset`` in a store, as records sorted by primitive and rule."""
+    result = kb.query("SELECT ?h ?p ?rule ?type ?c WHERE { ?h wba:derivedWithRuleset ?rs ; wba:onPrimitive ?p ; "
+                      "wba:derivedByRule ?r ; wba:confidence ?c ; a ?type . ?r wba:ruleName ?rule . "
+                      "FILTER(?type != wba:AffordanceHypothesis) }", {"rs": URIRef(ruleset_iri(ruleset))})
+    out = [{"iri": str(h), "primitive": str(p), "rule": str(rule), "affordance": str(t).rsplit("#", 1)[-1].rsplit(
+        "/", 1)[-1], "confidence": float(c)} for h, p, rule, t, c in result.rows]
+    out.sort(key=lambda r: (r["primitive"], r["rule"]))
+    return out
+
