@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../wba_rules/rules/ruleset.schema.json
 # ARMAR-III (KIT): a humanoid upper body on a holonomic platform. The body values are
 # approximate figures for a robot of ARMAR-III's size, not measurements from its datasheet:
 # replace them with your robot's. Constants and rules come from base.yaml.

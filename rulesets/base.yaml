@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../wba_rules/rules/ruleset.schema.json
 # Table I of the seed paper as a ruleset, scaled to an adult-human-sized body.
 # The seed gives the form of every rule but no values for its constants: each value here is
 # ours, chosen from the body dimension named in its reason. Rulesets for a robot extend this

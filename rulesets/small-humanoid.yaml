@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../wba_rules/rules/ruleset.schema.json
 # A knee-high humanoid (about 0.6 m tall, 5 kg, NAO-sized; approximate figures). Swapping
 # this for armar3.yaml on the same scene changes the affordances: small planes become
 # support surfaces, and a mug is too thick to grasp.

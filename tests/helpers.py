@@ -81,3 +81,40 @@ def many_primitives(size: int, seed: int = 0):
             changes["radius"] = p.radius * scale
         primitives.append(dataclasses.replace(p, **changes))
     return dataclasses.replace(base, primitives=tuple(primitives))
+
+
+def random_document(seed: int, size: int):
+    """A document of ``size`` primitives with random geometry spread across the rulesets' thresholds."""
+    import dataclasses
+
+    from wba_rules.perception.primitive import Primitive
+
+    base = synthetic_document(0, spacing_m=0.02)
+    rng = np.random.default_rng(seed)
+
+    def unit_with_z(z):
+        phi = rng.uniform(0, 2 * np.pi)
+        r = np.sqrt(max(0.0, 1 - z * z))
+        return (float(r * np.cos(phi)), float(r * np.sin(phi)), float(z))
+
+    primitives = []
+    for k in range(size):
+        kind = ("plane", "cylinder", "sphere")[k % 3]
+        extent = tuple(sorted(np.exp(rng.uniform(np.log(0.01), np.log(2.0), 3)).tolist(), reverse=True))
+        model = {}
+        if kind == "plane":
+            model = {"normal": unit_with_z(rng.uniform(-1, 1)), "offset": float(rng.uniform(-2, 2))}
+        elif kind == "cylinder":
+            model = {"point": tuple(rng.uniform(-2, 2, 3).tolist()), "axis": unit_with_z(rng.uniform(0, 1)),
+                     "radius": float(np.exp(rng.uniform(np.log(0.005), np.log(0.5)))),
+                     "length": float(rng.uniform(0.01, 1.5))}
+        else:
+            model = {"center": tuple(rng.uniform(-2, 2, 3).tolist()),
+                     "radius": float(np.exp(rng.uniform(np.log(0.005), np.log(0.5))))}
+        primitives.append(Primitive(
+            id=f"R{k:05d}", type=kind, area=float(np.exp(rng.uniform(np.log(1e-3), np.log(3.0)))),
+            centroid=tuple(rng.uniform(-2, 2, 3).tolist()), extent=extent,
+            extent_axes=((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)), inlier_count=int(rng.integers(50, 5000)),
+            inlier_indices=np.arange(3, dtype=np.int64), rms=float(rng.uniform(0, 0.03)),
+            coverage=float(rng.uniform(0, 1)), segment=0, **model))
+    return dataclasses.replace(base, primitives=tuple(primitives), source={"path": f"random-{seed}.xyz"})

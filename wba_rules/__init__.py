@@ -2,11 +2,12 @@
 
 The data flow, one subpackage each: :mod:`wba_rules.input` (files to clouds in a z-up world
 frame) -> :mod:`wba_rules.perception` (planes, cylinders, spheres) -> :mod:`wba_rules.kb`
-(OWL facts, SPARQL) -> rules -> validation -> OACs. The command line ``wba`` is a thin layer over these.
+(OWL facts, SPARQL) -> :mod:`wba_rules.rules` (rulesets, hypotheses) -> validation -> OACs. The command line ``wba`` is a thin layer over these.
 """
 
 from wba_rules.errors import (CloudError, CloudNotFoundError, DegenerateGeometryError, FormatError, FrameError,
-                              KnowledgeBaseError, ParameterError, QueryError, UnitsWarning, WbaError, WbaWarning)
+                              KnowledgeBaseError, ParameterError, QueryError, RulesetError, UnitsWarning, WbaError,
+                              WbaWarning)
 from wba_rules.input import Cloud, WorldFrame, load_cloud, load_pose, world_frame
 from wba_rules.perception import Extraction, ExtractionParams, Primitive, extract_primitives
 from wba_rules.perception.records import read_primitives, write_primitives
@@ -16,4 +17,4 @@ __version__ = "0.1.0"
 __all__ = ["__version__", "Cloud", "WorldFrame", "load_cloud", "load_pose", "world_frame", "Extraction",
            "ExtractionParams", "Primitive", "extract_primitives", "read_primitives", "write_primitives",
            "WbaError", "WbaWarning", "UnitsWarning", "CloudError", "CloudNotFoundError", "ParameterError",
-           "FrameError", "DegenerateGeometryError", "FormatError", "KnowledgeBaseError", "QueryError"]
+           "FrameError", "DegenerateGeometryError", "FormatError", "KnowledgeBaseError", "QueryError", "RulesetError"]

@@ -280,3 +280,21 @@ def test_a_failed_write_leaves_the_kb_as_committed(tmp_path, document, monkeypat
     with KnowledgeBase.open(path) as kb:
         assert _facts(kb) == before
         assert _indexes(kb) == indexes
+
+
+def test_the_embedded_table_read_equals_the_generic_sparql_read(document):
+    from tests.helpers import random_document
+    from wba_rules.kb.base import FactStore
+
+    with KnowledgeBase.open() as kb:
+        kb.assert_primitives(document)
+        kb.assert_primitives(random_document(0, 40))
+        for scene in (None, *kb.scenes()):
+            fast, generic = kb.primitives(scene), FactStore.primitives(kb, scene)
+            assert fast.keys() == generic.keys()
+            for key in fast:
+                a, b = fast[key], generic[key]
+                if a.dtype == object:
+                    assert [str(v) for v in a] == [str(v) for v in b], key
+                else:
+                    np.testing.assert_array_equal(a, b, err_msg=key)

@@ -128,3 +128,22 @@ def test_time_of_flight_scan_in_millimetres_gives_a_table_of_table_size(data_dir
     result = _extract(data_dir / "sick-tof" / "static_scene.pcd", units="mm")
     table = max(result.primitives, key=lambda p: p.area)
     assert _upward(table) and 0.1 < table.area < 3.0
+
+
+def test_the_two_bodies_see_different_affordances_on_the_desk_and_the_mug(table_scene):
+    """An ARMAR-III-sized hand closes around the mug; a knee-high robot's cannot, but the desk
+    top carries its feet while ARMAR-III's platform base does not fit on it."""
+    from tests.conftest import REPO
+    from wba_rules.rules import derive, load_ruleset
+
+    document = PrimitivesDocument.from_extraction(table_scene)
+    table = max((p for p in table_scene.primitives if _upward(p, 5)), key=lambda p: p.area)
+    on_table = [p for p in table_scene.primitives if _upright_cylinder(p) and 0 < _height_above(p, table) < 0.15]
+    mug = max(on_table, key=lambda p: p.inlier_count)
+    affordances = {}
+    for name in ("armar3", "small-humanoid"):
+        records = derive(load_ruleset(REPO / "rulesets" / f"{name}.yaml"), document).records()
+        affordances[name] = {pid: {r["affordance"] for r in records if r["primitive_id"] == pid}
+                             for pid in (table.id, mug.id)}
+    assert "Grasp" in affordances["armar3"][mug.id] and "Grasp" not in affordances["small-humanoid"][mug.id]
+    assert "Support" in affordances["small-humanoid"][table.id] and "Support" not in affordances["armar3"][table.id]

@@ -106,14 +106,19 @@ def _assert(args: argparse.Namespace) -> int:
     return 0
 
 
-def _export(args: argparse.Namespace) -> int:
-    with _open_store(args) as kb:
-        text = kb.export(args.rdf_format)
-    if args.output:
-        Path(args.output).write_text(text, encoding="utf-8")
+def write_output(text: str, output: str | None) -> int:
+    """Write ``text`` to the file ``output``, or to stdout; exit status 0."""
+    if output:
+        Path(output).write_text(text, encoding="utf-8")
     else:
         sys.stdout.write(text)
     return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    with _open_store(args) as kb:
+        text = kb.export(args.rdf_format)
+    return write_output(text, args.output)
 
 
 def _stats(args: argparse.Namespace) -> int:

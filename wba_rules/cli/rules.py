@@ -47,6 +47,16 @@ def register(commands, add_input_options, add_extraction_options) -> None:
     show.add_argument("file")
     show.add_argument("--format", dest="out_format", choices=("text", "json"), default="text")
     show.set_defaults(handler=_show)
+    schema = actions.add_parser("schema", help="print the ruleset JSON Schema (for editors)")
+    schema.add_argument("-o", "--output", default=None, metavar="FILE")
+    schema.set_defaults(handler=_schema)
+    swrl = actions.add_parser("swrl", help="the crisp part of a ruleset as SWRL rules",
+                              description="Print the crisp part of each rule as SWRL (owlready2 syntax). With "
+                              "--check, run the rules with Pellet on the primitives of a KB (on a copy) and compare "
+                              "the matches with the NumPy engine's; exit 1 if they differ.")
+    swrl.add_argument("file")
+    swrl.add_argument("--check", metavar="KB", default=None)
+    swrl.set_defaults(handler=_swrl)
     explain = actions.add_parser("explain", help="why a primitive has (or lacks) each affordance")
     explain.add_argument("primitive", help="a primitive id (P003) or IRI")
     explain.add_argument("--kb", required=True)
@@ -88,11 +98,20 @@ def _derive(args: argparse.Namespace) -> int:
     else:
         with _open(args) as kb:
             if args.engine == "sparql":
+                from wba_rules.rules.hypotheses import FORMAT_NAME, FORMAT_VERSION, now, ruleset_iri
                 from wba_rules.rules.sparql import derive_in_store
 
-                derivation = derive_in_store(kb, ruleset, args.scene)
-            else:
-                derivation = derive_into(kb, ruleset, args.scene)
+                records = derive_in_store(kb, ruleset, args.scene)
+                print(f"{len(records)} hypotheses with {ruleset.name} {ruleset.version}, derived by SPARQL Update "
+                      f"in {kb.location}", file=sys.stderr)
+                if args.output:
+                    write_hypotheses({"format": FORMAT_NAME, "format_version": FORMAT_VERSION, "generated_at": now(),
+                                      "source": kb.location, "engine": "sparql",
+                                      "ruleset": {"name": ruleset.name, "version": ruleset.version,
+                                                  "iri": ruleset_iri(ruleset), "digest": ruleset.digest},
+                                      "hypotheses": records}, args.output)
+                return 0
+            derivation = derive_into(kb, ruleset, args.scene)
             source = kb.location
         where = f", asserted into {source}"
     _report(derivation, where)
@@ -166,6 +185,40 @@ def _show(args: argparse.Namespace) -> int:
                 else f"(margin {c.margin:.4g})"
             print(f"    - {c.label} {detail}")
     return 0
+
+
+def _schema(args: argparse.Namespace) -> int:
+    from wba_rules.cli.kb import write_output
+    from wba_rules.rules.schema import ruleset_schema
+
+    return write_output(json.dumps(ruleset_schema(), indent=1) + "\n", args.output)
+
+
+def _swrl(args: argparse.Namespace) -> int:
+    from wba_rules.rules import derive, load_ruleset
+    from wba_rules.rules.swrl import pellet_matches, swrl_rules
+
+    ruleset = load_ruleset(args.file)
+    if args.check is None:
+        sys.stdout.write(swrl_rules(ruleset))
+        return 0
+    import tempfile
+
+    from wba_rules.cli.kb import _open_store
+    from wba_rules.kb import KnowledgeBase
+
+    with tempfile.TemporaryDirectory() as folder:
+        copy_path = Path(folder) / "copy.sqlite"
+        args.kb = args.check
+        with _open_store(args) as kb:
+            crisp = {(r["primitive"], r["rule"]) for r in derive(ruleset, kb.primitives()).records()}
+            kb.snapshot(copy_path)
+        with KnowledgeBase.open(copy_path) as copy:
+            matches = pellet_matches(copy._world, ruleset)
+    print(f"Pellet: {len(matches)} matches; NumPy engine: {len(crisp)} hypotheses; "
+          + ("identical" if matches == crisp else f"DIFFERENT ({len(matches - crisp)} only Pellet, "
+                                                  f"{len(crisp - matches)} only NumPy)"))
+    return 0 if matches == crisp else 1
 
 
 def _explain(args: argparse.Namespace) -> int:

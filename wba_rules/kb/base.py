@@ -101,7 +101,8 @@ class FactStore(ABC):
         for key in SCALAR_PROPERTIES:
             table[key] = as_float(key)
         table["extent"] = np.column_stack([as_float(name) for name in _EXTENTS]) if result.rows else np.zeros((0, 3))
-        return table
+        order = np.argsort(table["iri"].astype(str), kind="stable")  # engines order IRIs their own way
+        return {key: value[order] for key, value in table.items()}
 
     def stats(self) -> dict[str, Any]:
         """Counts of scenes and primitives by type."""

@@ -17,14 +17,15 @@ import time
 from pathlib import Path
 from typing import Any, Mapping
 
+import numpy as np
 import owlready2
 import rdflib
-from rdflib import URIRef
+from rdflib import RDF, URIRef
 
 from wba_rules.errors import KnowledgeBaseError, QueryError
 from wba_rules.kb.base import ONTOLOGY_FOLDER, FactStore, alignment_file
 from wba_rules.kb.bulk import delete_subjects, insert_scene, storid_of
-from wba_rules.kb.facts import SceneFacts, scene_columns
+from wba_rules.kb.facts import CLASS_OF_TYPE, SCALAR_PROPERTIES, VECTOR_PROPERTIES, SceneFacts, scene_columns
 from wba_rules.kb.namespace import DATA, ONTOLOGY_IRI, ONTOLOGY_VERSION, PREFIXES, WBA
 from wba_rules.kb.sparql import (QueryResult, bindings_of, check_bindable_update, check_query, exact_doubles,
                                  prefix_header)
@@ -201,6 +202,64 @@ class KnowledgeBase(FactStore):
         self.save()
         return URIRef(table.scene)
 
+    def primitives(self, scene: str | URIRef | None = None) -> dict[str, np.ndarray]:
+        """As :meth:`FactStore.primitives`, read straight from owlready2's tables.
+
+        The generic SPARQL version joins twenty OPTIONALs per primitive (4 s for 10^4);
+        this reads each property's rows once and places them with NumPy (tested equal).
+        """
+        db = self._world.graph.db
+        ids = {name: storid_of(self._world, str(iri)) for name, iri in
+               (("type", RDF.type), ("in", WBA.inScene), ("id", WBA.primitiveId),
+                *((key, cls) for key, cls in CLASS_OF_TYPE.items()))}
+        classes = {ids[k]: k for k in CLASS_OF_TYPE if ids[k] is not None}
+        rows = [] if ids["type"] is None or not classes else db.execute(
+            f"SELECT t.s, t.o, r.iri FROM objs t JOIN resources r ON r.storid = t.s WHERE t.p = ? AND t.o IN "
+            f"({','.join('?' * len(classes))})", (ids["type"], *classes)).fetchall()
+        scene_of = dict(db.execute("SELECT o.s, r.iri FROM objs o JOIN resources r ON r.storid = o.o WHERE o.p = ?",
+                                   (ids["in"],)).fetchall()) if ids["in"] is not None else {}
+        rows = [row for row in rows if row[0] in scene_of and (scene is None or scene_of[row[0]] == str(scene))]
+        rows.sort(key=lambda row: row[2])
+        subjects = np.array([row[0] for row in rows], dtype=np.int64)
+        order = np.argsort(subjects)
+        n = len(rows)
+        table: dict[str, np.ndarray] = {
+            "iri": np.array([row[2] for row in rows], dtype=object),
+            "scene": np.array([scene_of[row[0]] for row in rows], dtype=object),
+            "id": np.full(n, None, dtype=object),
+            "type": np.array([classes[row[1]] for row in rows], dtype=object)}
+        columns = {f"{key}{c}": (key, k) for key, props in VECTOR_PROPERTIES.items() for k, c in enumerate("XYZ")}
+        columns.update({key: (key, None) for key in SCALAR_PROPERTIES})
+        columns.update({name: ("extent", k) for k, name in enumerate(("extentMajor", "extentMiddle", "extentMinor"))})
+        for key in (*VECTOR_PROPERTIES, "extent"):
+            table[key] = np.full((n, 3), np.nan)
+        for key in SCALAR_PROPERTIES:
+            table[key] = np.full(n, np.nan)
+
+        def place(predicate: str):
+            storid = storid_of(self._world, str(WBA[predicate]))
+            if storid is None or not n:
+                return None, None
+            found = db.execute("SELECT s, o FROM datas WHERE p = ?", (storid,)).fetchall()
+            s_col = np.array([r[0] for r in found], dtype=np.int64)
+            at = np.searchsorted(subjects, s_col, sorter=order).clip(0, n - 1)
+            hit = subjects[order[at]] == s_col
+            return order[at[hit]], [r[1] for r, h in zip(found, hit) if h]
+
+        for predicate, (key, component) in columns.items():
+            where, values = place(predicate)
+            if where is None:
+                continue
+            values = np.asarray(values, dtype=np.float64)
+            if component is None:
+                table[key][where] = values
+            else:
+                table[key][where, component] = values
+        where, values = place("primitiveId")
+        if where is not None:
+            table["id"][where] = values
+        return table
+
     def replace_derived(self, ruleset: str, scenes: list[str], facts: SceneFacts, described: list[str]) -> None:
         try:
             stale = self._derived_on(ruleset, scenes)
@@ -334,6 +393,15 @@ class KnowledgeBase(FactStore):
         shapes = rdflib.Graph().parse(SHAPES_FILE, format="turtle")
         conforms, _, report = pyshacl.validate(self.to_graph(), shacl_graph=shapes, inference="none")
         return bool(conforms), str(report)
+
+    def snapshot(self, path: str | Path) -> None:
+        """Write a consistent copy of the KB (committed state) to a new SQLite file ``path``."""
+        self.save()
+        target = sqlite3.connect(path)
+        try:
+            self._world.graph.db.backup(target)
+        finally:
+            target.close()
 
     def import_rdf(self, path: str | Path, file_format: str | None = None) -> int:
         """Add the triples of a Turtle, N-Triples or JSON-LD file; returns how many were read."""

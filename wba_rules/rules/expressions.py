@@ -185,8 +185,10 @@ def _walk(node: ast.expr, scope: Mapping[str, Quantity]) -> Quantity:
                 raise ExpressionError(str(exc), column) from None
             try:
                 return Quantity(float(left.value ** right.value), unit)
-            except (OverflowError, ZeroDivisionError) as exc:
-                raise ExpressionError(f"{exc}", column) from None
+            except OverflowError:
+                raise ExpressionError("the value is too large for a double", column) from None
+            except ZeroDivisionError:
+                raise ExpressionError("zero to a negative power", column) from None
     if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and not node.keywords:
         if node.func.id not in FUNCTIONS:
             raise ExpressionError(f"unknown function {node.func.id!r} (known: {', '.join(FUNCTIONS)})", column)

@@ -191,13 +191,18 @@ def _condition_json(c: Condition) -> dict[str, Any]:
 
 
 # ------------------------------------------------------------------------------ problems
+def format_problem(where: Where, message: str) -> str:
+    """``file:line:col: key.path: message``."""
+    path = f" {where.path}:" if where.path else ""
+    return f"{where}:{path} {message}"
+
+
 class _Problems:
     def __init__(self) -> None:
         self.items: list[str] = []
 
     def add(self, where: Where, message: str) -> None:
-        path = f" {where.path}:" if where.path else ""
-        self.items.append(f"{where}:{path} {message}")
+        self.items.append(format_problem(where, message))
 
 
 def _did_you_mean(word: str, choices) -> str:
@@ -559,7 +564,7 @@ def lint_ruleset(path: str | Path) -> tuple[Ruleset | None, list[str]]:
     try:
         trees = _chain(path, problems)
     except RulesetSyntaxError as exc:
-        return None, [f"{exc.where}: {exc.message}"]
+        return None, [format_problem(exc.where, exc.message)]
     for tree in trees:
         _check_keys(tree, TOP_KEYS, problems, "ruleset sections")
         fmt, version = tree.value.get("format"), tree.value.get("format_version")
