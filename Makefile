@@ -20,6 +20,7 @@ test: $(STAMP)
 bench: $(STAMP) $(BENCH_STAMP)
 	$(PY) benchmarks/extraction.py
 	$(PY) benchmarks/knowledge_base.py
+	$(PY) benchmarks/rules.py
 
 setup: $(STAMP)
 

@@ -33,12 +33,16 @@ from wba_rules.kb.facts import fact_to_ntriples, scene_facts, scene_triples  # n
 from wba_rules.kb.oxigraph import serve  # noqa: E402
 from wba_rules.kb.remote import RemoteKnowledgeBase  # noqa: E402
 from wba_rules.kb.sparql import prefix_header  # noqa: E402
+from wba_rules.rules import derive_into, load_ruleset  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
 
 SIZES = (1_000, 10_000, 100_000)
 QUICK_SIZES = (1_000, 10_000)
 QUERY_RUNS = 30
 CHUNK_TRIPLES = 20_000
 SELECTIVE = 'SELECT ?p ?a WHERE { ?p wba:primitiveId "P000777" ; wba:area ?a }'
+AFFORDANCES = (REPO / "examples" / "queries" / "affordances-of-primitive.rq").read_text()
 AGGREGATE = "SELECT ?type (COUNT(?p) AS ?n) (AVG(?a) AS ?mean) WHERE { ?p a ?type ; wba:area ?a } GROUP BY ?type"
 
 
@@ -105,6 +109,10 @@ def main(argv: list[str] | None = None) -> int:
     latency = Table(f"Query latency at {sizes[-1]:,} primitives ({QUERY_RUNS} runs)",
                     ["store", "selective p50 ms", "selective p95 ms", "aggregate p50 ms", "aggregate p95 ms"], [],
                     ["selective: one primitive by id; aggregate: count and mean area by type"])
+    affordance = Table(f"Selective affordance query at {sizes[-1]:,} primitives ({QUERY_RUNS} runs)",
+                       ["query", "hypotheses in the KB", "rows", "p50 ms", "p95 ms"], [],
+                       ["examples/queries/affordances-of-primitive.rq for one primitive, after deriving "
+                        "rulesets/armar3.yaml over all primitives"])
     with tempfile.TemporaryDirectory() as folder:
         for size in sizes:
             print(f"  {size:,} primitives ...", file=sys.stderr)
@@ -119,6 +127,16 @@ def main(argv: list[str] | None = None) -> int:
                 remote = RemoteKnowledgeBase.open(url)
                 oxigraph_s = timed(lambda: assert_remote(remote, document))
                 if size == sizes[-1]:
+                    print("  deriving hypotheses for the affordance query ...", file=sys.stderr)
+                    derivation = derive_into(kb, load_ruleset(REPO / "rulesets" / "armar3.yaml"))
+                    primitive = rdflib.URIRef(str(derivation.table["iri"][777]))
+                    inline = AFFORDANCES.replace("?primitive ;", f"<{primitive}> ;")
+                    for name, run in (("embedded, IRI in the text (native SELECT)", lambda: kb.query(inline)),
+                                      ("embedded, IRI bound (rdflib)",
+                                       lambda: kb.query(AFFORDANCES, {"primitive": primitive}))):
+                        p50, p95 = latencies(run)
+                        affordance.rows.append([name, f"{len(derivation):,}", f"{len(run().rows)}",
+                                                f"{1000 * p50:.1f}", f"{1000 * p95:.1f}"])
                     for name, run in (("embedded (native SELECT)", kb.query), ("Oxigraph", remote.query),
                                       ("rdflib in memory", lambda q: graph.query(prefix_header() + q))):
                         sel = latencies(lambda: run(SELECTIVE))
@@ -129,15 +147,15 @@ def main(argv: list[str] | None = None) -> int:
             throughput.rows.append([f"{size:,}", f"{len(triples):,}", f"{embedded_s:.2f}",
                                     f"{len(triples) / embedded_s:,.0f}", f"{floor_s:.2f}", f"{oxigraph_s:.2f}",
                                     f"{rdflib_s:.2f}"])
-    tables = [throughput, latency]
+    tables = [throughput, latency, affordance]
     print("\n\n".join(text_table(t) for t in tables))
     target_assert = next((float(r[2]) for r in throughput.rows if r[0] == "100,000"), None)
-    embedded_p50 = float(latency.rows[0][1])
+    forms = "; ".join(f"{row[0]}: {'met' if float(row[3]) < 20 else 'MISSED'} ({float(row[3]):.1f} ms)"
+                      for row in affordance.rows)
     targets = ["10^5 primitives asserted in under 3 s: "
                + ("not measured (--quick)" if target_assert is None else
                   ("met" if target_assert < 3 else "MISSED") + f" ({target_assert:.2f} s)"),
-               f"selective query p50 under 20 ms at {sizes[-1]:,}: "
-               + ("met" if embedded_p50 < 20 else "MISSED") + f" ({embedded_p50:.1f} ms)"]
+               f"selective affordance query p50 under 20 ms at {sizes[-1]:,}: {forms}"]
     print("\nTargets\n" + "\n".join(f"  {t}" for t in targets))
     if args.markdown:
         Path(args.markdown).write_text("\n\n".join(markdown_table(t) for t in tables) + "\n\n### Targets\n\n"

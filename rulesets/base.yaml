@@ -49,7 +49,7 @@ constants:
   lambda_6:
     value: arm_reach * shoulder_height / 2
     unit: m^2
-    reason: a pushable plane is at most the half of the reachable frontal area (arm_reach x shoulder_height)
+    reason: a pushable plane covers at most half the reachable frontal area (arm_reach x shoulder_height)
   lambda_7:
     value: arm_reach
     unit: m

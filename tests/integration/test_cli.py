@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import json
 import subprocess
 import sys
@@ -136,3 +138,8 @@ def test_demo_finds_the_table_and_the_mug_and_queries_the_kb(capsys):
     out = capsys.readouterr().out
     assert "the table top" in out and "the mug" in out
     assert "primitives asserted as OWL facts" in out and "(1 rows)" in out  # the desk is the one large support
+    armar, small = out.split("rulesets/armar3.yaml")[1].split("rulesets/small-humanoid.yaml")
+    mug = re.compile(r"mug \(P\d+\): (.*)")
+    assert "Grasp" in mug.search(armar).group(1) and "Grasp" not in mug.search(small).group(1)
+    table = re.compile(r"table top \(P\d+\): (.*)")
+    assert "Support" in table.search(small).group(1) and "Support" not in table.search(armar).group(1)

@@ -204,3 +204,17 @@ def test_shipped_rulesets_lint_and_follow_the_schema():
     for path in sorted(RULESETS.glob("*.yaml")):
         load_ruleset(path)
         jsonschema.validate(yaml.safe_load(path.read_text()), ruleset_schema())
+
+
+def test_the_example_queries_answer_on_derived_hypotheses(kb):
+    from rdflib import URIRef
+
+    derive_into(kb, load_ruleset(RULESETS / "armar3.yaml"))
+    derive_into(kb, load_ruleset(RULESETS / "small-humanoid.yaml"))
+    some = kb.query("SELECT ?p WHERE { ?h wba:onPrimitive ?p } LIMIT 1").rows[0][0]
+    for path in sorted((REPO / "examples" / "queries").glob("*.rq")):
+        bindings = {"min_area": 0.001} if "support" in path.name else \
+            {"primitive": URIRef(some)} if "of-primitive" in path.name else None
+        assert kb.query(path.read_text(), bindings, source=str(path)).rows, path.name
+    by_ruleset = kb.query((REPO / "examples" / "queries" / "hypotheses-by-ruleset.rq").read_text())
+    assert {str(row[0]) for row in by_ruleset.rows} == {"armar3", "small-humanoid"}

@@ -136,44 +136,68 @@ def _demo(args: argparse.Namespace) -> int:
     print(f"World frame: up from {extraction.frame.method} ({extraction.frame.detail})\n")
     print(primitive_table(extraction.primitives))
     print("\n" + _demo_summary(extraction))
-    print("\n" + _demo_query(extraction))
+    print("\n" + _demo_knowledge(extraction))
     if args.output:
         write_primitives(extraction, args.output)
         print(f"wrote {args.output}")
     return EXIT_OK
 
 
+def _desk_and_mug(extraction):
+    """The table top (largest upward plane) and the mug (largest upright cylinder on it), or None."""
+    planes = [p for p in extraction.primitives if p.type == "plane" and p.normal[2] > 0.9]
+    if not planes:
+        return None, None
+    table = max(planes, key=lambda p: p.area)
+    cylinders = [p for p in extraction.primitives if p.type == "cylinder" and abs(p.axis[2]) > 0.8
+                 and 0.0 < p.centroid[2] - table.centroid[2] < 0.3]
+    return table, max(cylinders, key=lambda p: p.inlier_count) if cylinders else None
+
+
 def _demo_summary(extraction) -> str:
     """What a person would point at in the scene: the table top and the mug."""
-    planes = [p for p in extraction.primitives if p.type == "plane" and p.normal[2] > 0.9]
+    table, mug = _desk_and_mug(extraction)
     lines = [f"{len(extraction.primitives)} primitives in {sum(extraction.timings_s.values()):.2f} s."]
-    if planes:
-        table = max(planes, key=lambda p: p.area)
+    if table is not None:
         lines.append(f"Largest upward plane ({table.id}): {table.area:.2f} m2 of visible surface - the table top.")
-        cylinders = [p for p in extraction.primitives if p.type == "cylinder" and abs(p.axis[2]) > 0.8
-                     and 0.0 < p.centroid[2] - table.centroid[2] < 0.3]
-        if cylinders:
-            mug = max(cylinders, key=lambda p: p.inlier_count)
-            lines.append(f"Largest upright cylinder standing on it ({mug.id}): radius {100 * mug.radius:.1f} cm, "
-                         f"{100 * mug.length:.1f} cm of it seen - the mug.")
+    if mug is not None:
+        lines.append(f"Largest upright cylinder standing on it ({mug.id}): radius {100 * mug.radius:.1f} cm, "
+                     f"{100 * mug.length:.1f} cm of it seen - the mug.")
     return "\n".join(lines)
 
 
 DEMO_QUERY = Path("queries") / "large-support-surfaces.rq"
 
 
-def _demo_query(extraction) -> str:
-    """The facts in a knowledge base (in memory), and one of the example SPARQL queries."""
+DEMO_RULESETS = ("armar3", "small-humanoid")
+
+
+def _demo_knowledge(extraction) -> str:
+    """The facts in a knowledge base (in memory), one example SPARQL query, and two bodies' rulesets."""
     from wba_rules.kb import KnowledgeBase
     from wba_rules.perception.records import PrimitivesDocument
+    from wba_rules.rules import derive_into, load_ruleset
 
-    query_file = default_data_dir().parent / DEMO_QUERY
+    examples = default_data_dir().parent
+    query_file = examples / DEMO_QUERY
+    table, mug = _desk_and_mug(extraction)
+    lines = []
     with KnowledgeBase.open() as kb:
         kb.assert_primitives(PrimitivesDocument.from_extraction(extraction))
         result = kb.query(query_file.read_text(encoding="utf-8"), {"min_area": 0.1}, source=str(query_file))
         stats = kb.stats()
-    return (f"Knowledge base: {stats['primitives']} primitives asserted as OWL facts ({stats['triples']} triples).\n"
-            f"SPARQL {DEMO_QUERY} with min_area = 0.1 m2:\n{result.to_table()}")
+        lines += [f"Knowledge base: {stats['primitives']} primitives asserted as OWL facts ({stats['triples']} "
+                  f"triples).", f"SPARQL {DEMO_QUERY} with min_area = 0.1 m2:", result.to_table(), ""]
+        for name in DEMO_RULESETS:
+            derivation = derive_into(kb, load_ruleset(examples.parent / "rulesets" / f"{name}.yaml"))
+            records = derivation.records()
+            lines.append(f"rulesets/{name}.yaml ({derivation.ruleset.robot}): {len(records)} hypotheses")
+            for label, primitive in (("table top", table), ("mug", mug)):
+                if primitive is not None:
+                    found = [f"{r['affordance']} {r['confidence']:.2f}" for r in records
+                             if r["primitive_id"] == primitive.id]
+                    lines.append(f"  {label} ({primitive.id}): {', '.join(found) or 'nothing'}")
+    return "\n".join(lines)
 
 
 def _format_warning(message, category, filename, lineno, file=None, line=None) -> str:

@@ -54,7 +54,7 @@ BUILTIN_CONSTANTS = {"gravity": Quantity(9.80665, Unit((1, 0, -2, 0)))}
 MEASURES: dict[str, tuple[Unit, tuple[str, ...], str]] = {
     "area": (Unit((2, 0, 0, 0)), ("plane", "cylinder", "sphere"), "observed surface area"),
     "radius": (METRE, ("cylinder", "sphere"), "radius"),
-    "length": (METRE, ("cylinder",), "span ||d|| of the inliers along the axis"),
+    "length": (METRE, ("cylinder",), "span ‖d‖ of the inliers along the axis"),
     "height": (METRE, ("plane", "cylinder", "sphere"), "centroid height: z of the centroid in the world frame"),
     "extent_major": (METRE, ("plane", "cylinder", "sphere"), "longest side of the oriented bounding box"),
     "extent_middle": (METRE, ("plane", "cylinder", "sphere"), "middle side of the oriented bounding box"),
