@@ -121,6 +121,7 @@ def main(argv: list[str] | None = None) -> int:
             kb_path = Path(folder) / f"kb-{size}.sqlite"
             kb = KnowledgeBase.open(kb_path)
             embedded_s = timed(lambda: kb.assert_primitives(document))
+            floor_s = sqlite_floor(kb_path, Path(folder))  # before any hypotheses join the primitives
             graph = rdflib.Graph()
             rdflib_s = timed(lambda: graph.addN((s, p, o, graph) for s, p, o in triples))
             with serve(Path(folder) / f"oxigraph-{size}") as url:
@@ -143,7 +144,6 @@ def main(argv: list[str] | None = None) -> int:
                         agg = latencies(lambda: run(AGGREGATE))
                         latency.rows.append([name, *(f"{1000 * v:.1f}" for v in (*sel, *agg))])
             kb.close()
-            floor_s = sqlite_floor(kb_path, Path(folder))
             throughput.rows.append([f"{size:,}", f"{len(triples):,}", f"{embedded_s:.2f}",
                                     f"{len(triples) / embedded_s:,.0f}", f"{floor_s:.2f}", f"{oxigraph_s:.2f}",
                                     f"{rdflib_s:.2f}"])

@@ -15,7 +15,6 @@ from rdflib import RDF, Literal, URIRef
 from rdflib.namespace import XSD
 
 from wba_rules.kb.namespace import DATA, WBA
-from wba_rules.perception.primitive import Primitive
 from wba_rules.perception.records import PrimitivesDocument
 
 __all__ = ["scene_key", "scene_iri", "primitive_iri", "scene_columns", "SceneFacts", "Column", "scene_facts", "scene_triples", "fact_to_triple",

@@ -34,7 +34,6 @@ import numpy as np
 
 from wba_rules.kb.facts import primitive_iri, scene_iri, scene_key
 from wba_rules.perception.records import PrimitivesDocument
-from wba_rules.rules.expressions import Unit
 from wba_rules.rules.ruleset import MEASURES, Condition, Rule, Ruleset
 
 __all__ = ["derive", "Derivation", "RuleResult", "table_from_document", "condition_terms", "MEASURE_COLUMNS"]

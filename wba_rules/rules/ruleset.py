@@ -441,7 +441,7 @@ def _condition(item: Located, shape: str, scope: dict[str, Quantity], problems: 
                 if bounds[key] is None:
                     return None
         if not bounds:
-            problems.add(item.where, f"a measure condition needs min:, max: or both")
+            problems.add(item.where, "a measure condition needs min:, max: or both")
             return None
         low, high = (bounds[k].value if k in bounds else None for k in ("min", "max"))
         if low is not None and high is not None and low > high:

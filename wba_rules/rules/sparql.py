@@ -63,9 +63,11 @@ def _condition(c: Condition, k: int) -> tuple[list[str], list[str], list[str]]:
         var, threshold, width = f"?v{k}", _d(terms["threshold"]), _d(terms["width"])
         pattern = f"?p wba:{_DIRECTION_PROPERTY[c.subject]} {var} ."
         if c.relation == "parallel_to":
-            test, degree = f"{var} >= {threshold}", ramp(f"(({var} - {threshold}) / {width})", f"d{k}")
+            test = f"{var} >= {threshold}"
+            ramp(f"(({var} - {threshold}) / {width})", f"d{k}")
         else:
-            test, degree = f"ABS({var}) <= {threshold}", ramp(f"(({threshold} - ABS({var})) / {width})", f"d{k}")
+            test = f"ABS({var}) <= {threshold}"
+            ramp(f"(({threshold} - ABS({var})) / {width})", f"d{k}")
         return [pattern], [test], binds
     var, width = f"?m{k}", _d(terms["width"])
     pattern = f"?p wba:{_PROPERTY[c.subject]} {var} ."
