@@ -139,3 +139,12 @@ def test_extends_overrides_body_and_merges_rules(tmp_path):
     assert ruleset.body["body_mass"] == 50  # inherited
     assert ruleset.rules[0].prior == 0.5 and ruleset.rules[0].shape == "cylinder"
     assert ruleset.files == (str(tmp_path / "child.yaml"), str(tmp_path / "base.yaml"))
+
+
+def test_the_digest_depends_on_content_not_on_the_path(tmp_path):
+    (tmp_path / "a.yaml").write_text(GOOD)
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "b.yaml").write_text(GOOD)
+    (tmp_path / "c.yaml").write_text(GOOD.replace("confidence: 0.8", "confidence: 0.7"))
+    a, b, c = (load_ruleset(tmp_path / n) for n in ("a.yaml", "sub/b.yaml", "c.yaml"))
+    assert a.digest == b.digest != c.digest

@@ -160,7 +160,8 @@ class Ruleset:
     @property
     def digest(self) -> str:
         """A hash of the resolved content: two rulesets with equal digests derive the same hypotheses."""
-        return hashlib.sha256(json.dumps(self.to_json(), sort_keys=True).encode()).hexdigest()[:16]
+        content = {k: v for k, v in self.to_json().items() if k != "files"}  # where it was read is not content
+        return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16]
 
     def rule(self, name: str) -> Rule:
         return next(r for r in self.rules if r.name == name)
