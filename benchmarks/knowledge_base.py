@@ -110,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
                     ["store", "selective p50 ms", "selective p95 ms", "aggregate p50 ms", "aggregate p95 ms"], [],
                     ["selective: one primitive by id; aggregate: count and mean area by type"])
     affordance = Table(f"Selective affordance query at {sizes[-1]:,} primitives ({QUERY_RUNS} runs)",
-                       ["query", "hypotheses in the KB", "rows", "p50 ms", "p95 ms"], [],
+                       ["query", "engine", "hypotheses in the KB", "rows", "p50 ms", "p95 ms"], [],
                        ["examples/queries/affordances-of-primitive.rq for one primitive, after deriving "
                         "rulesets/armar3.yaml over all primitives"])
     with tempfile.TemporaryDirectory() as folder:
@@ -132,11 +132,13 @@ def main(argv: list[str] | None = None) -> int:
                     derivation = derive_into(kb, load_ruleset(REPO / "rulesets" / "armar3.yaml"))
                     primitive = rdflib.URIRef(str(derivation.table["iri"][777]))
                     inline = AFFORDANCES.replace("?primitive ;", f"<{primitive}> ;")
-                    for name, run in (("embedded, IRI in the text (native SELECT)", lambda: kb.query(inline)),
-                                      ("embedded, IRI bound (rdflib)",
-                                       lambda: kb.query(AFFORDANCES, {"primitive": primitive}))):
+                    forms = (("embedded, IRI in the text", lambda: kb.query(inline)),
+                             ("embedded, IRI bound", lambda: kb.query(AFFORDANCES, {"primitive": primitive})),
+                             ("embedded, forced onto owlready2's native engine", lambda: kb._native_select(inline)))
+                    for name, run in forms:
                         p50, p95 = latencies(run)
-                        affordance.rows.append([name, f"{len(derivation):,}", f"{len(run().rows)}",
+                        result = run()
+                        affordance.rows.append([name, result.engine, f"{len(derivation):,}", f"{len(result.rows)}",
                                                 f"{1000 * p50:.1f}", f"{1000 * p95:.1f}"])
                     for name, run in (("embedded (native SELECT)", kb.query), ("Oxigraph", remote.query),
                                       ("rdflib in memory", lambda q: graph.query(prefix_header() + q))):
@@ -150,8 +152,8 @@ def main(argv: list[str] | None = None) -> int:
     tables = [throughput, latency, affordance]
     print("\n\n".join(text_table(t) for t in tables))
     target_assert = next((float(r[2]) for r in throughput.rows if r[0] == "100,000"), None)
-    forms = "; ".join(f"{row[0]}: {'met' if float(row[3]) < 20 else 'MISSED'} ({float(row[3]):.1f} ms)"
-                      for row in affordance.rows)
+    forms = "; ".join(f"{row[0]}: {'met' if float(row[4]) < 20 else 'MISSED'} ({float(row[4]):.1f} ms)"
+                      for row in affordance.rows[:2])
     targets = ["10^5 primitives asserted in under 3 s: "
                + ("not measured (--quick)" if target_assert is None else
                   ("met" if target_assert < 3 else "MISSED") + f" ({target_assert:.2f} s)"),

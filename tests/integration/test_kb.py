@@ -298,3 +298,16 @@ def test_the_embedded_table_read_equals_the_generic_sparql_read(document):
                     assert [str(v) for v in a] == [str(v) for v in b], key
                 else:
                     np.testing.assert_array_equal(a, b, err_msg=key)
+
+
+def test_a_query_about_one_individual_runs_where_bound_queries_run(kb):
+    """Naming a wbad: individual in the text routes the query to rdflib, with the native engine's answer."""
+    from tests.conftest import REPO
+
+    kb.update("INSERT DATA { wbad:h1 a wba:AffordanceHypothesis , wba:Grasp ; wba:confidence 0.8 ; "
+              "wba:hasStatus wba:hypothesized ; wba:onPrimitive wbad:thing ; wba:derivedWithRuleset wbad:r }")
+    text = (REPO / "examples/queries/affordances-of-primitive.rq").read_text().replace("?primitive ;", "wbad:thing ;")
+    routed, native = kb.query(text), kb._native_select(text)
+    assert routed.engine == "rdflib" and native.engine == "owlready2"
+    assert [tuple(map(str, r)) for r in routed.rows] == [tuple(map(str, r)) for r in native.rows] != []
+    assert kb.query("SELECT ?s WHERE { ?s a wba:Plane }").engine == "owlready2"  # classes only: native

@@ -4,7 +4,8 @@ The file holds the ontology, the asserted facts and a small ``wba_meta`` table w
 format version, so that a file that is not a KB, or one written by a newer wba-rules, is
 refused with a message instead of being misread. SELECT queries run on owlready2's native
 SPARQL engine when it can answer them; the forms it lacks (ASK, CONSTRUCT, DESCRIBE, MINUS,
-bound values) run on rdflib over the same store; updates run natively.
+bound values), and queries about one asserted individual (see :func:`anchored_on_individual`),
+run on rdflib over the same store; updates run natively where they can.
 """
 
 from __future__ import annotations
@@ -302,7 +303,7 @@ class KnowledgeBase(FactStore):
         terms); they are bound, never formatted into the text.
         """
         prepared = check_query(text, source)
-        if not bindings and prepared.algebra.name == "SelectQuery":
+        if not bindings and prepared.algebra.name == "SelectQuery" and not anchored_on_individual(prepared):
             native = self._native_select(text)
             if native is not None:
                 return native
@@ -419,6 +420,32 @@ class KnowledgeBase(FactStore):
     def stats(self) -> dict[str, Any]:
         """Counts of scenes, primitives by type and triples, and the KB format version."""
         return {**super().stats(), "format_version": KB_FORMAT_VERSION, "triples": len(self._graph)}
+
+
+_DATA = str(DATA)
+
+
+def anchored_on_individual(prepared) -> bool:
+    """Whether a triple pattern names an asserted individual (a ``wbad:`` IRI) as subject or object.
+
+    Such a query starts from one individual (all hypotheses of a primitive, say), as a query
+    with that IRI bound does, and runs where bound queries run: rdflib evaluates it from that
+    pattern, 2 ms at 10^5 primitives, where owlready2's native engine joins from the type
+    patterns and takes a second. Queries that name only ontology terms (``a wba:Plane``,
+    ``rdfs:subClassOf* wba:Grasp``, ``wba:hasStatus wba:hypothesized``) or literals stay
+    native, where scans and aggregates are fastest (see docs/benchmarks.md).
+    """
+    stack = [prepared.algebra]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, dict):
+            for s, p, o in (node.get("triples") or ()) if getattr(node, "name", "") == "BGP" else ():
+                if any(isinstance(t, URIRef) and t.startswith(_DATA) for t in (s, o)):
+                    return True
+            stack.extend(v for v in node.values() if isinstance(v, (dict, list)))
+        elif isinstance(node, list):
+            stack.extend(v for v in node if isinstance(v, (dict, list)))
+    return False
 
 
 class _DefaultGraphOnly:
