@@ -1,0 +1,73 @@
+"""Property tests a ruleset author writes: what must hold for every primitive, not just a few.
+
+Run them with ``.venv/bin/python -m pytest examples/`` (``make test`` runs them too). Each
+test states a physical expectation about the ARMAR-III-sized ruleset and lets Hypothesis
+search for a primitive that breaks it; copy the file and change the expectations for your
+robot's ruleset.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from wba_rules.rules import load_ruleset
+from wba_rules.rules.testing import affordances_of, confidence_of, cylinders, planes, primitives
+
+RULESETS = Path(__file__).resolve().parents[1] / "rulesets"
+ARMAR3 = load_ruleset(RULESETS / "armar3.yaml")
+SMALL = load_ruleset(RULESETS / "small-humanoid.yaml")
+PLATFORM = ARMAR3.constants["lambda_1"].value  # the platform's footprint, m^2
+
+examples = settings(max_examples=150, derandomize=True, deadline=None)
+
+
+@examples
+@given(planes(normal_z=(0.985, 1.0), area=(PLATFORM, 20.0), rms=(0.0, 0.01)))
+def test_a_level_floor_larger_than_the_platform_supports_it(table):
+    assert "Support" in affordances_of(ARMAR3, table)
+
+
+@examples
+@given(planes(normal_z=(-1.0, 0.5)))
+def test_nothing_tilted_more_than_60_degrees_is_a_support(table):
+    assert "Support" not in affordances_of(ARMAR3, table)
+
+
+@examples
+@given(cylinders(radius=(0.06, 1.0)))
+def test_no_cylinder_thicker_than_the_hand_is_grasped_or_held(table):
+    assert not {"Grasp", "Hold"} & affordances_of(ARMAR3, table)
+
+
+@examples
+@given(primitives())
+def test_confidences_lie_in_zero_one(table):
+    for ruleset in (ARMAR3, SMALL):
+        for affordance in ("Support", "Lean", "Grasp", "Hold", "Push", "Lift"):
+            assert 0.0 <= confidence_of(ruleset, table, affordance) <= 1.0
+
+
+@examples
+@given(planes(normal_z=(0.97, 1.0), rms=(0.0, 0.01)), st.floats(1.0, 10.0))
+def test_a_larger_support_plane_is_never_less_confident(table, factor):
+    larger = {**table, "area": table["area"] * factor}
+    assert confidence_of(ARMAR3, larger, "Support") >= confidence_of(ARMAR3, table, "Support")
+
+
+@examples
+@given(planes(area=(0.0, 0.005), extent=(0.005, 0.04)))
+def test_the_small_robot_finds_grasps_on_small_planes_the_big_one_also_finds(table):
+    # a plane small enough for the small hand fits the big hand too
+    if "Grasp" in affordances_of(SMALL, table):
+        assert "Grasp" in affordances_of(ARMAR3, table)
+
+
+@examples
+@given(planes(normal_z=(0.97, 1.0), area=(1.0, 5.0)), st.floats(0.0, 0.02))
+def test_a_worse_fit_never_raises_confidence(table, extra_rms):
+    worse = {**table, "rms": np.asarray(table["rms"]) + extra_rms}
+    assert confidence_of(ARMAR3, worse, "Support") <= confidence_of(ARMAR3, table, "Support")
