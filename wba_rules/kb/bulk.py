@@ -26,6 +26,8 @@ from wba_rules.kb.facts import SceneFacts
 
 __all__ = ["insert_scene", "delete_subjects", "storid_of"]
 
+_CHUNK = 500
+
 
 def storid_of(world: owlready2.World, iri: str) -> int | None:
     """The row id of an IRI, or None if the store has never seen it."""
@@ -39,6 +41,7 @@ class _Abbreviator:
     def __init__(self, db) -> None:
         self.db = db
         self.cache: dict[str, int] = {}
+        self.absent: set[str] = set()  # looked up, not in the store
         self.new: list[tuple[int, str]] = []
         self.current = db.execute("SELECT current_resource FROM store").fetchone()[0]
 
@@ -48,9 +51,28 @@ class _Abbreviator:
         self.cache.update((iri, storid) for storid, iri in self.db.execute(
             "SELECT storid, iri FROM resources WHERE iri >= ? AND iri < ?", (prefix, upper)))
 
+    def lookup(self, iris) -> None:
+        """Look up many IRIs in a few queries: a range scan per shared prefix (the primitives of
+        one scene), chunks of ``IN (...)`` for the rest."""
+        missing = [iri for iri in set(iris) if iri not in self.cache]
+        by_prefix: dict[str, int] = {}
+        for iri in missing:
+            prefix = iri.rsplit("/", 1)[0] + "/"
+            by_prefix[prefix] = by_prefix.get(prefix, 0) + 1
+        for prefix, count in by_prefix.items():
+            if count >= _CHUNK:
+                self.preload(prefix)
+        missing = [iri for iri in missing if iri not in self.cache]
+        for start in range(0, len(missing), _CHUNK):
+            chunk = missing[start:start + _CHUNK]
+            self.cache.update((iri, storid) for storid, iri in self.db.execute(
+                f"SELECT storid, iri FROM resources WHERE iri IN ({','.join('?' * len(chunk))})", chunk))
+        self.absent.update(iri for iri in missing if iri not in self.cache)
+
     def __call__(self, iri: str, known_absent: bool = False) -> int:
         storid = self.cache.get(iri)
         if storid is None:
+            known_absent = known_absent or iri in self.absent
             row = None if known_absent else self.db.execute(
                 "SELECT storid FROM resources WHERE iri=? LIMIT 1", (iri,)).fetchone()
             if row is None:
@@ -82,6 +104,7 @@ def insert_scene(world: owlready2.World, ontology: owlready2.Ontology, table: Sc
     subject_ids += [abbreviate(iri, known_absent=iri not in abbreviate.cache) for iri in table.subjects[1:]]
     objs = [c for c in table.columns if c.datatype is None]
     datas = [c for c in table.columns if c.datatype is not None]
+    abbreviate.lookup(iri for c in objs for iri in c.objects)
     object_ids = {iri: abbreviate(iri) for c in objs for iri in set(c.objects)}
     abbreviate.flush()  # also opens the transaction before any index is dropped
     with _indexes_rebuilt_if_larger(db, "objs", sum(len(c.subjects) for c in objs)):
