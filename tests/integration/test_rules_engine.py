@@ -12,7 +12,7 @@ from tests.conftest import REPO
 from tests.helpers import random_document
 from wba_rules.kb import KnowledgeBase
 from wba_rules.rules import derive, derive_into, load_ruleset, table_from_document
-from wba_rules.rules.engine import _evaluate
+from wba_rules.rules.engine import evaluate_condition
 from wba_rules.rules.sparql import derive_in_store, stored_hypotheses
 
 RULESETS = REPO / "rulesets"
@@ -87,7 +87,7 @@ def test_explanations_give_measured_value_threshold_and_degree(base):
 def test_degree_is_one_half_at_the_threshold_and_falls_with_fit_quality(base):
     rule = base.rule("support_plane")
     at = _table(p=dict(type="plane", normal=(0, 0, 1), area=base.constants["lambda_1"].value, rms=0.0))
-    _, degree, _ = _evaluate(rule.conditions[1], at)
+    _, degree, _ = evaluate_condition(rule.conditions[1], at)
     assert degree[0] == pytest.approx(0.5)
     worse = dict(SCENE)
     worse["rms"] = np.full(len(SCENE["rms"]), 0.01)
@@ -116,7 +116,7 @@ def test_crisp_tests_and_confidence_bounds_on_random_primitives(seed):
     for rule in ruleset.rules:
         for k in np.flatnonzero(table["type"] == rule.shape):
             single = {key: v[k:k + 1] for key, v in table.items()}
-            passes = all(_evaluate(c, single)[0][0] for c in rule.conditions)
+            passes = all(evaluate_condition(c, single)[0][0] for c in rule.conditions)
             assert passes == ((table["iri"][k], rule.name) in matched)
 
 

@@ -279,11 +279,11 @@ def _print_explanation(explanation: dict) -> None:
 
 
 def _print_failures(rule, single) -> None:
-    from wba_rules.rules.engine import _evaluate, _explain
+    from wba_rules.rules.engine import evaluate_condition, explain_condition
 
     for c in rule.conditions:
-        ok, degree, value = _evaluate(c, single)
-        text = _explain(c, float(value[0]), float(degree[0]))
+        ok, degree, value = evaluate_condition(c, single)
+        text = explain_condition(c, float(value[0]), float(degree[0]))
         print(f"      {'ok  ' if ok[0] else 'FAIL'} {text['condition']}: measured {_measured(text)}, "
               f"threshold {_threshold(text)}")
 

@@ -26,6 +26,7 @@ in degrees is reported in explanations only.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any, Mapping
@@ -36,7 +37,8 @@ from wba_rules.kb.facts import primitive_iri, scene_iri, scene_key
 from wba_rules.perception.records import PrimitivesDocument
 from wba_rules.rules.ruleset import MEASURES, Condition, Rule, Ruleset
 
-__all__ = ["derive", "Derivation", "RuleResult", "table_from_document", "condition_terms", "MEASURE_COLUMNS"]
+__all__ = ["derive", "Derivation", "RuleResult", "table_from_document", "condition_terms", "evaluate_condition",
+           "explain_condition", "MEASURE_COLUMNS"]
 
 # Measure -> (table column, component or None).
 MEASURE_COLUMNS = {"area": ("area", None), "radius": ("radius", None), "length": ("length", None),
@@ -92,7 +94,7 @@ def _ramp(x: np.ndarray) -> np.ndarray:
     return np.clip(0.5 + x, 0.0, 1.0)
 
 
-def _evaluate(c: Condition, table: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def evaluate_condition(c: Condition, table: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(crisp test, degree, measured value) of a condition over the rows of ``table``."""
     terms = condition_terms(c)
     with np.errstate(invalid="ignore"):
@@ -140,8 +142,15 @@ class Derivation:
     def __len__(self) -> int:
         return sum(len(r.rows) for r in self.results)
 
+    @functools.cached_property
+    def _records(self) -> tuple[dict[str, Any], ...]:
+        return tuple(self._build_records())
+
     def records(self) -> list[dict[str, Any]]:
-        """One JSON-ready record per hypothesis, sorted by primitive and rule."""
+        """One JSON-ready record per hypothesis, sorted by primitive and rule (built once; do not mutate)."""
+        return list(self._records)
+
+    def _build_records(self) -> list[dict[str, Any]]:
         out = []
         for result in self.results:
             rule = result.rule
@@ -152,7 +161,7 @@ class Derivation:
                     "confidence": float(result.confidence[k]), "prior": rule.prior,
                     "validation": {"strategy": rule.strategy, "force_threshold_N": rule.force_threshold_n},
                     "explanation": {
-                        "conditions": [_explain(c, float(result.measured[k, j]), float(result.degrees[k, j]))
+                        "conditions": [explain_condition(c, float(result.measured[k, j]), float(result.degrees[k, j]))
                                        for j, c in enumerate(rule.conditions)],
                         "fit_quality": {"rms_m": float(self.table["rms"][row]), "rms_limit_m": self.ruleset.rms_limit_m,
                                         "quality": float(result.quality[k])},
@@ -161,7 +170,7 @@ class Derivation:
         return out
 
 
-def _explain(c: Condition, measured: float, degree: float) -> dict[str, Any]:
+def explain_condition(c: Condition, measured: float, degree: float) -> dict[str, Any]:
     if c.kind == "direction":
         angle = math.degrees(math.acos(max(-1.0, min(1.0, measured))))
         deviation = angle if c.relation == "parallel_to" else abs(90.0 - angle)
@@ -189,7 +198,7 @@ def derive(ruleset: Ruleset, table: Mapping[str, np.ndarray] | PrimitivesDocumen
         passes = np.isfinite(rms[candidates])
         measured, degrees = [], []
         for c in rule.conditions:
-            ok, degree, value = _evaluate(c, rows)
+            ok, degree, value = evaluate_condition(c, rows)
             passes &= ok
             measured.append(value)
             degrees.append(degree)

@@ -122,9 +122,8 @@ def derivation_facts(derivation: Derivation, generated_at: str | None = None) ->
 def hypotheses_document(derivation: Derivation, source: str, generated_at: str | None = None) -> dict[str, Any]:
     """The versioned JSON document ``wba derive -o`` writes."""
     ruleset = derivation.ruleset
-    records = derivation.records()
-    for record in records:
-        record["iri"] = hypothesis_iri(ruleset, record["rule"], record["primitive"])
+    records = [{**record, "iri": hypothesis_iri(ruleset, record["rule"], record["primitive"])}
+               for record in derivation.records()]
     return {"format": FORMAT_NAME, "format_version": FORMAT_VERSION, "generated_at": generated_at or now(),
             "source": source,
             "ruleset": {"name": ruleset.name, "version": ruleset.version, "iri": ruleset_iri(ruleset),

@@ -19,7 +19,7 @@ import difflib
 import hashlib
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -112,7 +112,6 @@ class Condition:
     lower: float | None = None
     upper: float | None = None
     margin: float = 0.0
-    source: dict[str, Any] = field(default_factory=dict, compare=False)  # as written, for show/explain
 
     @property
     def label(self) -> str:
@@ -428,8 +427,7 @@ def _condition(item: Located, shape: str, scope: dict[str, Quantity], problems: 
                          f"{2 * min(tolerance.value, 90 - tolerance.value):g}] for a tolerance of "
                          f"{tolerance.value:g} deg, got {margin.value:g}")
             return None
-        return Condition("direction", subject.value, relations[0], tolerance.value, margin.value,
-                         source=item.plain())
+        return Condition("direction", subject.value, relations[0], tolerance.value, margin.value)
     if "measure" in fields:
         subject = _subject(item, "measure", MEASURE_KEYS, {k: v[1] for k, v in MEASURES.items()}, shape, problems)
         if subject is None:
@@ -461,7 +459,7 @@ def _condition(item: Located, shape: str, scope: dict[str, Quantity], problems: 
             if margin_value <= 0:
                 problems.add(item.where, "a zero threshold needs an explicit margin:")
                 return None
-        return Condition("measure", subject.value, lower=low, upper=high, margin=margin_value, source=item.plain())
+        return Condition("measure", subject.value, lower=low, upper=high, margin=margin_value)
     problems.add(item.where, "a condition starts with direction: or measure:" + _did_you_mean(
         next(iter(fields), ""), ("direction", "measure")))
     return None

@@ -22,15 +22,16 @@ from wba_rules.rules.engine import MEASURE_COLUMNS, condition_terms
 from wba_rules.rules.hypotheses import affordance_class, derivation_facts, now, ruleset_iri
 from wba_rules.rules.ruleset import Condition, Rule, Ruleset
 
-__all__ = ["compile_rule", "compile_ruleset", "derive_in_store", "stored_hypotheses"]
+__all__ = ["compile_rule", "compile_ruleset", "derive_in_store", "stored_hypotheses", "MEASURE_PROPERTY",
+           "DIRECTION_PROPERTY"]
 
 _SHAPE_CLASS = {"plane": "wba:Plane", "cylinder": "wba:Cylinder", "sphere": "wba:Sphere"}
-# Measure -> the property holding it.
-_PROPERTY = {"area": "area", "radius": "radius", "length": "length", "height": "centroidZ",
+# Measure -> the ontology property holding it; direction -> the property of its z component.
+MEASURE_PROPERTY = {"area": "area", "radius": "radius", "length": "length", "height": "centroidZ",
              "extent_major": "extentMajor", "extent_middle": "extentMiddle", "extent_minor": "extentMinor",
              "coverage": "coverage"}
-_DIRECTION_PROPERTY = {"normal": "normalZ", "axis": "axisZ"}
-assert set(_PROPERTY) == set(MEASURE_COLUMNS)
+DIRECTION_PROPERTY = {"normal": "normalZ", "axis": "axisZ"}
+assert set(MEASURE_PROPERTY) == set(MEASURE_COLUMNS)
 
 
 def _d(x: float) -> str:
@@ -61,7 +62,7 @@ def _condition(c: Condition, k: int) -> tuple[list[str], list[str], list[str]]:
 
     if c.kind == "direction":
         var, threshold, width = f"?v{k}", _d(terms["threshold"]), _d(terms["width"])
-        pattern = f"?p wba:{_DIRECTION_PROPERTY[c.subject]} {var} ."
+        pattern = f"?p wba:{DIRECTION_PROPERTY[c.subject]} {var} ."
         if c.relation == "parallel_to":
             test = f"{var} >= {threshold}"
             ramp(f"(({var} - {threshold}) / {width})", f"d{k}")
@@ -70,7 +71,7 @@ def _condition(c: Condition, k: int) -> tuple[list[str], list[str], list[str]]:
             ramp(f"(({threshold} - ABS({var})) / {width})", f"d{k}")
         return [pattern], [test], binds
     var, width = f"?m{k}", _d(terms["width"])
-    pattern = f"?p wba:{_PROPERTY[c.subject]} {var} ."
+    pattern = f"?p wba:{MEASURE_PROPERTY[c.subject]} {var} ."
     tests, ramps = [], []
     if c.lower is not None:
         tests.append(f"{var} >= {_d(c.lower)}")

@@ -17,7 +17,7 @@ from wba_rules.kb.namespace import WBA
 from wba_rules.rules.engine import condition_terms
 from wba_rules.rules.hypotheses import ruleset_iri
 from wba_rules.rules.ruleset import Condition, Rule, Ruleset
-from wba_rules.rules.sparql import _DIRECTION_PROPERTY, _PROPERTY
+from wba_rules.rules.sparql import DIRECTION_PROPERTY, MEASURE_PROPERTY
 
 __all__ = ["swrl_rule", "swrl_rules", "add_swrl", "swrl_matches", "swrl_namespace", "pellet_matches"]
 
@@ -25,7 +25,7 @@ _SHAPE = {"plane": "Plane", "cylinder": "Cylinder", "sphere": "Sphere"}
 # Pellet (through owlready2) matches no value of a property named "length" (an XSD facet
 # name); the rules use an equivalent property of the rule ontology instead.
 _LENGTH_ALIAS = "axisLength"
-_SWRL_PROPERTY = {**_PROPERTY, "length": _LENGTH_ALIAS}
+_SWRL_PROPERTY = {**MEASURE_PROPERTY, "length": _LENGTH_ALIAS}
 
 
 def swrl_namespace(ruleset: Ruleset) -> str:
@@ -35,7 +35,7 @@ def swrl_namespace(ruleset: Ruleset) -> str:
 def _atoms(c: Condition, k: int) -> list[str]:
     terms = condition_terms(c)
     if c.kind == "direction":
-        atoms = [f"{_DIRECTION_PROPERTY[c.subject]}(?p, ?v{k})"]
+        atoms = [f"{DIRECTION_PROPERTY[c.subject]}(?p, ?v{k})"]
         if c.relation == "parallel_to":
             return atoms + [f"greaterThanOrEqual(?v{k}, {terms['threshold']!r})"]
         return atoms + [f"abs(?a{k}, ?v{k})", f"lessThanOrEqual(?a{k}, {terms['threshold']!r})"]
