@@ -12,6 +12,7 @@ import functools
 import io
 import re
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Mapping
 
 import rdflib
@@ -19,11 +20,12 @@ from pyparsing import ParseException
 from rdflib import XSD, BNode, Literal, URIRef
 from rdflib.plugins.sparql import prepareQuery, prepareUpdate
 
-from wba_rules.errors import QueryError
+from wba_rules.errors import QueryError, QuerySyntaxError, UnsupportedQueryError
 from wba_rules.kb.namespace import PREFIXES
 
-__all__ = ["QueryResult", "check_query", "check_update", "check_bindable_update", "with_bindings", "to_term",
-           "prefix_header", "exact_doubles"]
+__all__ = ["QueryResult", "Parameter", "check_query", "check_update", "check_bindable_update", "with_bindings",
+           "to_term", "prefix_header", "exact_doubles", "declared_parameters", "checked_bindings", "refuse_datasets",
+           "refuse_update_datasets", "valid_iri", "read_sparql_file"]
 
 Term = URIRef | Literal | BNode
 
@@ -34,13 +36,29 @@ def prefix_header() -> str:
 
 def _query_error(exc: Exception, source: str) -> QueryError:
     if isinstance(exc, ParseException):
-        return QueryError(f"line {exc.lineno}, column {exc.col}: syntax error: {exc.msg}", source=source)
+        return QuerySyntaxError(f"line {exc.lineno}, column {exc.col}: syntax error: {exc.msg}", source=source)
     message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
     if "Unknown namespace prefix" in message:
         prefix = message.rsplit(":", 1)[-1].strip()
         known = ", ".join(PREFIXES)
-        return QueryError(f"unknown prefix {prefix!r} (predeclared: {known})", source=source)
-    return QueryError(f"invalid SPARQL: {message}", source=source)
+        return QuerySyntaxError(f"unknown prefix {prefix!r} (predeclared: {known})", source=source)
+    return QuerySyntaxError(f"invalid SPARQL: {message}", source=source)
+
+
+def read_sparql_file(path: str | Path, kind: str = "query") -> str:
+    """The text of a .rq/.ru file; QueryError naming the file when it is missing or not UTF-8."""
+    path = Path(path)
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise QueryError(f"not UTF-8 text (byte {exc.start}): a SPARQL {kind} file must be UTF-8",
+                         source=str(path)) from None
+    except IsADirectoryError:
+        raise QueryError(f"is a directory, not a {kind} file", source=str(path)) from None
+    except FileNotFoundError:
+        raise QueryError(f"no such {kind} file", source=str(path)) from None
+    except OSError as exc:
+        raise QueryError(f"cannot read: {exc.strerror}", source=str(path)) from None
 
 
 @functools.lru_cache(maxsize=256)
@@ -110,6 +128,168 @@ def check_bindable_update(text: str, bindings: Mapping[str, Any] | None, source:
         if len(operations) != 1 or operations[0].name not in ("Modify", "DeleteWhere"):
             raise QueryError("bound values apply to a single DELETE/INSERT ... WHERE update", source=source)
     return prepared
+
+
+# ----------------------------------------------------------------- datasets the embedded KB lacks
+def _walk(node):
+    stack = [node]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, dict):
+            yield item
+            stack.extend(v for v in item.values() if isinstance(v, (dict, list, tuple)))
+        elif isinstance(item, (list, tuple)):
+            stack.extend(v for v in item if isinstance(v, (dict, list, tuple)))
+
+
+def refuse_datasets(prepared, source: str = "query") -> None:
+    """UnsupportedQueryError for FROM, GRAPH and SERVICE: the embedded KB is one default graph.
+
+    rdflib would otherwise load a FROM IRI from the web or the file system, and SERVICE
+    sends the query elsewhere: a query of the KB reads the KB only.
+    """
+    if prepared.algebra.get("datasetClause"):
+        raise UnsupportedQueryError("FROM and FROM NAMED are not supported: the embedded KB is one default "
+                                    "graph", source=source)
+    for node in _walk(prepared.algebra):
+        name = getattr(node, "name", "")
+        if name == "ServiceGraphPattern":
+            raise UnsupportedQueryError("SERVICE is not supported: a query of the KB reads the KB only",
+                                        source=source)
+        if name == "Graph":
+            raise UnsupportedQueryError("GRAPH is not supported: the embedded KB is one default graph", source=source)
+
+
+_WHOLE_STORE = ("DEFAULT", "ALL")
+
+
+def refuse_update_datasets(prepared, source: str = "update") -> None:
+    """UnsupportedQueryError for LOAD, named-graph management and graph templates in an update."""
+    for operation in prepared.algebra:
+        name = operation.name
+        if name == "Load":
+            raise UnsupportedQueryError("LOAD is not supported: the KB does not fetch documents "
+                                        "(use wba kb import)", source=source)
+        if name in ("Clear", "Drop") and str(operation.get("graphiri")) not in _WHOLE_STORE:
+            raise UnsupportedQueryError(f"{name.upper()} of a named graph is not supported: the embedded KB is "
+                                        "one default graph", source=source)
+        if name in ("Create", "Add", "Move", "Copy"):
+            raise UnsupportedQueryError(f"{name.upper()} is not supported: the embedded KB is one default graph",
+                                        source=source)
+        if operation.get("withClause") or operation.get("using"):
+            raise UnsupportedQueryError("WITH and USING are not supported: the embedded KB is one default graph",
+                                        source=source)
+        clauses = [operation] + [operation.get(k) for k in ("insert", "delete") if operation.get(k) is not None]
+        if any(clause.get("quads") for clause in clauses) or any(
+                getattr(node, "name", "") in ("Graph", "ServiceGraphPattern") for node in _walk(operation.get("where"))):
+            raise UnsupportedQueryError("GRAPH is not supported: the embedded KB is one default graph", source=source)
+
+
+# ----------------------------------------------------------------- parameters
+_PARAMETER = re.compile(r"^\s*#\s*param:\s*\??([A-Za-z_][A-Za-z0-9_]*)\s*(?:\(([^)]*)\))?\s*(.*)$", re.MULTILINE)
+_VARNAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+PARAMETER_TYPES = {"xsd:double": XSD.double, "xsd:decimal": XSD.decimal, "xsd:integer": XSD.integer,
+                   "xsd:string": XSD.string, "xsd:boolean": XSD.boolean, "iri": None}
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A value a query expects to be bound, declared as ``# param: NAME (TYPE) what it means``."""
+
+    name: str
+    datatype: str  # a key of PARAMETER_TYPES
+    doc: str = ""
+
+
+def declared_parameters(text: str, source: str = "query") -> dict[str, Parameter]:
+    """The parameters a query declares in ``# param:`` comments, by name, in order.
+
+    ``# param: min_area (xsd:double) smallest area in m^2``; the type is one of
+    ``xsd:double``, ``xsd:decimal``, ``xsd:integer``, ``xsd:string``, ``xsd:boolean`` or
+    ``iri``, ``xsd:string`` when omitted.
+    """
+    out: dict[str, Parameter] = {}
+    for match in _PARAMETER.finditer(text):
+        name, datatype, doc = match.group(1), (match.group(2) or "xsd:string").strip(), match.group(3).strip()
+        if datatype not in PARAMETER_TYPES:
+            line = text.count("\n", 0, match.start()) + 1
+            raise QueryError(f"line {line}: parameter {name}: unknown type {datatype!r} (expected one of "
+                             f"{', '.join(PARAMETER_TYPES)})", source=source)
+        out[name] = Parameter(name, datatype, doc)
+    return out
+
+
+def _query_variables(prepared) -> set[str]:
+    names = set()
+    for node in _walk(prepared.algebra):
+        names.update(str(v) for v in node.get("_vars", ()) if isinstance(v, rdflib.Variable))
+    for node in _walk(prepared.algebra):
+        for value in node.values():
+            if isinstance(value, rdflib.Variable):
+                names.add(str(value))
+    return names
+
+
+def valid_iri(text: str) -> bool:
+    """An absolute IRI with none of the characters SPARQL and N-Triples forbid inside ``<...>``."""
+    return bool(re.match(r"^[A-Za-z][A-Za-z0-9+.-]*:[^\x00-\x20<>\"{}|^`\\]*$", text))
+
+
+def _typed(value: Any, parameter: Parameter, source: str) -> Term:
+    datatype = PARAMETER_TYPES[parameter.datatype]
+    if parameter.datatype == "iri":
+        if not (isinstance(value, URIRef) or (isinstance(value, str) and valid_iri(value))):
+            raise QueryError(f"parameter {parameter.name} is an IRI, got {value!r}", source=source)
+        return URIRef(str(value))
+    if isinstance(value, (URIRef, BNode)):
+        raise QueryError(f"parameter {parameter.name} is {parameter.datatype}, got the IRI <{value}>", source=source)
+    lexical = str(value.toPython() if isinstance(value, Literal) else value)
+    if parameter.datatype in ("xsd:double", "xsd:decimal", "xsd:integer"):
+        try:
+            number = int(lexical) if parameter.datatype == "xsd:integer" else float(lexical)
+        except (TypeError, ValueError):
+            raise QueryError(f"parameter {parameter.name} is {parameter.datatype}, got {value!r}",
+                             source=source) from None
+        if isinstance(number, float) and number != number:
+            raise QueryError(f"parameter {parameter.name} is NaN", source=source)
+        return Literal(number, datatype=datatype)
+    if parameter.datatype == "xsd:boolean":
+        if lexical.lower() not in ("true", "false", "1", "0"):
+            raise QueryError(f"parameter {parameter.name} is xsd:boolean, got {value!r}", source=source)
+        return Literal(lexical.lower() in ("true", "1"))
+    return Literal(lexical)
+
+
+def checked_bindings(prepared, bindings: Mapping[str, Any] | None, source: str = "query",
+                     text: str | None = None) -> dict[str, Term]:
+    """Bound values as RDF terms, after checking them against the query.
+
+    Refused, each with a one-line QueryError: a name that is not a SPARQL variable name, a
+    name the query does not use, an IRI that is not valid, and, for a query that declares
+    parameters (``# param:``), a declared parameter left unbound or a value that is not of
+    its declared type.
+    """
+    values = {str(name).lstrip("?$"): value for name, value in (bindings or {}).items()}
+    declared = declared_parameters(text, source) if text is not None else {}
+    used = _query_variables(prepared)
+    for name in values:
+        if not _VARNAME.match(name):
+            raise QueryError(f"--bind {name!r}: not a variable name", source=source)
+        if name not in used:
+            hint = f"; it declares {', '.join(declared)}" if declared else ""
+            raise QueryError(f"--bind {name}: the query has no variable ?{name}{hint}", source=source)
+    missing = [p for name, p in declared.items() if name not in values]
+    if missing:
+        p = missing[0]
+        raise QueryError(f"parameter {p.name} ({p.datatype}) is not bound: give --bind {p.name}=VALUE"
+                         + (f" ({p.doc})" if p.doc else ""), source=source)
+    terms = {}
+    for name, value in values.items():
+        term = _typed(value, declared[name], source) if name in declared else to_term(value)
+        if isinstance(term, URIRef) and not valid_iri(str(term)):
+            raise QueryError(f"--bind {name}: {str(term)!r} is not a valid IRI", source=source)
+        terms[name] = term
+    return terms
 
 
 def to_term(value: Any) -> Term:

@@ -3,9 +3,8 @@
 The file holds the ontology, the asserted facts and a small ``wba_meta`` table with the KB
 format version, so that a file that is not a KB, or one written by a newer wba-rules, is
 refused with a message instead of being misread. SELECT queries run on owlready2's native
-SPARQL engine when it can answer them; the forms it lacks (ASK, CONSTRUCT, DESCRIBE, MINUS,
-bound values), and queries about one asserted individual (see :func:`anchored_on_individual`),
-run on rdflib over the same store; updates run natively where they can.
+SPARQL engine in the shapes where it gives SPARQL's answer (:mod:`wba_rules.kb.routing`),
+everything else on rdflib over the same store; updates run natively where they can.
 """
 
 from __future__ import annotations
@@ -21,15 +20,16 @@ from typing import Any, Mapping
 import numpy as np
 import owlready2
 import rdflib
-from rdflib import RDF, URIRef
+from rdflib import RDF, XSD, URIRef
 
 from wba_rules.errors import KnowledgeBaseError, QueryError
 from wba_rules.kb.base import ONTOLOGY_FOLDER, FactStore, alignment_file
 from wba_rules.kb.bulk import delete_subjects, insert_scene, storid_of
 from wba_rules.kb.facts import CLASS_OF_TYPE, SCALAR_PROPERTIES, VECTOR_PROPERTIES, SceneFacts, scene_columns
 from wba_rules.kb.namespace import DATA, ONTOLOGY_IRI, ONTOLOGY_VERSION, PREFIXES, WBA
-from wba_rules.kb.sparql import (QueryResult, bindings_of, check_bindable_update, check_query, exact_doubles,
-                                 prefix_header)
+from wba_rules.kb.routing import native_refusal
+from wba_rules.kb.sparql import (QueryResult, bindings_of, check_bindable_update, check_query, checked_bindings,
+                                 exact_doubles, prefix_header, refuse_datasets)
 from wba_rules.perception.records import PrimitivesDocument, read_primitives
 
 __all__ = ["KnowledgeBase", "KB_FORMAT_VERSION", "ONTOLOGY_FILE", "EXPORT_FORMATS"]
@@ -109,6 +109,8 @@ class KnowledgeBase(FactStore):
         self._data = world.get_ontology(str(DATA))
         self._graph = world.as_rdflib_graph()
         self._native_prepared: dict[str, Any] = {}  # query text -> owlready2 prepared query
+        self._numeric_predicates: set[int] | None = None  # storids; None: not known since the last write
+        self._used_predicates: set[int] = set()
 
     # --------------------------------------------------------------- opening and closing
     @classmethod
@@ -168,8 +170,11 @@ class KnowledgeBase(FactStore):
         it prepares it, and a write may have added IRIs that a cached query resolved to none.
         """
         self._native_prepared.clear()
+        self._numeric_predicates = None
         if self.path is not None:
             self._world.save()
+        else:
+            self._world.graph.db.commit()
 
     def close(self) -> None:
         try:
@@ -300,32 +305,68 @@ class KnowledgeBase(FactStore):
         """Run a SPARQL 1.1 query with the project's prefixes predeclared.
 
         ``bindings`` maps variable names to values (Python numbers and strings, or rdflib
-        terms); they are bound, never formatted into the text.
+        terms); they are bound, never formatted into the text. The query runs on
+        owlready2's native engine only in the shapes where that gives SPARQL's answer
+        (:mod:`wba_rules.kb.routing`), on rdflib otherwise. A query never writes: the IRIs
+        that either engine registers while resolving the query are rolled back.
         """
         prepared = check_query(text, source)
-        if not bindings and prepared.algebra.name == "SelectQuery" and not anchored_on_individual(prepared):
-            native = self._native_select(text)
-            if native is not None:
-                return native
+        refuse_datasets(prepared, source)
+        terms = checked_bindings(prepared, bindings, source, text)
+        db = self._world.graph.db
+        pending = db.in_transaction
         try:
-            result = self._graph.query(prepared, initBindings=bindings_of(bindings))
-        except Exception as exc:
-            raise QueryError(f"query failed: {exc}", source=source) from None
-        return QueryResult.from_rdflib(result)
+            if not terms and not native_refusal(prepared.algebra, self._is_numeric_predicate, _DATA):
+                return self._native_select(text)
+            try:
+                result = self._graph.query(prepared, initBindings=terms)
+                return QueryResult.from_rdflib(result)
+            except QueryError:
+                raise
+            except Exception as exc:
+                raise QueryError(f"query failed: {_one_line(exc)}", source=source) from None
+        finally:
+            if not pending and db.in_transaction:
+                db.rollback()
 
-    def _native_select(self, text: str) -> QueryResult | None:
-        """owlready2's own engine, for the SELECT forms it understands; None for the others."""
-        try:
-            prepared = self._native_prepared.get(text)
-            if prepared is None:
+    def route(self, text: str, bindings: Mapping[str, Any] | None = None) -> tuple[str, str]:
+        """The engine that :meth:`query` would use, and why not the native one ('' when native)."""
+        prepared = check_query(text)
+        if bindings:
+            return "rdflib", "bound values"
+        refusal = native_refusal(prepared.algebra, self._is_numeric_predicate, _DATA)
+        return ("rdflib", refusal) if refusal else ("owlready2", "")
+
+    def _is_numeric_predicate(self, predicate: URIRef) -> bool:
+        """Whether every stored value of ``predicate`` is an xsd:double (true of one with none).
+
+        Checked on the rows, once per write: a declared range is no guarantee of what an
+        update wrote. Cached until the next write (:meth:`save`).
+        """
+        if self._numeric_predicates is None:
+            db = self._world.graph.db
+            double = storid_of(self._world, str(XSD.double))
+            objects = {row[0] for row in db.execute("SELECT DISTINCT p FROM objs")}
+            kinds: dict[int, set] = {}
+            for p, d in db.execute("SELECT p, d FROM datas GROUP BY p, d"):
+                kinds.setdefault(p, set()).add(d)
+            self._numeric_predicates = {p for p, ds in kinds.items() if ds == {double} and p not in objects}
+            self._used_predicates = objects | set(kinds)
+        storid = storid_of(self._world, str(predicate))
+        return storid is None or storid in self._numeric_predicates or storid not in self._used_predicates
+
+    def _native_select(self, text: str) -> QueryResult:
+        """owlready2's own engine; every value mapped back to its IRI, blank node or literal."""
+        prepared = self._native_prepared.get(text)
+        if prepared is None:
+            try:
                 prepared = self._world.prepare_sparql(prefix_header() + text)
-                if len(self._native_prepared) < _PREPARED_CACHE_SIZE:
-                    self._native_prepared[text] = prepared
-            raw = list(prepared.execute())
-        except Exception:  # a form the native engine lacks: rdflib answers instead
-            return None
+            except Exception as exc:
+                raise QueryError(f"owlready2 cannot prepare a query routed to it: {_one_line(exc)}") from None
+            if len(self._native_prepared) < _PREPARED_CACHE_SIZE:
+                self._native_prepared[text] = prepared
         variables = tuple(name.lstrip("?") for name in prepared.column_names)
-        rows = tuple(tuple(_native_term(v) for v in row) for row in raw)
+        rows = tuple(_native_row(self._world, prepared.column_types, row) for row in prepared.execute_raw())
         return QueryResult("select", variables, rows, engine="owlready2")
 
     def update(self, text: str, bindings: Mapping[str, Any] | None = None, *, source: str = "update") -> None:
@@ -425,29 +466,6 @@ class KnowledgeBase(FactStore):
 _DATA = str(DATA)
 
 
-def anchored_on_individual(prepared) -> bool:
-    """Whether a triple pattern names an asserted individual (a ``wbad:`` IRI) as subject or object.
-
-    Such a query starts from one individual (all hypotheses of a primitive, say), as a query
-    with that IRI bound does, and runs where bound queries run: rdflib evaluates it from that
-    pattern, 2 ms at 10^5 primitives, where owlready2's native engine joins from the type
-    patterns and takes a second. Queries that name only ontology terms (``a wba:Plane``,
-    ``rdfs:subClassOf* wba:Grasp``, ``wba:hasStatus wba:hypothesized``) or literals stay
-    native, where scans and aggregates are fastest (see docs/benchmarks.md).
-    """
-    stack = [prepared.algebra]
-    while stack:
-        node = stack.pop()
-        if isinstance(node, dict):
-            for s, p, o in (node.get("triples") or ()) if getattr(node, "name", "") == "BGP" else ():
-                if any(isinstance(t, URIRef) and t.startswith(_DATA) for t in (s, o)):
-                    return True
-            stack.extend(v for v in node.values() if isinstance(v, (dict, list)))
-        elif isinstance(node, list):
-            stack.extend(v for v in node if isinstance(v, (dict, list)))
-    return False
-
-
 class _DefaultGraphOnly:
     """The dataset rdflib's update code asks for: the KB is one default graph (no named graphs)."""
 
@@ -480,9 +498,45 @@ def _modify_with_bindings(graph, prepared, terms: Mapping[str, Any]) -> None:
         (evalModify if operation.name == "Modify" else evalDeleteWhere)(ctx, operation)
 
 
-def _native_term(value: Any):
+def _native_row(world: owlready2.World, column_types, raw) -> tuple:
+    """One row of owlready2's raw SQL result as RDF terms, as owlready2's rdflib store maps them.
+
+    ``column_types`` names each SQL column: a storage id ("objs", "onto"), or the first of
+    a (value, datatype) pair, where the datatype is ``'o'`` for a resource, ``'@lang'``, 0
+    or '' for a plain literal, or the storage id of the datatype IRI.
+    """
+    out, i = [], 0
+    while i < len(raw):
+        kind = column_types[i]
+        if kind == "onto":
+            out.append(URIRef(world.graph.c_2_onto[raw[i]].base_iri))
+            i += 1
+        elif kind == "objs":
+            out.append(_term(world, raw[i], "o"))
+            i += 1
+        elif kind == "value":
+            out.append(_term(world, raw[i], None))
+            i += 1
+        else:
+            out.append(_term(world, raw[i], raw[i + 1]))
+            i += 2
+    return tuple(out)
+
+
+def _term(world: owlready2.World, value, datatype):
     if value is None:
         return None
-    if hasattr(value, "iri"):
-        return URIRef(value.iri)
-    return rdflib.Literal(value)
+    if datatype == "o":
+        return rdflib.BNode(-value) if value < 0 else URIRef(world._unabbreviate(value))
+    if datatype is None:
+        return rdflib.Literal(value)
+    if isinstance(datatype, str) and datatype.startswith("@"):
+        return rdflib.Literal(value, lang=datatype[1:])
+    if datatype in ("", 0):
+        return rdflib.Literal(value)
+    return rdflib.Literal(value, datatype=URIRef(world._unabbreviate(datatype)))
+
+
+def _one_line(exc: Exception) -> str:
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__

@@ -1,0 +1,144 @@
+"""The answer to a query does not depend on the route: embedded router, rdflib on the export, Oxigraph.
+
+Random small KBs (planes, cylinders and hypotheses with numeric properties, some missing) and
+random queries in our own query shapes (basic patterns, FILTER, OPTIONAL, aggregates, ORDER BY,
+DISTINCT) are answered three ways, and the solutions compared as SPARQL defines them. The
+embedded store chooses its engine itself (native or rdflib), so a shape routed natively that
+SQL answers differently fails here.
+"""
+
+from __future__ import annotations
+
+import rdflib
+import pytest
+from hypothesis import Phase, given, settings, strategies as st
+
+from tests.conformance.w3c import order_keys, same_order, same_solutions
+from wba_rules.kb import KnowledgeBase
+from wba_rules.kb.namespace import PREFIXES
+from wba_rules.kb.oxigraph import serve
+from wba_rules.kb.remote import RemoteKnowledgeBase
+from wba_rules.kb.sparql import check_query
+
+CLASSES = ("wba:Plane", "wba:Cylinder", "wba:Sphere")
+AFFORDANCES = ("wba:Grasp", "wba:Push", "wba:Support")
+NUMBERS = ("wba:area", "wba:radius", "wba:normalZ", "wba:centroidZ")
+# Multiples of 1/8 add up exactly in binary floating point, so SUM and AVG agree to the bit
+# on every engine and a difference is a difference of semantics, not of rounding.
+VALUES = st.integers(-16, 16).map(lambda k: k / 8)
+
+
+@st.composite
+def knowledge_bases(draw) -> str:
+    """INSERT DATA for 1 to 6 primitives and some hypotheses about them."""
+    lines = []
+    n = draw(st.integers(1, 6))
+    for i in range(n):
+        lines.append(f"wbad:p{i} a {draw(st.sampled_from(CLASSES))} ; wba:inScene wbad:s .")
+        for prop in NUMBERS:
+            if draw(st.integers(0, 3)):
+                lines.append(f'wbad:p{i} {prop} "{draw(VALUES)}"^^xsd:double .')
+    for k in range(draw(st.integers(0, 4))):
+        lines.append(f"wbad:h{k} a wba:AffordanceHypothesis, {draw(st.sampled_from(AFFORDANCES))} ; "
+                     f"wba:onPrimitive wbad:p{draw(st.integers(0, n - 1))} ; "
+                     f'wba:confidence "{abs(draw(VALUES)) / 2}"^^xsd:double .')
+    return "INSERT DATA {\n" + "\n".join(lines) + "\n}"
+
+
+def _comparison(var: str, draw) -> str:
+    return f"?{var} {draw(st.sampled_from(['<', '<=', '>', '>=', '=', '!=']))} {draw(VALUES)}"
+
+
+@st.composite
+def queries(draw) -> str:
+    """A query in one of the shapes our examples and rules use."""
+    subject_type = draw(st.sampled_from(["?type", *CLASSES]))
+    props = draw(st.lists(st.sampled_from(NUMBERS), min_size=1, max_size=3, unique=True))
+    names = [p.split(":")[1] for p in props]
+    pattern = [f"?p a {subject_type}"] + [f"?p {p} ?{n}" for p, n in zip(props, names)]
+    body = " .\n  ".join(pattern) + " ."
+    optional = draw(st.sampled_from([None, *[n for n in NUMBERS if n not in props]]))
+    if optional:
+        body += f"\n  OPTIONAL {{ ?p {optional} ?opt }}"
+    if draw(st.booleans()):
+        hyp_class = draw(st.sampled_from(["wba:AffordanceHypothesis", *AFFORDANCES]))
+        body += f"\n  ?h a {hyp_class} ; wba:onPrimitive ?p ; wba:confidence ?conf ."
+        names.append("conf")
+    filters = draw(st.lists(st.sampled_from(names), max_size=2))
+    if filters:
+        joiner = draw(st.sampled_from([" && ", " || "]))
+        body += f"\n  FILTER({joiner.join(_comparison(v, draw) for v in filters)})"
+    if optional and draw(st.booleans()):  # a FILTER on a possibly unbound variable: SPARQL's error is false
+        body += f"\n  FILTER({_comparison('opt', draw)})"
+    if draw(st.booleans()):  # aggregate
+        key = "?type" if subject_type == "?type" and draw(st.booleans()) else None
+        target = draw(st.sampled_from(names))
+        aggregates = draw(st.lists(st.sampled_from([f"(COUNT(?p) AS ?n)", "(COUNT(*) AS ?all)",
+                                                    f"(SUM(?{target}) AS ?sum)", f"(MIN(?{target}) AS ?min)",
+                                                    f"(MAX(?{target}) AS ?max)", f"(AVG(?{target}) AS ?avg)",
+                                                    "(COUNT(?opt) AS ?nopt)" if optional else "(COUNT(?p) AS ?n2)"]),
+                                   min_size=1, max_size=3, unique=True))
+        head = f"SELECT {key or ''} {' '.join(aggregates)}"
+        return f"{head} WHERE {{\n  {body}\n}}" + (f" GROUP BY {key}" if key else "")
+    projected = ["?p"] + [f"?{n}" for n in names] + (["?opt"] if optional else []) + \
+        (["?type"] if subject_type == "?type" else [])
+    projected = draw(st.lists(st.sampled_from(projected), min_size=1, max_size=4, unique=True))
+    distinct = "DISTINCT " if draw(st.booleans()) else ""
+    order = ""
+    if draw(st.booleans()):
+        order = f" ORDER BY {draw(st.sampled_from(['', 'DESC']))}(?{draw(st.sampled_from(names))})"
+    return f"SELECT {distinct}{' '.join(projected)} WHERE {{\n  {body}\n}}{order}"
+
+
+@pytest.fixture(scope="module")
+def oxigraph(tmp_path_factory):
+    with serve(tmp_path_factory.mktemp("routes")) as url:
+        with RemoteKnowledgeBase.open(url) as remote:
+            yield remote
+
+
+def _rows(result):
+    return result.variables, result.rows
+
+
+def _header() -> str:
+    return "".join(f"PREFIX {k}: <{v}>\n" for k, v in PREFIXES.items())
+
+
+@settings(max_examples=100, phases=[Phase.explicit, Phase.generate])
+@given(data=knowledge_bases(), query=queries())
+def test_every_route_gives_the_same_solutions(oxigraph, data, query):
+    with KnowledgeBase.open() as kb:
+        kb.update(data)
+        embedded = kb.query(query)
+        exported = rdflib.Graph().parse(data=kb.export("nt"), format="nt")
+    reference = exported.query(_header() + query)
+    reference_vars = tuple(str(v) for v in reference.vars)
+    reference_rows = [tuple(row) for row in reference]
+    oxigraph.update("DELETE WHERE { ?s ?p ?o }")
+    oxigraph.update(data)
+    remote = oxigraph.query(query)
+    keys = order_keys(check_query(query).algebra)
+    for name, result in (("embedded via " + embedded.engine, embedded), ("oxigraph", remote)):
+        problem = same_solutions(reference_vars, reference_rows, *_rows(result))
+        if not problem and keys:
+            problem = same_order(reference_vars, reference_rows, *_rows(result), keys)
+        assert not problem, f"{name}: {problem}\n{query}"
+
+
+def test_the_issue_examples_give_sparqls_answer():
+    """The three wrong native answers that were reported, each with the answer SPARQL defines."""
+    with KnowledgeBase.open() as kb:
+        kb.update('INSERT DATA { wbad:a a wba:Plane ; wba:area "0.5"^^xsd:double ; wba:normalZ "1.0"^^xsd:double . '
+                  'wbad:b a wba:Plane ; wba:area "2.0"^^xsd:double ; wba:normalZ "1.0"^^xsd:double . '
+                  'wbad:s a wba:Scene . }')
+        unbound = kb.query("SELECT ?p WHERE { ?p a wba:Plane ; wba:normalZ ?nz ; wba:area ?a "
+                           "FILTER(?nz > 0.9 && ?a > ?min_area) }")
+        assert unbound.rows == ()  # FILTER on an unbound variable is an error, hence false
+        predicates = kb.query("SELECT ?p WHERE { wbad:s ?p ?o }").column("p")
+        assert predicates == [str(rdflib.RDF.type)]
+        types = kb.query("SELECT ?t (COUNT(?s) AS ?n) WHERE { ?s rdf:type ?t } GROUP BY ?t")
+        assert all(isinstance(t, rdflib.URIRef) for t in (row[0] for row in types.rows))
+        assert str(rdflib.OWL.Class) in types.column("t")
+        largest = kb.query("SELECT ?p ?a WHERE { { SELECT (MAX(?b) AS ?a) WHERE { ?q wba:area ?b } } ?p wba:area ?a }")
+        assert largest.column("p") == [PREFIXES["wbad"] + "b"]
