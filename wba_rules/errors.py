@@ -11,6 +11,7 @@ __all__ = [
     "WbaError",
     "WbaWarning",
     "UnitsWarning",
+    "PlausibilityWarning",
     "CloudError",
     "CloudNotFoundError",
     "ParameterError",
@@ -18,7 +19,10 @@ __all__ = [
     "DegenerateGeometryError",
     "FormatError",
     "KnowledgeBaseError",
+    "OutputError",
     "QueryError",
+    "QuerySyntaxError",
+    "UnsupportedQueryError",
     "RulesetError",
 ]
 
@@ -46,6 +50,13 @@ class WbaWarning(UserWarning):
 
 class UnitsWarning(WbaWarning):
     """The data look as if they were read in the wrong unit."""
+
+
+class PlausibilityWarning(WbaWarning):
+    """A ruleset value outside its plausible range: often a unit slip, sometimes a real robot.
+
+    The message is ``file:line:col: key.path: ...``; ``plausible: false`` on the value silences it.
+    """
 
 
 class CloudError(WbaError, ValueError):
@@ -76,8 +87,20 @@ class KnowledgeBaseError(WbaError, ValueError):
     """A knowledge base that cannot be opened or written: not a KB, a newer format, locked."""
 
 
+class OutputError(WbaError, OSError):
+    """An output path that cannot be written: no such folder, a directory, no permission, disk full."""
+
+
 class QueryError(WbaError, ValueError):
     """A malformed SPARQL query or update (the message gives line and column), or an unknown prefix."""
+
+
+class QuerySyntaxError(QueryError):
+    """A query or update that is not SPARQL 1.1 (syntax, or a static error such as a reused variable)."""
+
+
+class UnsupportedQueryError(QueryError):
+    """Valid SPARQL that this store does not run by design (named graphs, SERVICE, LOAD in the embedded KB)."""
 
 
 class RulesetError(WbaError, ValueError):
