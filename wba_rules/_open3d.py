@@ -7,9 +7,17 @@ noticeable fraction of a second and ``wba --help`` should not pay for it.
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import functools
+import os
+import sys
+import tempfile
+from typing import Iterator
 
 import numpy as np
+
+from wba_rules.errors import CloudError
 
 __all__ = ["read_point_cloud", "estimate_normals"]
 
@@ -27,17 +35,66 @@ def _as_pcd(points: np.ndarray):
     return o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.array(points, dtype=np.float64)))
 
 
-def read_point_cloud(path: str, file_format: str) -> tuple[np.ndarray, np.ndarray | None]:
+@contextlib.contextmanager
+def _native_output(sink: list[str]) -> Iterator[None]:
+    """Catch what C code writes to file descriptors 1 and 2 into ``sink``.
+
+    RPly and Open3D's readers print their complaints ("RPly: Error reading ...") with C stdio,
+    past sys.stderr, where they would break the one-line error the command line promises;
+    the caller puts them in its error instead.
+    """
+    try:
+        saved = [os.dup(1), os.dup(2)]
+    except OSError:  # no descriptors to redirect (a detached process): nothing can leak
+        yield
+        return
+    for stream in (sys.stdout, sys.stderr):
+        if stream is not None:
+            stream.flush()
+    with tempfile.TemporaryFile() as capture:
+        try:
+            os.dup2(capture.fileno(), 1)
+            os.dup2(capture.fileno(), 2)
+            yield
+        finally:
+            _flush_c_stdio()
+            for fd, copy in zip((1, 2), saved):
+                os.dup2(copy, fd)
+                os.close(copy)
+            capture.seek(0)
+            sink.append(capture.read().decode("utf-8", errors="replace"))
+
+
+def _flush_c_stdio() -> None:
+    # C stdout is block-buffered when redirected; unflushed text would surface after restoring.
+    with contextlib.suppress(OSError, AttributeError, TypeError):
+        ctypes.CDLL(None).fflush(None)
+
+
+def read_point_cloud(path: str, file_format: str, expected_points: int) -> tuple[np.ndarray, np.ndarray | None]:
     """Decode a PCD or PLY file, keeping invalid (NaN) points in file order.
+
+    Raises CloudError, with the reader's own complaint if it made one, when the file does not
+    decode to ``expected_points`` points.
 
     Returns
     -------
     points : (N, 3) float64 array, in the file's units
     colors : (N, 3) float64 array in [0, 1], or None when the file has no colour
     """
-    pcd = _o3d().io.read_point_cloud(path, format=file_format, remove_nan_points=False,
-                                     remove_infinite_points=False)
+    native: list[str] = []
+    with _native_output(native):
+        pcd = _o3d().io.read_point_cloud(path, format=file_format, remove_nan_points=False,
+                                         remove_infinite_points=False)
     points = np.asarray(pcd.points, dtype=np.float64).copy()
+    complaint = next((line.strip() for line in "".join(native).splitlines() if line.strip()), "")
+    complaint = "".join(c if c.isprintable() else "?" for c in complaint)  # it quotes bytes of the file
+    # The readers are silent when they succeed (Open3D logs errors only, see _o3d); a complaint
+    # means a failed or partial read even when the count matches the header.
+    if len(points) != expected_points or complaint:
+        detail = f" ({complaint})" if complaint else ""
+        raise CloudError(f"corrupt: decoded {len(points)} points, the header declares {expected_points}{detail}",
+                         source=path)
     colors = np.asarray(pcd.colors, dtype=np.float64).copy() if pcd.has_colors() else None
     return points, colors
 

@@ -13,9 +13,11 @@ from dataclasses import dataclass
 from numbers import Integral, Real
 from typing import Any
 
+import numpy as np
+
 from wba_rules.errors import ParameterError
 
-__all__ = ["Interval", "Options", "Subset", "param", "check_params", "describe_params", "params_to_dict"]
+__all__ = ["Interval", "Options", "Subset", "param", "check_params", "describe_params", "params_to_dict", "as_rng"]
 
 
 @dataclass(frozen=True)
@@ -47,6 +49,8 @@ class Interval:
         values: list[Any] = [float("nan"), "1"]
         if self.low is not None:
             values.append(self.low - 1 if self.closed in ("both", "left") else self.low)
+        if self.kind is float and self.low is not None and self.low > 0 and self.closed in ("both", "left"):
+            values.append(self.low / 2)  # positive but below the bound: "positive" alone is not enough
         if self.high is not None:
             values.append(self.high + 1 if self.closed in ("both", "right") else self.high)
         if self.kind is int:
@@ -119,3 +123,15 @@ class Subset:
     def invalid_values(self) -> list[Any]:
         return ["", "plane,torus", "plane,plane"]
 
+
+def as_rng(seed: Any, source: str = "seed") -> np.random.Generator:
+    """A numpy Generator from an int seed >= 0, None (fresh entropy) or a Generator (used as is).
+
+    numpy itself refuses a negative seed with a bare ValueError deep in SeedSequence; the
+    ParameterError here names the parameter instead.
+    """
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if seed is None or (isinstance(seed, Integral) and not isinstance(seed, bool) and seed >= 0):
+        return np.random.default_rng(None if seed is None else int(seed))
+    raise ParameterError(f"must be a non-negative integer, got {seed!r}", source=source)

@@ -14,6 +14,7 @@ import numpy as np
 
 from wba_rules.errors import CloudError, FrameError, ParameterError
 from wba_rules.input.cloud import Cloud
+from wba_rules.params import as_rng
 
 __all__ = ["WorldFrame", "parse_up", "load_pose", "rotation_between", "world_frame", "estimate_up"]
 
@@ -182,9 +183,11 @@ def world_frame(cloud: Cloud, *, up: np.ndarray | str | None = "auto", pose: np.
         taking it to +z, about the cloud's origin.
     pose : (4, 4) array_like, optional
         Sensor-to-world rigid transform; used as is and takes precedence over ``up``.
-    rng : numpy Generator, int seed or None
-        Randomness for ``up="auto"``.
+    rng : numpy Generator, int seed >= 0 or None
+        Randomness for ``up="auto"``; checked whatever ``up`` is, so a bad seed fails here
+        rather than later in the extraction that reuses it.
     """
+    rng = as_rng(rng)
     if pose is not None:
         matrix = check_rigid(np.asarray(pose, dtype=np.float64), "pose")
         up_in_input = matrix[:3, :3].T @ np.array([0.0, 0.0, 1.0])
@@ -192,7 +195,7 @@ def world_frame(cloud: Cloud, *, up: np.ndarray | str | None = "auto", pose: np.
     if isinstance(up, str):
         up = parse_up(up)
     if up is None or isinstance(up, str):
-        up_vector, detail = estimate_up(cloud, np.random.default_rng(rng))
+        up_vector, detail = estimate_up(cloud, rng)
         method = "auto"
     else:
         up_vector, method, detail = check_up_vector(up), "vector", "given up vector"

@@ -28,39 +28,66 @@ def _format_of(path: Path, file_format: str | None) -> str:
     return fmt
 
 
+# No measurement lies a million kilometres away; a coordinate beyond this is a sentinel (some
+# drivers write FLT_MAX for "no return") or corruption, and squaring it, or dividing the
+# extent by a voxel edge, would overflow later arithmetic.
+MAX_COORDINATE_M = 1e9
+_MAX_COORDINATE_TEXT = f"{MAX_COORDINATE_M:.0e}".replace("e+0", "e")  # "1e9"
+
+
 def cloud_from_array(points: np.ndarray, *, colors: np.ndarray | None = None, units: str = "m",
                      source: str = "<array>", image_shape: tuple[int, int] | None = None,
                      sensor_origin: np.ndarray | None = None) -> Cloud:
     """Build a Cloud from raw points, dropping invalid ones.
 
-    A point is invalid when any coordinate is NaN or infinite, or when it is exactly the
-    origin: depth sensors cannot measure at their own centre, and several drivers write
-    (0, 0, 0) for a pixel without depth.
+    A point is invalid when any coordinate is NaN or infinite, or beyond
+    ``MAX_COORDINATE_M`` (1e9 m) in metres, or when it is exactly the origin: depth sensors
+    cannot measure at their own centre, and several drivers write (0, 0, 0) for a pixel
+    without depth.
 
     Parameters
     ----------
     points : (N, 3) array_like, in ``units``
     colors : (N, 3) array_like in [0, 1], optional
+        Values outside [0, 1] are clipped to it, NaN read as 0.
     units : {"m", "cm", "mm"}
     """
     scale = metres_per_unit(units)
-    points = np.asarray(points, dtype=np.float64)
+    with np.errstate(invalid="ignore"):  # widening a signalling NaN sets the flag; it is dropped below
+        points = np.asarray(points, dtype=np.float64)
     if points.ndim != 2 or points.shape[1] != 3:
         raise CloudError(f"expected points of shape (N, 3), got {points.shape}", source=source)
     n_source = len(points)
     if n_source == 0:
         raise CloudError("the cloud contains no points", source=source)
-    valid = np.isfinite(points).all(axis=1) & np.any(points != 0.0, axis=1)
+    if colors is not None:
+        with np.errstate(invalid="ignore"):
+            colors = np.asarray(colors, dtype=np.float64)
+        if colors.shape != points.shape:
+            raise CloudError(f"expected colors of shape {points.shape}, got {colors.shape}", source=source)
+    scaled = points * scale
+    valid = (np.abs(scaled) <= MAX_COORDINATE_M).all(axis=1) & np.any(points != 0.0, axis=1)
     if not valid.any():
-        raise CloudError(f"the cloud has no valid points: all {n_source} are NaN, infinite or missing", source=source)
-    kept = points[valid] * scale
-    warn_if_implausible_extent(kept, source)
-    kept_colors = None if colors is None else np.asarray(colors, dtype=np.float64)[valid]
-    origin = np.zeros(3) if sensor_origin is None else np.asarray(sensor_origin, dtype=np.float64) * scale
+        raise CloudError(f"the cloud has no valid points: all {n_source} are NaN, infinite, beyond "
+                         f"{_MAX_COORDINATE_TEXT} m or missing", source=source)
+    kept = scaled[valid]
+    warn_if_implausible_extent(kept, source, units)
+    kept_colors = None if colors is None else np.clip(np.nan_to_num(colors[valid]), 0.0, 1.0)
+    origin = _sensor_origin(sensor_origin, scale, source)
     height, width = image_shape if image_shape else (None, None)
     return Cloud(points=kept, colors=kept_colors, source_indices=np.flatnonzero(valid).astype(np.int64),
                  source=source, n_source_points=n_source, width=width, height=height,
                  sensor_origin_m=origin, input_units=units)
+
+
+def _sensor_origin(origin: np.ndarray | None, scale: float, source: str) -> np.ndarray:
+    if origin is None:
+        return np.zeros(3)
+    origin = np.asarray(origin, dtype=np.float64) * scale
+    if origin.shape != (3,) or not (np.abs(origin) <= MAX_COORDINATE_M).all():
+        raise CloudError(f"the sensor origin {origin.tolist()} is not three finite coordinates within "
+                         f"{_MAX_COORDINATE_TEXT} m", source=source)
+    return origin
 
 
 def load_cloud(path: str | Path, *, units: str = "m", file_format: str | None = None) -> Cloud:
@@ -71,7 +98,8 @@ def load_cloud(path: str | Path, *, units: str = "m", file_format: str | None = 
     path : str or Path
     units : {"m", "cm", "mm"}, default "m"
         The unit the file is written in; points are converted to metres. A UnitsWarning is
-        issued when the result spans more than a room, the sign of millimetres read as metres.
+        issued when the result spans more than a room, the sign of millimetres read as metres,
+        or, read in cm or mm, less than 5 cm, the sign of metres read as millimetres.
     file_format : {"pcd", "ply", "xyz", "npy"}, optional
         Overrides the format guessed from the file name.
 

@@ -75,15 +75,32 @@ def parse_pcd_header(raw: bytes, source: str) -> PcdHeader:
     for t, s in zip(types, sizes):
         if (t, s) not in _TYPE_CODES:
             raise CloudError(f"not a valid PCD header: unsupported TYPE {t} with SIZE {s}", source=source)
+    for name, count in zip(fields, counts):
+        if count < 1:
+            raise CloudError(f"not a valid PCD header: COUNT of field {name} is {count}, not at least 1",
+                             source=source)
+    if len(set(fields)) != len(fields):
+        raise CloudError(f"not a valid PCD header: a field is named twice (fields: {' '.join(fields)})",
+                         source=source)
     if not {"x", "y", "z"} <= set(fields):
         raise CloudError(f"PCD has no x, y, z fields (fields: {' '.join(fields)})", source=source)
-    if width * height != points or points < 0:
+    if any(counts[fields.index(axis)] != 1 for axis in "xyz"):
+        raise CloudError("not a valid PCD header: x, y and z must each have COUNT 1", source=source)
+    if width * height != points or min(width, height, points) < 0:
         raise CloudError(f"not a valid PCD header: WIDTH x HEIGHT = {width * height} but POINTS = {points}",
+                         source=source)
+    if len(viewpoint) != 7 or not np.isfinite(viewpoint).all():
+        raise CloudError(f"not a valid PCD header: VIEWPOINT must be 7 finite numbers, got {list(viewpoint)}",
                          source=source)
     data = entries["DATA"][0].lower() if entries["DATA"] else ""
     if data not in ("ascii", "binary", "binary_compressed"):
         raise CloudError(f"unsupported PCD DATA type {data!r}", source=source)
-    return PcdHeader(fields, sizes, types, counts, width, height, points, viewpoint, data, offset)
+    header = PcdHeader(fields, sizes, types, counts, width, height, points, viewpoint, data, offset)
+    try:
+        header.dtype
+    except ValueError as exc:  # a COUNT beyond a C int; "x_1" both given and made from a COUNT 2 "x"
+        raise CloudError(f"not a valid PCD header: the fields make no record ({exc})", source=source) from None
+    return header
 
 
 def _check_sizes(header: PcdHeader, raw: bytes, source: str) -> None:
@@ -106,9 +123,64 @@ def _check_sizes(header: PcdHeader, raw: bytes, source: str) -> None:
 
 
 def _colors_from_packed(values: np.ndarray) -> np.ndarray:
-    packed = np.ascontiguousarray(values).view(np.uint32) if values.dtype.itemsize == 4 else values.astype(np.uint32)
+    if values.dtype.kind == "f":
+        # The packed colour is the bit pattern of a float32; a float64 field holds that value.
+        with np.errstate(over="ignore", invalid="ignore"):
+            values = np.ascontiguousarray(values, dtype=np.float32)
+    values = np.ascontiguousarray(values)
+    packed = values.view(np.uint32) if values.dtype.itemsize == 4 else values.astype(np.uint32)
     rgb = np.stack([(packed >> 16) & 255, (packed >> 8) & 255, packed & 255], axis=1)
     return rgb.astype(np.float64) / 255.0
+
+
+def _ascii_rows(header: PcdHeader, raw: bytes, source: str) -> tuple[np.ndarray, np.ndarray]:
+    """The data as a (points, values per point) float64 table, and each row's line number.
+
+    Every line must hold exactly the values FIELDS and COUNT declare: reading the data as one
+    stream of numbers would shift every later point by the surplus or deficit of one line.
+    """
+    width = sum(header.counts)
+    first_line = raw[:header.data_offset].count(b"\n") + 1
+    lines = raw[header.data_offset:].split(b"\n")
+    counts = np.fromiter(map(len, map(bytes.split, lines)), dtype=np.int64, count=len(lines))
+    line_numbers = np.flatnonzero(counts) + first_line  # blank lines hold no point
+    counts = counts[counts > 0]
+    if len(counts) > header.points:
+        raise CloudError(f"line {line_numbers[header.points]}: more points than the header's "
+                         f"POINTS = {header.points}", source=source)
+    wrong = np.flatnonzero(counts != width)
+    if len(wrong):
+        raise CloudError(f"line {line_numbers[wrong[0]]}: {counts[wrong[0]]} values, but FIELDS and COUNT "
+                         f"declare {width} per point", source=source)
+    if len(counts) < header.points:
+        raise CloudError(f"truncated: the header declares {header.points} points "
+                         f"but the ascii data hold {len(counts)}", source=source)
+    tokens = raw[header.data_offset:].split()
+    try:
+        return np.array(tokens, dtype=np.float64).reshape(header.points, width), line_numbers
+    except ValueError:
+        for number, line in zip(line_numbers, (line for line in lines if line.strip())):
+            try:
+                np.array(line.split(), dtype=np.float64)
+            except ValueError as exc:
+                raise CloudError(f"line {number}: garbage in the ascii data: {exc}", source=source) from None
+        raise
+
+
+def _ascii_column(values: np.ndarray, dtype: np.dtype, name: str, line_numbers: np.ndarray,
+                  source: str) -> np.ndarray:
+    if dtype.kind == "f":
+        # ascii rgb is the packed float's decimal text; keep its bits, not its value. A value
+        # beyond the type's range becomes infinite, and such a point is dropped like NaN.
+        with np.errstate(over="ignore"):
+            return values.astype(dtype)
+    info = np.iinfo(dtype)
+    bad = ~(np.isfinite(values) & (values == np.round(values)) & (values >= info.min) & (values <= info.max))
+    if bad.any():
+        row = int(np.flatnonzero(bad.reshape(len(values), -1).any(axis=1))[0])
+        raise CloudError(f"line {line_numbers[row]}: field {name} holds {dtype} integers, "
+                         f"not {values.reshape(len(values), -1)[row].tolist()}", source=source)
+    return values.astype(dtype)
 
 
 def _decode_numpy(header: PcdHeader, raw: bytes, source: str) -> tuple[np.ndarray, np.ndarray | None]:
@@ -116,24 +188,16 @@ def _decode_numpy(header: PcdHeader, raw: bytes, source: str) -> tuple[np.ndarra
     if header.data == "binary":
         table = np.frombuffer(raw, dtype=dtype, count=header.points, offset=header.data_offset)
     else:
-        tokens = raw[header.data_offset:].split()
-        need = header.points * sum(header.counts)
-        if len(tokens) < need:
-            raise CloudError(f"truncated: the header declares {header.points} points "
-                             f"but the ascii data hold {len(tokens) // max(sum(header.counts), 1)}", source=source)
-        try:
-            flat = np.array(tokens[:need], dtype=np.float64).reshape(header.points, sum(header.counts))
-        except ValueError as exc:
-            raise CloudError(f"garbage in the ascii data: {exc}", source=source) from None
+        flat, line_numbers = _ascii_rows(header, raw, source)
         table = np.zeros(header.points, dtype=dtype)
         column = 0
         for name in dtype.names:
             width = int(np.prod(dtype[name].shape)) or 1
             values = flat[:, column:column + width].reshape((header.points, *dtype[name].shape))
-            # ascii rgb is the packed float's decimal text; keep its bits, not its value.
-            table[name] = values.astype(np.float32) if dtype[name].kind == "f" else values
+            table[name] = _ascii_column(values, dtype[name].base, name, line_numbers, source)
             column += width
-    points = np.stack([table["x"], table["y"], table["z"]], axis=1).astype(np.float64)
+    with np.errstate(invalid="ignore"):  # widening a signalling NaN sets the flag; NaN is dropped later
+        points = np.stack([table["x"], table["y"], table["z"]], axis=1).astype(np.float64)
     colors = None
     for name in ("rgb", "rgba"):
         if name in dtype.names:
@@ -146,10 +210,7 @@ def read_pcd(path: str, raw: bytes) -> tuple[np.ndarray, np.ndarray | None, PcdH
     header = parse_pcd_header(raw, path)
     _check_sizes(header, raw, path)
     if header.data == "binary_compressed":
-        points, colors = _open3d.read_point_cloud(path, "pcd")
-        if len(points) != header.points:
-            raise CloudError(f"corrupt: decoded {len(points)} points, the header declares {header.points}",
-                             source=path)
+        points, colors = _open3d.read_point_cloud(path, "pcd", header.points)
     else:
         points, colors = _decode_numpy(header, raw, path)
     return points, colors, header

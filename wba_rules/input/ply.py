@@ -1,4 +1,4 @@
-"""PLY reader: the header is checked here, the vertices are decoded by Open3D."""
+"""PLY reader: the header is checked here; ascii vertices without lists are decoded here, the rest by Open3D."""
 
 from __future__ import annotations
 
@@ -12,58 +12,91 @@ __all__ = ["read_ply"]
 _SCALAR_SIZES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2, "int16": 2,
                  "uint16": 2, "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4,
                  "double": 8, "float64": 8}
+_INTEGER_TYPES = {t for t in _SCALAR_SIZES if not t.startswith(("float", "double"))}
+_FORMATS = ("ascii", "binary_little_endian", "binary_big_endian")
+_MAX_HEADER_BYTES = 1 << 16
+
+# (name, count, properties); a property is (name, type), the type of a list being the pair
+# (count type, item type).
+Element = tuple[str, int, list[tuple[str, str | tuple[str, str]]]]
 
 
-Element = tuple[str, int, list[tuple[str, str | None]]]
+def _header_lines(raw: bytes, source: str) -> tuple[list[str], int]:
+    """The header's lines between the magic and end_header, and where the body starts."""
+    lines, position = [], 0
+    while position < min(len(raw), _MAX_HEADER_BYTES):
+        newline = raw.find(b"\n", position)
+        end = len(raw) if newline < 0 else newline + 1
+        text = raw[position:end].decode("ascii", errors="replace").strip()
+        if text == "end_header":
+            return lines[1:], end
+        if not lines and text != "ply":
+            break
+        lines.append(text)
+        position = end
+    raise CloudError("not a PLY file: no 'ply' magic or no end_header", source=source)
+
+
+def _parse_property(words: list[str], line: str, source: str) -> tuple[str, str | tuple[str, str]]:
+    if len(words) == 3 and words[1] in _SCALAR_SIZES:
+        return words[2], words[1]
+    if len(words) == 5 and words[1] == "list" and words[2] in _INTEGER_TYPES and words[3] in _SCALAR_SIZES:
+        return words[4], (words[2], words[3])
+    raise CloudError(f"not a valid PLY header: cannot read {line!r}", source=source)
 
 
 def _parse_header(raw: bytes, source: str) -> tuple[str, list[Element], int]:
-    end = raw.find(b"end_header")
-    if not raw.startswith(b"ply") or end < 0:
-        raise CloudError("not a PLY file: no 'ply' magic or no end_header", source=source)
-    lines = raw[:end].decode("ascii", errors="replace").splitlines()[1:]
+    lines, body_start = _header_lines(raw, source)
     fmt = None
     elements: list[Element] = []
     for line in lines:
         words = line.split()
         if not words or words[0] in ("comment", "obj_info"):
             continue
-        try:
-            if words[0] == "format":
-                fmt = words[1]
-            elif words[0] == "element":
-                elements.append((words[1], int(words[2]), []))
-            elif words[0] == "property":
-                # A list property has no fixed size: its type is recorded as None.
-                elements[-1][2].append((words[-1], None if words[1] == "list" else words[1]))
-                if words[1] != "list" and words[1] not in _SCALAR_SIZES:
-                    raise CloudError(f"not a valid PLY header: unknown property type {words[1]!r}", source=source)
-        except (IndexError, ValueError):
-            raise CloudError(f"not a valid PLY header: cannot read {line.strip()!r}", source=source) from None
-    if fmt not in ("ascii", "binary_little_endian", "binary_big_endian"):
+        if words[0] == "format" and len(words) == 3 and fmt is None:
+            fmt = words[1]
+        elif words[0] == "element" and len(words) == 3 and words[2].isascii() and words[2].isdigit():
+            elements.append((words[1], int(words[2]), []))
+        elif words[0] == "property" and elements:
+            name, kind = _parse_property(words, line, source)
+            if name in (n for n, _ in elements[-1][2]):
+                raise CloudError(f"not a valid PLY header: property {name!r} of {elements[-1][0]!r} is declared "
+                                 "twice", source=source)
+            elements[-1][2].append((name, kind))
+        else:
+            raise CloudError(f"not a valid PLY header: cannot read {line!r}", source=source)
+    if fmt not in _FORMATS:
         raise CloudError(f"not a valid PLY header: unknown format {fmt!r}", source=source)
     if not elements or elements[0][0] != "vertex":
         raise CloudError("PLY has no vertex element first", source=source)
-    body_start = raw.find(b"\n", end) + 1
+    types = dict(elements[0][2])
+    for axis in "xyz":
+        if axis not in types:
+            raise CloudError("PLY vertices have no x, y, z properties", source=source)
+        if isinstance(types[axis], tuple):
+            raise CloudError(f"not a valid PLY header: {axis} must be a scalar property, not a list", source=source)
     return fmt, elements, body_start
 
 
 def _read_ascii_vertices(raw: bytes, body_start: int, count: int, names: list[str],
                          source: str) -> tuple[np.ndarray, np.ndarray | None]:
     # Parsed here rather than by Open3D, which reads a malformed number as garbage silently.
-    lines = [line for line in raw[body_start:].split(b"\n", count)[:count] if line.strip()]
+    # A damaged header may declare 10^20 vertices, too many for a split limit; no file has more
+    # lines than bytes.
+    lines = [line for line in raw[body_start:].split(b"\n", min(count, len(raw)))[:count] if line.strip()]
     if len(lines) < count:
         raise CloudError(f"truncated: the header declares {count} vertices but {len(lines)} lines follow",
                          source=source)
+    rows = [line.split() for line in lines]
+    for k, row in enumerate(rows):
+        if len(row) != len(names):
+            raise CloudError(f"vertex {k}: {len(row)} values, but each vertex line must hold {len(names)} numbers",
+                             source=source)
     try:
-        table = np.array([line.split() for line in lines], dtype=np.float64)
+        table = np.array(rows, dtype=np.float64).reshape(count, len(names))
     except ValueError as exc:
         raise CloudError(f"garbage in the ascii vertices: {exc}", source=source) from None
-    if table.ndim != 2 or table.shape != (count, len(names)):
-        raise CloudError(f"each vertex line must hold {len(names)} numbers", source=source)
     column = {name: table[:, k] for k, name in enumerate(names)}
-    if not {"x", "y", "z"} <= set(column):
-        raise CloudError("PLY vertices have no x, y, z properties", source=source)
     points = np.column_stack([column["x"], column["y"], column["z"]])
     colors = None
     if {"red", "green", "blue"} <= set(column):
@@ -76,20 +109,19 @@ def read_ply(path: str, raw: bytes) -> tuple[np.ndarray, np.ndarray | None]:
     fmt, elements, body_start = _parse_header(raw, path)
     _, vertex_count, properties = elements[0]
     types = [t for _, t in properties]
-    if fmt == "ascii" and None not in types:
+    has_lists = any(isinstance(t, tuple) for t in types)
+    if fmt == "ascii" and not has_lists:
         return _read_ascii_vertices(raw, body_start, vertex_count, [n for n, _ in properties], path)
-    if fmt != "ascii" and None not in types:
-        need = vertex_count * sum(_SCALAR_SIZES[t] for t in types)
-        if len(raw) - body_start < need:
-            raise CloudError(f"truncated: the header declares {vertex_count} vertices ({need} bytes) "
-                             f"but {len(raw) - body_start} bytes follow", source=path)
-    elif fmt == "ascii":
+    if fmt == "ascii":
         rows = raw[body_start:].count(b"\n") + (0 if raw.endswith(b"\n") else 1)
         if rows < vertex_count:
             raise CloudError(f"truncated: the header declares {vertex_count} vertices but {rows} lines follow",
                              source=path)
-    points, colors = _open3d.read_point_cloud(path, "ply")
-    if len(points) != vertex_count:
-        raise CloudError(f"corrupt: decoded {len(points)} vertices, the header declares {vertex_count}",
-                         source=path)
-    return points, colors
+    else:
+        # A list takes at least its count; checked before Open3D sizes its arrays from the header.
+        need = vertex_count * sum(_SCALAR_SIZES[t[0] if isinstance(t, tuple) else t] for t in types)
+        if len(raw) - body_start < need:
+            at_least = "at least " if has_lists else ""
+            raise CloudError(f"truncated: the header declares {vertex_count} vertices ({at_least}{need} bytes) "
+                             f"but {len(raw) - body_start} bytes follow", source=path)
+    return _open3d.read_point_cloud(path, "ply", vertex_count)

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from wba_rules.params import as_rng
 from wba_rules import _open3d
 from wba_rules.errors import CloudError, DegenerateGeometryError
 from wba_rules.input.cloud import Cloud
@@ -206,7 +207,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     """
     params = params or ExtractionParams()
     seed = int(rng) if isinstance(rng, (int, np.integer)) else None
-    rng = np.random.default_rng(rng)
+    rng = as_rng(rng)
     if len(cloud) < params.tau_min:
         raise CloudError(f"only {len(cloud)} valid points, fewer than tau_min = {params.tau_min}", source=cloud.source)
     _check_not_degenerate(cloud.points, cloud.source)

@@ -11,7 +11,10 @@ __all__ = ["ExtractionParams", "SHAPES"]
 
 SHAPES = ("plane", "cylinder", "sphere")
 
-_POSITIVE_M = Interval(float, 0.0, 10.0, closed="right")
+# Lengths from 0.1 mm, finer than any depth sensor that sees a room resolves, to 10 m. Grids
+# are indexed by extent / length: a 1e-300 m voxel overflows that cast to int64, while from
+# 0.1 mm it fits for any cloud the loader accepts (coordinates within 1e9 m).
+_LENGTH_M = Interval(float, 1e-4, 10.0)
 _COUNT = Interval(int, 1, None)
 
 
@@ -24,13 +27,13 @@ class ExtractionParams:
     acts on (handles, mugs, rails) are 1-5 cm in radius.
     """
 
-    voxel_size_m: float = param(0.005, _POSITIVE_M, "edge of the voxel grid the cloud is averaged on "
+    voxel_size_m: float = param(0.005, _LENGTH_M, "edge of the voxel grid the cloud is averaged on "
                                 "before fitting; sets the working resolution", "m")
-    normal_radius_m: float = param(0.02, _POSITIVE_M, "radius of the neighbourhood for normal "
+    normal_radius_m: float = param(0.02, _LENGTH_M, "radius of the neighbourhood for normal "
                                  "estimation; a point with fewer than 3 neighbours in it uses up to 10 within "
                                  "3x the radius, and with fewer still gets no normal and fits nothing", "m")
     normal_max_nn: int = param(30, Interval(int, 3, 1000), "most neighbours used for one normal", "points")
-    segment_eps_m: float = param(0.02, _POSITIVE_M, "neighbour distance of the euclidean clustering that "
+    segment_eps_m: float = param(0.02, _LENGTH_M, "neighbour distance of the euclidean clustering that "
                                  "splits the cloud into segments", "m")
     tau_min: int = param(100, Interval(int, 3, None), "Algorithm 1's tau_min: a segment is decomposed "
                          "while more than this many of its voxel points remain unexplained; fewer valid "
@@ -38,15 +41,15 @@ class ExtractionParams:
     tau_max: int = param(5_000_000, Interval(int, 4, None), "Algorithm 1's tau_max: a segment is decomposed "
                          "only while fewer than this many points remain (bounds the work on one "
                          "segment; larger ones are reported as skipped)", "points")
-    distance_threshold_m: float = param(0.01, _POSITIVE_M, "largest point-to-surface distance of an inlier", "m")
+    distance_threshold_m: float = param(0.01, _LENGTH_M, "largest point-to-surface distance of an inlier", "m")
     normal_threshold_deg: float = param(25.0, Interval(float, 0.0, 90.0, closed="right"),
                                         "largest angle between a point's normal and the surface normal "
                                         "for an inlier", "deg")
-    min_cylinder_radius_m: float = param(0.01, _POSITIVE_M, "smallest cylinder radius accepted", "m")
-    max_cylinder_radius_m: float = param(0.5, _POSITIVE_M, "largest cylinder radius accepted; wider "
+    min_cylinder_radius_m: float = param(0.01, _LENGTH_M, "smallest cylinder radius accepted", "m")
+    max_cylinder_radius_m: float = param(0.5, _LENGTH_M, "largest cylinder radius accepted; wider "
                                          "curved surfaces are better described as planes", "m")
-    min_sphere_radius_m: float = param(0.02, _POSITIVE_M, "smallest sphere radius accepted", "m")
-    max_sphere_radius_m: float = param(0.5, _POSITIVE_M, "largest sphere radius accepted", "m")
+    min_sphere_radius_m: float = param(0.02, _LENGTH_M, "smallest sphere radius accepted", "m")
+    max_sphere_radius_m: float = param(0.5, _LENGTH_M, "largest sphere radius accepted", "m")
     min_inliers: int = param(50, _COUNT, "fewest inliers (voxel points) for a model to be found, "
                              "and for one euclidean cluster of its inliers to become a primitive", "voxels")
     hypotheses: int = param(200, Interval(int, 1, 100_000), "RANSAC hypotheses drawn per shape per round", "")
@@ -54,11 +57,11 @@ class ExtractionParams:
                                    "scored on; the best refine_top are rescored on ten times as many", "points")
     refine_top: int = param(3, Interval(int, 1, 100), "hypotheses per shape rescored on the wider "
                              "sample; only the winner across shapes is scored on every point", "")
-    sample_radius_m: float = param(0.15, _POSITIVE_M, "the companions of a sample's first point are drawn "
+    sample_radius_m: float = param(0.15, _LENGTH_M, "the companions of a sample's first point are drawn "
                                    "within this distance of it (local sampling)", "m")
-    cluster_eps_m: float = param(0.02, _POSITIVE_M, "neighbour distance of the euclidean clustering that "
+    cluster_eps_m: float = param(0.02, _LENGTH_M, "neighbour distance of the euclidean clustering that "
                                  "splits one model's inliers into separate primitives", "m")
-    area_cell_m: float = param(0.01, _POSITIVE_M, "cell edge of the grid on which a primitive's "
+    area_cell_m: float = param(0.01, _LENGTH_M, "cell edge of the grid on which a primitive's "
                                "footprint area is counted", "m")
     sphere_sampler: str = param("normals", Options(("normals", "four_points")),
                                 "minimal sample of a sphere: two points with normals, or four points")
