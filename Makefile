@@ -9,7 +9,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.wba-installed
 BENCH_STAMP := $(VENV)/.wba-bench-installed
 
-.PHONY: demo test bench setup system-deps clean
+.PHONY: demo test bench conformance setup system-deps clean
 
 demo: $(STAMP)
 	$(VENV)/bin/wba demo
@@ -21,6 +21,10 @@ bench: $(STAMP) $(BENCH_STAMP)
 	$(PY) benchmarks/extraction.py
 	$(PY) benchmarks/knowledge_base.py
 	$(PY) benchmarks/rules.py
+
+# The W3C SPARQL suites on the embedded store, Oxigraph and rdflib alone: docs/sparql-conformance.md
+conformance: $(STAMP)
+	$(PY) -m tests.conformance.report
 
 setup: $(STAMP)
 

@@ -53,7 +53,9 @@ def register(commands) -> None:
                                 description="Run a SPARQL 1.1 query (text, or a .rq file). The prefixes "
                                 "wba, wbad, rdf, rdfs, owl, xsd, prov, soma and dul are predeclared.")
     query.add_argument("query", help="the query text, or a path to a .rq file")
-    _add_store(query)
+    query.add_argument("--describe", action="store_true", help="list the parameters the query declares "
+                       "(# param: NAME (TYPE) meaning) and exit")
+    _add_store(query, required=False)
     query.add_argument("--format", dest="result_format", default="table", choices=RESULT_FORMATS,
                        help="table, csv, or json (SPARQL 1.1 Query Results JSON)")
     _add_bind(query)
@@ -74,8 +76,8 @@ def _add_bind(parser: argparse.ArgumentParser) -> None:
                         "values are never spliced into the text")
 
 
-def _add_store(parser: argparse.ArgumentParser, kb_help: str = "the KB file") -> None:
-    where = parser.add_mutually_exclusive_group(required=True)
+def _add_store(parser: argparse.ArgumentParser, kb_help: str = "the KB file", required: bool = True) -> None:
+    where = parser.add_mutually_exclusive_group(required=required)
     where.add_argument("--kb", help=kb_help)
     where.add_argument("--endpoint", metavar="URL", help="a SPARQL 1.1 Protocol endpoint instead of a file: "
                        "an Oxigraph server's base URL, or a query URL with --update-endpoint")
@@ -90,8 +92,14 @@ def _open_store(args: argparse.Namespace, *, create: bool = False):
 
     if getattr(args, "endpoint", None):
         return RemoteKnowledgeBase.open(args.endpoint, args.update_endpoint)
-    if not create and not Path(args.kb).is_file():
-        raise KnowledgeBaseError("no such knowledge base", source=args.kb)
+    path = Path(args.kb)
+    if not create:  # a read command never creates a KB, not even from an empty file
+        if path.is_dir():
+            raise KnowledgeBaseError("is a directory, not a knowledge base", source=args.kb)
+        if not path.is_file():
+            raise KnowledgeBaseError("no such knowledge base", source=args.kb)
+        if path.stat().st_size == 0:
+            raise KnowledgeBaseError("an empty file, not a knowledge base", source=args.kb)
     return KnowledgeBase.open(args.kb)
 
 
@@ -170,11 +178,10 @@ def _text_or_file(text: str, suffix: str, kind: str) -> tuple[str, str]:
     """(SPARQL text, its source name) from the argument: the text itself, or a file's."""
     from wba_rules.errors import QueryError
 
+    from wba_rules.kb.sparql import read_sparql_file
+
     if text.endswith(suffix) or (len(text) < 4096 and Path(text).is_file()):
-        path = Path(text)
-        if not path.is_file():
-            raise QueryError(f"no such {kind} file", source=text)
-        return path.read_text(encoding="utf-8"), str(path)
+        return read_sparql_file(text, kind), text
     return text, kind
 
 
@@ -187,7 +194,20 @@ def _update(args: argparse.Namespace) -> int:
 
 
 def _query(args: argparse.Namespace) -> int:
+    from wba_rules.errors import ParameterError
+    from wba_rules.kb.sparql import check_query, declared_parameters
+
     text, source = _text_or_file(args.query, ".rq", "query")
+    if args.describe:
+        check_query(text, source)
+        parameters = declared_parameters(text, source)
+        for p in parameters.values():
+            print(f"{p.name}\t{p.datatype}\t{p.doc}")
+        if not parameters:
+            print(f"{source}: declares no parameters", file=sys.stderr)
+        return 0
+    if not (args.kb or args.endpoint):
+        raise ParameterError("give --kb FILE or --endpoint URL (or --describe)", source="query")
     bindings = dict(_parse_binding(b) for b in args.bind)
     with _open_store(args) as kb:
         result = kb.query(text, bindings, source=source)

@@ -10,6 +10,7 @@ Tested against an Oxigraph server (``oxigraph serve``: query at ``/query``, upda
 from __future__ import annotations
 
 import io
+import urllib.parse
 import urllib.request
 from pathlib import Path
 from typing import Any, Mapping
@@ -18,7 +19,7 @@ from urllib.error import HTTPError, URLError
 import rdflib
 from rdflib.query import Result
 
-from wba_rules.errors import KnowledgeBaseError, QueryError
+from wba_rules.errors import KnowledgeBaseError, QueryError, QuerySyntaxError
 from wba_rules.kb.base import FactStore, alignment_file
 from wba_rules.kb.facts import SceneFacts, fact_to_ntriples, scene_facts
 from wba_rules.kb.namespace import PREFIXES, WBA
@@ -46,6 +47,10 @@ class RemoteKnowledgeBase(FactStore):
 
     def __init__(self, query_endpoint: str, update_endpoint: str | None = None, *,
                  timeout_s: float = _TIMEOUT_S) -> None:
+        for url in (query_endpoint, update_endpoint):
+            parts = urllib.parse.urlsplit(url or "http://x")
+            if parts.scheme not in ("http", "https") or not parts.netloc:
+                raise KnowledgeBaseError("not an http(s) URL of a SPARQL endpoint", source=str(url))
         base = query_endpoint.rstrip("/")
         if update_endpoint is None and not base.endswith("/query"):
             query_endpoint, update_endpoint = base + "/query", base + "/update"
@@ -76,7 +81,9 @@ class RemoteKnowledgeBase(FactStore):
                 return response.read()
         except HTTPError as exc:
             detail = exc.read().decode("utf-8", errors="replace").strip().splitlines()
-            raise QueryError(f"the endpoint refused it (HTTP {exc.code}): {detail[0] if detail else exc.reason}",
+            # The protocol's 400 is a request the service cannot parse (our check passed it)
+            kind = QuerySyntaxError if exc.code == 400 else QueryError
+            raise kind(f"the endpoint refused it (HTTP {exc.code}): {detail[0] if detail else exc.reason}",
                              source=source) from None
         except (URLError, OSError) as exc:
             raise KnowledgeBaseError(f"cannot reach the SPARQL endpoint: {getattr(exc, 'reason', exc)}",

@@ -43,7 +43,8 @@ class _Refused(Exception):
     """The algebra leaves the native shapes; the message says where."""
 
 
-def native_refusal(algebra, is_numeric_predicate: Callable[[URIRef], bool], data_prefix: str) -> str:
+def native_refusal(algebra, is_numeric_predicate: Callable[[URIRef], bool], data_prefix: str,
+                   prologue=None) -> str:
     """'' when owlready2's native engine gives SPARQL's answer for this query, else why not.
 
     Parameters
@@ -56,17 +57,19 @@ def native_refusal(algebra, is_numeric_predicate: Callable[[URIRef], bool], data
         which rdflib does in milliseconds where the native engine scans (docs/benchmarks.md).
     """
     try:
-        _check_query(algebra, is_numeric_predicate, data_prefix)
+        _check_query(algebra, is_numeric_predicate, data_prefix, prologue)
     except _Refused as exc:
         return str(exc)
     return ""
 
 
-def _check_query(algebra, is_numeric_predicate, data_prefix) -> None:
+def _check_query(algebra, is_numeric_predicate, data_prefix, prologue) -> None:
     if algebra.name != "SelectQuery":
         raise _Refused(f"{algebra.name} (only SELECT runs natively)")
     if algebra.get("datasetClause"):
         raise _Refused("FROM clause")
+    if prologue is not None and prologue.base:
+        raise _Refused("BASE (owlready2 resolves no relative IRIs)")
     node, order, projected = algebra.p, [], None
     while getattr(node, "name", None) in _WRAPPERS:
         if node.name == "OrderBy":
@@ -89,6 +92,8 @@ def _check_query(algebra, is_numeric_predicate, data_prefix) -> None:
                 continue
             if kind not in _AGGREGATES or aggregate.get("distinct"):
                 raise _Refused(f"{kind.replace('Aggregate_', '').upper()}{' DISTINCT' if aggregate.get('distinct') else ''}")
+            if not (isinstance(aggregate.vars, Variable) or aggregate.vars == "*"):
+                raise _Refused("an aggregate of an expression")
             aggregate_inputs.append((kind, aggregate.vars))
         group = node.p
         if group.name != "Group":
@@ -141,6 +146,9 @@ def _pattern(node, is_numeric_predicate, data_prefix) -> tuple[set, set, set]:
             raise _Refused("OPTIONAL of a non-basic pattern")
         bound, maybe, numeric = _pattern(node.p1, is_numeric_predicate, data_prefix)
         inner, _, inner_numeric = _bgp(node.p2.triples, is_numeric_predicate, data_prefix)
+        if inner & maybe:
+            # a second OPTIONAL joining on a variable the first may leave unbound: NULL in SQL
+            raise _Refused("an OPTIONAL joining on a variable bound only in another OPTIONAL")
         return bound, maybe | (inner - bound), numeric | inner_numeric
     if name == "Join":  # { A OPTIONAL { B } C }: C joins what A and B gave
         left = _pattern(node.p1, is_numeric_predicate, data_prefix)
@@ -173,6 +181,8 @@ def _bgp(triples: Iterable, is_numeric_predicate, data_prefix) -> tuple[set, set
         other_use.add(s)
         if isinstance(o, Variable):
             (numeric if is_numeric_predicate(p) else other_use).add(o)
+    if not bound:
+        raise _Refused("a pattern without variables")
     return bound, set(), numeric - other_use
 
 

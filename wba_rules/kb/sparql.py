@@ -176,12 +176,14 @@ def refuse_update_datasets(prepared, source: str = "update") -> None:
         if name in ("Create", "Add", "Move", "Copy"):
             raise UnsupportedQueryError(f"{name.upper()} is not supported: the embedded KB is one default graph",
                                         source=source)
-        if operation.get("withClause") or operation.get("using"):
+        if dict.get(operation, "withClause") or dict.get(operation, "using"):
             raise UnsupportedQueryError("WITH and USING are not supported: the embedded KB is one default graph",
                                         source=source)
-        clauses = [operation] + [operation.get(k) for k in ("insert", "delete") if operation.get(k) is not None]
-        if any(clause.get("quads") for clause in clauses) or any(
-                getattr(node, "name", "") in ("Graph", "ServiceGraphPattern") for node in _walk(operation.get("where"))):
+        clauses = [operation] + [dict.get(operation, k) for k in ("insert", "delete")
+                                 if dict.get(operation, k) is not None]
+        if any(dict.get(clause, "quads") for clause in clauses) or any(
+                getattr(node, "name", "") in ("Graph", "ServiceGraphPattern")
+                for node in _walk(dict.get(operation, "where"))):
             raise UnsupportedQueryError("GRAPH is not supported: the embedded KB is one default graph", source=source)
 
 

@@ -9,6 +9,7 @@ everything else on rdflib over the same store; updates run natively where they c
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import io
 import os
@@ -29,7 +30,7 @@ from wba_rules.kb.facts import CLASS_OF_TYPE, SCALAR_PROPERTIES, VECTOR_PROPERTI
 from wba_rules.kb.namespace import DATA, ONTOLOGY_IRI, ONTOLOGY_VERSION, PREFIXES, WBA
 from wba_rules.kb.routing import native_refusal
 from wba_rules.kb.sparql import (QueryResult, bindings_of, check_bindable_update, check_query, checked_bindings,
-                                 exact_doubles, prefix_header, refuse_datasets)
+                                 exact_doubles, prefix_header, refuse_datasets, refuse_update_datasets)
 from wba_rules.perception.records import PrimitivesDocument, read_primitives
 
 __all__ = ["KnowledgeBase", "KB_FORMAT_VERSION", "ONTOLOGY_FILE", "EXPORT_FORMATS"]
@@ -54,7 +55,10 @@ class _ProcessLock:
 
     def __init__(self, path: Path, wait_s: float) -> None:
         self.path = path.with_name(path.name + ".lock")
-        self._file = open(self.path, "a+")
+        try:
+            self._file = open(self.path, "a+")
+        except OSError as exc:
+            raise KnowledgeBaseError(f"cannot open the lock file {self.path}: {exc.strerror}", source=str(path)) from None
         deadline = time.monotonic() + wait_s
         while True:
             try:
@@ -79,17 +83,44 @@ class _ProcessLock:
             self._file.close()
 
 
+def _check_location(path: Path) -> None:
+    """A one-line error for a KB path that cannot hold a file."""
+    parent = path.parent
+    if path.is_dir():
+        raise KnowledgeBaseError("is a directory, not a knowledge base file", source=str(path))
+    if parent.exists() and not parent.is_dir():
+        raise KnowledgeBaseError(f"{parent} is a file, not a folder", source=str(path))
+    if not parent.exists():
+        raise KnowledgeBaseError(f"no such folder: {parent}", source=str(path))
+    if path.exists() and not path.is_file():
+        raise KnowledgeBaseError("not a regular file", source=str(path))
+
+
 def _check_existing(path: Path) -> None:
     """Refuse a file that is not a wba-rules KB, or one of a newer format version."""
     with open(path, "rb") as f:
         if f.read(16) != _SQLITE_MAGIC:
             raise KnowledgeBaseError("not a wba-rules knowledge base (not an SQLite file)", source=str(path))
     try:
-        with sqlite3.connect(f"file:{path}?mode=ro", uri=True) as db:
-            row = db.execute("SELECT value FROM wba_meta WHERE key = 'format_version'").fetchone()
-    except sqlite3.DatabaseError:
-        raise KnowledgeBaseError("not a wba-rules knowledge base (no wba_meta table)", source=str(path)) from None
-    version = int(row[0]) if row else None
+        try:
+            with sqlite3.connect(f"file:{path}?mode=ro", uri=True) as db:
+                row = db.execute("SELECT value FROM wba_meta WHERE key = 'format_version'").fetchone()
+        except sqlite3.OperationalError:
+            raise KnowledgeBaseError("not a wba-rules knowledge base (no wba_meta table)", source=str(path)) from None
+        try:
+            with contextlib.closing(sqlite3.connect(f"file:{path}?mode=ro", uri=True)) as db:
+                problems = [r[0] for r in db.execute("PRAGMA quick_check").fetchall()]
+        except sqlite3.DatabaseError as exc:
+            problems = [str(exc)]
+    except sqlite3.DatabaseError as exc:
+        raise KnowledgeBaseError(f"not a readable SQLite database: {exc}", source=str(path)) from None
+    if problems != ["ok"]:
+        raise KnowledgeBaseError(f"corrupted (SQLite quick_check: {problems[0]}); restore it from a copy",
+                                 source=str(path))
+    try:
+        version = int(row[0]) if row else None
+    except (TypeError, ValueError):
+        raise KnowledgeBaseError(f"KB format version {row[0]!r} is not a number", source=str(path)) from None
     if version is None or version > KB_FORMAT_VERSION:
         raise KnowledgeBaseError(f"KB format version {version} is newer than this wba-rules reads "
                                  f"({KB_FORMAT_VERSION}); upgrade wba-rules", source=str(path))
@@ -121,6 +152,8 @@ class KnowledgeBase(FactStore):
         ``wait_s`` seconds, then fails with a KnowledgeBaseError that names the holder.
         """
         path = Path(path) if path is not None else None
+        if path is not None:
+            _check_location(path)
         lock = _ProcessLock(path, wait_s) if path is not None else None
         try:
             existing = path is not None and path.exists() and path.stat().st_size > 0
@@ -135,6 +168,9 @@ class KnowledgeBase(FactStore):
             kb = cls(world, path, lock)
             if not existing:
                 kb._initialise()
+            # owlready2 leaves its opening writes uncommitted; commit them, so that a read can
+            # roll back whatever it registered without touching anything else
+            world.graph.db.commit()
         except BaseException:
             if lock is not None:
                 lock.release()
@@ -316,8 +352,10 @@ class KnowledgeBase(FactStore):
         db = self._world.graph.db
         pending = db.in_transaction
         try:
-            if not terms and not native_refusal(prepared.algebra, self._is_numeric_predicate, _DATA):
-                return self._native_select(text)
+            if not terms and not native_refusal(prepared.algebra, self._is_numeric_predicate, _DATA, prepared.prologue):
+                native = self._native_select(text)
+                if native is not None:
+                    return native
             try:
                 result = self._graph.query(prepared, initBindings=terms)
                 return QueryResult.from_rdflib(result)
@@ -334,7 +372,7 @@ class KnowledgeBase(FactStore):
         prepared = check_query(text)
         if bindings:
             return "rdflib", "bound values"
-        refusal = native_refusal(prepared.algebra, self._is_numeric_predicate, _DATA)
+        refusal = native_refusal(prepared.algebra, self._is_numeric_predicate, _DATA, prepared.prologue)
         return ("rdflib", refusal) if refusal else ("owlready2", "")
 
     def _is_numeric_predicate(self, predicate: URIRef) -> bool:
@@ -355,18 +393,26 @@ class KnowledgeBase(FactStore):
         storid = storid_of(self._world, str(predicate))
         return storid is None or storid in self._numeric_predicates or storid not in self._used_predicates
 
-    def _native_select(self, text: str) -> QueryResult:
-        """owlready2's own engine; every value mapped back to its IRI, blank node or literal."""
+    def _native_select(self, text: str) -> QueryResult | None:
+        """owlready2's own engine; every value mapped back to its IRI, blank node or literal.
+
+        None when owlready2 cannot prepare the query (it refuses IRIs the store has never
+        seen, for one): rdflib answers instead.
+        """
         prepared = self._native_prepared.get(text)
         if prepared is None:
             try:
                 prepared = self._world.prepare_sparql(prefix_header() + text)
-            except Exception as exc:
-                raise QueryError(f"owlready2 cannot prepare a query routed to it: {_one_line(exc)}") from None
+            except Exception:
+                return None
             if len(self._native_prepared) < _PREPARED_CACHE_SIZE:
                 self._native_prepared[text] = prepared
         variables = tuple(name.lstrip("?") for name in prepared.column_names)
-        rows = tuple(_native_row(self._world, prepared.column_types, row) for row in prepared.execute_raw())
+        try:
+            raw = prepared.execute_raw().fetchall()
+        except sqlite3.Error:  # owlready2 wrote SQL that SQLite refuses: rdflib answers instead
+            return None
+        rows = tuple(_native_row(self._world, prepared.column_types, row) for row in raw)
         return QueryResult("select", variables, rows, engine="owlready2")
 
     def update(self, text: str, bindings: Mapping[str, Any] | None = None, *, source: str = "update") -> None:
@@ -379,6 +425,7 @@ class KnowledgeBase(FactStore):
         owlready2's update engine takes no parameters.
         """
         prepared = check_bindable_update(text, bindings, source)
+        refuse_update_datasets(prepared, source)
         with self._data:
             try:
                 if bindings:

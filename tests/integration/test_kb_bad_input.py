@@ -1,0 +1,143 @@
+"""Bad input to the KB commands: one line on stderr, exit 2, and the KB file exactly as it was."""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import sqlite3
+
+import pytest
+
+from tests.helpers import synthetic_document
+from wba_rules.cli.main import main
+from wba_rules.perception.records import write_primitives
+
+QUERIES = "examples/queries"
+
+
+@pytest.fixture(scope="module")
+def primitives_json(tmp_path_factory):
+    path = tmp_path_factory.mktemp("bad") / "p.json"
+    write_primitives(synthetic_document(1), path)
+    return path
+
+
+@pytest.fixture
+def kb_file(tmp_path, primitives_json):
+    path = tmp_path / "kb.sqlite"
+    assert main(["kb", "assert", str(primitives_json), "--kb", str(path)]) == 0
+    return path
+
+
+def digest(path) -> str:
+    """The KB's content, row by row; not the query planner's statistics, which owlready2 refreshes on close."""
+    try:
+        with contextlib.closing(sqlite3.connect(path)) as db:
+            rows = [line for line in db.iterdump() if "sqlite_stat" not in line]
+            return hashlib.sha256("\n".join(rows).encode()).hexdigest()
+    except sqlite3.DatabaseError:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def refused(argv, capsys, *words) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("wba: error: ") and "\n" not in err, err
+    for word in words:
+        assert word in err, err
+    return err
+
+
+@pytest.mark.parametrize("argv, words", [
+    ([f"{QUERIES}/large-support-surfaces.rq"], ["min_area", "xsd:double", "not bound"]),
+    ([f"{QUERIES}/large-support-surfaces.rq", "--bind", "min_area=big"], ["min_area", "xsd:double", "'big'"]),
+    ([f"{QUERIES}/large-support-surfaces.rq", "--bind", "min_area=0.1", "--bind", "min_aera=1"], ["min_aera"]),
+    (["SELECT ?p WHERE { ?p a wba:Plane }", "--bind", "x y=1"], ["not a variable name"]),
+    (["SELECT ?p WHERE { ?p wba:onPrimitive ?q }", "--bind", "q=<a b>"], ["not a valid IRI"]),
+    ([f"{QUERIES}/affordances-of-primitive.rq", "--bind", "primitive=P000"], ["primitive is an IRI"]),
+    (["SELECT * FROM <file:///etc/passwd> WHERE { ?s ?p ?o }"], ["FROM"]),
+    (["SELECT * WHERE { SERVICE <http://example.org/sparql> { ?s ?p ?o } }"], ["SERVICE"]),
+])
+def test_bad_queries_are_refused_and_the_kb_is_untouched(kb_file, capsys, argv, words):
+    before = digest(kb_file)
+    refused(["query", *argv, "--kb", str(kb_file)], capsys, *words)
+    assert digest(kb_file) == before
+
+
+def test_a_read_with_a_bound_iri_never_writes(kb_file, capsys):
+    before = digest(kb_file)
+    iri = "<https://w3id.org/wba-rules/data/scene/nowhere/P999>"
+    assert main(["query", f"{QUERIES}/affordances-of-primitive.rq", "--bind", f"primitive={iri}",
+                 "--kb", str(kb_file)]) == 0
+    assert "(0 rows)" in capsys.readouterr().out
+    assert main(["query", "SELECT ?x WHERE { ?x a wba:NeverSeenClass }", "--kb", str(kb_file)]) == 0
+    assert digest(kb_file) == before
+
+
+def test_describe_lists_the_declared_parameters(capsys):
+    assert main(["query", "--describe", f"{QUERIES}/large-support-surfaces.rq"]) == 0
+    name, datatype, doc = capsys.readouterr().out.strip().split("\t")
+    assert (name, datatype) == ("min_area", "xsd:double") and "m^2" in doc
+
+
+def test_declared_parameter_bound_runs(kb_file, capsys):
+    assert main(["query", f"{QUERIES}/large-support-surfaces.rq", "--bind", "min_area=0.01",
+                 "--kb", str(kb_file), "--format", "csv"]) == 0
+    assert capsys.readouterr().out.startswith("plane,area,height")
+
+
+def test_load_and_named_graph_updates_are_refused(kb_file, capsys):
+    before = digest(kb_file)
+    refused(["update", "LOAD <file:///etc/passwd>", "--kb", str(kb_file)], capsys, "LOAD")
+    refused(["update", "INSERT DATA { GRAPH <http://g> { <http://a> <http://b> <http://c> } }",
+             "--kb", str(kb_file)], capsys, "GRAPH")
+    assert digest(kb_file) == before
+
+
+def test_a_query_file_that_is_not_utf8(kb_file, tmp_path, capsys):
+    bad = tmp_path / "latin1.rq"
+    bad.write_bytes("SELECT ?s WHERE { ?s rdfs:label \"caf\xe9\" }".encode("latin-1"))
+    refused(["query", str(bad), "--kb", str(kb_file)], capsys, "latin1.rq", "UTF-8")
+
+
+def test_kb_paths_that_cannot_be_a_kb(tmp_path, primitives_json, capsys):
+    a_file = tmp_path / "file.txt"
+    a_file.write_text("x")
+    refused(["kb", "assert", str(primitives_json), "--kb", str(tmp_path / "nowhere" / "kb.sqlite")], capsys,
+            "no such folder")
+    refused(["kb", "assert", str(primitives_json), "--kb", str(tmp_path)], capsys, "directory")
+    refused(["kb", "assert", str(primitives_json), "--kb", str(a_file / "kb.sqlite")], capsys, "not a folder")
+    (tmp_path / "locked.sqlite.lock").mkdir()
+    refused(["kb", "assert", str(primitives_json), "--kb", str(tmp_path / "locked.sqlite")], capsys, "lock")
+    refused(["kb", "stats", "--kb", str(tmp_path)], capsys, "directory")
+    assert a_file.read_text() == "x"
+
+
+def test_an_empty_file_is_not_turned_into_a_kb_by_a_read(tmp_path, capsys):
+    empty = tmp_path / "empty.sqlite"
+    empty.touch()
+    refused(["kb", "stats", "--kb", str(empty)], capsys, "empty")
+    refused(["query", "SELECT * WHERE { ?s ?p ?o }", "--kb", str(empty)], capsys, "empty")
+    assert empty.stat().st_size == 0
+
+
+def test_a_corrupted_kb_is_refused_by_reads_and_writes(kb_file, primitives_json, capsys):
+    data = bytearray(kb_file.read_bytes())
+    page = int.from_bytes(data[16:18], "big")  # the page size, from the SQLite header
+    assert len(data) >= 4 * page
+    data[2 * page:4 * page] = b"\xa5" * (2 * page)  # the third and fourth pages scribbled over, headers too
+    kb_file.write_bytes(bytes(data))
+    before = hashlib.sha256(kb_file.read_bytes()).hexdigest()
+    refused(["kb", "stats", "--kb", str(kb_file)], capsys, "corrupted")
+    refused(["kb", "assert", str(primitives_json), "--kb", str(kb_file)], capsys, "corrupted")
+    assert hashlib.sha256(kb_file.read_bytes()).hexdigest() == before
+
+
+def test_a_format_version_that_is_not_a_number(kb_file, capsys):
+    with sqlite3.connect(kb_file) as db:
+        db.execute("UPDATE wba_meta SET value = 'one' WHERE key = 'format_version'")
+    refused(["kb", "stats", "--kb", str(kb_file)], capsys, "'one'", "not a number")
+
+
+def test_an_endpoint_that_is_not_a_url(capsys):
+    refused(["query", "ASK { ?s ?p ?o }", "--endpoint", "not a url"], capsys, "not a url", "http")
