@@ -90,8 +90,8 @@ def test_blank_nodes_match_up_to_renaming_only():
     a, b, c = BNode("a"), BNode("b"), BNode("c")
     expected = [(a, X), (b, X), (a, Y)]
     assert same_solutions(("s", "o"), expected, ("s", "o"), [(c, X), (b, X), (c, Y)]) == ""
-    # the same labels must not stand for two different nodes: a bijection is required
-    assert same_solutions(("s", "o"), expected, ("s", "o"), [(a, X), (b, X), (b, Y)]) != ""
+    # one node in two solutions must stay one node: a bijection of labels is required
+    assert same_solutions(("s", "o"), [(a, X), (a, Y)], ("s", "o"), [(a, X), (b, Y)]) != ""
 
 
 def test_solutions_are_multisets_and_variables_are_unordered():
