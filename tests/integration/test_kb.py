@@ -307,6 +307,7 @@ def test_a_query_about_one_individual_runs_where_bound_queries_run(kb):
     kb.update("INSERT DATA { wbad:h1 a wba:AffordanceHypothesis , wba:Grasp ; wba:confidence 0.8 ; "
               "wba:hasStatus wba:hypothesized ; wba:onPrimitive wbad:thing ; wba:derivedWithRuleset wbad:r }")
     text = (REPO / "examples/queries/affordances-of-primitive.rq").read_text().replace("?primitive ;", "wbad:thing ;")
+    text = "\n".join(line for line in text.splitlines() if "# param:" not in line)  # nothing left to bind
     routed, native = kb.query(text), kb._native_select(text)
     assert routed.engine == "rdflib" and native.engine == "owlready2"
     assert [tuple(map(str, r)) for r in routed.rows] == [tuple(map(str, r)) for r in native.rows] != []

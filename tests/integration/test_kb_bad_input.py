@@ -54,7 +54,8 @@ def refused(argv, capsys, *words) -> str:
     ([f"{QUERIES}/large-support-surfaces.rq", "--bind", "min_area=0.1", "--bind", "min_aera=1"], ["min_aera"]),
     (["SELECT ?p WHERE { ?p a wba:Plane }", "--bind", "x y=1"], ["not a variable name"]),
     (["SELECT ?p WHERE { ?p wba:onPrimitive ?q }", "--bind", "q=<a b>"], ["not a valid IRI"]),
-    ([f"{QUERIES}/affordances-of-primitive.rq", "--bind", "primitive=P000"], ["primitive is an IRI"]),
+    ([f"{QUERIES}/affordances-of-primitive.rq", "--bind", "primitive=P999"], ["no primitive 'P999'"]),
+    ([f"{QUERIES}/affordances-of-primitive.rq", "--bind", "primitive=12"], ["primitive is an IRI"]),
     (["SELECT * FROM <file:///etc/passwd> WHERE { ?s ?p ?o }"], ["FROM"]),
     (["SELECT * WHERE { SERVICE <http://example.org/sparql> { ?s ?p ?o } }"], ["SERVICE"]),
 ])
@@ -141,3 +142,14 @@ def test_a_format_version_that_is_not_a_number(kb_file, capsys):
 
 def test_an_endpoint_that_is_not_a_url(capsys):
     refused(["query", "ASK { ?s ?p ?o }", "--endpoint", "not a url"], capsys, "not a url", "http")
+
+
+def test_export_to_a_path_that_cannot_be_written(kb_file, tmp_path, capsys):
+    a_file = tmp_path / "file.txt"
+    a_file.write_text("x")
+    for target, word in ((tmp_path / "nowhere" / "kb.ttl", "no such folder"), (tmp_path, "directory"),
+                         (a_file / "kb.ttl", "")):
+        refused(["kb", "export", "--kb", str(kb_file), "-o", str(target)], capsys, word)
+    assert a_file.read_text() == "x" and [p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp")] == []
+    assert main(["kb", "export", "--kb", str(kb_file), "--format", "nt", "-o", "-"]) == 0
+    assert "<https://w3id.org/wba-rules/ontology#Plane>" in capsys.readouterr().out

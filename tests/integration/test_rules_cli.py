@@ -104,3 +104,13 @@ def test_derive_needs_one_source(files):
     assert main(["derive", "--ruleset", ARMAR]) == 2
     assert main(["derive", str(primitives), "--kb", str(kb), "--ruleset", ARMAR]) == 2
     assert main(["derive", str(primitives), "--ruleset", ARMAR, "--engine", "sparql"]) == 2
+
+
+def test_run_uses_the_input_options_it_offers(tmp_path, data_dir, capsys):
+    # --pose used to be accepted and then ignored; a scaling matrix is not a pose, so it must be refused.
+    pose = tmp_path / "pose.txt"
+    pose.write_text("2 0 0 0\n0 2 0 0\n0 0 2 0\n0 0 0 1\n")
+    cloud = data_dir / "pcl" / "table_scene_mug_stereo_textured.pcd"
+    kb = tmp_path / "kb.sqlite"
+    assert main(["run", str(cloud), "--ruleset", ARMAR, "--kb", str(kb), "--pose", str(pose)]) == 2
+    assert f"wba: error: {pose}: " in capsys.readouterr().err and not kb.exists()

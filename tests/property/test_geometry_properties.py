@@ -66,29 +66,38 @@ def test_cylinder_fit_is_rigid_motion_equivariant(seed, q, t):
 
 
 finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
+positive = st.floats(1e-6, 1e3, allow_nan=False, allow_infinity=False)
 vectors = st.tuples(finite, finite, finite)
+# What the reader accepts: unit directions, orthonormal box axes, extents longest first.
+units = st.tuples(unit, unit, unit).filter(lambda v: np.linalg.norm(v) > 0.1).map(
+    lambda v: tuple((np.asarray(v) / np.linalg.norm(v)).tolist()))
+rotations = quaternions.map(_rotation)
+extents = st.tuples(positive, positive, positive).map(lambda e: tuple(sorted(e, reverse=True)))
+ids = st.from_regex(r"[A-Za-z0-9_.-]{1,8}", fullmatch=True)
 indices = st.lists(st.integers(0, 10**6), max_size=200, unique=True).map(lambda v: np.array(sorted(v), np.int64))
 
 
 @st.composite
 def primitives(draw, index=0):
     kind = draw(st.sampled_from(["plane", "cylinder", "sphere"]))
-    model = {"plane": {"normal": draw(vectors), "offset": draw(finite)},
-             "cylinder": {"point": draw(vectors), "axis": draw(vectors), "radius": draw(finite),
-                          "length": draw(finite)},
-             "sphere": {"center": draw(vectors), "radius": draw(finite)}}[kind]
+    model = {"plane": {"normal": draw(units), "offset": draw(finite)},
+             "cylinder": {"point": draw(vectors), "axis": draw(units), "radius": draw(positive),
+                          "length": draw(positive)},
+             "sphere": {"center": draw(vectors), "radius": draw(positive)}}[kind]
     inliers = draw(indices)
-    return Primitive(id=draw(st.text(min_size=1, max_size=8)), type=kind, area=draw(finite),
-                     centroid=draw(vectors), extent=draw(vectors),
-                     extent_axes=(draw(vectors), draw(vectors), draw(vectors)), inlier_count=len(inliers),
-                     inlier_indices=inliers, rms=draw(finite), coverage=draw(finite),
+    return Primitive(id=draw(ids), type=kind, area=draw(positive),
+                     centroid=draw(vectors), extent=draw(extents),
+                     extent_axes=tuple(tuple(a) for a in draw(rotations).tolist()), inlier_count=len(inliers),
+                     inlier_indices=inliers, rms=draw(positive), coverage=draw(st.floats(0, 1)),
                      segment=draw(st.integers(0, 1000)), **model)
 
 
-@given(st.lists(primitives(), max_size=5, unique_by=lambda p: p.id), st.integers(0, 2**31))
-def test_json_round_trip_is_exact(tmp_path_factory, items, seed):
-    document = PrimitivesDocument(primitives=tuple(items), source={"path": "x.pcd", "points": 1},
-                                  world_from_input=np.random.default_rng(seed).normal(size=(4, 4)),
+@given(st.lists(primitives(), max_size=5, unique_by=lambda p: p.id), rotations, translations, st.integers(0, 2**31))
+def test_json_round_trip_is_exact(tmp_path_factory, items, rotation, translation, seed):
+    matrix = np.eye(4)
+    matrix[:3, :3], matrix[:3, 3] = rotation, translation
+    document = PrimitivesDocument(primitives=tuple(items), source={"path": "x.pcd", "points": 10**6 + 1},
+                                  world_from_input=matrix,
                                   frame={"method": "vector"}, sensor_position=(0.1, 0.2, 0.3),
                                   parameters={"voxel_size_m": 0.005}, seed=seed, voxels=3, generator="test")
     path = tmp_path_factory.mktemp("json") / "p.json"

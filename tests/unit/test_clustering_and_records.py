@@ -49,7 +49,8 @@ def _write(path, data):
 @pytest.mark.parametrize("data, message", [
     ({"format": "something-else"}, "not a primitives file"),
     ({"format": "wba-rules/primitives", "format_version": 99}, "format_version 99 is not supported"),
-    ({"format": "wba-rules/primitives", "format_version": 1, "world_from_input": [[1]]}, "4x4"),
+    ({"format": "wba-rules/primitives", "format_version": 1, "world_from_input": [[1]], "sensor_position": [0, 0, 0],
+      "primitives": []}, r"world_from_input: expected 4 items, got 1"),
 ])
 def test_bad_primitive_files(tmp_path, data, message):
     with pytest.raises(FormatError, match=message):
@@ -65,7 +66,8 @@ def test_not_json(tmp_path):
 def test_bad_record(tmp_path):
     data = {"format": "wba-rules/primitives", "format_version": 1, "world_from_input": np.eye(4).tolist(),
             "sensor_position": [0, 0, 0], "primitives": [{"type": "torus"}]}
-    with pytest.raises(FormatError, match=r"primitives\[0\]: unknown type 'torus'"):
+    with pytest.raises(FormatError, match=r"primitives\[0\]\.type: unknown value 'torus'; expected one of plane, "
+                                          r"cylinder, sphere"):
         read_primitives(_write(tmp_path / "p.json", data))
 
 

@@ -78,10 +78,11 @@ def test_the_good_one_lints(tmp_path):
                                         r"\(did you mean 'lambda_1'\?\)"),
     ("value: 2 * hand_span", "value: 2 * hand_span / (hand_span - hand_span)",
      r"r\.yaml:11:\d+: constants\.lambda_1\.value: division by zero"),
-    # a constant whose magnitude is implausible for its unit
-    ("value: 2 * hand_span", "value: 2000 * hand_span",
-     r"r\.yaml:11:12: constants\.lambda_1\.value: lambda_1 = 400 m is implausible for a length"),
-    ("  hand_span: 0.2", "  hand_span: 200", r"r\.yaml:7:14: body\.hand_span: 200 m is implausible"),
+    # a body value that is not a positive finite number
+    ("  hand_span: 0.2", "  hand_span: .nan", r"r\.yaml:7:14: body\.hand_span: expected a finite number in m .*got nan"),
+    ("  hand_span: 0.2", "  hand_span: -0.2", r"r\.yaml:7:14: body\.hand_span: hand_span must be positive"),
+    ("  hand_span: 0.2", "  hand_span: {value: 0.2, plausible: 1}",
+     r"r\.yaml:7:\d+: body\.hand_span\.plausible: plausible: expected true or false, got 1"),
     # units that do not match
     ("force_threshold: body_mass * gravity", "force_threshold: body_mass",
      r"r\.yaml:21:\d+: .*force_threshold: expected a force in N, got kg"),

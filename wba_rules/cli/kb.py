@@ -110,20 +110,23 @@ def _assert(args: argparse.Namespace) -> int:
     with _open_store(args, create=True) as kb:
         for path, document in zip(args.primitives, documents):
             scene = kb.assert_primitives(document)
-            print(f"asserted {len(document.primitives)} primitives of {path} as {scene}", file=sys.stderr)
+            print(f"asserted {len(document.primitives)} primitives of {path} as <{scene}>", file=sys.stderr)
     return 0
 
 
 def write_output(text: str, output: str | None) -> int:
-    """Write ``text`` to the file ``output``, or to stdout; exit status 0."""
-    if output:
-        Path(output).write_text(text, encoding="utf-8")
-    else:
-        sys.stdout.write(text)
+    """Write ``text`` to the file ``output`` (atomically where it is a regular file), or to stdout."""
+    from wba_rules.files import STDOUT, write_text_safely
+
+    write_text_safely(output or STDOUT, text)
     return 0
 
 
 def _export(args: argparse.Namespace) -> int:
+    from wba_rules.files import check_writable
+
+    if args.output:
+        check_writable(args.output)  # before the KB is opened: a bad path fails first
     with _open_store(args) as kb:
         text = kb.export(args.rdf_format)
     return write_output(text, args.output)
@@ -209,7 +212,11 @@ def _query(args: argparse.Namespace) -> int:
     if not (args.kb or args.endpoint):
         raise ParameterError("give --kb FILE or --endpoint URL (or --describe)", source="query")
     bindings = dict(_parse_binding(b) for b in args.bind)
+    declared = declared_parameters(text, source)
     with _open_store(args) as kb:
+        for name, value in list(bindings.items()):
+            if name in declared and declared[name].datatype == "iri" and isinstance(value, str) and ":" not in value:
+                bindings[name] = kb.resolve_primitive(value)  # a short id (P011) names a primitive when unique
         result = kb.query(text, bindings, source=source)
     if args.result_format == "json":
         print(json.dumps(result.to_json(), indent=1))

@@ -10,45 +10,25 @@ import argparse
 import sys
 import warnings
 from pathlib import Path
-from typing import Sequence
+from typing import NoReturn, Sequence
 
+from wba_rules.cli.common import (EXIT_BAD_INPUT, EXIT_OK, add_extraction_options, add_input_options,
+                                  extraction_from_args, run_extraction)
 from wba_rules.errors import WbaError
-from wba_rules.params import Interval, Options, describe_params
+from wba_rules.files import STDOUT, check_writable
 
 __all__ = ["main", "build_parser"]
 
-EXIT_OK, EXIT_BAD_INPUT = 0, 2
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line and a pointer to the help, not the whole usage."""
 
-def _add_extraction_options(parser: argparse.ArgumentParser) -> None:
-    from wba_rules.perception.params import ExtractionParams
-
-    group = parser.add_argument_group("extraction parameters (defaults suit a Kinect-class frame)")
-    for spec in describe_params(ExtractionParams):
-        constraint = spec["constraint"]
-        unit = f" [{spec['unit']}]" if spec["unit"] else ""
-        kind = constraint.kind if isinstance(constraint, Interval) else str
-        choices = constraint.values if isinstance(constraint, Options) else None
-        group.add_argument("--" + spec["name"].replace("_", "-"), dest=spec["name"], type=kind, choices=choices,
-                           default=None, metavar=None if choices else kind.__name__.upper(),
-                           help=f"{spec['doc']}{unit} (default {spec['default']})")
-
-
-def _add_input_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--units", default="m", help="unit the cloud is written in: m, cm or mm (default m)")
-    parser.add_argument("--format", dest="file_format", default=None, help="pcd, ply, xyz or npy "
-                        "(default: from the file name)")
-    frame = parser.add_mutually_exclusive_group()
-    frame.add_argument("--up", default="auto", help="up direction in the cloud's frame as X,Y,Z, or 'auto' "
-                       "to take the normal of the dominant plane (default auto)")
-    frame.add_argument("--pose", default=None, metavar="FILE", help="4x4 sensor-to-world matrix "
-                       "(text, 16 numbers, or .npy)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed; the same seed gives the same "
-                        "output (default 0)")
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_BAD_INPUT, f"wba: error: {' '.join(message.split())} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="wba", description="Whole-body affordances from point clouds.")
+    parser = _Parser(prog="wba", description="Whole-body affordances from point clouds.")
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
@@ -58,8 +38,8 @@ def build_parser() -> argparse.ArgumentParser:
     extract.add_argument("cloud", help="the point cloud file")
     extract.add_argument("-o", "--output", default=None, metavar="FILE",
                          help="write the primitives JSON here (default: print a table)")
-    _add_input_options(extract)
-    _add_extraction_options(extract)
+    add_input_options(extract)
+    add_extraction_options(extract)
     extract.set_defaults(handler=_extract)
 
     demo = commands.add_parser("demo", help="run the pipeline on a bundled real scan",
@@ -73,41 +53,21 @@ def build_parser() -> argparse.ArgumentParser:
     from wba_rules.cli import kb, rules
 
     kb.register(commands)
-    rules.register(commands, _add_input_options, _add_extraction_options)
+    rules.register(commands)
     return parser
-
-
-def _params_from(args: argparse.Namespace):
-    from wba_rules.perception.params import ExtractionParams
-
-    given = {spec["name"]: getattr(args, spec["name"]) for spec in describe_params(ExtractionParams)
-             if getattr(args, spec["name"], None) is not None}
-    return ExtractionParams(**given)
-
-
-def _run_extraction(cloud_path: str, args: argparse.Namespace, params, *, units: str = "m",
-                    up: str = "auto", pose: str | None = None, file_format: str | None = None):
-    from wba_rules.input import load_cloud, load_pose, world_frame
-    from wba_rules.input.frames import parse_up
-    from wba_rules.perception import extract_primitives
-
-    up_value = parse_up(up)  # checked before the cloud is read: a bad --up fails fast
-    pose_matrix = load_pose(pose) if pose else None
-    cloud = load_cloud(cloud_path, units=units, file_format=file_format)
-    frame = world_frame(cloud, up=up_value, pose=pose_matrix, rng=args.seed)
-    return extract_primitives(cloud, params, frame=frame, rng=args.seed)
 
 
 def _extract(args: argparse.Namespace) -> int:
     from wba_rules.cli.tables import primitive_table
     from wba_rules.perception.records import write_primitives
 
-    params = _params_from(args)
-    extraction = _run_extraction(args.cloud, args, params, units=args.units, up=args.up, pose=args.pose,
-                                 file_format=args.file_format)
+    if args.output:
+        check_writable(args.output)  # before minutes of extraction, not after
+    extraction = extraction_from_args(args)
     if args.output:
         write_primitives(extraction, args.output)
-        print(f"wrote {len(extraction.primitives)} primitives to {args.output}", file=sys.stderr)
+        where = "stdout" if args.output == STDOUT else args.output
+        print(f"wrote {len(extraction.primitives)} primitives to {where}", file=sys.stderr)
     else:
         print(primitive_table(extraction.primitives))
         print(f"\n{len(extraction.primitives)} primitives from {len(extraction.cloud)} points "
@@ -128,10 +88,12 @@ def _demo(args: argparse.Namespace) -> int:
     from wba_rules.perception.params import ExtractionParams
     from wba_rules.perception.records import write_primitives
 
+    if args.output:
+        check_writable(args.output)
     data = Path(args.data) if args.data else default_data_dir()
     scan = data / DEMO_SCAN
     args.seed = 0
-    extraction = _run_extraction(str(scan), args, ExtractionParams())
+    extraction = run_extraction(str(scan), args, ExtractionParams())
     print(f"Scan: {scan} (PCL test data, BSD-3; a Kinect view of a mug on a table)")
     print(f"World frame: up from {extraction.frame.method} ({extraction.frame.detail})\n")
     print(primitive_table(extraction.primitives))
@@ -200,20 +162,28 @@ def _demo_knowledge(extraction) -> str:
     return "\n".join(lines)
 
 
+# A message is one line on the terminal even when a file's keys or values hold line breaks.
+_LINE_BREAKS = {ord("\n"): "\\n", ord("\r"): "\\r", 0x0b: "\\x0b", 0x0c: "\\x0c", 0x1c: "\\x1c", 0x1d: "\\x1d",
+                0x1e: "\\x1e", 0x85: "\\x85", 0x2028: "\\u2028", 0x2029: "\\u2029"}
+
+
 def _format_warning(message, category, filename, lineno, file=None, line=None) -> str:
-    return f"wba: warning: {message}\n"
+    return f"wba: warning: {str(message).translate(_LINE_BREAKS)}\n"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, or a usage error argparse has printed: an exit status to return
+        return exc.code if isinstance(exc.code, int) else (EXIT_OK if exc.code is None else EXIT_BAD_INPUT)
     warnings.formatwarning = _format_warning  # one line, no source location
     try:
         return args.handler(args)
     except WbaError as exc:
         if args.debug:
             raise
-        print(f"wba: error: {exc}", file=sys.stderr)
+        print(f"wba: error: {str(exc).translate(_LINE_BREAKS)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         return 130

@@ -7,10 +7,15 @@ import json
 import sys
 from pathlib import Path
 
+from wba_rules.cli.common import add_extraction_options, add_input_options, extraction_from_args
+from wba_rules.files import STDOUT, check_writable, write_text_safely
+
 __all__ = ["register"]
 
+SCHEMAS = ("ruleset", "primitives", "hypotheses")
 
-def register(commands, add_input_options, add_extraction_options) -> None:
+
+def register(commands) -> None:
     derive = commands.add_parser(
         "derive", help="derive affordance hypotheses with a ruleset",
         description="Evaluate a ruleset over the primitives of a KB (hypotheses asserted there) or of a "
@@ -21,7 +26,7 @@ def register(commands, add_input_options, add_extraction_options) -> None:
     derive.add_argument("--kb", default=None, help="the KB whose primitives to use; hypotheses are asserted there")
     derive.add_argument("--endpoint", metavar="URL", default=None, help="a SPARQL endpoint instead of --kb")
     derive.add_argument("--update-endpoint", metavar="URL", default=None)
-    derive.add_argument("--scene", default=None, help="only this scene's primitives (its IRI)")
+    derive.add_argument("--scene", default=None, help="only this scene's primitives (its IRI, or its key)")
     derive.add_argument("--engine", choices=("numpy", "sparql"), default="numpy",
                         help="numpy (default), or sparql: run the ruleset compiled to SPARQL Update in the store")
     derive.add_argument("-o", "--output", default=None, metavar="FILE", help="write the hypotheses JSON here")
@@ -47,8 +52,12 @@ def register(commands, add_input_options, add_extraction_options) -> None:
     show.add_argument("file")
     show.add_argument("--format", dest="out_format", choices=("text", "json"), default="text")
     show.set_defaults(handler=_show)
-    schema = actions.add_parser("schema", help="print the ruleset JSON Schema (for editors)")
-    schema.add_argument("-o", "--output", default=None, metavar="FILE")
+    schema = actions.add_parser("schema", help="print a JSON Schema: rulesets (for editors), primitives or "
+                                "hypotheses JSON", description="Print the JSON Schema of a format wba-rules "
+                                "reads: ruleset (the default), primitives (wba extract -o) or hypotheses "
+                                "(wba derive -o).")
+    schema.add_argument("format", nargs="?", default="ruleset", choices=SCHEMAS)
+    schema.add_argument("-o", "--output", default=None, metavar="FILE", help="default: stdout")
     schema.set_defaults(handler=_schema)
     swrl = actions.add_parser("swrl", help="the crisp part of a ruleset as SWRL rules",
                               description="Print the crisp part of each rule as SWRL (owlready2 syntax). With "
@@ -58,7 +67,7 @@ def register(commands, add_input_options, add_extraction_options) -> None:
     swrl.add_argument("--check", metavar="KB", default=None)
     swrl.set_defaults(handler=_swrl)
     explain = actions.add_parser("explain", help="why a primitive has (or lacks) each affordance")
-    explain.add_argument("primitive", help="a primitive id (P003) or IRI")
+    explain.add_argument("primitive", help="a primitive id (P003, when unique in the KB) or IRI")
     explain.add_argument("--kb", required=True)
     explain.add_argument("--ruleset", default=None, help="evaluate this ruleset on the primitive, including the "
                          "rules that do not fire (default: the hypotheses stored in the KB)")
@@ -89,14 +98,18 @@ def _derive(args: argparse.Namespace) -> int:
     ruleset = load_ruleset(args.ruleset)  # refused before anything is read or written
     if (args.primitives is None) == (args.kb is None and args.endpoint is None):
         raise ParameterError("give either a primitives JSON or --kb/--endpoint", source="derive")
+    if args.primitives is not None and args.engine == "sparql":
+        raise ParameterError("--engine sparql runs in a store: give --kb or --endpoint", source="derive")
+    if args.output:
+        check_writable(args.output)  # hypotheses are asserted into the KB before the file is written
     if args.primitives is not None:
-        if args.engine == "sparql":
-            raise ParameterError("--engine sparql runs in a store: give --kb or --endpoint", source="derive")
         derivation = derive(ruleset, read_primitives(args.primitives))
         source = str(args.primitives)
         where = ""
     else:
         with _open(args) as kb:
+            if args.scene is not None:  # a scene the KB lacks is an error, not "0 hypotheses"
+                args.scene = str(kb.resolve_scene(args.scene))
             if args.engine == "sparql":
                 from wba_rules.rules.hypotheses import FORMAT_NAME, FORMAT_VERSION, now, ruleset_iri
                 from wba_rules.rules.sparql import derive_in_store
@@ -117,25 +130,26 @@ def _derive(args: argparse.Namespace) -> int:
     _report(derivation, where)
     if args.output:
         write_hypotheses(hypotheses_document(derivation, source), args.output)
-        print(f"wrote {args.output}", file=sys.stderr)
+        if args.output != STDOUT:
+            print(f"wrote {args.output}", file=sys.stderr)
     elif args.primitives is not None:
-        json.dump(hypotheses_document(derivation, source), sys.stdout, indent=1)
-        print()
+        write_hypotheses(hypotheses_document(derivation, source), STDOUT)
     return 0
 
 
 def _run(args: argparse.Namespace) -> int:
-    from wba_rules.cli.main import _params_from, _run_extraction
     from wba_rules.kb import KnowledgeBase
     from wba_rules.perception.records import PrimitivesDocument
     from wba_rules.rules import derive_into, hypotheses_document, load_ruleset, write_hypotheses
 
     ruleset = load_ruleset(args.ruleset)
-    extraction = _run_extraction(args.cloud, args, _params_from(args), units=args.units)
+    if args.output:
+        check_writable(args.output)  # the KB is committed before the file is written
+    extraction = extraction_from_args(args)
     document = PrimitivesDocument.from_extraction(extraction)
     with KnowledgeBase.open(args.kb) as kb:
         scene = kb.assert_primitives(document)
-        print(f"asserted {len(document.primitives)} primitives of {args.cloud} as {scene}", file=sys.stderr)
+        print(f"asserted {len(document.primitives)} primitives of {args.cloud} as <{scene}>", file=sys.stderr)
         derivation = derive_into(kb, ruleset, str(scene))
     _report(derivation, f", asserted into {args.kb}")
     if args.output:
@@ -188,10 +202,14 @@ def _show(args: argparse.Namespace) -> int:
 
 
 def _schema(args: argparse.Namespace) -> int:
-    from wba_rules.cli.kb import write_output
+    from wba_rules.perception.records_schema import primitives_schema
+    from wba_rules.rules.hypotheses_schema import hypotheses_schema
     from wba_rules.rules.schema import ruleset_schema
 
-    return write_output(json.dumps(ruleset_schema(), indent=1) + "\n", args.output)
+    # From the generators, so that -o regenerates the shipped file (a test keeps the two equal).
+    schema = {"ruleset": ruleset_schema, "primitives": primitives_schema, "hypotheses": hypotheses_schema}[args.format]
+    write_text_safely(args.output or STDOUT, json.dumps(schema(), indent=1) + "\n")
+    return 0
 
 
 def _swrl(args: argparse.Namespace) -> int:
@@ -227,27 +245,21 @@ def _explain(args: argparse.Namespace) -> int:
 
     ruleset = load_ruleset(args.ruleset) if args.ruleset else None
     with _open(args) as kb:
-        table = kb.primitives(args.scene)
-        matches = [i for i, (iri, pid) in enumerate(zip(table["iri"], table["id"]))
-                   if args.primitive in (str(iri), str(pid))]
-        if not matches:
-            raise KnowledgeBaseError(f"no primitive {args.primitive!r}", source=args.kb)
-        if len(matches) > 1:
-            scenes = ", ".join(sorted(str(table["scene"][i]) for i in matches))
-            raise KnowledgeBaseError(f"primitive id {args.primitive!r} is in several scenes ({scenes}); give "
-                                     f"--scene or the IRI", source=args.kb)
-        row = matches[0]
-        iri = str(table["iri"][row])
-        print(f"{iri}: {table['type'][row]}")
+        iri = str(kb.resolve_primitive(args.primitive, args.scene))
+        table = kb.primitives()
+        row = [str(i) for i in table["iri"]].index(iri)
+        print(f"<{iri}>: {table['type'][row]}")
         if ruleset is None:
-            stored = kb.query("SELECT ?h ?type ?rule ?c ?e WHERE { ?h wba:onPrimitive ?p ; wba:confidence ?c ; "
-                              "wba:derivedByRule ?r ; wba:explanation ?e ; a ?type . ?r wba:ruleName ?rule . "
-                              "?type rdfs:subClassOf* wba:Affordance } ORDER BY ?rule", {"p": _iri(iri)})
+            stored = kb.query("SELECT ?h ?type ?rule ?c ?e ?ruleset WHERE { ?h wba:onPrimitive ?p ; "
+                              "wba:confidence ?c ; wba:derivedByRule ?r ; wba:explanation ?e ; a ?type . "
+                              "?r wba:ruleName ?rule . ?type rdfs:subClassOf* wba:Affordance . "
+                              "OPTIONAL { ?h wba:derivedWithRuleset ?rs . ?rs rdfs:label ?ruleset } } "
+                              "ORDER BY ?ruleset ?rule", {"p": _iri(iri)})
             if not stored.rows:
                 print("  no hypotheses stored (derive first, or give --ruleset)")
-            for h, kind, rule, confidence, explanation in stored.rows:
-                print(f"  {str(kind).rsplit('#', 1)[-1].rsplit('/', 1)[-1]} by {rule}: confidence "
-                      f"{float(confidence):.3f}")
+            for h, kind, rule, confidence, explanation, ruleset_name in stored.rows:
+                print(f"  {str(kind).rsplit('#', 1)[-1].rsplit('/', 1)[-1]} by {rule}"
+                      f"{f' ({ruleset_name})' if ruleset_name else ''}: confidence {float(confidence):.3f}")
                 _print_explanation(json.loads(str(explanation)))
             return 0
         single = {k: v[row:row + 1] for k, v in table.items()}

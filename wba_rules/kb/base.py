@@ -77,6 +77,40 @@ class FactStore(ABC):
     def scenes(self) -> list[str]:
         return sorted(str(s) for s in self.query("SELECT ?s WHERE { ?s a wba:Scene }").column("s"))
 
+    def resolve_scene(self, scene: str | URIRef) -> URIRef:
+        """The IRI of a scene of the KB: its full IRI, or the key after ``scene/`` when unique.
+
+        KnowledgeBaseError when the KB has no such scene, listing the scenes it has.
+        """
+        known = self.scenes()
+        text = str(scene).strip("<>")
+        found = [s for s in known if s == text or s.rsplit("/", 1)[-1] == text]
+        if len(found) == 1:
+            return URIRef(found[0])
+        listed = ", ".join(known[:5]) + (f" and {len(known) - 5} more" if len(known) > 5 else "")
+        raise KnowledgeBaseError(f"no scene {text!r} in the KB (it has {listed or 'none'})", source=self.location)
+
+    def resolve_primitive(self, primitive: str | URIRef, scene: str | URIRef | None = None) -> URIRef:
+        """The IRI of a primitive: its IRI, or its short id (``P011``) when unique in the KB (or the scene).
+
+        KnowledgeBaseError when there is none, or when the id is in several scenes (naming them).
+        """
+        text = str(primitive).strip("<>")
+        rows = self.query("SELECT ?p ?scene WHERE { ?p wba:primitiveId ?id ; wba:inScene ?scene . "
+                          "FILTER(?p = ?wanted || STR(?id) = ?text) }",
+                          {"wanted": URIRef(text) if ":" in text else URIRef("urn:wba:none"), "text": text}).rows
+        if scene is not None:
+            scene_iri = self.resolve_scene(scene)
+            rows = tuple(r for r in rows if r[1] == scene_iri)
+        if len(rows) == 1:
+            return URIRef(rows[0][0])
+        if not rows:
+            raise KnowledgeBaseError(f"no primitive {text!r}" + (f" in scene {scene}" if scene else ""),
+                                     source=self.location)
+        scenes = ", ".join(sorted(str(r[1]) for r in rows))
+        raise KnowledgeBaseError(f"primitive id {text!r} is in {len(rows)} scenes ({scenes}): give --scene "
+                                 "or the primitive's IRI", source=self.location)
+
     def primitives(self, scene: str | URIRef | None = None) -> dict[str, np.ndarray]:
         """All primitives (of one scene, or all) as columns for the rule engine.
 

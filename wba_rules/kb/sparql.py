@@ -25,7 +25,7 @@ from wba_rules.kb.namespace import PREFIXES
 
 __all__ = ["QueryResult", "Parameter", "check_query", "check_update", "check_bindable_update", "with_bindings",
            "to_term", "prefix_header", "exact_doubles", "declared_parameters", "checked_bindings", "refuse_datasets",
-           "refuse_update_datasets", "valid_iri", "read_sparql_file"]
+           "refuse_update_datasets", "valid_iri", "read_sparql_file", "pasteable"]
 
 Term = URIRef | Literal | BNode
 
@@ -383,14 +383,26 @@ def _json_term(term: Term) -> dict[str, str]:
     return out
 
 
-def _short(term: Term | None) -> str:
+# A conservative PN_LOCAL: what any SPARQL parser reads back without escapes.
+_LOCAL_NAME = re.compile(r"^[A-Za-z0-9_]([A-Za-z0-9_.-]*[A-Za-z0-9_-])?$")
+
+
+def pasteable(term: Term | None) -> str:
+    """A term as a person can paste it back into a query: ``wba:Plane``, ``<full IRI>``, ``_:b0``, a literal."""
     if term is None:
         return ""
+    if isinstance(term, BNode):
+        return f"_:{term}"
     text = str(term)
-    for name, iri in PREFIXES.items():
-        if isinstance(term, URIRef) and text.startswith(iri):
-            return f"{name}:{text[len(iri):]}"
+    if isinstance(term, URIRef):
+        for name, iri in PREFIXES.items():
+            if text.startswith(iri) and _LOCAL_NAME.match(text[len(iri):]):
+                return f"{name}:{text[len(iri):]}"
+        return f"<{text}>"
     return text
+
+
+_short = pasteable
 
 
 class _ExactLiteral(rdflib.Literal):

@@ -20,28 +20,47 @@ cylinder: ``point``, ``axis``, ``radius``, ``length``; sphere: ``center``, ``rad
 frame. ``inlier_indices`` lists half-open ranges ``[start, stop)`` of input point indices,
 which keeps the dense runs of an organized cloud short. Floats are written with Python's
 shortest round-trip repr, so reading and writing again is exact.
+
+The format is published as a JSON Schema, ``primitives.schema.json`` beside this module
+(``$id`` ``https://w3id.org/wba-rules/schema/primitives/1``; ``wba rules schema primitives``
+prints it). Reading checks a document against it, then checks what a schema cannot say:
+``normal``, ``axis`` and ``extent_axes`` unit vectors (within UNIT_TOLERANCE), a rigid
+``world_from_input``, ranges with start < stop in increasing order, unique ids. An id is
+letters, digits, ``_``, ``.`` and ``-`` only (ID_PATTERN), because it becomes part of an IRI.
 """
 
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from wba_rules.documents import load_json, validate
 from wba_rules.errors import FormatError
+from wba_rules.files import write_text_safely
 from wba_rules.params import params_to_dict
 from wba_rules.perception.extraction import Extraction
-from wba_rules.perception.primitive import MODEL_KEYS, PRIMITIVE_TYPES, Primitive
+from wba_rules.perception.primitive import MODEL_KEYS, Primitive
 
-__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "PrimitivesDocument", "write_primitives", "read_primitives",
-           "encode_ranges", "decode_ranges"]
+__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "SCHEMA_FILE", "ID_PATTERN", "PrimitivesDocument", "write_primitives",
+           "read_primitives", "encode_ranges", "decode_ranges"]
 
 FORMAT_NAME = "wba-rules/primitives"
 FORMAT_VERSION = 1
-_COMMON_KEYS = ("area", "centroid", "extent", "extent_axes", "inlier_count", "rms", "coverage", "segment")
+COMMON_KEYS = ("area", "centroid", "extent", "extent_axes", "inlier_count", "rms", "coverage", "segment")
+# Ids become part of IRIs (``.../scene/KEY/ID``), so only characters no IRI needs escaped.
+ID_PATTERN = r"^[A-Za-z0-9_.-]+$"
+MAX_ID_LENGTH = 128
+# Three significant digits, as a hand-edited file holds them: under 0.1 degree of direction.
+UNIT_TOLERANCE = 1e-3
+# Inlier ranges are decoded into int64 arrays: this bounds that memory (800 MB) for a hostile file.
+MAX_INLIERS = 10 ** 8
+_INDEX_LIMIT = 2 ** 63
+SCHEMA_FILE = Path(__file__).with_name("primitives.schema.json")
 
 
 def encode_ranges(indices: np.ndarray) -> list[list[int]]:
@@ -117,7 +136,7 @@ def _record(p: Primitive) -> dict[str, Any]:
     for key in MODEL_KEYS[p.type]:
         value = getattr(p, key)
         record[key] = list(value) if isinstance(value, tuple) else value
-    for key in _COMMON_KEYS:
+    for key in COMMON_KEYS:
         value = getattr(p, key)
         record[key] = [list(v) for v in value] if key == "extent_axes" else (list(value) if isinstance(value, tuple)
                                                                               else value)
@@ -125,94 +144,131 @@ def _record(p: Primitive) -> dict[str, Any]:
     return record
 
 
-def _vector(record: dict[str, Any], key: str, where: str) -> tuple[float, float, float]:
-    value = record.get(key)
-    if not (isinstance(value, list) and len(value) == 3 and all(isinstance(v, (int, float)) for v in value)):
-        raise FormatError(f"{where}: {key!r} must be a list of 3 numbers, got {value!r}")
-    return tuple(float(v) for v in value)  # type: ignore[return-value]
-
-
-def _number(record: dict[str, Any], key: str, where: str) -> float:
-    value = record.get(key)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-        raise FormatError(f"{where}: {key!r} must be a finite number, got {value!r}")
-    return float(value)
-
-
-def _primitive(record: Any, index: int) -> Primitive:
-    where = f"primitives[{index}]"
-    if not isinstance(record, dict):
-        raise FormatError(f"{where}: expected an object")
-    kind = record.get("type")
-    if kind not in PRIMITIVE_TYPES:
-        raise FormatError(f"{where}: unknown type {kind!r}, expected one of {', '.join(PRIMITIVE_TYPES)}")
-    model: dict[str, Any] = {}
-    for key in MODEL_KEYS[kind]:
-        model[key] = _vector(record, key, where) if key in ("normal", "point", "axis", "center") else \
-            _number(record, key, where)
-    axes = record.get("extent_axes")
-    if not (isinstance(axes, list) and len(axes) == 3):
-        raise FormatError(f"{where}: 'extent_axes' must be 3 vectors")
-    try:
-        indices = decode_ranges(record.get("inlier_indices", []))
-    except (TypeError, ValueError):
-        raise FormatError(f"{where}: 'inlier_indices' must be a list of [start, stop) ranges") from None
-    return Primitive(
-        id=str(record.get("id", f"P{index:03d}")), type=kind, area=_number(record, "area", where),
-        centroid=_vector(record, "centroid", where), extent=_vector(record, "extent", where),
-        extent_axes=tuple(_vector({"a": a}, "a", where) for a in axes),  # type: ignore[arg-type]
-        inlier_count=int(_number(record, "inlier_count", where)), inlier_indices=indices,
-        rms=_number(record, "rms", where), coverage=_number(record, "coverage", where),
-        segment=int(_number(record, "segment", where)), **model)
-
-
 def write_primitives(document: PrimitivesDocument | Extraction, path: str | Path) -> None:
-    """Write a primitives file; atomically, so an existing file is never left half-written."""
+    """Write a primitives file (``-`` for stdout) with :func:`~wba_rules.files.write_text_safely`.
+
+    An existing file is replaced atomically, never left half-written; OutputError names a path
+    that cannot be written.
+    """
     if isinstance(document, Extraction):
         document = PrimitivesDocument.from_extraction(document)
-    path = Path(path)
-    temporary = path.with_name(f".{path.name}.tmp")
-    temporary.write_text(json.dumps(document.to_json(), indent=1) + "\n", encoding="utf-8")
-    temporary.replace(path)
+    write_text_safely(path, json.dumps(document.to_json(), indent=1) + "\n")
 
 
 def read_primitives(path: str | Path) -> PrimitivesDocument:
-    """Read a primitives file; FormatError names the file and the problem."""
+    """Read a primitives file; FormatError names the file, the JSON path and the problem.
+
+    The document is checked against ``primitives.schema.json`` and then for what the schema
+    cannot express (unit vectors, a rigid transform, ordered ranges, unique ids) before
+    anything is built from it.
+    """
     path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise FormatError("no such file", source=str(path)) from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise FormatError(f"not a JSON file: {exc}", source=str(path)) from None
+    data = load_json(path)
     try:
         return _document(data)
     except FormatError as exc:
         raise FormatError(exc.message, source=str(path)) from None
 
 
+def _plain_ranges(value: Any) -> bool:
+    """True if the schema would accept ``value`` as inlier_indices (pairs of integers >= 0)."""
+    return type(value) is list and all(
+        type(r) is list and len(r) == 2 and type(r[0]) is int and type(r[1]) is int and 0 <= r[0] < _INDEX_LIMIT
+        and 0 <= r[1] < _INDEX_LIMIT for r in value)
+
+
+def _without_plain_ranges(data: dict[str, Any]) -> dict[str, Any]:
+    """``data`` with the inlier ranges the schema would accept left out of its check.
+
+    jsonschema takes microseconds per range, and a scan has millions: ranges this plain test
+    accepts are valid under the schema (and within int64), and any other is left in, for the
+    schema's message.
+    """
+    records = data.get("primitives")
+    if type(records) is not list:
+        return data
+    lighter = [{**r, "inlier_indices": []} if type(r) is dict and _plain_ranges(r.get("inlier_indices")) else r
+               for r in records]
+    return {**data, "primitives": lighter}
+
+
+def _unit(vector: list[float], where: str) -> None:
+    length = math.sqrt(sum(v * v for v in vector))
+    if abs(length - 1.0) > UNIT_TOLERANCE:
+        raise FormatError(f"{where}: must be a unit vector, got length {length:.6g}")
+
+
+def _check_geometry(data: dict[str, Any]) -> None:
+    """What the schema cannot express; ``data`` has passed it."""
+    matrix = np.array(data["world_from_input"], dtype=np.float64)
+    rotation = matrix[:3, :3]
+    if not (np.allclose(matrix[3], [0, 0, 0, 1], atol=UNIT_TOLERANCE)
+            and np.allclose(rotation.T @ rotation, np.eye(3), atol=UNIT_TOLERANCE) and np.linalg.det(rotation) > 0):
+        raise FormatError("world_from_input: not a rigid transform (a rotation and a translation, last row "
+                          "[0, 0, 0, 1])")
+    points = data.get("source", {}).get("points")
+    total = 0
+    ids: set[str] = set()
+    for k, record in enumerate(data["primitives"]):
+        where = f"primitives[{k}]"
+        if record["id"] in ids:
+            raise FormatError(f"{where}: duplicate id {record['id']!r}")
+        ids.add(record["id"])
+        for key in ("normal", "axis"):
+            if key in record:
+                _unit(record[key], f"{where}.{key}")
+        for i, axis in enumerate(record["extent_axes"]):
+            _unit(axis, f"{where}.extent_axes[{i}]")
+        axes = np.array(record["extent_axes"], dtype=np.float64)
+        if not np.allclose(axes @ axes.T, np.eye(3), atol=UNIT_TOLERANCE):
+            raise FormatError(f"{where}.extent_axes: the three axes must be orthogonal")
+        extent = record["extent"]
+        if not extent[0] >= extent[1] >= extent[2]:
+            raise FormatError(f"{where}.extent: must be longest first, got {extent}")
+        previous_stop = 0
+        for i, (start, stop) in enumerate(record["inlier_indices"]):
+            at = f"{where}.inlier_indices[{i}]"
+            if start >= stop:
+                raise FormatError(f"{at}: a range is [start, stop) with start < stop, got [{start}, {stop}]")
+            if i and start < previous_stop:
+                raise FormatError(f"{at}: ranges must increase without overlapping; [{start}, {stop}) starts "
+                                  f"before the previous one ends at {previous_stop}")
+            if points is not None and stop > points:
+                raise FormatError(f"{at}: [{start}, {stop}) runs past the {points} points of source.points")
+            previous_stop = stop
+            total += stop - start
+        if total > MAX_INLIERS:
+            raise FormatError(f"{where}.inlier_indices: more than {MAX_INLIERS} inliers in the file")
+
+
+def _primitive(record: dict[str, Any]) -> Primitive:
+    """A record that passed the schema and the geometry checks."""
+    def vector(key: str) -> tuple[float, float, float]:
+        return tuple(float(v) for v in record[key])  # type: ignore[return-value]
+
+    kind = record["type"]
+    model = {key: vector(key) if key in ("normal", "point", "axis", "center") else float(record[key])
+             for key in MODEL_KEYS[kind]}
+    return Primitive(
+        id=record["id"], type=kind, area=float(record["area"]), centroid=vector("centroid"),
+        extent=vector("extent"), extent_axes=tuple(tuple(float(v) for v in a) for a in record["extent_axes"]),
+        inlier_count=int(record["inlier_count"]), inlier_indices=decode_ranges(record["inlier_indices"]),
+        rms=float(record["rms"]), coverage=float(record["coverage"]), segment=int(record["segment"]), **model)
+
+
 def _document(data: Any) -> PrimitivesDocument:
     if not isinstance(data, dict) or data.get("format") != FORMAT_NAME:
         raise FormatError(f"not a primitives file (expected \"format\": \"{FORMAT_NAME}\")")
     version = data.get("format_version")
-    if not isinstance(version, int) or version > FORMAT_VERSION or version < 1:
+    if isinstance(version, bool) or not isinstance(version, int) or version > FORMAT_VERSION or version < 1:
         raise FormatError(f"format_version {version!r} is not supported (this is wba-rules reading "
                           f"version {FORMAT_VERSION}; upgrade wba-rules for newer files)")
-    matrix = np.asarray(data.get("world_from_input"), dtype=np.float64)
-    if matrix.shape != (4, 4):
-        raise FormatError("'world_from_input' must be a 4x4 matrix")
-    primitives = data.get("primitives")
-    if not isinstance(primitives, list):
-        raise FormatError("'primitives' must be a list")
-    parsed = tuple(_primitive(r, k) for k, r in enumerate(primitives))
-    seen: set[str] = set()
-    for k, p in enumerate(parsed):
-        if p.id in seen:
-            raise FormatError(f"primitives[{k}]: duplicate id {p.id!r}")
-        seen.add(p.id)
+    validate(_without_plain_ranges(data), SCHEMA_FILE)
+    _check_geometry(data)
     return PrimitivesDocument(
-        primitives=parsed, source=dict(data.get("source", {})),
-        world_from_input=matrix, frame=dict(data.get("frame", {})),
-        sensor_position=_vector(data, "sensor_position", "document"), parameters=dict(data.get("parameters", {})),
-        seed=data.get("seed"), voxels=int(data.get("voxels", 0)),
-        skipped_segments=tuple(data.get("skipped_segments", [])), generator=str(data.get("generator", "")))
+        primitives=tuple(_primitive(r) for r in data["primitives"]), source=dict(data.get("source", {})),
+        world_from_input=np.array(data["world_from_input"], dtype=np.float64), frame=dict(data.get("frame", {})),
+        sensor_position=tuple(float(v) for v in data["sensor_position"]),  # type: ignore[arg-type]
+        parameters=dict(data.get("parameters", {})), seed=data.get("seed"), voxels=int(data.get("voxels", 0)),
+        skipped_segments=tuple(dict(s) for s in data.get("skipped_segments", [])),
+        generator=str(data.get("generator", "")))

@@ -8,11 +8,12 @@ a knowledge base and asserts the hypotheses there with their provenance.
 from __future__ import annotations
 
 from wba_rules.rules.engine import Derivation, derive, table_from_document
-from wba_rules.rules.hypotheses import derivation_facts, hypotheses_document, ruleset_iri, write_hypotheses
+from wba_rules.rules.hypotheses import (derivation_facts, hypotheses_document, read_hypotheses, ruleset_iri,
+                                       write_hypotheses)
 from wba_rules.rules.ruleset import Rule, Ruleset, lint_ruleset, load_ruleset
 
 __all__ = ["Ruleset", "Rule", "load_ruleset", "lint_ruleset", "derive", "derive_into", "Derivation",
-           "table_from_document", "hypotheses_document", "write_hypotheses", "ruleset_iri"]
+           "table_from_document", "hypotheses_document", "write_hypotheses", "read_hypotheses", "ruleset_iri"]
 
 
 def derive_into(kb, ruleset: Ruleset, scene: str | None = None, *, generated_at: str | None = None) -> Derivation:

@@ -18,17 +18,20 @@ from typing import Any
 from rdflib import OWL, RDF, RDFS
 from rdflib.namespace import PROV, XSD
 
+from wba_rules.documents import load_json, validate
 from wba_rules.errors import FormatError
+from wba_rules.files import write_text_safely
 from wba_rules.kb.facts import Column, SceneFacts
 from wba_rules.kb.namespace import DATA, WBA
 from wba_rules.rules.engine import Derivation
 from wba_rules.rules.ruleset import AFFORDANCES, Ruleset
 
 __all__ = ["ruleset_iri", "hypothesis_iri", "affordance_class", "derivation_facts", "hypotheses_document",
-           "write_hypotheses", "FORMAT_NAME", "FORMAT_VERSION"]
+           "write_hypotheses", "read_hypotheses", "FORMAT_NAME", "FORMAT_VERSION", "SCHEMA_FILE"]
 
 FORMAT_NAME = "wba-rules/hypotheses"
 FORMAT_VERSION = 1
+SCHEMA_FILE = Path(__file__).with_name("hypotheses.schema.json")
 _DOUBLE, _DATETIME = str(XSD.double), str(XSD.dateTime)
 
 
@@ -132,12 +135,30 @@ def hypotheses_document(derivation: Derivation, source: str, generated_at: str |
 
 
 def write_hypotheses(document: dict[str, Any], path: str | Path) -> None:
-    """Write atomically: a failed run leaves an existing file as it was."""
+    """Write the document (``-`` for stdout) with :func:`~wba_rules.files.write_text_safely`.
+
+    An existing file is replaced atomically, so a failed run leaves it as it was; OutputError
+    names a path that cannot be written.
+    """
+    write_text_safely(path, json.dumps(document, indent=1) + "\n")
+
+
+def read_hypotheses(path: str | Path) -> dict[str, Any]:
+    """A hypotheses file as written by ``wba derive -o``, checked against ``hypotheses.schema.json``.
+
+    FormatError names the file, the JSON path and the problem; a newer ``format_version`` is
+    refused, not misread.
+    """
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
+    data = load_json(path)
     try:
-        tmp.write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise FormatError(f"cannot write: {exc.strerror or exc}", source=str(path)) from None
+        if not isinstance(data, dict) or data.get("format") != FORMAT_NAME:
+            raise FormatError(f"not a hypotheses file (expected \"format\": \"{FORMAT_NAME}\")")
+        version = data.get("format_version")
+        if isinstance(version, bool) or not isinstance(version, int) or not 1 <= version <= FORMAT_VERSION:
+            raise FormatError(f"format_version {version!r} is not supported (this is wba-rules reading version "
+                              f"{FORMAT_VERSION}; upgrade wba-rules for newer files)")
+        validate(data, SCHEMA_FILE)
+    except FormatError as exc:
+        raise FormatError(exc.message, source=str(path)) from None
+    return data

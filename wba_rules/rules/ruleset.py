@@ -10,6 +10,11 @@ message`` (with a did-you-mean for misspelled names):
    parameters (each with its unit and a plausible range), constants (expressions with a
    declared unit, checked for dimension and plausible magnitude), rules and conditions.
 
+A value outside its plausible range is a :class:`~wba_rules.errors.PlausibilityWarning`
+(``plausible: false`` on it says it is right), not a problem. Each cause is reported once:
+a body parameter or constant whose value is refused stays a known name, and what is computed
+from it is skipped quietly instead of reported as an unknown name.
+
 The result is a :class:`Ruleset` of plain numbers the engine evaluates.
 """
 
@@ -19,11 +24,13 @@ import difflib
 import hashlib
 import json
 import math
+import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from wba_rules.errors import RulesetError
+from wba_rules.errors import PlausibilityWarning, RulesetError
 from wba_rules.rules.expressions import (METRE, NEWTON, UNITLESS, ExpressionError, Quantity, Unit, evaluate,
                                          names_in, parse_unit)
 from wba_rules.rules.source import Located, RulesetSyntaxError, Where, load_located
@@ -34,8 +41,9 @@ __all__ = ["Ruleset", "Rule", "Condition", "Constant", "load_ruleset", "lint_rul
 FORMAT_NAME = "wba-rules/ruleset"
 FORMAT_VERSION = 1
 
-# Body parameter -> (unit, plausible range, meaning). A value outside its range is refused:
-# it is almost always a unit slip (millimetres given as metres, grams as kilograms).
+# Body parameter -> (unit, plausible range, meaning). A value outside its range is warned
+# about (PlausibilityWarning): it is usually a unit slip (millimetres given as metres, grams as
+# kilograms), but a real body may lie outside, so ``{value: ..., plausible: false}`` says so.
 BODY_PARAMETERS: dict[str, tuple[Unit, tuple[float, float], str]] = {
     "hand_span": (METRE, (0.02, 0.5), "widest opening of one hand (thumb to finger tips)"),
     "hand_length": (METRE, (0.02, 0.5), "wrist to finger tips"),
@@ -74,7 +82,15 @@ PLAUSIBLE = {METRE: ((1e-3, 20.0), "a length"), Unit((2, 0, 0, 0)): ((1e-6, 100.
 
 TOP_KEYS = ("format", "format_version", "name", "version", "robot", "description", "extends", "body",
             "constants", "fit_quality", "affordances", "rules")
-CONSTANT_KEYS = ("value", "unit", "reason")
+CONSTANT_KEYS = ("value", "unit", "reason", "plausible")
+BODY_VALUE_KEYS = ("value", "plausible")
+# Names that become parts of IRIs (rules, affordance types, the ruleset's name and version) and
+# of SWRL class names: no character there may need escaping.
+RULE_NAME_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*$"
+AFFORDANCE_NAME_PATTERN = r"^[A-Z][A-Za-z0-9_]*$"
+RULESET_NAME_PATTERN = r"^[A-Za-z0-9_.-]+$"
+_RULE_NAME, _AFFORDANCE_NAME, _RULESET_NAME = map(re.compile, (RULE_NAME_PATTERN, AFFORDANCE_NAME_PATTERN,
+                                                              RULESET_NAME_PATTERN))
 RULE_KEYS = ("affordance", "shape", "confidence", "conditions", "validation", "enabled", "description")
 VALIDATION_KEYS = ("strategy", "force_threshold")
 DIRECTION_KEYS = ("direction", "parallel_to", "perpendicular_to", "tolerance_deg", "margin_deg")
@@ -191,18 +207,48 @@ def _condition_json(c: Condition) -> dict[str, Any]:
 
 
 # ------------------------------------------------------------------------------ problems
+# Every character str.splitlines() breaks at, and the other controls, escaped.
+_CONTROLS = {c: f"\\x{c:02x}" for c in (*range(0x20), 0x7f, 0x85)} | {0x2028: "\\u2028", 0x2029: "\\u2029"} | {
+    ord("\n"): "\\n", ord("\r"): "\\r", ord("\t"): "\\t"}
+
+
 def format_problem(where: Where, message: str) -> str:
-    """``file:line:col: key.path: message``."""
+    """``file:line:col: key.path: message``, on one line whatever the keys and values hold."""
     path = f" {where.path}:" if where.path else ""
-    return f"{where}:{path} {message}"
+    return f"{where}:{path} {message}".translate(_CONTROLS)
 
 
 class _Problems:
+    """The problems found so far, and the names whose values they refused.
+
+    A name in ``invalid`` (a body parameter or constant with a bad value) is known: an
+    expression that uses it is skipped quietly, since its cause is already reported once.
+    """
+
     def __init__(self) -> None:
         self.items: list[str] = []
+        self.invalid: set[str] = set()
+        self.invalid_affordances: set[str] = set()
+        self.implausible: set[str] = set()  # warned about: what is computed from them is not warned again
 
     def add(self, where: Where, message: str) -> None:
         self.items.append(format_problem(where, message))
+
+    def warn(self, where: Where, message: str) -> None:
+        warnings.warn(PlausibilityWarning(format_problem(where, message)), stacklevel=4)
+
+    def uses_invalid(self, value: Any) -> bool:
+        return _uses(value, self.invalid)
+
+
+def _uses(value: Any, names: set[str]) -> bool:
+    """Whether the expression ``value`` refers to any of ``names``."""
+    if not names or not isinstance(value, str):
+        return False
+    try:
+        return any(name in names for name, _ in names_in(value))
+    except ExpressionError:
+        return False  # a syntax error is its own problem, reported by the evaluation
 
 
 def _did_you_mean(word: str, choices) -> str:
@@ -289,6 +335,8 @@ def _quantity(item: Located, scope: dict[str, Quantity], problems: _Problems, un
     if isinstance(item.value, (dict, list)) or item.value is None:
         problems.add(item.where, "expected a number or an expression")
         return None
+    if problems.uses_invalid(item.value):
+        return None
     try:
         q = evaluate(item.value, scope)
         if unit is not None and q.unit == UNITLESS and not names_in(str(item.value)):
@@ -310,25 +358,77 @@ def _quantity(item: Located, scope: dict[str, Quantity], problems: _Problems, un
     return q
 
 
+def _shown(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _plausibility_flag(fields: dict[str, Located], problems: _Problems) -> bool | None:
+    """Whether the value's plausible range is checked (``plausible: false`` turns it off); None on a problem."""
+    flag = fields.get("plausible")
+    if flag is None:
+        return True
+    if not isinstance(flag.value, bool):
+        problems.add(flag.where, f"plausible: expected true or false, got {_shown(flag.value)}")
+        return None
+    return flag.value
+
+
+def _body_value(name: str, item: Located, problems: _Problems) -> float | None:
+    """One body parameter's value (a number, or ``{value: ..., plausible: false}``), or None after a problem."""
+    unit, (low, high), meaning = BODY_PARAMETERS[name]
+    where, value, checked = item.where, item.value, True
+    if isinstance(value, dict):
+        if not _check_keys(item, BODY_VALUE_KEYS, problems, f"keys of {name} (value, plausible)"):
+            return None
+        checked = _plausibility_flag(value, problems)
+        if "value" not in value:
+            problems.add(item.where, f"{name} needs value: (a number in {unit})")
+            return None
+        if checked is None:
+            return None
+        where, value = value["value"].where, value["value"].value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        problems.add(where, f"expected a number in {unit} ({meaning}), got {_shown(Located(value, where).plain())}")
+        return None
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf
+    if not math.isfinite(number):
+        problems.add(where, f"expected a finite number in {unit} ({meaning}), got {_shown(value)}")
+        return None
+    if number <= 0:
+        problems.add(where, f"{name} must be positive ({meaning}), got {number:g} {unit}")
+        return None
+    if checked and not low <= number <= high:
+        problems.implausible.add(name)
+        problems.warn(where, f"{number:g} {unit} is implausible for {name} ({meaning}; expected {low:g} to "
+                      f"{high:g} {unit}): a unit slip? If it is right, write {name}: {{value: {number:g}, "
+                      f"plausible: false}}")
+    return number
+
+
 def _body(doc: dict[str, Located], problems: _Problems) -> dict[str, float]:
     node = doc.get("body")
     out: dict[str, float] = {}
     if node is None:
         return out
     if not _check_keys(node, BODY_PARAMETERS, problems, "body parameters"):
+        problems.invalid.update(BODY_PARAMETERS)
         return out
     for name, item in node.value.items():
         if name not in BODY_PARAMETERS:
+            # The misspelled parameter is the one reported; its intended name must not be reported again.
+            intended = difflib.get_close_matches(name, list(BODY_PARAMETERS), n=1, cutoff=0.6)
+            if intended and intended[0] not in node.value:
+                problems.invalid.add(intended[0])
             continue
-        unit, (low, high), meaning = BODY_PARAMETERS[name]
-        if isinstance(item.value, bool) or not isinstance(item.value, (int, float)) or not math.isfinite(item.value):
-            problems.add(item.where, f"expected a number in {unit} ({meaning})")
-            continue
-        if not low <= item.value <= high:
-            problems.add(item.where, f"{item.value:g} {unit} is implausible for {name} ({meaning}); expected "
-                         f"{low:g} to {high:g} {unit}")
-            continue
-        out[name] = float(item.value)
+        value = _body_value(name, item, problems)
+        if value is None:
+            problems.invalid.add(name)
+        else:
+            out[name] = value
     return out
 
 
@@ -343,33 +443,46 @@ def _constants(doc: dict[str, Located], body: dict[str, float], problems: _Probl
         problems.add(node.where, "expected a mapping of constants (name: {value, unit, reason})")
         return out
     for name, item in node.value.items():  # in file order: a constant may use those above it
-        if name in scope:
+        if name in scope or name in BODY_PARAMETERS:
             problems.add(item.key_where or item.where, f"constant {name!r} shadows a body parameter or built-in")
             continue
-        if not _check_keys(item, CONSTANT_KEYS, problems, "constant keys (value, unit, reason)"):
-            continue
-        fields = item.value
-        if "value" not in fields or "unit" not in fields:
-            problems.add(item.where, "a constant needs value: and unit:")
-            continue
-        try:
-            unit = parse_unit(fields["unit"].value)
-        except ExpressionError as exc:
-            problems.add(fields["unit"].where, str(exc))
-            continue
-        q = _quantity(fields["value"], scope, problems, unit, f"{name}")
+        q, unit, fields = _constant_value(name, item, scope, problems)
         if q is None:
+            problems.invalid.add(name)
             continue
-        if unit in PLAUSIBLE:
-            (low, high), what = PLAUSIBLE[unit]
-            if not low <= abs(q.value) <= high:
-                problems.add(fields["value"].where, f"{name} = {q.value:g} {unit} is implausible for {what} "
-                             f"(expected {low:g} to {high:g} {unit}; a unit slip?)")
-                continue
         reason = str(fields["reason"].value) if "reason" in fields else ""
         out[name] = Constant(name, str(fields["value"].value), q.value, unit, reason)
         scope[name] = q
     return out
+
+
+def _constant_value(name: str, item: Located, scope: dict[str, Quantity],
+                    problems: _Problems) -> tuple[Quantity | None, Unit | None, dict[str, Located]]:
+    """A constant's value and unit (warning when implausible), or None after a problem."""
+    if not _check_keys(item, CONSTANT_KEYS, problems, "constant keys (value, unit, reason, plausible)"):
+        return None, None, {}
+    fields = item.value
+    if "value" not in fields or "unit" not in fields:
+        problems.add(item.where, "a constant needs value: and unit:")
+        return None, None, fields
+    try:
+        unit = parse_unit(fields["unit"].value)
+    except ExpressionError as exc:
+        problems.add(fields["unit"].where, str(exc))
+        return None, None, fields
+    checked = _plausibility_flag(fields, problems)
+    q = _quantity(fields["value"], scope, problems, unit, f"{name}")
+    if q is None or checked is None:
+        return None, unit, fields
+    if _uses(fields["value"].value, problems.implausible):
+        problems.implausible.add(name)
+    elif checked and unit in PLAUSIBLE:
+        (low, high), what = PLAUSIBLE[unit]
+        if not low <= abs(q.value) <= high:
+            problems.implausible.add(name)
+            problems.warn(fields["value"].where, f"{name} = {q.value:g} {unit} is implausible for {what} (expected "
+                          f"{low:g} to {high:g} {unit}): a unit slip? If it is right, add plausible: false")
+    return q, unit, fields
 
 
 def _scope(body: dict[str, float], constants: dict[str, Constant]) -> dict[str, Quantity]:
@@ -382,7 +495,7 @@ def _subject(item: Located, key: str, keys, shapes_of: dict[str, tuple[str, ...]
     """The measure or direction a condition reads, if it is known and applies to ``shape``."""
     _check_keys(item, keys, problems, f"{key} condition keys")
     subject = item.value[key]
-    if subject.value not in shapes_of:
+    if not isinstance(subject.value, str) or subject.value not in shapes_of:
         problems.add(subject.where, _expected(subject.value, shapes_of, key))
         return None
     if shape not in shapes_of[subject.value]:
@@ -475,6 +588,10 @@ def _rules(doc: dict[str, Located], scope: dict[str, Quantity], affordances: dic
     known = (*AFFORDANCES, *affordances)
     out = []
     for name, item in node.value.items():
+        named = bool(_RULE_NAME.fullmatch(name))
+        if not named:
+            problems.add(item.key_where or item.where, f"rule name {name!r} must be letters, digits and _, not "
+                         f"starting with a digit ({RULE_NAME_PATTERN}): it becomes part of IRIs and SWRL names")
         if not _check_keys(item, RULE_KEYS, problems, "rule keys"):
             continue
         fields = item.value
@@ -488,9 +605,10 @@ def _rules(doc: dict[str, Located], scope: dict[str, Quantity], affordances: dic
             problems.add(item.where, f"rule {name!r} needs {', '.join(k + ':' for k in missing)}")
             continue
         affordance, shape = fields["affordance"], fields["shape"]
-        ok = True
-        if affordance.value not in known:
-            problems.add(affordance.where, _expected(affordance.value, known, "affordance"))
+        ok = named
+        if not isinstance(affordance.value, str) or affordance.value not in known:
+            if not (isinstance(affordance.value, str) and affordance.value in problems.invalid_affordances):
+                problems.add(affordance.where, _expected(affordance.value, known, "affordance"))
             ok = False
         if shape.value not in SHAPES:
             problems.add(shape.where, _expected(shape.value, SHAPES, "shape"))
@@ -539,21 +657,32 @@ def _affordances(doc: dict[str, Located], problems: _Problems) -> dict[str, str]
                                        problems, "new affordance types"):
         return out
     for name, item in node.value.items():
-        if not name.isidentifier() or not name[0].isupper():
-            problems.add(item.key_where or item.where, f"affordance type {name!r} must be a CamelCase name")
+        if not _AFFORDANCE_NAME.fullmatch(name):
+            problems.add(item.key_where or item.where, f"affordance type {name!r} must be a CamelCase name of "
+                         f"letters, digits and _ ({AFFORDANCE_NAME_PATTERN}): it becomes part of an IRI")
+            problems.invalid_affordances.add(name)
             continue
         if name in AFFORDANCES:
             problems.add(item.key_where or item.where, f"{name} is already an affordance type")
             continue
         if not _check_keys(item, AFFORDANCE_KEYS, problems, "affordance keys (parent, description)"):
+            problems.invalid_affordances.add(name)
             continue
         parent = item.value.get("parent")
-        if parent is None or parent.value not in (*AFFORDANCES, *out):
+        if parent is not None and _hashable(parent.value) and parent.value in problems.invalid_affordances:
+            problems.invalid_affordances.add(name)
+            continue
+        if parent is None or not isinstance(parent.value, str) or parent.value not in (*AFFORDANCES, *out):
             problems.add((parent or item).where, _expected(parent.value if parent else "", (*AFFORDANCES, *out),
                                                            "parent affordance"))
+            problems.invalid_affordances.add(name)
             continue
-        out[name] = str(parent.value)
+        out[name] = parent.value
     return out
+
+
+def _hashable(value: Any) -> bool:
+    return not isinstance(value, (dict, list))
 
 
 def lint_ruleset(path: str | Path) -> tuple[Ruleset | None, list[str]]:
@@ -575,6 +704,10 @@ def lint_ruleset(path: str | Path) -> tuple[Ruleset | None, list[str]]:
     doc = _merge(trees)
     top = Where(str(path), 1, 1)
     name, version = _text(doc, "name", problems, top), _text(doc, "version", problems, top)
+    for key, text in (("name", name), ("version", version)):
+        if text and not _RULESET_NAME.fullmatch(text):
+            problems.add(doc[key].where, f"{text!r} must be letters, digits and _ . - only "
+                         f"({RULESET_NAME_PATTERN}): it becomes part of the ruleset's IRI")
     robot, description = _text(doc, "robot", problems, top), _text(doc, "description", problems, top, False)
     body = _body(doc, problems)
     constants = _constants(doc, body, problems)

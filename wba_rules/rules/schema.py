@@ -11,8 +11,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from wba_rules.rules.ruleset import (AFFORDANCES, BODY_PARAMETERS, DIRECTIONS, FORMAT_NAME, FORMAT_VERSION, MEASURES,
-                                     REFERENCES, SHAPES, STRATEGIES)
+from wba_rules.rules.ruleset import (AFFORDANCE_NAME_PATTERN, AFFORDANCES, BODY_PARAMETERS, DIRECTIONS, FORMAT_NAME,
+                                     FORMAT_VERSION, MEASURES, REFERENCES, RULE_NAME_PATTERN, RULESET_NAME_PATTERN,
+                                     SHAPES, STRATEGIES)
 
 __all__ = ["ruleset_schema", "SCHEMA_FILE"]
 
@@ -32,10 +33,16 @@ def _closed(properties: dict[str, Any], required: list[str] | None = None, descr
 
 
 def ruleset_schema() -> dict[str, Any]:
-    body = {name: {"type": "number", "minimum": low, "maximum": high, "description": f"{meaning} [{unit}]"}
+    plausible = {"type": "boolean", "description": "false: the value is right although outside the plausible "
+                                                   "range (no warning)"}
+    body = {name: {"description": f"{meaning} [{unit}]; outside {low:g} to {high:g} {unit} lint warns (a unit slip?) "
+                                  f"unless written {{value: ..., plausible: false}}",
+                   "anyOf": [{"type": "number", "minimum": low, "maximum": high},
+                             _closed({"value": {"type": "number", "exclusiveMinimum": 0}, "plausible": plausible},
+                                     ["value"])]}
             for name, (unit, (low, high), meaning) in BODY_PARAMETERS.items()}
     constant = _closed({"value": _EXPRESSION, "unit": {"type": "string", "description": "m, m^2, kg, N, 1, ..."},
-                        "reason": {"type": "string"}}, ["value", "unit"])
+                        "reason": {"type": "string"}, "plausible": plausible}, ["value", "unit"])
     direction = _closed({"direction": {"enum": list(DIRECTIONS)}, "parallel_to": {"enum": list(REFERENCES)},
                          "perpendicular_to": {"enum": list(REFERENCES)},
                          "tolerance_deg": _EXPRESSION, "margin_deg": _EXPRESSION}, ["direction", "tolerance_deg"],
@@ -59,14 +66,17 @@ def ruleset_schema() -> dict[str, Any]:
         "required": ["format", "format_version"],
         "properties": {
             "format": {"const": FORMAT_NAME}, "format_version": {"const": FORMAT_VERSION},
-            "name": {"type": "string"}, "version": {"type": ["string", "number"]}, "robot": {"type": "string"},
+            "name": {"type": "string", "pattern": RULESET_NAME_PATTERN},
+            "version": {"anyOf": [{"type": "string", "pattern": RULESET_NAME_PATTERN}, {"type": "number"}]},
+            "robot": {"type": "string"},
             "description": {"type": "string"},
             "extends": {"type": "string", "description": "a ruleset file this one extends (relative path)"},
             "body": _closed(body, description="the robot's dimensions and capabilities"),
             "constants": {"type": "object", "additionalProperties": constant},
             "fit_quality": _closed({"rms_limit": _EXPRESSION}),
-            "affordances": {"type": "object", "additionalProperties": _closed(
-                {"parent": {"type": "string"}, "description": {"type": "string"}}, ["parent"])},
-            "rules": {"type": "object", "additionalProperties": rule},
+            "affordances": {"type": "object", "propertyNames": {"pattern": AFFORDANCE_NAME_PATTERN},
+                            "additionalProperties": _closed({"parent": {"type": "string"},
+                                                             "description": {"type": "string"}}, ["parent"])},
+            "rules": {"type": "object", "propertyNames": {"pattern": RULE_NAME_PATTERN}, "additionalProperties": rule},
         },
     }

@@ -69,6 +69,8 @@ class _Builder:
         where = _where(self.file, node.start_mark, path)
         if self.visited > MAX_NODES:
             raise RulesetSyntaxError(where, f"more than {MAX_NODES} values (alias expansion is bounded)")
+        if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)) and node.tag not in _COLLECTION_TAGS:
+            raise RulesetSyntaxError(where, f"tag {_tag_name(node.tag)} is not allowed (plain YAML values only)")
         if isinstance(node, yaml.MappingNode):
             out: dict[str, Located] = {}
             for key_node, value_node in node.value:
@@ -91,15 +93,24 @@ class _Builder:
 
     def _scalar(self, node: yaml.ScalarNode, where: Where) -> Any:
         if node.tag not in _SCALAR_TAGS:
-            raise RulesetSyntaxError(where, f"tag {node.tag} is not allowed")
-        return yaml.SafeLoader.construct_scalar(_LOADER, node) if node.tag == _STR else \
-            _LOADER.construct_object(node, deep=False)
+            raise RulesetSyntaxError(where, f"tag {_tag_name(node.tag)} is not allowed (plain YAML values only)")
+        try:
+            return yaml.SafeLoader.construct_scalar(_LOADER, node) if node.tag == _STR else \
+                _LOADER.construct_object(node, deep=False)
+        except ValueError as exc:  # an integer of more digits than Python converts
+            raise RulesetSyntaxError(where, f"not a usable value: {str(exc).splitlines()[0]}") from None
 
 
 _STR = "tag:yaml.org,2002:str"
 _SCALAR_TAGS = {_STR, "tag:yaml.org,2002:int", "tag:yaml.org,2002:float", "tag:yaml.org,2002:bool",
                 "tag:yaml.org,2002:null"}
+_COLLECTION_TAGS = {"tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"}
 _LOADER = yaml.SafeLoader("")
+
+
+def _tag_name(tag: str) -> str:
+    """The tag as it is written in the file (``!!python/object/apply:os.system``)."""
+    return "!!" + tag[len("tag:yaml.org,2002:"):] if tag.startswith("tag:yaml.org,2002:") else tag
 
 
 def load_located(path: str | Path, text: str | None = None) -> Located:
@@ -119,7 +130,12 @@ def load_located(path: str | Path, text: str | None = None) -> Located:
         where = Where(file, mark.line + 1, mark.column + 1) if mark else Where(file, 1, 1)
         raise RulesetSyntaxError(where, f"YAML syntax error: {exc.problem or exc.context}") from None
     except yaml.YAMLError as exc:
-        raise RulesetSyntaxError(Where(file, 1, 1), f"YAML error: {exc}") from None
+        raise RulesetSyntaxError(Where(file, 1, 1), f"YAML error: {str(exc).splitlines()[0]}") from None
+    except RecursionError:
+        raise RulesetSyntaxError(Where(file, 1, 1), "nested too deeply") from None
     if node is None:
         raise RulesetSyntaxError(Where(file, 1, 1), "the file is empty")
-    return _Builder(file).build(node, "")
+    try:
+        return _Builder(file).build(node, "")
+    except RecursionError:
+        raise RulesetSyntaxError(Where(file, 1, 1), "nested too deeply") from None

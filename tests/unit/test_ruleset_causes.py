@@ -1,0 +1,155 @@
+"""Rulesets: one problem per cause, plausible ranges as warnings with an override, IRI-safe names."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+import warnings
+
+import jsonschema
+import pytest
+import yaml
+
+from tests.conftest import REPO
+from wba_rules.errors import PlausibilityWarning
+from wba_rules.rules import lint_ruleset, load_ruleset
+from wba_rules.rules.schema import ruleset_schema
+
+BASE = REPO / "rulesets" / "base.yaml"
+HEAD = "format: wba-rules/ruleset\nformat_version: 1\nextends: {base}\nname: child\nversion: 1.0.0\nrobot: r\n"
+
+
+def _child(tmp_path, body: str, name: str = "child.yaml"):
+    """A ruleset extending the shipped base.yaml; ``body`` starts on line 7."""
+    path = tmp_path / name
+    path.write_text(HEAD.format(base=BASE) + body)
+    return path
+
+
+def _problems(path):
+    ruleset, problems = lint_ruleset(path)
+    assert ruleset is None
+    return problems
+
+
+# base.yaml uses hand_span in lambda_2, lambda_3 and lambda_5, and through them in six rules:
+# before, each of those was reported as well ("unknown name 'hand_span'" in base.yaml).
+@pytest.mark.parametrize("value, expected", [
+    ("!!python/object/apply:os.system [ls]", r"child\.yaml:8:14: body\.hand_span: tag "
+                                             r"!!python/object/apply:os\.system is not allowed"),
+    (".nan", r"child\.yaml:8:14: body\.hand_span: expected a finite number in m .*, got nan"),
+    (".inf", r"child\.yaml:8:14: body\.hand_span: expected a finite number in m .*, got inf"),
+    ("[0.1, 0.2]", r"child\.yaml:8:14: body\.hand_span: expected a number in m .*, got \[0\.1, 0\.2\]"),
+    ("0", r"child\.yaml:8:14: body\.hand_span: hand_span must be positive"),
+    ("{value: wide}", r"child\.yaml:8:\d+: body\.hand_span\.value: expected a number in m"),
+])
+def test_a_bad_body_value_is_one_problem_naming_it(tmp_path, value, expected):
+    problems = _problems(_child(tmp_path, f"body:\n  hand_span: {value}\n"))
+    assert len(problems) == 1, problems
+    assert re.search(expected, problems[0]), problems[0]
+
+
+def test_a_bad_constant_is_not_reported_again_by_the_rules_that_use_it(tmp_path):
+    # lambda_3 bounds grasp_cylinder, grasp_sphere and hold_cylinder in base.yaml.
+    path = _child(tmp_path, "constants:\n  lambda_3: {value: 0.25 * hand_span, unit: kg}\n")
+    problems = _problems(path)
+    assert len(problems) == 1 and "constants.lambda_3.value: expected lambda_3 in kg, got m" in problems[0], problems
+
+
+def test_a_misspelled_body_parameter_is_reported_once(tmp_path):
+    path = tmp_path / "r.yaml"
+    path.write_text("format: wba-rules/ruleset\nformat_version: 1\nname: r\nversion: '1'\nrobot: r\n"
+                    "body: {hand_spam: 0.2}\nconstants:\n  lambda_1: {value: 2 * hand_span, unit: m}\n"
+                    "rules:\n  grasp:\n    affordance: Grasp\n    shape: sphere\n    confidence: 0.5\n"
+                    "    conditions: [{measure: radius, max: lambda_1}]\n"
+                    "    validation: {strategy: 1b, force_threshold: 10}\n")
+    problems = _problems(path)
+    assert len(problems) == 1 and "did you mean 'hand_span'?" in problems[0], problems
+
+
+def test_an_implausible_body_value_warns_once_and_the_ruleset_loads(tmp_path):
+    path = _child(tmp_path, "body:\n  foot_width: 0.54\n")  # a wheeled base, not a unit slip
+    with pytest.warns(PlausibilityWarning) as caught:
+        ruleset = load_ruleset(path)
+    assert ruleset.body["foot_width"] == 0.54
+    # lambda_1 = foot_length * foot_width comes from the warned value: no second warning for it.
+    assert ruleset.constants["lambda_1"].value == pytest.approx(0.26 * 0.54)
+    assert len(caught) == 1
+    assert re.fullmatch(rf"{re.escape(str(path))}:8:15: body\.foot_width: 0\.54 m is implausible for foot_width "
+                        r".*plausible: false\}", str(caught[0].message)), str(caught[0].message)
+
+
+def test_plausible_false_silences_the_warning_and_changes_nothing_else(tmp_path):
+    plain = _child(tmp_path, "body:\n  foot_width: 0.54\n", "plain.yaml")
+    declared = _child(tmp_path, "body:\n  foot_width: {value: 0.54, plausible: false}\n", "declared.yaml")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        quiet = load_ruleset(declared)
+    with pytest.warns(PlausibilityWarning):
+        loud = load_ruleset(plain)
+    assert quiet.body == loud.body and quiet.digest == loud.digest
+
+
+def test_an_implausible_constant_warns_and_plausible_false_silences_it(tmp_path):
+    path = _child(tmp_path, "constants:\n  lambda_7: {value: 40 * arm_reach, unit: m}\n")
+    with pytest.warns(PlausibilityWarning, match=r"child\.yaml:8:21: constants\.lambda_7\.value: lambda_7 = 28 m "
+                                                 r"is implausible for a length"):
+        assert load_ruleset(path).constants["lambda_7"].value == pytest.approx(28.0)
+    path = _child(tmp_path, "constants:\n  lambda_7: {value: 40 * arm_reach, unit: m, plausible: false}\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        load_ruleset(path)
+
+
+def test_lint_prints_a_warning_as_one_line_and_passes(tmp_path):
+    path = _child(tmp_path, "body:\n  foot_width: 0.54\n")
+    result = subprocess.run([sys.executable, "-m", "wba_rules.cli.main", "rules", "lint", str(path)],
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"wba: warning: {path}:8:15: body.foot_width: 0.54 m"), lines
+
+
+RULE = ("  {name}:\n    affordance: {affordance}\n    shape: plane\n    confidence: 0.5\n"
+        "    conditions: [{{measure: area, max: 1}}]\n    validation: {{strategy: 1b, force_threshold: 10}}\n")
+
+
+@pytest.mark.parametrize("section, expected", [
+    ("rules:\n" + RULE.format(name='bad rule "> <x', affordance="Grasp"),
+     r"child\.yaml:8:3: rules\.bad rule \"> <x: rule name 'bad rule \"> <x' must be letters, digits and _"),
+    ("rules:\n" + RULE.format(name="9lives", affordance="Grasp"), r"child\.yaml:8:3: .*rule name '9lives'"),
+    # A bad type name is one problem: the rule using it is not reported again.
+    ("affordances:\n  Bad-Type: {parent: Grasp}\nrules:\n" + RULE.format(name="r1", affordance="Bad-Type"),
+     r"child\.yaml:8:3: affordances\.Bad-Type: affordance type 'Bad-Type' must be a CamelCase name"),
+    ("affordances:\n  Grüß: {parent: Grasp}\n", r"child\.yaml:8:3: .*affordance type 'Grüß'"),
+])
+def test_names_that_go_into_iris_are_checked_where_written(tmp_path, section, expected):
+    problems = _problems(_child(tmp_path, section))
+    assert len(problems) == 1, problems
+    assert re.search(expected, problems[0]), problems[0]
+
+
+@pytest.mark.parametrize("key, value", [("name", "my robot"), ("version", "1.0 <beta>")])
+def test_the_ruleset_name_and_version_are_iri_safe(tmp_path, key, value):
+    path = tmp_path / "r.yaml"
+    path.write_text(BASE.read_text().replace("name: base", "name: base" if key != "name" else f"name: {value}")
+                    .replace("version: 1.0.0", f"version: {value}" if key == "version" else "version: 1.0.0"))
+    problems = _problems(path)
+    assert len(problems) == 1 and f"{key}: {value!r} must be letters, digits and _ . - only" in problems[0], problems
+
+
+def test_the_schema_takes_the_override_and_refuses_unsafe_names():
+    schema = ruleset_schema()
+    document = yaml.safe_load(BASE.read_text())
+    document["body"]["foot_width"] = {"value": 0.54, "plausible": False}
+    jsonschema.validate(document, schema)
+    document["body"]["foot_width"] = 0.54  # what lint warns about, the schema flags for editors
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(document, schema)
+    document["body"]["foot_width"] = 0.1
+    document["rules"]['bad rule "> <x'] = document["rules"]["lift_plane"]
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(document, schema)
+    assert json.loads(json.dumps(schema)) == schema
