@@ -37,7 +37,13 @@ def test_assert_is_idempotent_and_stats_count(kb_file, primitives_json, capsys):
     main(["kb", "assert", str(primitives_json), "--kb", str(kb_file)])
     main(["kb", "stats", "--kb", str(kb_file)])
     assert capsys.readouterr().out == first
-    assert "scenes: 1" in first and "spheres: 2" in first
+    stats = dict(line.split(None, 1) for line in first.splitlines()[2:])
+    assert stats["scenes"] == "1" and stats["spheres"] == "2"
+    main(["kb", "stats", "--kb", str(kb_file), "--format", "json"])
+    as_json = json.loads(capsys.readouterr().out)
+    assert as_json["spheres"] == 2 and as_json["triples"] > 0
+    main(["kb", "stats", "--kb", str(kb_file), "--format", "csv"])
+    assert "scenes,1" in capsys.readouterr().out.splitlines()
 
 
 @pytest.mark.parametrize("fmt, check", [

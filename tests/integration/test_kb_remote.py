@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from wba_rules import KnowledgeBaseError, QueryError
@@ -77,7 +79,8 @@ def test_cli_against_the_endpoint(server, tmp_path, document, capsys):
     with RemoteKnowledgeBase.open(server) as kb:
         kb.update("DELETE WHERE { ?s ?p ?o }")
     assert main(["kb", "assert", str(path), "--endpoint", server]) == 0
-    assert main(["kb", "stats", "--endpoint", server]) == 0
-    assert f"primitives: {len(document.primitives)}" in capsys.readouterr().out
+    capsys.readouterr()
+    assert main(["kb", "stats", "--endpoint", server, "--format", "json"]) == 0
+    assert json.loads(capsys.readouterr().out)["primitives"] == len(document.primitives)
     assert main(["query", "--endpoint", server, "SELECT ?s WHERE { ?s a wba:Sphere }", "--format", "csv"]) == 0
     assert len(capsys.readouterr().out.splitlines()) == 3  # header and the two balls

@@ -5,11 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 
 __all__ = ["register"]
 
-RESULT_FORMATS = ("table", "csv", "json")
+from wba_rules.cli.output import RESULT_FORMATS, detail, info, print_rows
 
 
 def register(commands) -> None:
@@ -30,6 +31,7 @@ def register(commands) -> None:
 
     stats = actions.add_parser("stats", help="count scenes, primitives and triples")
     _add_store(stats)
+    _add_format(stats)
     stats.set_defaults(handler=_stats)
 
     reason = actions.add_parser("reason", help="check consistency and classify with HermiT or Pellet",
@@ -56,8 +58,7 @@ def register(commands) -> None:
     query.add_argument("--describe", action="store_true", help="list the parameters the query declares "
                        "(# param: NAME (TYPE) meaning) and exit")
     _add_store(query, required=False)
-    query.add_argument("--format", dest="result_format", default="table", choices=RESULT_FORMATS,
-                       help="table, csv, or json (SPARQL 1.1 Query Results JSON)")
+    _add_format(query, "table, csv, or json (SPARQL 1.1 Query Results JSON)")
     _add_bind(query)
     query.set_defaults(handler=_query)
 
@@ -68,6 +69,11 @@ def register(commands) -> None:
     _add_store(update)
     _add_bind(update)
     update.set_defaults(handler=_update)
+
+
+def _add_format(parser: argparse.ArgumentParser, help_text: str = "table (numbers rounded), csv or json "
+                "(exact)") -> None:
+    parser.add_argument("--format", dest="result_format", default="table", choices=RESULT_FORMATS, help=help_text)
 
 
 def _add_bind(parser: argparse.ArgumentParser) -> None:
@@ -110,7 +116,7 @@ def _assert(args: argparse.Namespace) -> int:
     with _open_store(args, create=True) as kb:
         for path, document in zip(args.primitives, documents):
             scene = kb.assert_primitives(document)
-            print(f"asserted {len(document.primitives)} primitives of {path} as <{scene}>", file=sys.stderr)
+            info(f"asserted {len(document.primitives)} primitives of {path} as <{scene}>")
     return 0
 
 
@@ -134,15 +140,18 @@ def _export(args: argparse.Namespace) -> int:
 
 def _stats(args: argparse.Namespace) -> int:
     with _open_store(args) as kb:
-        for key, value in kb.stats().items():
-            print(f"{key}: {value}")
+        stats = kb.stats()
+    if args.result_format == "json":
+        print(json.dumps(stats, indent=1))
+    else:
+        print_rows(["property", "value"], stats.items(), args.result_format)
     return 0
 
 
 def _align(args: argparse.Namespace) -> int:
     with _open_store(args) as kb:
         iri = kb.align(args.name)
-    print(f"aligned with {args.name}: {iri}", file=sys.stderr)
+    info(f"aligned with {args.name}: <{iri}>")
     return 0
 
 
@@ -207,7 +216,7 @@ def _query(args: argparse.Namespace) -> int:
         for p in parameters.values():
             print(f"{p.name}\t{p.datatype}\t{p.doc}")
         if not parameters:
-            print(f"{source}: declares no parameters", file=sys.stderr)
+            info(f"{source}: declares no parameters")
         return 0
     if not (args.kb or args.endpoint):
         raise ParameterError("give --kb FILE or --endpoint URL (or --describe)", source="query")
@@ -217,7 +226,12 @@ def _query(args: argparse.Namespace) -> int:
         for name, value in list(bindings.items()):
             if name in declared and declared[name].datatype == "iri" and isinstance(value, str) and ":" not in value:
                 bindings[name] = kb.resolve_primitive(value)  # a short id (P011) names a primitive when unique
+        if hasattr(kb, "route"):
+            engine, why = kb.route(text, bindings)
+            detail(f"engine: {engine}" + (f" ({why})" if why else ""))
+        started = time.perf_counter()
         result = kb.query(text, bindings, source=source)
+        detail(f"{len(result.rows)} rows in {1000 * (time.perf_counter() - started):.1f} ms")
     if args.result_format == "json":
         print(json.dumps(result.to_json(), indent=1))
     elif args.result_format == "csv":

@@ -17,6 +17,8 @@ from wba_rules.cli.common import (EXIT_BAD_INPUT, EXIT_OK, add_extraction_option
 from wba_rules.errors import WbaError
 from wba_rules.files import STDOUT, check_writable
 
+from wba_rules.cli.output import info, set_verbosity
+
 __all__ = ["main", "build_parser"]
 
 
@@ -28,8 +30,14 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from wba_rules import __version__
+
     parser = _Parser(prog="wba", description="Whole-body affordances from point clouds.")
+    parser.add_argument("--version", action="version", version=f"wba-rules {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
+    loudness = parser.add_mutually_exclusive_group()
+    loudness.add_argument("-q", "--quiet", action="store_true", help="print results and errors only")
+    loudness.add_argument("-v", "--verbose", action="store_true", help="also say how (engine, timings)")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     extract = commands.add_parser("extract", help="find planes, cylinders and spheres in a cloud",
@@ -67,7 +75,7 @@ def _extract(args: argparse.Namespace) -> int:
     if args.output:
         write_primitives(extraction, args.output)
         where = "stdout" if args.output == STDOUT else args.output
-        print(f"wrote {len(extraction.primitives)} primitives to {where}", file=sys.stderr)
+        info(f"wrote {len(extraction.primitives)} primitives to {where}")
     else:
         print(primitive_table(extraction.primitives))
         print(f"\n{len(extraction.primitives)} primitives from {len(extraction.cloud)} points "
@@ -178,6 +186,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # --help, or a usage error argparse has printed: an exit status to return
         return exc.code if isinstance(exc.code, int) else (EXIT_OK if exc.code is None else EXIT_BAD_INPUT)
     warnings.formatwarning = _format_warning  # one line, no source location
+    set_verbosity(quiet=args.quiet, verbose=args.verbose)
     try:
         return args.handler(args)
     except WbaError as exc:

@@ -10,6 +10,8 @@ from pathlib import Path
 from wba_rules.cli.common import add_extraction_options, add_input_options, extraction_from_args
 from wba_rules.files import STDOUT, check_writable, write_text_safely
 
+from wba_rules.cli.output import RESULT_FORMATS, info
+
 __all__ = ["register"]
 
 SCHEMAS = ("ruleset", "primitives", "hypotheses")
@@ -72,6 +74,8 @@ def register(commands) -> None:
     explain.add_argument("--ruleset", default=None, help="evaluate this ruleset on the primitive, including the "
                          "rules that do not fire (default: the hypotheses stored in the KB)")
     explain.add_argument("--scene", default=None, help="the scene IRI, when the id is in several scenes")
+    explain.add_argument("--format", dest="result_format", default="table", choices=RESULT_FORMATS,
+                         help="table (text, rounded), csv (one row per condition) or json (exact)")
     explain.set_defaults(handler=_explain)
 
 
@@ -86,8 +90,8 @@ def _report(derivation, where: str) -> None:
 
     counts = Counter(r.rule.affordance for r in derivation.results for _ in r.rows)
     summary = ", ".join(f"{n} {a}" for a, n in sorted(counts.items())) or "none"
-    print(f"{len(derivation)} hypotheses from {len(derivation.table['iri'])} primitives with "
-          f"{derivation.ruleset.name} {derivation.ruleset.version} ({summary}){where}", file=sys.stderr)
+    info(f"{len(derivation)} hypotheses from {len(derivation.table['iri'])} primitives with "
+          f"{derivation.ruleset.name} {derivation.ruleset.version} ({summary}){where}")
 
 
 def _derive(args: argparse.Namespace) -> int:
@@ -115,8 +119,8 @@ def _derive(args: argparse.Namespace) -> int:
                 from wba_rules.rules.sparql import derive_in_store
 
                 records = derive_in_store(kb, ruleset, args.scene)
-                print(f"{len(records)} hypotheses with {ruleset.name} {ruleset.version}, derived by SPARQL Update "
-                      f"in {kb.location}", file=sys.stderr)
+                info(f"{len(records)} hypotheses with {ruleset.name} {ruleset.version}, derived by SPARQL Update "
+                      f"in {kb.location}")
                 if args.output:
                     write_hypotheses({"format": FORMAT_NAME, "format_version": FORMAT_VERSION, "generated_at": now(),
                                       "source": kb.location, "engine": "sparql",
@@ -131,7 +135,7 @@ def _derive(args: argparse.Namespace) -> int:
     if args.output:
         write_hypotheses(hypotheses_document(derivation, source), args.output)
         if args.output != STDOUT:
-            print(f"wrote {args.output}", file=sys.stderr)
+            info(f"wrote {args.output}")
     elif args.primitives is not None:
         write_hypotheses(hypotheses_document(derivation, source), STDOUT)
     return 0
@@ -149,7 +153,7 @@ def _run(args: argparse.Namespace) -> int:
     document = PrimitivesDocument.from_extraction(extraction)
     with KnowledgeBase.open(args.kb) as kb:
         scene = kb.assert_primitives(document)
-        print(f"asserted {len(document.primitives)} primitives of {args.cloud} as <{scene}>", file=sys.stderr)
+        info(f"asserted {len(document.primitives)} primitives of {args.cloud} as <{scene}>")
         derivation = derive_into(kb, ruleset, str(scene))
     _report(derivation, f", asserted into {args.kb}")
     if args.output:
@@ -240,41 +244,88 @@ def _swrl(args: argparse.Namespace) -> int:
 
 
 def _explain(args: argparse.Namespace) -> int:
-    from wba_rules.errors import KnowledgeBaseError
-    from wba_rules.rules import derive, load_ruleset
+    from wba_rules.rules import load_ruleset
 
     ruleset = load_ruleset(args.ruleset) if args.ruleset else None
     with _open(args) as kb:
         iri = str(kb.resolve_primitive(args.primitive, args.scene))
         table = kb.primitives()
         row = [str(i) for i in table["iri"]].index(iri)
-        print(f"<{iri}>: {table['type'][row]}")
-        if ruleset is None:
-            stored = kb.query("SELECT ?h ?type ?rule ?c ?e ?ruleset WHERE { ?h wba:onPrimitive ?p ; "
-                              "wba:confidence ?c ; wba:derivedByRule ?r ; wba:explanation ?e ; a ?type . "
-                              "?r wba:ruleName ?rule . ?type rdfs:subClassOf* wba:Affordance . "
-                              "OPTIONAL { ?h wba:derivedWithRuleset ?rs . ?rs rdfs:label ?ruleset } } "
-                              "ORDER BY ?ruleset ?rule", {"p": _iri(iri)})
-            if not stored.rows:
-                print("  no hypotheses stored (derive first, or give --ruleset)")
-            for h, kind, rule, confidence, explanation, ruleset_name in stored.rows:
-                print(f"  {str(kind).rsplit('#', 1)[-1].rsplit('/', 1)[-1]} by {rule}"
-                      f"{f' ({ruleset_name})' if ruleset_name else ''}: confidence {float(confidence):.3f}")
-                _print_explanation(json.loads(str(explanation)))
-            return 0
         single = {k: v[row:row + 1] for k, v in table.items()}
-        derivation = derive(ruleset, single)
-        fired = {r["rule"]: r for r in derivation.records()}
-        for rule in ruleset.rules:
-            if rule.shape != table["type"][row]:
-                continue
-            if rule.name in fired:
-                print(f"  {rule.affordance} by {rule.name}: confidence {fired[rule.name]['confidence']:.3f}")
-                _print_explanation(fired[rule.name]["explanation"])
-            else:
-                print(f"  {rule.affordance} by {rule.name}: no")
-                _print_failures(rule, single)
+        entries = _stored_entries(kb, iri) if ruleset is None else _evaluated_entries(ruleset, single)
+    kind = str(table["type"][row])
+    if args.result_format == "json":
+        print(json.dumps({"primitive": iri, "type": kind, "hypotheses": entries}, indent=1))
+    elif args.result_format == "csv":
+        _explain_csv(iri, kind, entries)
+    else:
+        _explain_text(iri, kind, entries, stored=ruleset is None)
     return 0
+
+
+def _stored_entries(kb, iri: str) -> list[dict]:
+    """The hypotheses the KB holds about a primitive, with their explanations and rulesets."""
+    stored = kb.query("SELECT ?h ?type ?rule ?c ?e ?ruleset WHERE { ?h wba:onPrimitive ?p ; "
+                      "wba:confidence ?c ; wba:derivedByRule ?r ; wba:explanation ?e ; a ?type . "
+                      "?r wba:ruleName ?rule . ?type rdfs:subClassOf* wba:Affordance . "
+                      "OPTIONAL { ?h wba:derivedWithRuleset ?rs . ?rs rdfs:label ?ruleset } } "
+                      "ORDER BY ?ruleset ?rule", {"p": _iri(iri)})
+    return [{"hypothesis": str(h), "affordance": str(kind).rsplit("#", 1)[-1].rsplit("/", 1)[-1],
+             "rule": str(rule), "ruleset": None if name is None else str(name), "fired": True,
+             "confidence": float(confidence), **json.loads(str(explanation))}
+            for h, kind, rule, confidence, explanation, name in stored.rows]
+
+
+def _evaluated_entries(ruleset, single) -> list[dict]:
+    """Every rule of the primitive's shape evaluated on it: those that fire with their explanation."""
+    from wba_rules.rules import derive
+    from wba_rules.rules.engine import evaluate_condition, explain_condition
+
+    fired = {r["rule"]: r for r in derive(ruleset, single).records()}
+    entries = []
+    for rule in ruleset.rules:
+        if rule.shape != single["type"][0]:
+            continue
+        entry = {"affordance": rule.affordance, "rule": rule.name, "ruleset": f"{ruleset.name} {ruleset.version}"}
+        if rule.name in fired:
+            entries.append({**entry, "fired": True, "confidence": fired[rule.name]["confidence"],
+                            **fired[rule.name]["explanation"]})
+            continue
+        conditions = []
+        for c in rule.conditions:
+            ok, degree, value = evaluate_condition(c, single)
+            conditions.append({**explain_condition(c, float(value[0]), float(degree[0])), "holds": bool(ok[0])})
+        entries.append({**entry, "fired": False, "confidence": 0.0, "conditions": conditions})
+    return entries
+
+
+def _explain_text(iri: str, kind: str, entries: list[dict], stored: bool) -> None:
+    print(f"<{iri}>: {kind}")
+    if stored and not entries:
+        print("  no hypotheses stored (derive first, or give --ruleset)")
+    for e in entries:
+        by = f"{e['affordance']} by {e['rule']}" + (f" ({e['ruleset']})" if stored and e["ruleset"] else "")
+        if not e["fired"]:
+            print(f"  {by}: no")
+            for c in e["conditions"]:
+                print(f"      {'ok  ' if c['holds'] else 'FAIL'} {c['condition']}: measured {_measured(c)}, "
+                      f"threshold {_threshold(c)}")
+            continue
+        print(f"  {by}: confidence {e['confidence']:.3f}")
+        _print_explanation(e)
+
+
+def _explain_csv(iri: str, kind: str, entries: list[dict]) -> None:
+    import csv
+
+    writer = csv.writer(sys.stdout, lineterminator="\n")
+    writer.writerow(["primitive", "type", "affordance", "rule", "ruleset", "fired", "confidence", "condition",
+                     "measured", "threshold", "degree"])
+    for e in entries:
+        for c in e.get("conditions", []):
+            writer.writerow([iri, kind, e["affordance"], e["rule"], e["ruleset"] or "", str(e["fired"]).lower(),
+                             repr(e["confidence"]), c["condition"], json.dumps(c["measured"]),
+                             json.dumps(c["threshold"]), repr(c.get("degree", ""))])
 
 
 def _iri(text: str):

@@ -363,7 +363,7 @@ class QueryResult:
             return "yes" if self.boolean else "no"
         if self.kind == "graph":
             return self.graph.serialize(format="turtle")
-        cells = [list(self.variables)] + [[_short(t) for t in row] for row in self.rows]
+        cells = [list(self.variables)] + [[_display(t) for t in row] for row in self.rows]
         widths = [max(len(r[k]) for r in cells) for k in range(len(self.variables))]
         lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in cells]
         lines.insert(1, "  ".join("-" * w for w in widths))
@@ -402,7 +402,17 @@ def pasteable(term: Term | None) -> str:
     return text
 
 
-_short = pasteable
+_ROUNDED = {XSD.double, XSD.float, XSD.decimal}
+
+
+def _display(term: Term | None) -> str:
+    """A table cell: IRIs pasteable, doubles and decimals to four significant digits (CSV and JSON are exact)."""
+    if isinstance(term, Literal) and term.datatype in _ROUNDED:
+        try:
+            return f"{float(term):.4g}"
+        except ValueError:  # an ill-typed literal keeps its lexical form
+            return str(term)
+    return pasteable(term)
 
 
 class _ExactLiteral(rdflib.Literal):
