@@ -1,7 +1,6 @@
 # Cases of the W3C SPARQL suites that a store fails, each with the reason.
 # tests/conformance/test_w3c_sparql.py fails when a listed case passes or an unlisted
 # one fails. Regenerate with: python -m tests.conformance.report --write-expected
-# unstable: cases whose outcome is not asserted, with why.
 embedded:
   data-r2/basic/quotes-3: 'the embedded store answers otherwise than rdflib on its own graph: owlready2''s quadstore keeps literals by value ("01" and "1" become one term), or the router''s engine differs'
   data-r2/basic/quotes-4: 'the embedded store answers otherwise than rdflib on its own graph: owlready2''s quadstore keeps literals by value ("01" and "1" become one term), or the router''s engine differs'
@@ -81,7 +80,6 @@ embedded:
   sparql11/functions/plus-2: rdflib's evaluator gives this answer on its own in-memory graph too (upstream rdflib)
   sparql11/functions/strdt01: rdflib's evaluator gives this answer on its own in-memory graph too (upstream rdflib)
   sparql11/functions/strdt03: rdflib's evaluator gives this answer on its own in-memory graph too (upstream rdflib)
-  sparql11/functions/strlang02: rdflib's evaluator gives this answer on its own in-memory graph too (upstream rdflib)
   sparql11/grouping/group06: rdflib's SPARQL parser, which checks every query and update before any engine sees it, decides this syntax test the wrong way (upstream rdflib)
   sparql11/grouping/group07: rdflib's SPARQL parser, which checks every query and update before any engine sees it, decides this syntax test the wrong way (upstream rdflib)
   sparql11/project-expression/projexp03: rdflib's evaluator gives this answer on its own in-memory graph too (upstream rdflib)
@@ -96,11 +94,6 @@ embedded:
   sparql11/syntax-update-1/test_38: rdflib's SPARQL parser, which checks every query and update before any engine sees it, decides this syntax test the wrong way (upstream rdflib)
   sparql11/syntax-update-1/test_39: rdflib's SPARQL parser, which checks every query and update before any engine sees it, decides this syntax test the wrong way (upstream rdflib)
   sparql11/syntax-update-1/test_40: rdflib's SPARQL parser, which checks every query and update before any engine sees it, decides this syntax test the wrong way (upstream rdflib)
-  sparql11/syntax-update-1/test_43: rdflib's SPARQL parser, which checks every query and update before any engine sees it, decides this syntax test the wrong way (upstream rdflib)
-  sparql11/syntax-update-1/test_44: rdflib's SPARQL parser, which checks every query and update before any engine sees it, decides this syntax test the wrong way (upstream rdflib)
-  sparql11/syntax-update-1/test_50: rdflib's SPARQL parser, which checks every query and update before any engine sees it, decides this syntax test the wrong way (upstream rdflib)
-  sparql11/syntax-update-1/test_51: rdflib's SPARQL parser, which checks every query and update before any engine sees it, decides this syntax test the wrong way (upstream rdflib)
-  sparql11/syntax-update-1/test_52: rdflib's SPARQL parser, which checks every query and update before any engine sees it, decides this syntax test the wrong way (upstream rdflib)
   sparql11/syntax-update-1/test_54: rdflib's SPARQL parser, which checks every query and update before any engine sees it, decides this syntax test the wrong way (upstream rdflib)
 oxigraph:
   data-r2/basic/term-6: 'Oxigraph''s answer differs from the W3C result: 0 solutions, expected 1 [remote]'
@@ -120,7 +113,6 @@ oxigraph:
   data-r2/expr-builtin/dawg-datatype-2: 'Oxigraph''s answer differs from the W3C result: 5 solutions, expected 4 [remote]'
   data-r2/expr-builtin/dawg-str-1: 'Oxigraph''s answer differs from the W3C result: 7 solutions, expected 4 [remote]'
   data-r2/expr-builtin/dawg-str-2: 'Oxigraph''s answer differs from the W3C result: 0 solutions, expected 1 [remote]'
-  data-r2/expr-builtin/lang-case-insensitive-eq: 'Oxigraph''s answer differs from the W3C result: different solutions [remote]'
   data-r2/expr-builtin/sameTerm-eq: 'Oxigraph''s answer differs from the W3C result: 24 solutions, expected 14 [remote]'
   data-r2/expr-builtin/sameTerm-not-eq: 'Oxigraph''s answer differs from the W3C result: 18 solutions, expected 28 [remote]'
   data-r2/expr-builtin/sameTerm-simple: 'Oxigraph''s answer differs from the W3C result: 24 solutions, expected 14 [remote]'
@@ -133,9 +125,9 @@ oxigraph:
   data-r2/open-world/open-eq-01: 'Oxigraph''s answer differs from the W3C result: 2 solutions, expected 0 [remote]'
   data-r2/open-world/open-eq-03: 'Oxigraph''s answer differs from the W3C result: different solutions; e.g. missing (''<http://example/ns#z2>'', ''"01"^^<http://www.w3.org/2001/XMLSchema#integer>'') [remote]'
   data-r2/open-world/open-eq-04: 'Oxigraph''s answer differs from the W3C result: different solutions; e.g. missing (''<http://example/ns#z4>'', ''"02"^^<http://www.w3.org/2001/XMLSchema#integer>'') [remote]'
-  data-r2/open-world/open-eq-08: 'Oxigraph''s answer differs from the W3C result: different solutions [remote]'
-  data-r2/open-world/open-eq-10: 'Oxigraph''s answer differs from the W3C result: different solutions [remote]'
-  data-r2/open-world/open-eq-11: 'Oxigraph''s answer differs from the W3C result: different solutions [remote]'
+  data-r2/open-world/open-eq-08: 'Oxigraph''s answer differs from the W3C result: different solutions (those with blank nodes) [remote]'
+  data-r2/open-world/open-eq-10: 'Oxigraph''s answer differs from the W3C result: different solutions (those with blank nodes) [remote]'
+  data-r2/open-world/open-eq-11: 'Oxigraph''s answer differs from the W3C result: different solutions (those with blank nodes) [remote]'
   data-r2/optional-filter/dawg-optional-filter-005-simplified: 'Oxigraph''s answer differs from the W3C result: different solutions; e.g. missing (''"20"^^<http://www.w3.org/2001/XMLSchema#integer>'', ''"TITLE 2"'') [remote]'
   data-r2/solution-seq/limit-2: 'Oxigraph''s answer differs from the W3C result: solutions in another order (ORDER BY ?v) [remote]'
   data-r2/solution-seq/limit-4: 'Oxigraph''s answer differs from the W3C result: solutions in another order (ORDER BY ?v) [remote]'
@@ -160,12 +152,11 @@ oxigraph:
   sparql11/aggregates/agg-min-02: 'Oxigraph''s answer differs from the W3C result: different solutions; e.g. missing (''<http://www.example.org/decimals>'', ''"1.0"^^<http://www.w3.org/2001/XMLSchema#decimal>'') [remote]'
   sparql11/aggregates/agg-sum-02: 'Oxigraph''s answer differs from the W3C result: different solutions; e.g. missing (''<http://www.example.org/doubles>'', ''"3.21E4"^^<http://www.w3.org/2001/XMLSchema#double>'') [remote]'
   sparql11/csv-tsv-res/tsv03: 'Oxigraph''s answer differs from the W3C result: different solutions; e.g. missing (''<http://example.org/s3>'', ''<http://example.org/p3>'', ''"-3"^^<http://www.w3.org/2001/XMLSchema#negativeInteger>'') [remote]'
-  sparql11/functions/bnode01: 'Oxigraph''s answer differs from the W3C result: different solutions [remote]'
+  sparql11/functions/bnode01: 'Oxigraph''s answer differs from the W3C result: different solutions (those with blank nodes) [remote]'
   sparql11/functions/coalesce01: 'Oxigraph''s answer differs from the W3C result: different solutions; e.g. missing (''"2"^^<http://www.w3.org/2001/XMLSchema#integer>'', ''"0.0"^^<http://www.w3.org/2001/XMLSchema#decimal>'', ''"-3"^^<http://www.w3.org/2001/XMLSchema#integer>'', None) [remote]'
   sparql11/functions/plus-1: 'Oxigraph''s answer differs from the W3C result: different solutions; e.g. missing (''"1.0"^^<http://www.w3.org/2001/XMLSchema#decimal>'', ''"2"^^<http://www.w3.org/2001/XMLSchema#integer>'', ''"3.0"^^<http://www.w3.org/2001/XMLSchema#decimal>'') [remote]'
   sparql11/functions/plus-2: 'Oxigraph''s answer differs from the W3C result: different solutions; e.g. missing (''"1.0"^^<http://www.w3.org/2001/XMLSchema#decimal>'', ''"2"^^<http://www.w3.org/2001/XMLSchema#integer>'', None) [remote]'
   sparql11/functions/strdt03: 'Oxigraph''s answer differs from the W3C result: different solutions; e.g. missing (''<http://example.org/s6>'', None) [remote]'
-  sparql11/functions/strlang02: 'Oxigraph''s answer differs from the W3C result: different solutions [remote]'
   sparql11/functions/strlang03: 'Oxigraph''s answer differs from the W3C result: different solutions; e.g. missing (''<http://example.org/s6>'', None) [remote]'
   sparql11/syntax-update-1/test_38: rdflib's SPARQL parser, which checks every query and update before any engine sees it, decides this syntax test the wrong way (upstream rdflib)
   sparql11/syntax-update-1/test_39: rdflib's SPARQL parser, which checks every query and update before any engine sees it, decides this syntax test the wrong way (upstream rdflib)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import re
 import urllib.parse
+from collections import Counter
 import urllib.request
 from dataclasses import dataclass
 from pathlib import Path
@@ -233,10 +234,23 @@ def same_solutions(expected_vars, expected_rows, actual_vars, actual_rows) -> st
     expected_rows = [tuple(rdf11(t) for t in row) for row in expected_rows]
     if len(actual_rows) != len(expected_rows):
         return f"{len(actual_rows)} solutions, expected {len(expected_rows)}"
-    if not isomorphic(_solutions_graph(expected_vars, expected_rows), _solutions_graph(expected_vars, actual_rows)):
-        missing = [r for r in expected_rows if r not in actual_rows and not any(isinstance(t, BNode) for t in r)]
+
+    def has_bnode(row) -> bool:
+        return any(isinstance(t, BNode) for t in row)
+
+    # Solutions without blank nodes compare as multisets directly; only those with blank nodes
+    # need the (expensive) isomorphism, which finds a bijection of their labels.
+    plain_expected = Counter(r for r in expected_rows if not has_bnode(r))
+    plain_actual = Counter(r for r in actual_rows if not has_bnode(r))
+    if plain_expected != plain_actual:
+        missing = list((plain_expected - plain_actual).elements())
         hint = f"; e.g. missing {tuple(t.n3() if t is not None else None for t in missing[0])}" if missing else ""
         return f"different solutions{hint}"
+    blank_expected = [r for r in expected_rows if has_bnode(r)]
+    blank_actual = [r for r in actual_rows if has_bnode(r)]
+    if blank_expected and not isomorphic(_solutions_graph(expected_vars, blank_expected),
+                                         _solutions_graph(expected_vars, blank_actual)):
+        return "different solutions (those with blank nodes)"
     return ""
 
 

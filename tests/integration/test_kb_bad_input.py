@@ -153,3 +153,25 @@ def test_export_to_a_path_that_cannot_be_written(kb_file, tmp_path, capsys):
     assert a_file.read_text() == "x" and [p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp")] == []
     assert main(["kb", "export", "--kb", str(kb_file), "--format", "nt", "-o", "-"]) == 0
     assert "<https://w3id.org/wba-rules/ontology#Plane>" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("update, words", [
+    ("DELETE DATA { ?s wba:area 1 }", ["variable in DELETE DATA"]),
+    ("INSERT DATA { wbad:s wba:area ?x }", ["variable in INSERT DATA"]),
+    ("DELETE DATA { _:b wba:area 1 }", ["blank node in DELETE DATA"]),
+    ("DELETE { _:b wba:area ?o } WHERE { ?s wba:area ?o }", ["blank node in a DELETE template"]),
+])
+def test_updates_the_grammar_forbids_are_syntax_errors(kb_file, capsys, update, words):
+    before = digest(kb_file)
+    refused(["update", update, "--kb", str(kb_file)], capsys, *words)
+    assert digest(kb_file) == before
+
+
+def test_evaluation_failures_do_not_leak_the_evaluators_internals():
+    from wba_rules.kb.sparql import evaluation_error
+
+    internal = TypeError("'>' not supported between instances of 'Literal' and 'int'")
+    message = str(evaluation_error(internal, "update", "u.ru"))
+    assert message.startswith("u.ru: update failed:") and "Literal" not in message and "--debug" in message
+    plain = str(evaluation_error(ValueError("a date out of range\nsecond line"), "query", "q.rq"))
+    assert plain == "q.rq: query failed: a date out of range"

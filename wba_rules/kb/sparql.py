@@ -25,7 +25,7 @@ from wba_rules.kb.namespace import PREFIXES
 
 __all__ = ["QueryResult", "Parameter", "check_query", "check_update", "check_bindable_update", "with_bindings",
            "to_term", "prefix_header", "exact_doubles", "declared_parameters", "checked_bindings", "refuse_datasets",
-           "refuse_update_datasets", "valid_iri", "read_sparql_file", "pasteable"]
+           "refuse_update_datasets", "valid_iri", "read_sparql_file", "pasteable", "evaluation_error"]
 
 Term = URIRef | Literal | BNode
 
@@ -78,11 +78,54 @@ def check_query(text: str, source: str = "query"):
 
 
 def check_update(text: str, source: str = "update"):
-    """Parse a SPARQL update (prefixes predeclared); QueryError with line and column if malformed."""
+    """Parse a SPARQL update (prefixes predeclared); QueryError with line and column if malformed.
+
+    Beyond rdflib's parser, the grammar's rules on data blocks are enforced: no variables in
+    INSERT DATA or DELETE DATA, and no blank nodes in DELETE DATA or a DELETE template.
+    """
     try:
-        return prepareUpdate(text, initNs=PREFIXES)
+        prepared = prepareUpdate(text, initNs=PREFIXES)
     except Exception as exc:
         raise _query_error(exc, source) from None
+    for operation in prepared.algebra:
+        _check_data_blocks(operation, source)
+    return prepared
+
+
+def _terms_of(clause) -> list:
+    if clause is None:
+        return []
+    terms = [t for triple in (dict.get(clause, "triples") or []) for t in triple]
+    for graph, triples in (dict.get(clause, "quads") or {}).items():
+        terms += [graph] + [t for triple in triples for t in triple]
+    return terms
+
+
+def _check_data_blocks(operation, source: str) -> None:
+    name = operation.name
+    if name in ("InsertData", "DeleteData"):
+        keyword = "INSERT DATA" if name == "InsertData" else "DELETE DATA"
+        if any(isinstance(t, rdflib.Variable) for t in _terms_of(operation)):
+            raise QuerySyntaxError(f"a variable in {keyword}: data blocks hold terms only", source=source)
+        if name == "DeleteData" and any(isinstance(t, BNode) for t in _terms_of(operation)):
+            raise QuerySyntaxError("a blank node in DELETE DATA is not allowed", source=source)
+    if name == "Modify" and any(isinstance(t, BNode) for t in _terms_of(dict.get(operation, "delete"))):
+        raise QuerySyntaxError("a blank node in a DELETE template is not allowed", source=source)
+    if name == "DeleteWhere" and any(isinstance(t, BNode) for t in _terms_of(operation)):
+        raise QuerySyntaxError("a blank node in DELETE WHERE is not allowed", source=source)
+
+
+def evaluation_error(exc: Exception, kind: str, source: str) -> QueryError:
+    """A one-line error for a failure inside the evaluator, without its internals.
+
+    rdflib reports some evaluation failures as TypeErrors between its own classes; the
+    user learns that evaluation failed and how to see the detail (``wba --debug``).
+    """
+    if isinstance(exc, (TypeError, AttributeError, KeyError, IndexError, AssertionError)):
+        return QueryError(f"{kind} failed: rdflib could not evaluate it ({type(exc).__name__} inside the "
+                          "evaluator; wba --debug shows where)", source=source)
+    text = str(exc).strip().splitlines()
+    return QueryError(f"{kind} failed: {text[0] if text else type(exc).__name__}", source=source)
 
 
 # Tokens that may hold the text "WHERE {" without being it: strings, IRIs, comments.

@@ -30,7 +30,8 @@ from wba_rules.kb.facts import CLASS_OF_TYPE, SCALAR_PROPERTIES, VECTOR_PROPERTI
 from wba_rules.kb.namespace import DATA, ONTOLOGY_IRI, ONTOLOGY_VERSION, PREFIXES, WBA
 from wba_rules.kb.routing import native_refusal
 from wba_rules.kb.sparql import (QueryResult, bindings_of, check_bindable_update, check_query, checked_bindings,
-                                 exact_doubles, prefix_header, refuse_datasets, refuse_update_datasets)
+                                 evaluation_error, exact_doubles, prefix_header, refuse_datasets,
+                                 refuse_update_datasets)
 from wba_rules.perception.records import PrimitivesDocument, read_primitives
 
 __all__ = ["KnowledgeBase", "KB_FORMAT_VERSION", "ONTOLOGY_FILE", "EXPORT_FORMATS"]
@@ -362,7 +363,7 @@ class KnowledgeBase(FactStore):
             except QueryError:
                 raise
             except Exception as exc:
-                raise QueryError(f"query failed: {_one_line(exc)}", source=source) from None
+                raise evaluation_error(exc, "query", source) from exc
         finally:
             if not pending and db.in_transaction:
                 db.rollback()
@@ -435,7 +436,7 @@ class KnowledgeBase(FactStore):
             except QueryError:
                 raise
             except Exception as exc:
-                raise QueryError(f"update failed: {exc}", source=source) from None
+                raise evaluation_error(exc, "update", source) from exc
         self.save()
 
     def _update_unbound(self, text: str, prepared) -> None:
