@@ -129,7 +129,7 @@ def run_case(target, case: Case) -> Outcome:
     if case.folder == "sparql11/entailment":
         return Outcome(case, "n/a", "entailment regimes: query() evaluates simple entailment (run a reasoner first)")
     text = case.request.read_text(encoding="utf-8", errors="surrogateescape")
-    if needs_service(text) or (target.name == "oxigraph" and _fetches(text)):
+    if needs_service(text) or _fetches(text):
         return Outcome(case, "n/a", "SERVICE or LOAD would reach out to the network")
     if case.kind.endswith("syntax"):
         return _syntax(target, case, text)
@@ -228,19 +228,23 @@ class _RdflibStore:
         self.graph = rdflib.Graph()
 
     def query(self, text: str):
-        from wba_rules.kb.sparql import QueryResult, check_query as parse
+        from wba_rules.kb.sparql import QueryResult, check_query as parse, refuse_datasets
 
+        prepared = parse(text)
+        refuse_datasets(prepared)  # rdflib would fetch FROM and SERVICE IRIs from the network
         try:
-            return QueryResult.from_rdflib(self.graph.query(parse(text)))
+            return QueryResult.from_rdflib(self.graph.query(prepared))
         except WbaError:
             raise
         except Exception as exc:  # noqa: BLE001
             raise WbaError(f"query failed: {exc}") from None
 
     def update(self, text: str) -> None:
-        from wba_rules.kb.sparql import check_update
+        from wba_rules.kb.sparql import check_update, refuse_update_datasets
 
-        self.graph.update(check_update(text))
+        prepared = check_update(text)
+        refuse_update_datasets(prepared)  # LOAD would fetch from the network
+        self.graph.update(prepared)
 
 
 class RdflibTarget:
