@@ -131,7 +131,8 @@ def main(argv: list[str] | None = None) -> int:
                     print("  deriving hypotheses for the affordance query ...", file=sys.stderr)
                     derivation = derive_into(kb, load_ruleset(REPO / "rulesets" / "armar3.yaml"))
                     primitive = rdflib.URIRef(str(derivation.table["iri"][777]))
-                    inline = AFFORDANCES.replace("?primitive ;", f"<{primitive}> ;")
+                    inline = "\n".join(line for line in AFFORDANCES.replace("?primitive ;", f"<{primitive}> ;")
+                                        .splitlines() if "# param:" not in line)  # nothing left to bind
                     forms = (("embedded, IRI in the text", lambda: kb.query(inline)),
                              ("embedded, IRI bound", lambda: kb.query(AFFORDANCES, {"primitive": primitive})),
                              ("embedded, forced onto owlready2's native engine", lambda: kb._native_select(inline)))
@@ -140,7 +141,9 @@ def main(argv: list[str] | None = None) -> int:
                         result = run()
                         affordance.rows.append([name, result.engine, f"{len(derivation):,}", f"{len(result.rows)}",
                                                 f"{1000 * p50:.1f}", f"{1000 * p95:.1f}"])
-                    for name, run in (("embedded (native SELECT)", kb.query), ("Oxigraph", remote.query),
+                    routes = f"embedded (router: selective on {kb.route(SELECTIVE)[0]}, aggregate on " \
+                             f"{kb.route(AGGREGATE)[0]})"
+                    for name, run in ((routes, kb.query), ("Oxigraph", remote.query),
                                       ("rdflib in memory", lambda q: graph.query(prefix_header() + q))):
                         sel = latencies(lambda: run(SELECTIVE))
                         agg = latencies(lambda: run(AGGREGATE))
