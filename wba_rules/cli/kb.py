@@ -164,7 +164,7 @@ def _reason(args: argparse.Namespace) -> int:
         return 0
     print("INCONSISTENT" + (f": {report.detail}" if report.detail else ""))
     for iri in report.inconsistent_classes:
-        print(f"  unsatisfiable: {iri}")
+        print(f"  unsatisfiable: <{iri}>")
     return 1
 
 
@@ -192,9 +192,17 @@ def _text_or_file(text: str, suffix: str, kind: str) -> tuple[str, str]:
 
     from wba_rules.kb.sparql import read_sparql_file
 
-    if text.endswith(suffix) or (len(text) < 4096 and Path(text).is_file()):
+    if text.endswith(suffix) or _is_file(text):
         return read_sparql_file(text, kind), text
     return text, kind
+
+
+def _is_file(text: str) -> bool:
+    """Whether the argument names an existing file (a query text is rarely a valid path)."""
+    try:
+        return "\n" not in text and "\x00" not in text and Path(text).is_file()
+    except OSError:  # too long for a file name, and the like: it is query text
+        return False
 
 
 def _update(args: argparse.Namespace) -> int:
