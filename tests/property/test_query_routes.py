@@ -45,13 +45,25 @@ def knowledge_bases(draw) -> str:
     return "INSERT DATA {\n" + "\n".join(lines) + "\n}"
 
 
-def _comparison(var: str, draw) -> str:
-    return f"?{var} {draw(st.sampled_from(['<', '<=', '>', '>=', '=', '!=']))} {draw(VALUES)}"
+def _comparison(var: str, draw, bound: dict | None = None) -> str:
+    """``?var OP number``; with ``bound``, sometimes the number is a parameter bound to it instead."""
+    value = draw(VALUES)
+    if bound is not None and draw(st.booleans()):
+        name = f"limit{len(bound)}"
+        bound[name] = value
+        value = f"?{name}"
+    return f"?{var} {draw(st.sampled_from(['<', '<=', '>', '>=', '=', '!=']))} {value}"
 
 
 @st.composite
-def queries(draw) -> str:
-    """A query in one of the shapes our examples and rules use."""
+def queries(draw) -> tuple[str, dict]:
+    """A query in one of the shapes our examples and rules use, and the values bound to its parameters."""
+    bound: dict = {}
+    return draw(_query_text(bound)), bound
+
+
+@st.composite
+def _query_text(draw, bound: dict) -> str:
     subject_type = draw(st.sampled_from(["?type", *CLASSES]))
     props = draw(st.lists(st.sampled_from(NUMBERS), min_size=1, max_size=3, unique=True))
     names = [p.split(":")[1] for p in props]
@@ -67,7 +79,7 @@ def queries(draw) -> str:
     filters = draw(st.lists(st.sampled_from(names), max_size=2))
     if filters:
         joiner = draw(st.sampled_from([" && ", " || "]))
-        body += f"\n  FILTER({joiner.join(_comparison(v, draw) for v in filters)})"
+        body += f"\n  FILTER({joiner.join(_comparison(v, draw, bound) for v in filters)})"
     if optional and draw(st.booleans()):  # a FILTER on a possibly unbound variable: SPARQL's error is false
         body += f"\n  FILTER({_comparison('opt', draw)})"
     if draw(st.booleans()):  # aggregate
@@ -106,18 +118,20 @@ def _header() -> str:
 
 
 @settings(max_examples=100, phases=[Phase.explicit, Phase.generate])
-@given(data=knowledge_bases(), query=queries())
-def test_every_route_gives_the_same_solutions(oxigraph, data, query):
+@given(data=knowledge_bases(), query_and_values=queries())
+def test_every_route_gives_the_same_solutions(oxigraph, data, query_and_values):
+    query, bound = query_and_values
     with KnowledgeBase.open() as kb:
         kb.update(data)
-        embedded = kb.query(query)
+        embedded = kb.query(query, bound)
         exported = rdflib.Graph().parse(data=kb.export("nt"), format="nt")
-    reference = exported.query(_header() + query)
+    reference = exported.query(_header() + query,
+                               initBindings={rdflib.Variable(k): rdflib.Literal(v) for k, v in bound.items()})
     reference_vars = tuple(str(v) for v in reference.vars)
     reference_rows = [tuple(row) for row in reference]
     oxigraph.update("DELETE WHERE { ?s ?p ?o }")
     oxigraph.update(data)
-    remote = oxigraph.query(query)
+    remote = oxigraph.query(query, bound)
     keys = order_keys(check_query(query).algebra)
     for name, result in (("embedded via " + embedded.engine, embedded), ("oxigraph", remote)):
         problem = same_solutions(reference_vars, reference_rows, *_rows(result))

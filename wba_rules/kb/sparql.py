@@ -25,7 +25,7 @@ from wba_rules.kb.namespace import PREFIXES
 
 __all__ = ["QueryResult", "Parameter", "check_query", "check_update", "check_bindable_update", "with_bindings",
            "to_term", "prefix_header", "exact_doubles", "declared_parameters", "checked_bindings", "refuse_datasets",
-           "refuse_update_datasets", "valid_iri", "read_sparql_file", "pasteable", "evaluation_error"]
+           "refuse_update_datasets", "valid_iri", "read_sparql_file", "pasteable", "evaluation_error", "inline_numbers"]
 
 Term = URIRef | Literal | BNode
 
@@ -161,6 +161,38 @@ def with_bindings(text: str, bindings: Mapping[str, Any] | None, source: str = "
         raise QueryError("bound values need an explicit WHERE { ... } to bind into", source=source)
     binds = "".join(f" BIND({term.n3()} AS ?{name})" for name, term in terms.items())
     return text[:match.end()] + binds + " " + text[match.end():]
+
+
+_VARIABLE = re.compile(r"[?$]([A-Za-z_][A-Za-z0-9_]*)")
+
+
+def inline_numbers(text: str, terms: Mapping[str, Term], projected: set[str]) -> str | None:
+    """``text`` with each bound number written in place of its variable, or None when that would change it.
+
+    For owlready2's engine, which takes no bindings: a number bound to a variable that the
+    query does not project means the same as that number in the text. Anything else bound
+    (IRIs, strings, projected variables) leaves the query to rdflib. Strings, IRIs and
+    comments are skipped when looking for the variables.
+    """
+    numbers = {}
+    for name, term in terms.items():
+        if name in projected or not (isinstance(term, Literal) and term.datatype in (XSD.double, XSD.integer,
+                                                                                      XSD.decimal, XSD.float)):
+            return None
+        value = term.toPython()
+        if not isinstance(value, (int, float)) or isinstance(value, bool) or value != value:
+            return None
+        numbers[name] = repr(float(value)) if isinstance(value, float) else str(int(value))
+    out, position = [], 0
+    while position < len(text):
+        skipped = _SKIPPED.search(text, position)
+        end = skipped.start() if skipped else len(text)
+        out.append(_VARIABLE.sub(lambda m: numbers.get(m.group(1), m.group(0)), text[position:end]))
+        if skipped is None:
+            break
+        out.append(skipped.group(0))
+        position = skipped.end()
+    return "".join(out)
 
 
 def check_bindable_update(text: str, bindings: Mapping[str, Any] | None, source: str = "update"):

@@ -30,7 +30,7 @@ from wba_rules.kb.facts import CLASS_OF_TYPE, SCALAR_PROPERTIES, VECTOR_PROPERTI
 from wba_rules.kb.namespace import DATA, ONTOLOGY_IRI, ONTOLOGY_VERSION, PREFIXES, WBA
 from wba_rules.kb.routing import native_refusal
 from wba_rules.kb.sparql import (QueryResult, bindings_of, check_bindable_update, check_query, checked_bindings,
-                                 evaluation_error, exact_doubles, prefix_header, refuse_datasets,
+                                 evaluation_error, exact_doubles, inline_numbers, prefix_header, refuse_datasets,
                                  refuse_update_datasets)
 from wba_rules.perception.records import PrimitivesDocument, read_primitives
 
@@ -353,8 +353,9 @@ class KnowledgeBase(FactStore):
         db = self._world.graph.db
         pending = db.in_transaction
         try:
-            if not terms and not native_refusal(prepared.algebra, self._is_numeric_predicate, _DATA, prepared.prologue):
-                native = self._native_select(text)
+            native_text = self._native_text(text, prepared, terms)
+            if native_text is not None:
+                native = self._native_select(native_text)
                 if native is not None:
                     return native
             try:
@@ -368,12 +369,30 @@ class KnowledgeBase(FactStore):
             if not pending and db.in_transaction:
                 db.rollback()
 
+    def _native_text(self, text: str, prepared, terms) -> str | None:
+        """The text owlready2 is to run (bound numbers written in), or None when the query is not for it.
+
+        The router judges the very text the native engine would get, so a bound number is
+        proven safe the same way as a number written in the query.
+        """
+        refusal, native_text = self._native_refusal(text, prepared, terms)
+        return None if refusal else native_text
+
+    def _native_refusal(self, text: str, prepared, terms) -> tuple[str, str]:
+        """(why the native engine may not answer, '' if it may; the text it would run)."""
+        if terms:
+            projected = {str(v) for v in prepared.algebra.get("PV") or ()}
+            inlined = inline_numbers(text, terms, projected)
+            if inlined is None:
+                return "bound values other than unprojected numbers", text
+            text, prepared = inlined, check_query(inlined)
+        return native_refusal(prepared.algebra, self._is_numeric_predicate, _DATA, prepared.prologue), text
+
     def route(self, text: str, bindings: Mapping[str, Any] | None = None) -> tuple[str, str]:
         """The engine that :meth:`query` would use, and why not the native one ('' when native)."""
         prepared = check_query(text)
-        if bindings:
-            return "rdflib", "bound values"
-        refusal = native_refusal(prepared.algebra, self._is_numeric_predicate, _DATA, prepared.prologue)
+        terms = checked_bindings(prepared, bindings, "query", text)
+        refusal, _ = self._native_refusal(text, prepared, terms)
         return ("rdflib", refusal) if refusal else ("owlready2", "")
 
     def _is_numeric_predicate(self, predicate: URIRef) -> bool:
