@@ -47,13 +47,18 @@ def test_primitives_read_back_as_arrays(kb, document):
             assert table["radius"][k] == p.radius
 
 
-def test_select_runs_natively_and_bound_queries_on_rdflib(kb):
+def test_select_runs_natively_and_bound_numbers_too_but_not_bound_iris(kb):
     native = kb.query("SELECT ?p ?r WHERE { ?p a wba:Cylinder ; wba:radius ?r }")
     assert native.engine == "owlready2" and len(native.rows) >= 3
     bound = kb.query("SELECT ?p WHERE { ?p a wba:Cylinder ; wba:radius ?r FILTER(?r < ?max) }", {"max": 0.06})
-    assert bound.engine == "rdflib"
+    assert bound.engine == "owlready2"  # an unprojected number is written into the native text
     radii = sorted(float(row[1]) for row in native.rows)
     assert len(bound.rows) == sum(r < 0.06 for r in radii)
+    projected = kb.query("SELECT ?p ?max WHERE { ?p a wba:Cylinder ; wba:radius ?r FILTER(?r < ?max) }",
+                         {"max": 0.06})
+    assert projected.engine == "rdflib" and set(projected.column("max")) == {0.06}
+    iri = kb.query("SELECT ?r WHERE { ?p wba:radius ?r }", {"p": native.rows[0][0]})
+    assert iri.engine == "rdflib" and float(iri.rows[0][0]) == float(native.rows[0][1])
 
 
 @pytest.mark.parametrize("text, check", [
