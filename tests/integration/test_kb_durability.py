@@ -89,3 +89,25 @@ def test_a_busy_kb_makes_the_other_process_fail_clearly_after_waiting(tmp_path, 
     holder.wait(timeout=30)
     with KnowledgeBase.open(kb_path, wait_s=5) as kb:
         assert kb.stats()["scenes"] == 1
+
+
+HALF_WRITE = """
+import os, sqlite3, sys
+db = sqlite3.connect(sys.argv[1])
+db.execute("PRAGMA cache_size = 1")  # pages spill into the file before the commit
+db.execute("BEGIN")
+db.execute("DELETE FROM wba_meta")
+db.executemany("INSERT INTO datas VALUES (?, ?, ?, ?, ?)", [(1, 2, 3, i, 0) for i in range(50000)])
+os._exit(0)  # no commit, no rollback: the journal stays hot
+"""
+
+
+def test_a_kb_with_a_hot_journal_opens_as_last_committed(tmp_path, primitives_file):
+    kb_path = tmp_path / "kb.sqlite"
+    with KnowledgeBase.open(kb_path) as kb:
+        kb.assert_primitives(primitives_file)
+        before = kb.stats()
+    subprocess.run([sys.executable, "-c", HALF_WRITE, str(kb_path)], check=True)
+    assert kb_path.with_name("kb.sqlite-journal").exists()
+    with KnowledgeBase.open(kb_path) as kb:
+        assert kb.stats() == before

@@ -52,7 +52,8 @@ def register(commands) -> None:
     lint.set_defaults(handler=_lint)
     show = actions.add_parser("show", help="the resolved constants and rules, after extends")
     show.add_argument("file")
-    show.add_argument("--format", dest="out_format", choices=("text", "json"), default="text")
+    show.add_argument("--format", dest="out_format", choices=("table", "text", "json"), default="table",
+                      help="table (text, rounded) or json (exact); text is table's old name")
     show.set_defaults(handler=_show)
     schema = actions.add_parser("schema", help="print a JSON Schema: rulesets (for editors), primitives or "
                                 "hypotheses JSON", description="Print the JSON Schema of a format wba-rules "

@@ -98,18 +98,22 @@ def _check_location(path: Path) -> None:
 
 
 def _check_existing(path: Path) -> None:
-    """Refuse a file that is not a wba-rules KB, or one of a newer format version."""
+    """Refuse a file that is not a wba-rules KB, one of a newer format version, or a corrupted one.
+
+    The connections are read-write, so that SQLite rolls back the journal a killed writer
+    left (a read-only connection cannot, and would see no tables); the caller holds the lock.
+    """
     with open(path, "rb") as f:
         if f.read(16) != _SQLITE_MAGIC:
             raise KnowledgeBaseError("not a wba-rules knowledge base (not an SQLite file)", source=str(path))
     try:
         try:
-            with sqlite3.connect(f"file:{path}?mode=ro", uri=True) as db:
+            with contextlib.closing(sqlite3.connect(f"file:{path}?mode=rw", uri=True)) as db:
                 row = db.execute("SELECT value FROM wba_meta WHERE key = 'format_version'").fetchone()
         except sqlite3.OperationalError:
             raise KnowledgeBaseError("not a wba-rules knowledge base (no wba_meta table)", source=str(path)) from None
         try:
-            with contextlib.closing(sqlite3.connect(f"file:{path}?mode=ro", uri=True)) as db:
+            with contextlib.closing(sqlite3.connect(f"file:{path}?mode=rw", uri=True)) as db:
                 problems = [r[0] for r in db.execute("PRAGMA quick_check").fetchall()]
         except sqlite3.DatabaseError as exc:
             problems = [str(exc)]
