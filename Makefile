@@ -1,7 +1,7 @@
 # Two commands for a new user: `make demo` and `make test`. Each creates (or reuses) the
 # virtual environment in .venv, installs the package with bounded dependency versions, and
 # installs the system libraries it needs (libusb for open3d, a Java runtime for the OWL
-# reasoners) when they are missing and we are root.
+# reasoners) when they are missing and we are root. `make test` also builds the docs strictly.
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV ?= .venv
@@ -9,13 +9,17 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.wba-installed
 BENCH_STAMP := $(VENV)/.wba-bench-installed
 
-.PHONY: demo test bench conformance setup system-deps clean
+.PHONY: demo test docs bench conformance setup system-deps clean
 
 demo: $(STAMP)
 	$(VENV)/bin/wba demo
 
 test: $(STAMP)
 	$(PY) -m pytest
+
+# The user guide, formats and API reference as a site in site/; any warning is an error.
+docs: $(STAMP)
+	$(PY) -m mkdocs build --strict
 
 bench: $(STAMP) $(BENCH_STAMP)
 	$(PY) benchmarks/extraction.py
@@ -65,12 +69,12 @@ system-deps:
 $(STAMP): pyproject.toml | system-deps
 	@[ -x $(PY) ] || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade "pip>=23,<27"
-	$(PY) -m pip install --quiet -e ".[test]"
+	$(PY) -m pip install --quiet -e ".[test,docs]"
 	@touch $@
 
 $(BENCH_STAMP): pyproject.toml | $(STAMP)
-	$(PY) -m pip install --quiet -e ".[test,bench]"
+	$(PY) -m pip install --quiet -e ".[test,docs,bench]"
 	@touch $@
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache .hypothesis
+	rm -rf $(VENV) build site *.egg-info .pytest_cache .hypothesis

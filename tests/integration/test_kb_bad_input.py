@@ -56,6 +56,7 @@ def refused(argv, capsys, *words) -> str:
     (["SELECT ?p WHERE { ?p wba:onPrimitive ?q }", "--bind", "q=<a b>"], ["not a valid IRI"]),
     ([f"{QUERIES}/affordances-of-primitive.rq", "--bind", "primitive=P999"], ["no primitive 'P999'"]),
     ([f"{QUERIES}/affordances-of-primitive.rq", "--bind", "primitive=12"], ["primitive is an IRI"]),
+    ([f"{QUERIES}/affordances-of-primitive.rq", "--bind", "primitive=<a b>"], ["not a valid IRI", "a b"]),
     (["SELECT * FROM <file:///etc/passwd> WHERE { ?s ?p ?o }"], ["FROM"]),
     (["SELECT * WHERE { SERVICE <http://example.org/sparql> { ?s ?p ?o } }"], ["SERVICE"]),
 ])

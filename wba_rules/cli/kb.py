@@ -214,6 +214,8 @@ def _update(args: argparse.Namespace) -> int:
 
 
 def _query(args: argparse.Namespace) -> int:
+    from rdflib import URIRef
+
     from wba_rules.errors import ParameterError
     from wba_rules.kb.sparql import check_query, declared_parameters
 
@@ -232,7 +234,8 @@ def _query(args: argparse.Namespace) -> int:
     declared = declared_parameters(text, source)
     with _open_store(args) as kb:
         for name, value in list(bindings.items()):
-            if name in declared and declared[name].datatype == "iri" and isinstance(value, str) and ":" not in value:
+            short = isinstance(value, str) and not isinstance(value, URIRef) and ":" not in value
+            if name in declared and declared[name].datatype == "iri" and short:
                 bindings[name] = kb.resolve_primitive(value)  # a short id (P011) names a primitive when unique
         if hasattr(kb, "route"):
             engine, why = kb.route(text, bindings)

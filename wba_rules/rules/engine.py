@@ -47,7 +47,7 @@ MEASURE_COLUMNS = {"area": ("area", None), "radius": ("radius", None), "length":
 
 
 def table_from_document(document: PrimitivesDocument) -> dict[str, np.ndarray]:
-    """A primitives document as the columns :meth:`FactStore.primitives` returns (same IRIs)."""
+    """A primitives document as the columns :meth:`~wba_rules.kb.base.FactStore.primitives` returns (same IRIs)."""
     key = scene_key(document)
     prims = document.primitives
 

@@ -3,7 +3,7 @@
 IRIs are derived from the ruleset (name and version), the rule and the primitive, so
 deriving again yields the same IRIs (idempotent), and two rulesets never share one:
 
-* ruleset ``wbad:ruleset/NAME-VERSION``, its rules ``.../rule/RULE``, the derivation activity
+* ruleset ``wbad:ruleset/NAME/VERSION``, its rules ``.../rule/RULE``, the derivation activity
   ``.../derivation``, affordance types it declares ``.../affordance/NAME``;
 * a hypothesis ``.../hypothesis/RULE/<the primitive's IRI after wbad:>``.
 """

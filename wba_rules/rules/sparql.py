@@ -123,7 +123,7 @@ def derive_in_store(kb, ruleset: Ruleset, scene: str | None = None, *,
     """Derive inside the store (embedded or remote) with the compiled updates; returns what was stored.
 
     The ruleset's own facts (rules, derivation) and the removal of its earlier hypotheses on
-    these scenes go through :meth:`FactStore.replace_derived`, as for the NumPy path.
+    these scenes go through :meth:`~wba_rules.kb.base.FactStore.replace_derived`, as for the NumPy path.
     """
     from wba_rules.rules.engine import Derivation
 

@@ -12,7 +12,7 @@ For ruleset authors' property tests (see ``examples/test_ruleset_properties.py``
     def test_large_floors_support_the_robot(table):
         assert "Support" in affordances_of(armar3, table)
 
-Every strategy draws a one-primitive table (the columns of :meth:`FactStore.primitives`);
+Every strategy draws a one-primitive table (the columns of :meth:`~wba_rules.kb.base.FactStore.primitives`);
 each keyword narrows one quantity to a ``(low, high)`` range. Needs the ``test`` extra
 (Hypothesis).
 """

@@ -1,0 +1,91 @@
+# The user guide, the file formats and the API reference (generated from the docstrings).
+# `make docs` builds it into site/; `make test` builds it with warnings as errors.
+site_name: wba-rules
+site_description: Whole-body affordances from point clouds
+docs_dir: docs
+# The griffe extensions the API pages use are code, not a page.
+exclude_docs: |
+  *.py
+theme:
+  name: readthedocs
+  # highlight.js would be fetched from a CDN by every page view; the site works offline without it.
+  highlightjs: false
+  navigation_depth: 3
+markdown_extensions:
+  - toc:
+      permalink: true
+  - admonition
+  - tables
+  - fenced_code
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+plugins:
+  - search
+  - autorefs
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: numpy
+            extensions:
+              - docs/griffe_extensions.py:SphinxRoles
+              - docs/griffe_extensions.py:AttributeDocs
+              # KnowledgeBase and RemoteKnowledgeBase implement FactStore's documented methods.
+              - griffe_inherited_docstrings
+            show_root_heading: true
+            show_root_full_path: true
+            heading_level: 1
+            members_order: source
+            filters: public
+            show_if_no_docstring: true
+            # AttributeDocs moves each entry of a dataclass's Attributes section onto its field.
+            show_docstring_attributes: false
+            inherited_members: true
+            merge_init_into_class: true
+            show_source: false
+            show_signature_annotations: true
+            separate_signature: true
+            signature_crossrefs: true
+            show_symbol_type_heading: false
+nav:
+  - Home: index.md
+  - User guide:
+      - Extraction: guide/extraction.md
+      - Knowledge base and SPARQL: guide/knowledge-base.md
+      - Rulesets and hypotheses: guide/rulesets.md
+      - Command line: guide/cli.md
+      - Library: guide/library.md
+      - Development and tests: guide/development.md
+  - File formats:
+      - Primitives JSON: formats/primitives.md
+      - Hypotheses JSON: formats/hypotheses.md
+      - Rulesets YAML: formats/rulesets.md
+      - Knowledge base file: formats/kb.md
+  - Ontology: ontology.md
+  - Benchmarks: benchmarks.md
+  - owlready2's native engine: owlready2-native-engine.md
+  - SPARQL conformance: sparql-conformance.md
+  - API reference:
+      - Overview: api/index.md
+      - wba_rules: api/wba_rules.md
+      - wba_rules.input: api/input.md
+      - wba_rules.perception: api/perception.md
+      - wba_rules.perception.records: api/records.md
+      - wba_rules.perception.synthetic: api/synthetic.md
+      - wba_rules.perception.evaluation: api/evaluation.md
+      - wba_rules.kb: api/kb.md
+      - wba_rules.kb.store: api/kb-store.md
+      - wba_rules.kb.remote: api/kb-remote.md
+      - wba_rules.kb.sparql: api/kb-sparql.md
+      - wba_rules.kb.routing: api/kb-routing.md
+      - wba_rules.kb.namespace: api/kb-namespace.md
+      - wba_rules.rules: api/rules.md
+      - wba_rules.rules.sparql: api/rules-sparql.md
+      - wba_rules.rules.testing: api/rules-testing.md
+      - wba_rules.errors: api/errors.md
+      - wba_rules.files: api/files.md
