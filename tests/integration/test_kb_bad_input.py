@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import os
+import stat
 import sqlite3
 
 import pytest
@@ -176,3 +178,12 @@ def test_evaluation_failures_do_not_leak_the_evaluators_internals():
     assert message.startswith("u.ru: update failed:") and "Literal" not in message and "--debug" in message
     plain = str(evaluation_error(ValueError("a date out of range\nsecond line"), "query", "q.rq"))
     assert plain == "q.rq: query failed: a date out of range"
+
+
+def test_derive_to_a_device_that_fails_leaves_the_kb_as_it_was(kb_file, capsys):
+    """/dev/full accepts the open and fails the write: the file is written before the KB commits."""
+    before = digest(kb_file)
+    ruleset = "rulesets/armar3.yaml"
+    refused(["derive", "--kb", str(kb_file), "--ruleset", ruleset, "-o", "/dev/full"], capsys, "No space left")
+    assert digest(kb_file) == before
+    assert stat.S_ISCHR(os.stat("/dev/full").st_mode)  # still the device, not a file renamed over it

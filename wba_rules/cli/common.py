@@ -56,7 +56,10 @@ def run_extraction(cloud_path: str, args: argparse.Namespace, params, *, units: 
     from wba_rules.input.frames import parse_up
     from wba_rules.perception import extract_primitives
 
-    up_value = parse_up(up)  # checked before the cloud is read: a bad --up fails fast
+    from wba_rules.params import as_rng
+
+    as_rng(args.seed)  # a bad seed, like a bad --up, fails before the cloud is read
+    up_value = parse_up(up)
     pose_matrix = load_pose(pose) if pose else None
     cloud = load_cloud(cloud_path, units=units, file_format=file_format)
     frame = world_frame(cloud, up=up_value, pose=pose_matrix, rng=args.seed)

@@ -106,7 +106,7 @@ def _derive(args: argparse.Namespace) -> int:
     if args.primitives is not None and args.engine == "sparql":
         raise ParameterError("--engine sparql runs in a store: give --kb or --endpoint", source="derive")
     if args.output:
-        check_writable(args.output)  # hypotheses are asserted into the KB before the file is written
+        check_writable(args.output)  # a path that cannot be written fails before any work
     if args.primitives is not None:
         derivation = derive(ruleset, read_primitives(args.primitives))
         source = str(args.primitives)
@@ -129,9 +129,17 @@ def _derive(args: argparse.Namespace) -> int:
                                                   "iri": ruleset_iri(ruleset), "digest": ruleset.digest},
                                       "hypotheses": records}, args.output)
                 return 0
-            derivation = derive_into(kb, ruleset, args.scene)
             source = kb.location
-        where = f", asserted into {source}"
+
+            def write_first(derivation):  # a full disk or a failing device leaves the KB untouched
+                if args.output:
+                    write_hypotheses(hypotheses_document(derivation, source), args.output)
+
+            derivation = derive_into(kb, ruleset, args.scene, before_commit=write_first)
+        _report(derivation, f", asserted into {source}")
+        if args.output and args.output != STDOUT:
+            info(f"wrote {args.output}")
+        return 0
     _report(derivation, where)
     if args.output:
         write_hypotheses(hypotheses_document(derivation, source), args.output)

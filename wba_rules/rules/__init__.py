@@ -16,14 +16,19 @@ __all__ = ["Ruleset", "Rule", "load_ruleset", "lint_ruleset", "derive", "derive_
            "table_from_document", "hypotheses_document", "write_hypotheses", "read_hypotheses", "ruleset_iri"]
 
 
-def derive_into(kb, ruleset: Ruleset, scene: str | None = None, *, generated_at: str | None = None) -> Derivation:
+def derive_into(kb, ruleset: Ruleset, scene: str | None = None, *, generated_at: str | None = None,
+                before_commit=None) -> Derivation:
     """Derive over the KB's primitives (one scene, or all) and assert the hypotheses.
 
     Re-deriving replaces this ruleset's hypotheses on those scenes (idempotent); other
-    rulesets' hypotheses stay.
+    rulesets' hypotheses stay. ``before_commit(derivation)``, if given, runs after the
+    derivation and before anything is written to the KB (the CLI writes its output file
+    there): if it raises, the KB is as it was.
     """
     table = kb.primitives(scene)
     derivation = derive(ruleset, table)
+    if before_commit is not None:
+        before_commit(derivation)
     facts, described = derivation_facts(derivation, generated_at)
     scenes = sorted({str(s) for s in table["scene"]} | ({str(scene)} if scene else set()))
     kb.replace_derived(ruleset_iri(ruleset), scenes, facts, described)
