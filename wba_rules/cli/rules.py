@@ -157,16 +157,19 @@ def _run(args: argparse.Namespace) -> int:
 
     ruleset = load_ruleset(args.ruleset)
     if args.output:
-        check_writable(args.output)  # the KB is committed before the file is written
+        check_writable(args.output)  # a path that cannot be written fails before the extraction
     extraction = extraction_from_args(args)
     document = PrimitivesDocument.from_extraction(extraction)
+
+    def write_first(derivation):  # the file before the hypotheses are committed
+        if args.output:
+            write_hypotheses(hypotheses_document(derivation, args.kb), args.output)
+
     with KnowledgeBase.open(args.kb) as kb:
         scene = kb.assert_primitives(document)
         info(f"asserted {len(document.primitives)} primitives of {args.cloud} as <{scene}>")
-        derivation = derive_into(kb, ruleset, str(scene))
+        derivation = derive_into(kb, ruleset, str(scene), before_commit=write_first)
     _report(derivation, f", asserted into {args.kb}")
-    if args.output:
-        write_hypotheses(hypotheses_document(derivation, args.kb), args.output)
     return 0
 
 
