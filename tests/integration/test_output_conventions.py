@@ -78,3 +78,25 @@ def test_explain_in_every_format(kb_file, capsys):
 
 def test_the_package_says_it_is_typed():
     assert importlib.resources.files("wba_rules").joinpath("py.typed").is_file()
+
+
+def test_extract_prints_csv_and_json_exactly(tmp_path, capsys):
+    import csv
+    import io
+
+    from tests.helpers import plane_points, write_pcd
+    from wba_rules.perception.records import read_primitives
+
+    import numpy as np
+
+    cloud = write_pcd(tmp_path / "plane.pcd", plane_points(np.random.default_rng(3)))
+    assert main(["extract", str(cloud), "--up", "0,0,1", "-o", str(tmp_path / "p.json")]) == 0
+    reference = read_primitives(tmp_path / "p.json").primitives
+    capsys.readouterr()
+    assert main(["extract", str(cloud), "--up", "0,0,1", "--output-format", "csv"]) == 0
+    rows = list(csv.DictReader(io.StringIO(capsys.readouterr().out)))
+    assert [r["id"] for r in rows] == [p.id for p in reference]
+    assert float(rows[0]["area"]) == reference[0].area and float(rows[0]["normal_z"]) == reference[0].normal[2]
+    assert float(rows[0]["extent_major"]) == reference[0].extent[0]
+    assert main(["extract", str(cloud), "--up", "0,0,1", "--output-format", "json"]) == 0
+    assert json.loads(capsys.readouterr().out)["format"] == "wba-rules/primitives"

@@ -17,7 +17,7 @@ from wba_rules.cli.common import (EXIT_BAD_INPUT, EXIT_OK, add_extraction_option
 from wba_rules.errors import WbaError
 from wba_rules.files import STDOUT, check_writable
 
-from wba_rules.cli.output import info, set_verbosity
+from wba_rules.cli.output import RESULT_FORMATS, info, print_rows, set_verbosity
 
 __all__ = ["main", "build_parser"]
 
@@ -45,7 +45,10 @@ def build_parser() -> argparse.ArgumentParser:
                                   "(PCD, PLY, XYZ or NPY), in a z-up world frame.")
     extract.add_argument("cloud", help="the point cloud file")
     extract.add_argument("-o", "--output", default=None, metavar="FILE",
-                         help="write the primitives JSON here (default: print a table)")
+                         help="write the primitives JSON here, - for stdout (default: print a table)")
+    extract.add_argument("--output-format", default="table", choices=RESULT_FORMATS,
+                         help="without -o: table (rounded), csv (exact, one row per primitive) or json (the "
+                         "primitives JSON); --format names the cloud's file format")
     add_input_options(extract)
     add_extraction_options(extract)
     extract.set_defaults(handler=_extract)
@@ -66,7 +69,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extract(args: argparse.Namespace) -> int:
-    from wba_rules.cli.tables import primitive_table
+    from wba_rules.cli.tables import primitive_columns, primitive_table
     from wba_rules.perception.records import write_primitives
 
     if args.output:
@@ -76,6 +79,10 @@ def _extract(args: argparse.Namespace) -> int:
         write_primitives(extraction, args.output)
         where = "stdout" if args.output == STDOUT else args.output
         info(f"wrote {len(extraction.primitives)} primitives to {where}")
+    elif args.output_format == "json":
+        write_primitives(extraction, STDOUT)
+    elif args.output_format == "csv":
+        print_rows(*primitive_columns(extraction.primitives), "csv")
     else:
         print(primitive_table(extraction.primitives))
         print(f"\n{len(extraction.primitives)} primitives from {len(extraction.cloud)} points "

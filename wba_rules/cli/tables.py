@@ -6,7 +6,7 @@ from typing import Iterable
 
 from wba_rules.perception.primitive import Primitive
 
-__all__ = ["primitive_table", "model_summary"]
+__all__ = ["primitive_table", "primitive_columns", "model_summary"]
 
 
 def _vec(v) -> str:
@@ -32,3 +32,21 @@ def primitive_table(primitives: Iterable[Primitive]) -> str:
     lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths)).rstrip() for row in rows]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
+
+
+_VECTORS = ("centroid", "extent", "normal", "point", "axis", "center")
+_SCALARS = ("area", "inlier_count", "rms", "coverage", "segment", "offset", "radius", "length")
+
+
+def primitive_columns(primitives: Iterable[Primitive]) -> tuple[list[str], list[list]]:
+    """Every scalar and vector component of each primitive, exact, for CSV (empty where it does not apply)."""
+    parts = {v: ("major", "middle", "minor") if v == "extent" else ("x", "y", "z") for v in _VECTORS}
+    columns = ["id", "type", *_SCALARS, *(f"{v}_{c}" for v in _VECTORS for c in parts[v])]
+    rows = []
+    for p in primitives:
+        row = [p.id, p.type, *(getattr(p, k) for k in _SCALARS)]
+        for v in _VECTORS:
+            value = getattr(p, v)
+            row += [None] * 3 if value is None else [float(x) for x in value]
+        rows.append(row)
+    return columns, rows
