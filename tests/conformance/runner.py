@@ -7,6 +7,8 @@ Each target offers ``reset()``, ``load(case)``, ``query(text)``, ``update(text)`
 from __future__ import annotations
 
 import contextlib
+import urllib.parse
+import urllib.request
 from pathlib import Path
 
 import rdflib
@@ -56,16 +58,21 @@ class RemoteTarget:
     def __init__(self, url: str) -> None:
         from wba_rules.kb.remote import RemoteKnowledgeBase
 
+        self.url = url
         self.kb = RemoteKnowledgeBase.open(url)
 
     def reset(self) -> None:
         self.kb.update("DROP SILENT ALL")
 
     def _insert(self, graph: rdflib.Graph, name: str | None) -> None:
+        """Test data in through Oxigraph's Graph Store endpoint: setup, not the API under test."""
         body = graph.serialize(format="nt")
         if not body.strip():
             return
-        self.kb.update(f"INSERT DATA {{ GRAPH <{name}> {{ {body} }} }}" if name else f"INSERT DATA {{ {body} }}")
+        target = "default" if name is None else "graph=" + urllib.parse.quote(name, safe="")
+        request = urllib.request.Request(f"{self.url}/store?{target}", data=body.encode("utf-8"), method="POST",
+                                         headers={"Content-Type": "application/n-triples"})
+        urllib.request.urlopen(request, timeout=30).read()
 
     def load(self, case: Case, text: str = "") -> None:
         for path in case.data:
