@@ -1,4 +1,8 @@
-"""pytest plugin: with CI=true, any skipped test makes the run fail (nothing may be skipped)."""
+"""pytest plugin: with CI=true, any skip makes the run fail (nothing may be skipped).
+
+Skips at collection (``pytest.importorskip`` or ``pytest.skip(allow_module_level=True)`` in
+a module) count as much as skipped tests: they hide a whole file.
+"""
 
 from __future__ import annotations
 
@@ -16,8 +20,14 @@ def pytest_runtest_logreport(report):
         _skipped.append(report.nodeid)
 
 
+def pytest_collectreport(report):
+    if report.skipped:
+        _skipped.append(f"{report.nodeid} (at collection)")
+
+
 def pytest_sessionfinish(session, exitstatus):
-    if _in_ci() and _skipped and session.exitstatus == 0:
+    # 5 is "no tests ran", which is what a run whose only module skipped at collection ends with
+    if _in_ci() and _skipped and session.exitstatus in (0, 5):
         session.exitstatus = 1
 
 

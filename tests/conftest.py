@@ -18,7 +18,6 @@ settings.register_profile("default", derandomize=True, deadline=None, max_exampl
 settings.register_profile("explore", derandomize=False, deadline=None, max_examples=500)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
-pytest_plugins = ["tests.ci_no_skips"]
 
 
 @pytest.fixture(scope="session")

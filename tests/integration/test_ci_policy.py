@@ -18,3 +18,21 @@ def test_a_skip_fails_only_under_ci(tmp_path, ci, expected):
     result = subprocess.run([sys.executable, "-m", "pytest", "-p", "tests.ci_no_skips", "-p", "no:cacheprovider",
                              "-p", "no:dash", str(tmp_path)], cwd=tmp_path, env=env, capture_output=True, text=True)
     assert result.returncode == expected, result.stdout
+
+
+MODULE_SKIPS = ["import pytest\npytest.importorskip('no_such_module_anywhere')\n\ndef test_x():\n    pass\n",
+                "import pytest\npytest.skip('no server', allow_module_level=True)\n\ndef test_x():\n    pass\n"]
+
+
+@pytest.mark.parametrize("source", MODULE_SKIPS, ids=["importorskip", "module-level skip"])
+@pytest.mark.parametrize("ci, expected", [("true", 1), ("", 5)])  # 5: pytest's "no tests ran"
+def test_a_skip_at_collection_fails_under_ci_with_the_projects_configuration(tmp_path, source, ci, expected):
+    """Run with the project's own pytest configuration, as for examples/: the guard comes with it."""
+    (tmp_path / "test_skipping_module.py").write_text(source)
+    env = {**os.environ, "CI": ci}
+    result = subprocess.run([sys.executable, "-m", "pytest", "-c", str(REPO / "pyproject.toml"), "--rootdir",
+                             str(REPO), "-p", "no:cacheprovider", str(tmp_path)], cwd=REPO, env=env,
+                            capture_output=True, text=True)
+    assert result.returncode == expected, result.stdout + result.stderr
+    if ci:
+        assert "at collection" in result.stdout
