@@ -1,0 +1,47 @@
+"""Every column the rule engine reads survives document -> KB -> primitives(), on both read paths."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.helpers import synthetic_document
+from wba_rules.kb import KnowledgeBase
+from wba_rules.kb.base import FactStore
+
+VECTORS = ("normal", "point", "axis", "center", "centroid", "extent")
+SCALARS = ("offset", "radius", "length", "area", "rms", "coverage")
+
+
+@pytest.fixture(scope="module")
+def document():
+    return synthetic_document(3)
+
+
+@pytest.mark.parametrize("read", ["tables", "sparql"])
+def test_every_engine_column_round_trips_through_the_kb(document, read):
+    with KnowledgeBase.open() as kb:
+        kb.assert_primitives(document)
+        table = kb.primitives() if read == "tables" else FactStore.primitives(kb)
+    by_id = {str(i): k for k, i in enumerate(table["id"])}
+    assert set(by_id) == {p.id for p in document.primitives}
+    kinds = set()
+    for p in document.primitives:
+        row = by_id[p.id]
+        assert table["type"][row] == p.type
+        assert str(table["iri"][row]).endswith("/" + p.id)
+        for key in VECTORS:
+            expected = getattr(p, key)
+            got = table[key][row]
+            if expected is None:
+                assert np.isnan(got).all(), (p.id, key)
+            else:
+                assert got.tolist() == [float(x) for x in expected], (p.id, key)  # exact: doubles stay doubles
+        for key in SCALARS:
+            expected = getattr(p, key)
+            if expected is None:
+                assert np.isnan(table[key][row]), (p.id, key)
+            else:
+                assert table[key][row] == float(expected), (p.id, key)
+        kinds.add(p.type)
+    assert kinds == {"plane", "cylinder", "sphere"}  # every kind of record, so every optional column, was seen
