@@ -151,6 +151,11 @@ def _plane_if_flat(points: np.ndarray, params: ExtractionParams, rng: np.random.
     return Model("plane", {"normal": plane.normal[None], "offset": np.array([plane.offset])}, np.array([True]))
 
 
+def best_shape(inlier_counts: dict[str, int]) -> str:
+    """The shape with the most inliers; a tie goes to the model with fewer parameters (plane, sphere, cylinder)."""
+    return max(inlier_counts, key=lambda name: (inlier_counts[name], -_SHAPE_PREFERENCE.index(name)))
+
+
 def _one_round(remaining: np.ndarray, points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
                rng: np.random.Generator) -> tuple[Model, np.ndarray] | None:
     """Best-of-three: the shape whose best hypothesis has the most inliers, refitted."""
@@ -163,7 +168,7 @@ def _one_round(remaining: np.ndarray, points: np.ndarray, normals: np.ndarray, p
             found[name] = result
     if not found:
         return None
-    winner = max(found, key=lambda name: (found[name][1], -_SHAPE_PREFERENCE.index(name)))
+    winner = best_shape({name: result[1] for name, result in found.items()})
     model = found[winner][0]
     mask = inlier_mask(model, pts, nrm, params)[0]
     if mask.sum() < params.min_inliers:
