@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -71,3 +72,25 @@ def test_the_small_robot_finds_grasps_on_small_planes_the_big_one_also_finds(tab
 def test_a_worse_fit_never_raises_confidence(table, extra_rms):
     worse = {**table, "rms": np.asarray(table["rms"]) + extra_rms}
     assert confidence_of(ARMAR3, worse, "Support") <= confidence_of(ARMAR3, table, "Support")
+
+
+SUPPORT = next(r for r in ARMAR3.rules if r.name == "support_plane")
+AREA_MARGIN = next(c.margin for c in SUPPORT.conditions if c.kind == "measure")
+
+
+@examples
+@given(planes(normal_z=(0.97, 1.0), area=(1.0, 5.0), rms=(0.0, 0.01)), st.floats(0.001, 0.005))
+def test_a_worse_fit_lowers_confidence(table, extra_rms):
+    # strictly: a ruleset whose confidence ignored the fit (or was constant) fails here
+    worse = {**table, "rms": np.asarray(table["rms"]) + extra_rms}
+    assert confidence_of(ARMAR3, worse, "Support") < confidence_of(ARMAR3, table, "Support")
+
+
+@examples
+@given(planes(normal_z=(1.0, 1.0), area=(PLATFORM, PLATFORM), rms=(0.0, 0.0)))
+def test_a_floor_just_the_platforms_size_is_half_as_confident_as_a_large_one(table):
+    # the ramp is centred on the threshold: 0.5 there, 1 from half a margin above it
+    large = {**table, "area": np.asarray(table["area"]) + AREA_MARGIN / 2}
+    assert confidence_of(ARMAR3, table, "Support") == pytest.approx(
+        0.5 * confidence_of(ARMAR3, large, "Support"), rel=1e-9)
+    assert confidence_of(ARMAR3, large, "Support") == pytest.approx(SUPPORT.prior, rel=1e-9)

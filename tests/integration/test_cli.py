@@ -133,10 +133,25 @@ def test_usage_error_is_exit_2():
     assert _run("extract").returncode == 2
 
 
-def test_demo_finds_the_table_and_the_mug_and_queries_the_kb(capsys):
-    assert main(["demo"]) == 0
+# The mug's radius as PCL's own cylinder segmentation finds it (3.96 cm, quoted in issue 10; the data
+# README: 'a cylinder of radius about 4 cm'): a source other than our extraction.
+PCL_MUG_RADIUS_M = 0.0396
+
+
+def test_demo_finds_the_table_and_the_mug_and_queries_the_kb(capsys, tmp_path):
+    import json
+
+    assert main(["demo", "-o", str(tmp_path / "demo.json")]) == 0
     out = capsys.readouterr().out
     assert "the table top" in out and "the mug" in out
+    # the labels name what a person sees: the mug is an upright cylinder of PCL's radius standing on
+    # an upward plane, the table top, below it
+    records = {p["id"]: p for p in json.loads((tmp_path / "demo.json").read_text())["primitives"]}
+    mug = records[re.search(r"cylinder standing on it \((P\d+)\)", out).group(1)]
+    table = records[re.search(r"Largest upward plane \((P\d+)\)", out).group(1)]
+    assert mug["type"] == "cylinder" and abs(mug["radius"] - PCL_MUG_RADIUS_M) < 0.003
+    assert abs(mug["axis"][2]) > 0.95 and table["type"] == "plane" and table["normal"][2] > 0.98
+    assert 0.0 < mug["centroid"][2] - table["centroid"][2] < 0.15  # a mug is about 10 cm tall
     assert "primitives asserted as OWL facts" in out and "(1 rows)" in out  # the desk is the one large support
     armar, small = out.split("rulesets/armar3.yaml")[1].split("rulesets/small-humanoid.yaml")
     mug = re.compile(r"mug \(P\d+\): (.*)")

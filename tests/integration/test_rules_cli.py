@@ -10,6 +10,7 @@ from tests.conftest import REPO
 from tests.helpers import random_document
 from wba_rules.cli.main import main
 from wba_rules.kb import KnowledgeBase
+from wba_rules.rules import load_ruleset
 from wba_rules.perception.records import write_primitives
 
 ARMAR = str(REPO / "rulesets" / "armar3.yaml")
@@ -51,7 +52,13 @@ def test_derive_into_a_kb_then_explain(files, capsys):
     assert "confidence" in stored and "degree" in stored
     assert main(["rules", "explain", str(hypothesis), "--kb", str(kb), "--ruleset", ARMAR]) == 0
     evaluated = capsys.readouterr().out
-    assert ": no" in evaluated or "FAIL" in evaluated or "confidence" in evaluated
+    shape = evaluated.splitlines()[0].rsplit(": ", 1)[1]
+    verdicts = [line.strip() for line in evaluated.splitlines() if " by " in line]
+    armar3 = load_ruleset(ARMAR)
+    # every rule of the shape in the ruleset given, each with a verdict: fired with a confidence, or no
+    assert [v.split(" by ", 1)[1].split(":")[0] for v in verdicts] == [r.name for r in armar3.rules
+                                                                     if r.shape == shape]
+    assert all(v.endswith(": no") or ": confidence " in v for v in verdicts)
     assert main(["rules", "explain", "P999", "--kb", str(kb)]) == 2
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -115,9 +116,25 @@ def test_crisp_tests_and_confidence_bounds_on_random_primitives(seed):
     matched = {(r["primitive"], r["rule"]) for r in derivation.records()}
     for rule in ruleset.rules:
         for k in np.flatnonzero(table["type"] == rule.shape):
-            single = {key: v[k:k + 1] for key, v in table.items()}
-            passes = all(evaluate_condition(c, single)[0][0] for c in rule.conditions)
+            passes = all(_holds_by_hand(c, table, k) for c in rule.conditions) and np.isfinite(table["rms"][k])
             assert passes == ((table["iri"][k], rule.name) in matched)
+
+
+_MEASURES = {"area": lambda t, k: t["area"][k], "radius": lambda t, k: t["radius"][k],
+             "length": lambda t, k: t["length"][k], "height": lambda t, k: t["centroid"][k][2],
+             "extent_major": lambda t, k: t["extent"][k][0], "extent_middle": lambda t, k: t["extent"][k][1],
+             "extent_minor": lambda t, k: t["extent"][k][2], "coverage": lambda t, k: t["coverage"][k]}
+
+
+def _holds_by_hand(c, table, k) -> bool:
+    """A condition's crisp test recomputed here: directions from the angle to up, in degrees."""
+    if c.kind == "measure":
+        x = float(_MEASURES[c.subject](table, k))
+        return bool(np.isfinite(x)) and (c.lower is None or x >= c.lower) and (c.upper is None or x <= c.upper)
+    v = np.asarray(table[c.subject][k], dtype=float)
+    angle = math.degrees(math.acos(max(-1.0, min(1.0, v[2] / np.linalg.norm(v)))))
+    deviation = angle if c.relation == "parallel_to" else abs(90.0 - angle)
+    return deviation <= c.tolerance_deg + 1e-9
 
 
 def test_swapping_the_ruleset_changes_the_affordances_of_one_scene():
