@@ -64,10 +64,18 @@ def test_pose_is_used_and_recorded(scene_file, tmp_path):
     pose = np.eye(4)
     pose[:3, 3] = [0, 0, 0.5]
     np.savetxt(tmp_path / "pose.txt", pose)
-    out = tmp_path / "p.json"
-    main(["extract", str(scene_file), "--pose", str(tmp_path / "pose.txt"), "-o", str(out)])
-    data = json.loads(out.read_text())
+    out, unposed = tmp_path / "p.json", tmp_path / "identity.json"
+    assert main(["extract", str(scene_file), "--pose", str(tmp_path / "pose.txt"), "-o", str(out)]) == 0
+    np.savetxt(tmp_path / "identity.txt", np.eye(4))
+    assert main(["extract", str(scene_file), "--pose", str(tmp_path / "identity.txt"), "-o", str(unposed)]) == 0
+    data, reference = json.loads(out.read_text()), json.loads(unposed.read_text())
     assert data["frame"]["method"] == "pose" and data["world_from_input"][2][3] == 0.5
+    # the pose moved every primitive up by its 0.5 m and turned none
+    assert len(data["primitives"]) == len(reference["primitives"])
+    for moved, still in zip(data["primitives"], reference["primitives"]):
+        assert np.allclose(np.subtract(moved["centroid"], still["centroid"]), [0, 0, 0.5], atol=1e-9)
+        if moved["type"] == "plane":
+            assert np.allclose(moved["normal"], still["normal"], atol=1e-9)
 
 
 def _run(*args):

@@ -238,6 +238,12 @@ def test_bulk_writes_store_exactly_what_owlready2s_rdflib_store_would(document):
         assert _facts(bulk) == _facts(slow)
         text = "SELECT ?p ?a WHERE { ?p wba:area ?a } ORDER BY ?p"
         assert bulk.query(text).rows == slow.query(text).rows
+        # both writers start from the same facts module, so the facts are checked against the document too
+        for name in ("coverage", "rms", "area", "inlierCount"):
+            stored = {str(r[0]).rsplit("/", 1)[1]: float(r[1]) for r in
+                      bulk.query(f"SELECT ?p ?v WHERE {{ ?p wba:{name} ?v }}").rows}
+            key = "inlier_count" if name == "inlierCount" else name
+            assert stored == {p.id: float(getattr(p, key)) for p in document.primitives}, name
 
 
 def _indexes(kb):

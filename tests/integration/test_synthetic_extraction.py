@@ -46,11 +46,17 @@ def test_four_point_sphere_sampler_also_finds_the_balls():
     assert all(m.type_correct and m.radius_error_m < 0.005 for m in balls), balls
 
 
-def test_same_seed_same_output_different_seed_may_differ():
+def test_same_seed_same_output_and_another_seed_finds_the_same_scene():
     scene = make_scene(4, noise_m=0.003, spacing_m=SPACING_M)
     first = PrimitivesDocument.from_extraction(_extract(scene, seed=7)).to_json()
     again = PrimitivesDocument.from_extraction(_extract(scene, seed=7)).to_json()
     assert first == again
+    other = _extract(scene, seed=8)
+    assert PrimitivesDocument.from_extraction(other).to_json()["seed"] == 8
+    # another seed samples other hypotheses, but the scene it finds is the ground truth all the same
+    for seed_result in (_extract(scene, seed=7), other):
+        score = match_primitives(seed_result.primitives, scene.truths, scene.labels)
+        assert all(m.type_correct for m in score.matches), score.matches
 
 
 def test_records_are_complete_and_in_the_world_frame():

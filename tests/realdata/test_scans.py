@@ -81,13 +81,27 @@ def test_the_wall_behind_the_table_is_vertical_and_faces_the_camera(table_scene)
     assert np.dot(wall.normal, sensor - np.asarray(wall.centroid)) > 0
 
 
+def _objects_left_to_right(scene, floor, gap_m: float = 0.06) -> list[list]:
+    """The primitives standing on the floor, grouped into objects by gaps along x (the view's left-right)."""
+    standing = sorted((p for p in scene.primitives if 0.03 < _height_above(p, floor) < 0.35
+                       and p.inlier_count > 1000), key=lambda p: p.centroid[0])
+    groups: list[list] = []
+    for p in standing:
+        if groups and p.centroid[0] - groups[-1][-1].centroid[0] < gap_m:
+            groups[-1].append(p)
+        else:
+            groups.append([p])
+    return groups
+
+
 def test_the_floor_and_the_three_containers_standing_on_it(floor_scene):
     floor = max(floor_scene.primitives, key=lambda p: p.area)
     assert _upward(floor, 5) and floor.area > 1.0
-    standing = [p for p in floor_scene.primitives if 0.03 < _height_above(p, floor) < 0.35]
-    xs = sorted(p.centroid[0] for p in standing if p.inlier_count > 1000)
-    # Detergent bottle (left), milk carton (middle), bleach bottle (right), seen from the front.
-    assert len(xs) >= 3 and xs[-1] - xs[0] > 0.25
+    # Detergent bottle (left), milk carton (middle), bleach bottle (right), seen from the front: three
+    # objects a hand's width apart, so three groups of primitives with gaps between them
+    objects = _objects_left_to_right(floor_scene, floor)
+    assert len(objects) == 3, [[(p.id, round(p.centroid[0], 3)) for p in o] for o in objects]
+    assert objects[-1][0].centroid[0] - objects[0][-1].centroid[0] > 0.25
 
 
 def test_the_bleach_bottle_is_an_upright_cylinder(floor_scene):
@@ -100,9 +114,11 @@ def test_the_bleach_bottle_is_an_upright_cylinder(floor_scene):
 
 def test_the_milk_carton_has_a_vertical_face(floor_scene):
     floor = max(floor_scene.primitives, key=lambda p: p.area)
+    carton = _objects_left_to_right(floor_scene, floor)[1]  # the middle one of the three
+    left, right = min(p.centroid[0] for p in carton) - 0.03, max(p.centroid[0] for p in carton) + 0.03
     faces = [p for p in floor_scene.primitives if _vertical_plane(p) and 0.05 < _height_above(p, floor) < 0.25
-             and p.extent[0] > 0.08]
-    assert faces
+             and p.extent[0] > 0.08 and left <= p.centroid[0] <= right]
+    assert faces  # a flat vertical side at the carton, not at one of the bottles
 
 
 def test_the_staircase_has_treads_at_rising_heights_and_risers(data_dir):
