@@ -19,23 +19,31 @@ def _extract(scene, params=None, seed=0):
     return extract_primitives(cloud, params, frame=world_frame(cloud, up=[0, 0, 1]), rng=seed)
 
 
-# noise, type accuracy, max normal/axis error (deg), max radius error (m), mean inlier IoU,
-# and the most primitives beyond the 8 true ones. At 5 mm noise the normals are noisy enough
-# that large surfaces break into fragments: a known weakness, bounded here so it cannot grow.
-BOUNDS = [(0.001, 1.0, 1.0, 0.002, 0.9, 2), (0.003, 1.0, 2.0, 0.003, 0.85, 5),
-          (0.005, 0.85, 4.0, 0.006, 0.65, 24)]
+# Accuracy over seeds 0-3, as means (one seed's luck neither passes nor fails a change). Measured
+# on 2026-12-13 (noise: type accuracy, max normal/axis error deg, max radius error m, mean inlier
+# IoU, primitives beyond the 8 true ones):
+#   1 mm: 1.00, 0.049, 0.0001, 0.992, 0.0    3 mm: 1.00, 0.153, 0.0004, 0.978, 1.5
+#   5 mm: 1.00, 0.548, 0.0013, 0.847, 11.0 (large surfaces break into fragments: a known weakness)
+# Each bound allows about 1.5 times today's error (1 - IoU for the IoU), so a change that doubles
+# an error fails.
+SEEDS = range(4)
+BOUNDS = [(0.001, 0.95, 0.1, 0.00015, 0.988, 0.5), (0.003, 0.95, 0.25, 0.0006, 0.967, 2.5),
+          (0.005, 0.95, 0.8, 0.002, 0.80, 16.0)]
 
 
-@pytest.mark.parametrize("seed", [0, 1])
 @pytest.mark.parametrize("noise, accuracy, angle, radius, iou, extra", BOUNDS)
-def test_ground_truth_is_recovered(seed, noise, accuracy, angle, radius, iou, extra):
-    scene = make_scene(seed, noise_m=noise, spacing_m=SPACING_M)
-    score = match_primitives(_extract(scene).primitives, scene.truths, scene.labels)
-    assert score.type_accuracy >= accuracy, score.matches
-    assert score.max_angle_error_deg <= angle, score.matches
-    assert score.max_radius_error_m <= radius, score.matches
-    assert score.mean_iou >= iou, score.matches
-    assert score.extra_primitives <= extra
+def test_ground_truth_is_recovered(noise, accuracy, angle, radius, iou, extra):
+    scores = []
+    for seed in SEEDS:
+        scene = make_scene(seed, noise_m=noise, spacing_m=SPACING_M)
+        scores.append(match_primitives(_extract(scene).primitives, scene.truths, scene.labels))
+    mean = {key: float(np.mean([getattr(s, key) for s in scores])) for key in
+            ("type_accuracy", "max_angle_error_deg", "max_radius_error_m", "mean_iou", "extra_primitives")}
+    assert mean["type_accuracy"] >= accuracy, mean
+    assert mean["max_angle_error_deg"] <= angle, mean
+    assert mean["max_radius_error_m"] <= radius, mean
+    assert mean["mean_iou"] >= iou, mean
+    assert mean["extra_primitives"] <= extra, mean
 
 
 def test_four_point_sphere_sampler_also_finds_the_balls():
