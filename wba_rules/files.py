@@ -67,12 +67,7 @@ def check_writable(path: str | Path) -> None:
     problem = _folder_problem(target.parent)
     if problem:
         raise OutputError(problem, source=source)
-    try:
-        info = os.stat(target)
-    except FileNotFoundError:
-        info = None
-    except OSError as exc:
-        raise OutputError(f"not writable: {exc.strerror}", source=source) from None
+    info = _stat_or_none(target, source)
     if info is not None and not os.access(target, os.W_OK):
         raise OutputError("not writable: Permission denied", source=source)
     if info is not None and not stat.S_ISREG(info.st_mode):
@@ -97,16 +92,21 @@ def write_text_safely(path: str | Path, text: str) -> None:
         return
     check_writable(path)
     source, target = str(path), _target(path)
-    try:
-        info = os.stat(target)
-    except FileNotFoundError:
-        info = None
-    except OSError as exc:
-        raise OutputError(f"not writable: {exc.strerror}", source=source) from None
+    info = _stat_or_none(target, source)
     if info is not None and not stat.S_ISREG(info.st_mode):
         _write_in_place(target, text, source)
     else:
         _replace(target, text, info, source)
+
+
+def _stat_or_none(target: Path, source: str) -> os.stat_result | None:
+    """What ``target`` is now, or None for a new path; OutputError when it cannot be looked at."""
+    try:
+        return os.stat(target)
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        raise OutputError(f"not writable: {exc.strerror}", source=source) from None
 
 
 def _write_in_place(target: Path, text: str, source: str) -> None:

@@ -84,3 +84,14 @@ def test_cli_against_the_endpoint(server, tmp_path, document, capsys):
     assert json.loads(capsys.readouterr().out)["primitives"] == len(document.primitives)
     assert main(["query", "--endpoint", server, "SELECT ?s WHERE { ?s a wba:Sphere }", "--format", "csv"]) == 0
     assert len(capsys.readouterr().out.splitlines()) == 3  # header and the two balls
+
+
+def test_the_remote_store_checks_bound_values_as_the_embedded_one_does(remote):
+    from tests.conftest import REPO
+
+    text = (REPO / "examples" / "queries" / "large-support-surfaces.rq").read_text()
+    with pytest.raises(QueryError, match="min_area .xsd:double. is not bound"):
+        remote.query(text)
+    with pytest.raises(QueryError, match="no variable \\?nope"):
+        remote.query(text, {"min_area": 0.1, "nope": 1})
+    assert remote.query(text, {"min_area": 0.1}).kind == "select"

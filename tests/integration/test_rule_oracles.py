@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import math
 
-import numpy as np
 import pytest
 
 from tests.conftest import REPO
@@ -19,7 +18,6 @@ from tests.helpers import synthetic_document
 from tests.integration.test_rules_engine import _table
 from wba_rules.cli.main import main
 from wba_rules.kb import KnowledgeBase
-from wba_rules.perception.records import write_primitives
 from wba_rules.rules import derive, derive_into, load_ruleset
 
 PRIOR, LOW, MARGIN = 0.9, 1.0, 0.4  # support_plane below: area >= 1.0 m^2, margin 0.4 m^2

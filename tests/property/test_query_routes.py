@@ -85,7 +85,7 @@ def _query_text(draw, bound: dict) -> str:
     if draw(st.booleans()):  # aggregate
         key = "?type" if subject_type == "?type" and draw(st.booleans()) else None
         target = draw(st.sampled_from(names))
-        aggregates = draw(st.lists(st.sampled_from([f"(COUNT(?p) AS ?n)", "(COUNT(*) AS ?all)",
+        aggregates = draw(st.lists(st.sampled_from(["(COUNT(?p) AS ?n)", "(COUNT(*) AS ?all)",
                                                     f"(SUM(?{target}) AS ?sum)", f"(MIN(?{target}) AS ?min)",
                                                     f"(MAX(?{target}) AS ?max)", f"(AVG(?{target}) AS ?avg)",
                                                     "(COUNT(?opt) AS ?nopt)" if optional else "(COUNT(?p) AS ?n2)"]),

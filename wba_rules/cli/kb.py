@@ -188,8 +188,6 @@ def _parse_binding(text: str):
 
 def _text_or_file(text: str, suffix: str, kind: str) -> tuple[str, str]:
     """(SPARQL text, its source name) from the argument: the text itself, or a file's."""
-    from wba_rules.errors import QueryError
-
     from wba_rules.kb.sparql import read_sparql_file
 
     if text.endswith(suffix) or _is_file(text):

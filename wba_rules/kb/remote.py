@@ -23,8 +23,8 @@ from wba_rules.errors import KnowledgeBaseError, QueryError, QuerySyntaxError
 from wba_rules.kb.base import FactStore, alignment_file
 from wba_rules.kb.facts import SceneFacts, fact_to_ntriples, scene_facts
 from wba_rules.kb.namespace import PREFIXES, WBA
-from wba_rules.kb.sparql import (QueryResult, check_bindable_update, check_query, exact_doubles, prefix_header,
-                                 with_bindings)
+from wba_rules.kb.sparql import (QueryResult, check_bindable_update, check_query, checked_bindings, exact_doubles,
+                                 prefix_header, with_bindings)
 from wba_rules.kb.store import EXPORT_FORMATS
 from wba_rules.perception.records import PrimitivesDocument, read_primitives
 
@@ -97,7 +97,8 @@ class RemoteKnowledgeBase(FactStore):
         no other way to receive them.
         """
         prepared = check_query(text, source)
-        body = prefix_header() + with_bindings(text, bindings, source)
+        terms = checked_bindings(prepared, bindings, source, text)  # the same checks as the embedded store's
+        body = prefix_header() + with_bindings(text, terms, source)
         kind = prepared.algebra.name
         if kind in ("ConstructQuery", "DescribeQuery"):
             data = self._post(self.location, body, "application/sparql-query", "application/n-triples", source)

@@ -91,7 +91,8 @@ def _check_query(algebra, is_numeric_predicate, data_prefix, prologue) -> None:
             if kind == "Aggregate_Sample":  # the implicit SAMPLE of a GROUP BY key
                 continue
             if kind not in _AGGREGATES or aggregate.get("distinct"):
-                raise _Refused(f"{kind.replace('Aggregate_', '').upper()}{' DISTINCT' if aggregate.get('distinct') else ''}")
+                distinct = " DISTINCT" if aggregate.get("distinct") else ""
+                raise _Refused(f"{kind.replace('Aggregate_', '').upper()}{distinct}")
             if not (isinstance(aggregate.vars, Variable) or aggregate.vars == "*"):
                 raise _Refused("an aggregate of an expression")
             aggregate_inputs.append((kind, aggregate.vars))

@@ -59,7 +59,8 @@ class _ProcessLock:
         try:
             self._file = open(self.path, "a+")
         except OSError as exc:
-            raise KnowledgeBaseError(f"cannot open the lock file {self.path}: {exc.strerror}", source=str(path)) from None
+            raise KnowledgeBaseError(f"cannot open the lock file {self.path}: {exc.strerror}",
+                                     source=str(path)) from None
         deadline = time.monotonic() + wait_s
         while True:
             try:
@@ -606,8 +607,3 @@ def _term(world: owlready2.World, value, datatype):
     if datatype in ("", 0):
         return rdflib.Literal(value)
     return rdflib.Literal(value, datatype=URIRef(world._unabbreviate(datatype)))
-
-
-def _one_line(exc: Exception) -> str:
-    text = str(exc).strip().splitlines()
-    return text[0] if text else type(exc).__name__
