@@ -118,3 +118,29 @@ def random_document(seed: int, size: int):
             inlier_indices=np.arange(3, dtype=np.int64), rms=float(rng.uniform(0, 0.03)),
             coverage=float(rng.uniform(0, 1)), segment=0, **model))
     return dataclasses.replace(base, primitives=tuple(primitives), source={"path": f"random-{seed}.xyz"})
+
+
+def sparql_only(kb):
+    """``kb`` behind the generic FactStore: every read through ``kb.query``, as a remote store reads.
+
+    The embedded store overrides some reads (``primitives``, the facts of ``document``) with its own
+    table reads; this view runs the generic SPARQL versions on the same facts, so both can be compared.
+    """
+    from wba_rules.kb.base import FactStore
+
+    class SparqlOnly(FactStore):
+        location = kb.location
+
+        def query(self, text, bindings=None, *, source="query"):
+            return kb.query(text, bindings, source=source)
+
+        def update(self, text, bindings=None, *, source="update"):
+            kb.update(text, bindings, source=source)
+
+        def replace_derived(self, ruleset, scenes, facts, described):
+            kb.replace_derived(ruleset, scenes, facts, described)
+
+        def align(self, name):
+            return kb.align(name)
+
+    return SparqlOnly()

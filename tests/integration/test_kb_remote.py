@@ -95,3 +95,69 @@ def test_the_remote_store_checks_bound_values_as_the_embedded_one_does(remote):
     with pytest.raises(QueryError, match="no variable \\?nope"):
         remote.query(text, {"min_area": 0.1, "nope": 1})
     assert remote.query(text, {"min_area": 0.1}).kind == "select"
+
+
+# ----------------------------------------------------------------------------- documents and hypotheses
+def test_a_document_survives_the_remote_store_field_by_field(remote, document, tmp_path):
+    import dataclasses
+
+    from tests.property.test_kb_document_round_trip import check_columns
+    from wba_rules.perception.records import read_primitives, write_primitives
+
+    # nulls and keys left out as well as values: a second scene, with another key
+    sparse = dataclasses.replace(document, source={"path": None, "points": document.source["points"], "width": None},
+                                 frame={"detail": "a \"quoted\"\\ detail\nover two lines, é 😀"}, seed=None)
+    for doc in (document, sparse):
+        first = tmp_path / "first.json"
+        write_primitives(doc, first)
+        scene = remote.assert_primitives(read_primitives(first))
+        back = remote.document(scene)
+        assert back.to_json() == doc.to_json()
+        write_primitives(back, tmp_path / "second.json")
+        assert (tmp_path / "second.json").read_bytes() == first.read_bytes()
+        check_columns(remote.primitives(scene), doc)
+    with pytest.raises(KnowledgeBaseError, match="has 2 scenes"):
+        remote.document()
+
+
+def test_random_documents_survive_the_remote_store(server):
+    from hypothesis import given, settings
+
+    from tests.strategies import documents
+
+    @settings(max_examples=30)
+    @given(documents())
+    def check(doc):
+        with RemoteKnowledgeBase.open(server) as kb:
+            kb.update("DELETE WHERE { ?s ?p ?o }")
+            scene = kb.assert_primitives(doc)
+            assert kb.document().to_json() == doc.to_json()  # the one scene, found without its name
+            assert kb.document(scene).to_json() == doc.to_json()
+
+    check()
+
+
+def test_kb_primitives_against_the_endpoint(server, tmp_path, document, capsys):
+    from wba_rules.cli.main import main
+    from wba_rules.perception.records import write_primitives
+
+    path = tmp_path / "p.json"
+    write_primitives(document, path)
+    with RemoteKnowledgeBase.open(server) as kb:
+        kb.update("DELETE WHERE { ?s ?p ?o }")
+    assert main(["kb", "assert", str(path), "--endpoint", server]) == 0
+    capsys.readouterr()
+    assert main(["kb", "primitives", "--endpoint", server, "-o", str(tmp_path / "back.json")]) == 0
+    assert (tmp_path / "back.json").read_bytes() == path.read_bytes()
+    assert main(["kb", "primitives", "--endpoint", server, "--scene", "nope"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"wba: error: {server}/query: no scene 'nope'") and "\n" not in err
+
+
+def test_hypotheses_survive_the_remote_store(remote, document):
+    from tests.property.test_hypotheses_kb_round_trip import GENERATED_AT, RULESETS, check_hypotheses
+    from wba_rules.rules import derive_into
+
+    remote.assert_primitives(document)
+    derivation = derive_into(remote, RULESETS["armar3"], generated_at=GENERATED_AT)
+    assert check_hypotheses(remote, derivation, document) == len(derivation) > 0

@@ -29,6 +29,15 @@ def register(commands) -> None:
     export.add_argument("-o", "--output", default=None, metavar="FILE", help="default: stdout")
     export.set_defaults(handler=_export)
 
+    primitives = actions.add_parser("primitives", help="write a scene's primitives JSON back out of the KB",
+                                    description="Write the primitives JSON of one scene, as it was asserted "
+                                    "(the same JSON that wba kb assert read).")
+    _add_store(primitives)
+    primitives.add_argument("--scene", default=None, help="the scene (its IRI, or its key); needed when the KB "
+                            "has several")
+    primitives.add_argument("-o", "--output", default=None, metavar="FILE", help="default: stdout")
+    primitives.set_defaults(handler=_primitives)
+
     stats = actions.add_parser("stats", help="count scenes, primitives and triples")
     _add_store(stats)
     _add_format(stats)
@@ -136,6 +145,18 @@ def _export(args: argparse.Namespace) -> int:
     with _open_store(args) as kb:
         text = kb.export(args.rdf_format)
     return write_output(text, args.output)
+
+
+def _primitives(args: argparse.Namespace) -> int:
+    from wba_rules.files import STDOUT, check_writable
+    from wba_rules.perception.records import write_primitives
+
+    if args.output:
+        check_writable(args.output)  # before the KB is opened: a bad path fails first
+    with _open_store(args) as kb:
+        document = kb.document(args.scene)
+    write_primitives(document, args.output or STDOUT)
+    return 0
 
 
 def _stats(args: argparse.Namespace) -> int:

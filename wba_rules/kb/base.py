@@ -7,17 +7,21 @@ The embedded store (:class:`~wba_rules.kb.store.KnowledgeBase`) and the remote o
 
 from __future__ import annotations
 
+import json
 from abc import ABC, abstractmethod
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-from rdflib import URIRef
+from rdflib import Literal, URIRef
 
-from wba_rules.kb.facts import CLASS_OF_TYPE, SCALAR_PROPERTIES, TYPE_OF_CLASS, VECTOR_PROPERTIES, SceneFacts
 from wba_rules.errors import KnowledgeBaseError
-from wba_rules.kb.namespace import ALIGNMENTS, ONTOLOGY_VERSION
+from wba_rules.kb.facts import (CLASS_OF_TYPE, EXTENT_PROPERTIES, FRAME_KEYS, SCALAR_PROPERTIES, SOURCE_KEYS,
+                                TYPE_OF_CLASS, VECTOR_PROPERTIES, SceneFacts, decode_flat_ranges, parse_numbers)
+from wba_rules.kb.namespace import ALIGNMENTS, ONTOLOGY_VERSION, WBA
 from wba_rules.kb.sparql import QueryResult
+from wba_rules.perception.primitive import MODEL_KEYS, Primitive
+from wba_rules.perception.records import PrimitivesDocument
 
 __all__ = ["FactStore", "alignment_file"]
 
@@ -43,6 +47,23 @@ _PRIMITIVES_QUERY = (
     + "".join(f"  OPTIONAL {{ ?p wba:{name} ?{name} }}\n" for name in _COLUMNS[4:]) + "} ORDER BY ?p")
 _COUNT_QUERY = "SELECT ?type (COUNT(?s) AS ?n) WHERE { ?s a ?type . VALUES ?type { wba:Scene wba:Plane " \
                "wba:Cylinder wba:Sphere } } GROUP BY ?type"
+# The facts document() reads: every fact of the scene, and every fact of each primitive in it.
+_SCENE_FACTS_QUERY = "SELECT ?property ?value WHERE { ?scene ?property ?value }"
+_MEMBER_FACTS_QUERY = "SELECT ?s ?property ?value WHERE { ?s wba:inScene ?scene ; ?property ?value }"
+_NS = str(WBA._NS)
+_RDF_TYPE = "http://www.w3.org/1999/02/22-rdf-syntax-ns#type"
+# Scene facts every document has (the source and frame keys are checked against wba:omittedKeys).
+_SCENE_REQUIRED = ("worldFromInput", "sensorX", "sensorY", "sensorZ", "generator", "extractionParameters",
+                   "voxelCount", "skippedSegments")
+_NULLABLE = {"path", "width", "height"}  # the source and frame keys whose value may be null
+_PRIMITIVE_REQUIRED = ("primitiveId", "primitiveIndex", "inlierCount", "segment", "extentAxes", "inlierRanges",
+                       "area", "rms", "coverage", *(f"centroid{c}" for c in "XYZ"),
+                       *(str(p)[len(_NS):] for p in EXTENT_PROPERTIES))
+# Asserted since primitives came back out of the KB: a scene without them was asserted by an older wba-rules.
+_ADDED_ALWAYS = ("generator", "extractionParameters", "voxelCount", "skippedSegments")
+_ADDED_TO_PRIMITIVES = ("primitiveIndex", "segment", "extentAxes", "inlierRanges")
+_ADDED = {*_ADDED_ALWAYS, *_ADDED_TO_PRIMITIVES, "sourcePoints", "sourceValidPoints", "sourceUnits", "upInInput",
+          "frameDetail"}
 
 
 class FactStore(ABC):
@@ -111,6 +132,44 @@ class FactStore(ABC):
         raise KnowledgeBaseError(f"primitive id {text!r} is in {len(rows)} scenes ({scenes}): give --scene "
                                  "or the primitive's IRI", source=self.location)
 
+    def document(self, scene: str | URIRef | None = None) -> PrimitivesDocument:
+        """The primitives document of one scene, as it was asserted: ``to_json()`` gives the same JSON.
+
+        ``scene`` is the scene's IRI or its key; without it the KB must hold exactly one
+        scene. KnowledgeBaseError when there is no such scene, when the KB holds several (or
+        none) and no scene is given, listing them, and when the scene lacks facts a document
+        needs, naming them: a scene asserted by a wba-rules older than this method lacks
+        the extent axes, inlier ranges and the rest (assert its primitives JSON again).
+        """
+        if scene is None:
+            known = self.scenes()
+            if len(known) != 1:
+                listed = ", ".join(known[:5]) + (f" and {len(known) - 5} more" if len(known) > 5 else "")
+                raise KnowledgeBaseError(f"the KB has {len(known)} scenes ({listed}): give the scene"
+                                         if known else "the KB has no scene", source=self.location)
+            iri = URIRef(known[0])
+        else:
+            iri = self.resolve_scene(scene)
+        scene_facts, member_facts = self._document_facts(iri)
+        return _build_document(str(iri), scene_facts, member_facts, self.location)
+
+    def _document_facts(self, scene: URIRef) -> tuple[list[tuple[str, Any]], list[tuple[str, str, Any]]]:
+        """The scene's facts as (predicate, value) and its members' as (subject, predicate, value).
+
+        A value is a Python value (float, int, str) for a literal and the IRI as a str for a
+        resource. Two queries; a store may read its own tables instead (the embedded one does).
+        """
+        bindings = {"scene": scene}
+
+        def value(term):
+            return term.toPython() if isinstance(term, Literal) else str(term)
+
+        scene_rows = [(str(p), value(v)) for p, v in self.query(_SCENE_FACTS_QUERY, bindings,
+                                                                 source="document").rows]
+        member_rows = [(str(s), str(p), value(v)) for s, p, v in self.query(_MEMBER_FACTS_QUERY, bindings,
+                                                                             source="document").rows]
+        return scene_rows, member_rows
+
     def primitives(self, scene: str | URIRef | None = None) -> dict[str, np.ndarray]:
         """All primitives (of one scene, or all) as columns for the rule engine.
 
@@ -145,3 +204,117 @@ class FactStore(ABC):
         scenes = counts.get("https://w3id.org/wba-rules/ontology#Scene", 0)
         return {"location": self.location, "ontology_version": ONTOLOGY_VERSION, "scenes": scenes,
                 "primitives": sum(by_type.values()), **by_type}
+
+
+def _build_document(scene: str, scene_facts, member_facts, location: str) -> PrimitivesDocument:
+    """A PrimitivesDocument from a scene's facts (see ``FactStore._document_facts``), or
+    KnowledgeBaseError naming the facts it lacks."""
+    header: dict[str, list] = {}
+    for predicate, value in scene_facts:
+        if predicate.startswith(_NS):
+            header.setdefault(predicate[len(_NS):], []).append(value)
+    members: dict[str, dict[str, list]] = {}
+    for subject, predicate, value in member_facts:
+        name = predicate[len(_NS):] if predicate.startswith(_NS) else ("type" if predicate == _RDF_TYPE else None)
+        if name is not None:
+            members.setdefault(subject, {}).setdefault(name, []).append(value)
+    classes = {str(c): kind for c, kind in TYPE_OF_CLASS.items()}
+    primitives = {s: facts for s, facts in members.items() if any(t in classes for t in facts.get("type", ()))}
+
+    several = sorted({f"wba:{n}" for n, values in header.items() if len(values) > 1}
+                     | {f"wba:{n}" for facts in primitives.values() for n, values in facts.items()
+                        if len(values) > 1 and n != "type"})
+    if several:
+        raise KnowledgeBaseError(f"scene <{scene}> has several values of {', '.join(several)}, which hold one "
+                                 "value each: not a document", source=location)
+    one = {n: values[0] for n, values in header.items()}
+    omitted = set(str(one.get("omittedKeys", "")).split())
+    missing_scene = [n for n in _SCENE_REQUIRED if n not in one]
+    for part, keys in (("source", SOURCE_KEYS), ("frame", FRAME_KEYS)):
+        missing_scene += [name for key, name in keys.items()
+                          if key not in _NULLABLE and name not in one and f"{part}.{key}" not in omitted]
+    lacking: dict[str, int] = {}
+    for facts in primitives.values():
+        kind = next(classes[t] for t in facts["type"] if t in classes)
+        for name in (*_PRIMITIVE_REQUIRED, *_model_properties(kind)):
+            if name not in facts:
+                lacking[name] = lacking.get(name, 0) + 1
+    if missing_scene or lacking:
+        groups = [", ".join(f"wba:{n}" for n in missing_scene) + " on the scene"] if missing_scene else []
+        for count in sorted(set(lacking.values()), reverse=True):
+            names = ", ".join(f"wba:{n}" for n, k in lacking.items() if k == count)
+            groups.append(f"{names} on {'all' if count == len(primitives) else f'{count} of'} its "
+                          f"{len(primitives)} primitives")
+        listing = "; ".join(groups)
+        # An older wba-rules wrote none of the added facts, on the scene and on every primitive
+        older = (set(missing_scene) | set(lacking) <= _ADDED and set(_ADDED_ALWAYS) <= set(missing_scene)
+                 and all(lacking.get(n) == len(primitives) for n in _ADDED_TO_PRIMITIVES if primitives))
+        if older:
+            message = (f"scene <{scene}> was asserted by an older wba-rules, without facts a primitives document "
+                       f"needs ({listing}): assert its primitives JSON again")
+        else:
+            message = f"scene <{scene}> lacks facts a primitives document needs: {listing}"
+        raise KnowledgeBaseError(message, source=location)
+
+    def part(keys: dict[str, str], prefix: str) -> dict[str, Any]:
+        out = {}
+        for key, name in keys.items():
+            if f"{prefix}.{key}" in omitted:
+                continue
+            value = one.get(name)
+            out[key] = parse_numbers(value) if key == "up_in_input" and value is not None else value
+        return out
+
+    where = f"<{scene}>"
+    try:
+        ordered = sorted(primitives.items(), key=lambda item: (int(item[1]["primitiveIndex"][0]), item[0]))
+        built = []
+        for subject, facts in ordered:
+            where = f"<{subject}>"
+            built.append(_primitive(facts, classes))
+        where = f"<{scene}>"
+        matrix = np.array([float(v) for v in str(one["worldFromInput"]).split()], dtype=np.float64)
+        return PrimitivesDocument(
+            primitives=tuple(built), source=part(SOURCE_KEYS, "source"), world_from_input=matrix.reshape(4, 4),
+            frame=part(FRAME_KEYS, "frame"),
+            sensor_position=(float(one["sensorX"]), float(one["sensorY"]), float(one["sensorZ"])),
+            parameters=_json(one["extractionParameters"], dict, "wba:extractionParameters"),
+            seed=None if one.get("extractionSeed") is None else int(one["extractionSeed"]),
+            voxels=int(one["voxelCount"]),
+            skipped_segments=tuple(_json(one["skippedSegments"], list, "wba:skippedSegments")),
+            generator=str(one["generator"]))
+    except (ValueError, TypeError) as exc:
+        raise KnowledgeBaseError(f"{where}: a malformed fact, not a primitives document: {exc}",
+                                 source=location) from None
+
+
+def _json(text: Any, kind: type, name: str) -> Any:
+    value = json.loads(str(text))
+    if not isinstance(value, kind):
+        raise ValueError(f"{name} is not a JSON {'object' if kind is dict else 'array'}")
+    return value
+
+
+def _model_properties(kind: str) -> list[str]:
+    """The properties of a type's model keys (``normalX``, ..., ``offset`` for a plane)."""
+    return [name for key in MODEL_KEYS[kind]
+            for name in ([f"{key}{c}" for c in "XYZ"] if key in VECTOR_PROPERTIES else [key])]
+
+
+def _primitive(facts: dict[str, list], classes: dict[str, str]) -> Primitive:
+    one = {name: values[0] for name, values in facts.items()}
+    kind = next(classes[t] for t in facts["type"] if t in classes)
+
+    def vector(key: str) -> tuple[float, float, float]:
+        return tuple(float(one[f"{key}{c}"]) for c in "XYZ")  # type: ignore[return-value]
+
+    model = {key: vector(key) if key in VECTOR_PROPERTIES else float(one[key]) for key in MODEL_KEYS[kind]}
+    axes = [float(v) for v in str(one["extentAxes"]).split()]
+    if len(axes) != 9:
+        raise ValueError(f"wba:extentAxes holds {len(axes)} numbers, not 9")
+    return Primitive(
+        id=str(one["primitiveId"]), type=kind, area=float(one["area"]), centroid=vector("centroid"),
+        extent=tuple(float(one[str(p)[len(_NS):]]) for p in EXTENT_PROPERTIES),  # type: ignore[arg-type]
+        extent_axes=(tuple(axes[0:3]), tuple(axes[3:6]), tuple(axes[6:9])),  # type: ignore[arg-type]
+        inlier_count=int(one["inlierCount"]), inlier_indices=decode_flat_ranges(str(one["inlierRanges"])),
+        rms=float(one["rms"]), coverage=float(one["coverage"]), segment=int(one["segment"]), **model)

@@ -3,22 +3,33 @@
 Pure functions from a :class:`~wba_rules.perception.records.PrimitivesDocument` to rdflib
 triples, shared by the embedded and the remote store. IRIs are derived from the content, so
 asserting the same scene twice yields the same IRIs and no duplicates.
+
+Every field of the document has a fact, so that ``FactStore.document`` gives the document
+back exactly: the numbers the rules query as doubles, one property per component; the rest
+(extent axes, inlier ranges, the up vector) as text of numbers separated by spaces, and the
+nested parameters and skipped segments as JSON text. A null value, and a key of ``source``
+or ``frame`` the document leaves out, have no fact; ``wba:omittedKeys`` lists the keys left
+out, so that the two come back apart.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import warnings
 from dataclasses import dataclass
 
+import numpy as np
 from rdflib import RDF, Literal, URIRef
 from rdflib.namespace import XSD
 
+from wba_rules.errors import KnowledgeBaseError
 from wba_rules.kb.namespace import DATA, WBA
 from wba_rules.perception.records import PrimitivesDocument
 
 __all__ = ["scene_key", "scene_iri", "primitive_iri", "scene_columns", "SceneFacts", "Column", "scene_facts", "scene_triples", "fact_to_triple",
-           "fact_to_ntriples", "CLASS_OF_TYPE", "VECTOR_PROPERTIES"]
+           "fact_to_ntriples", "CLASS_OF_TYPE", "VECTOR_PROPERTIES", "SOURCE_KEYS", "FRAME_KEYS", "numbers",
+           "parse_numbers", "encode_flat_ranges", "decode_flat_ranges", "document_json"]
 
 CLASS_OF_TYPE = {"plane": WBA.Plane, "cylinder": WBA.Cylinder, "sphere": WBA.Sphere}
 TYPE_OF_CLASS = {v: k for k, v in CLASS_OF_TYPE.items()}
@@ -54,7 +65,9 @@ _XSD_DOUBLE, _XSD_INTEGER = str(XSD.double), str(XSD.integer)
 _RDF_TYPE = str(RDF.type)
 # Resolved once: DefinedNamespace attribute lookups cost more than the rest of a fact.
 _P = {name: str(WBA[name]) for name in ("inScene", "primitiveId", "inlierCount", "sourcePath", "worldFromInput",
-                                        "upMethod", "sensorX", "sensorY", "sensorZ")}
+                                        "upMethod", "sensorX", "sensorY", "sensorZ", "extentAxes", "inlierRanges",
+                                        "segment", "primitiveIndex", "extractionParameters", "extractionSeed",
+                                        "voxelCount", "skippedSegments", "generator", "omittedKeys")}
 _VECTOR_P = {key: tuple(str(p) for p in props) for key, props in VECTOR_PROPERTIES.items()}
 _SCALAR_P = {key: str(p) for key, p in SCALAR_PROPERTIES.items()}
 _EXTENT_P = tuple(str(p) for p in EXTENT_PROPERTIES)
@@ -100,15 +113,20 @@ def scene_columns(document: PrimitivesDocument) -> SceneFacts:
     matrix = " ".join(repr(float(v)) for v in document.world_from_input.reshape(-1))
     columns = [
         Column(_RDF_TYPE, None, [0], [str(WBA.Scene)]),
-        Column(_P["sourcePath"], "", [0], [str(document.source.get("path", ""))]),
         Column(_P["worldFromInput"], "", [0], [matrix]),
-        Column(_P["upMethod"], "", [0], [str(document.frame.get("method", ""))]),
         *(Column(_P[name], _XSD_DOUBLE, [0], [float(value)])
           for name, value in zip(("sensorX", "sensorY", "sensorZ"), document.sensor_position)),
+        *_document_columns(document),
         Column(_RDF_TYPE, None, every, [_CLASS[p.type] for p in primitives]),
         Column(_P["inScene"], None, every, [scene] * len(primitives)),
         Column(_P["primitiveId"], "", every, [p.id for p in primitives]),
-        Column(_P["inlierCount"], _XSD_INTEGER, every, [int(p.inlier_count) for p in primitives]),
+        Column(_P["primitiveIndex"], _XSD_INTEGER, every, list(range(len(primitives)))),
+        Column(_P["inlierCount"], _XSD_INTEGER, every, _integers([p.inlier_count for p in primitives],
+                                                                 "inlier_count")),
+        Column(_P["segment"], _XSD_INTEGER, every, _integers([p.segment for p in primitives], "segment")),
+        Column(_P["extentAxes"], "", every, [numbers(v for axis in p.extent_axes for v in axis)
+                                             for p in primitives]),
+        Column(_P["inlierRanges"], "", every, [encode_flat_ranges(p.inlier_indices) for p in primitives]),
     ]
     for key_, properties in _VECTOR_P.items():
         have = [(i, v) for i, v in enumerate((getattr(p, key_) for p in primitives), 1) if v is not None]
@@ -121,6 +139,118 @@ def scene_columns(document: PrimitivesDocument) -> SceneFacts:
     for axis, prop in enumerate(_EXTENT_P):
         columns.append(Column(prop, _XSD_DOUBLE, every, [float(p.extent[axis]) for p in primitives]))
     return SceneFacts(scene, subjects, [c for c in columns if c.subjects])
+
+
+# The keys of a document's ``source`` and ``frame`` objects, in the order the KB gives them back,
+# and the property of each. A value of None (JSON null) has no fact, like a key left out;
+# wba:omittedKeys names the keys left out, so that the two come back apart.
+SOURCE_KEYS = {"path": "sourcePath", "points": "sourcePoints", "valid_points": "sourceValidPoints",
+               "width": "sourceWidth", "height": "sourceHeight", "units": "sourceUnits"}
+FRAME_KEYS = {"method": "upMethod", "up_in_input": "upInInput", "detail": "frameDetail"}
+_STRING_KEYS = {"path", "units", "method", "detail"}
+
+
+def numbers(values) -> str:
+    """Numbers separated by spaces, each as JSON writes it: a float by its shortest round-trip repr
+    (so it reads back exactly), an int as an int. Read back by :func:`parse_numbers`."""
+    return " ".join(repr(float(v)) if isinstance(v, (float, np.floating)) else str(int(v)) for v in values)
+
+
+def parse_numbers(text: str) -> list:
+    """The numbers :func:`numbers` wrote, ints as ints and floats as floats."""
+    return json.loads("[" + ",".join(text.split()) + "]")
+
+
+def encode_flat_ranges(indices: np.ndarray) -> str:
+    """Sorted unique indices as ``start stop start stop ...``: the half-open runs of
+    :func:`~wba_rules.perception.records.encode_ranges`, flattened ('' for none)."""
+    indices = np.asarray(indices, dtype=np.int64)
+    if len(indices) == 0:
+        return ""
+    breaks = np.flatnonzero(np.diff(indices) != 1) + 1
+    flat = np.empty(2 * (len(breaks) + 1), dtype=np.int64)
+    flat[0::2] = indices[np.concatenate([[0], breaks])]
+    flat[1::2] = indices[np.concatenate([breaks - 1, [len(indices) - 1]])] + 1
+    return " ".join(map(str, flat.tolist()))
+
+
+def decode_flat_ranges(text: str) -> np.ndarray:
+    """The indices of :func:`encode_flat_ranges`' text, as an int64 array; ValueError if it is not
+    pairs of integers with 0 <= start < stop, each range after the one before."""
+    if not text:
+        return np.zeros(0, dtype=np.int64)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy warns, and stops, at the first token that is no integer
+        try:
+            flat = np.fromstring(text, dtype=np.int64, sep=" ")
+        except (DeprecationWarning, ValueError):
+            flat = None
+    if flat is None or len(flat) != text.count(" ") + 1 or len(flat) % 2:
+        raise ValueError("not pairs of integers separated by spaces")
+    starts, stops = flat[0::2], flat[1::2]
+    lengths = stops - starts
+    if (lengths <= 0).any():
+        raise ValueError("a range with start >= stop")
+    if starts[0] < 0 or (starts[1:] < stops[:-1]).any():
+        raise ValueError("ranges that do not increase from 0 without overlapping")
+    offsets = np.repeat(starts - np.concatenate([[0], np.cumsum(lengths)[:-1]]), lengths)
+    return np.arange(int(lengths.sum()), dtype=np.int64) + offsets
+
+
+def document_json(value) -> str:
+    """A JSON value of the document (parameters, skipped segments) as text that reads back exactly:
+    keys in the document's order, floats by their repr, non-ASCII escaped."""
+    return json.dumps(value)
+
+
+def _integers(values: list, key: str) -> list[int]:
+    """As :func:`_integer`, for one key of every primitive."""
+    values = [int(v) for v in values]
+    if values and not (-2 ** 63 <= min(values) and max(values) < 2 ** 63):
+        bad = next(k for k, v in enumerate(values) if not -2 ** 63 <= v < 2 ** 63)
+        raise KnowledgeBaseError(f"primitives[{bad}].{key}: {values[bad]} does not fit in the 64-bit integers "
+                                 "a KB holds")
+    return values
+
+
+def _integer(value, where: str) -> int:
+    """``value`` as an int that fits the stores' 64-bit integers (SQLite's, Oxigraph's), or KnowledgeBaseError."""
+    value = int(value)
+    if not -2 ** 63 <= value < 2 ** 63:
+        raise KnowledgeBaseError(f"{where}: {value} does not fit in the 64-bit integers a KB holds")
+    return value
+
+
+def _document_columns(document: PrimitivesDocument) -> list[Column]:
+    """The scene's facts that only rebuilding the document needs (see :meth:`FactStore.document`)."""
+    columns = []
+    omitted = []
+    for part, keys in (("source", SOURCE_KEYS), ("frame", FRAME_KEYS)):
+        values = getattr(document, part)
+        for key, name in keys.items():
+            if key not in values:
+                omitted.append(f"{part}.{key}")
+                continue
+            value = values[key]
+            if value is None:
+                continue
+            if key == "up_in_input":
+                columns.append(Column(str(WBA[name]), "", [0], [numbers(value)]))
+            elif key in _STRING_KEYS:
+                columns.append(Column(str(WBA[name]), "", [0], [str(value)]))
+            else:
+                columns.append(Column(str(WBA[name]), _XSD_INTEGER, [0], [_integer(value, f"{part}.{key}")]))
+    columns += [
+        Column(_P["generator"], "", [0], [str(document.generator)]),
+        Column(_P["extractionParameters"], "", [0], [document_json(document.parameters)]),
+        Column(_P["voxelCount"], _XSD_INTEGER, [0], [_integer(document.voxels, "voxels")]),
+        Column(_P["skippedSegments"], "", [0], [document_json(list(document.skipped_segments))]),
+    ]
+    if document.seed is not None:
+        columns.append(Column(_P["extractionSeed"], _XSD_INTEGER, [0], [_integer(document.seed, "seed")]))
+    if omitted:
+        columns.append(Column(_P["omittedKeys"], "", [0], [" ".join(omitted)]))
+    return columns
 
 
 def scene_facts(document: PrimitivesDocument) -> tuple[str, list[Fact]]:
@@ -147,6 +277,8 @@ def fact_to_ntriples(fact: Fact) -> str:
         obj = f"<{o}>"
     elif datatype == "":
         obj = Literal(o).n3()
+    elif isinstance(o, str):  # a typed lexical form, such as a prov:generatedAtTime
+        obj = f"{Literal(o).n3()}^^<{datatype}>"
     else:
         obj = f'"{o!r}"^^<{datatype}>'
     return f"<{s}> <{p}> {obj} ."

@@ -64,12 +64,18 @@ class WBA(DefinedNamespace):
     derivedByRule: URIRef
     derivedWithRuleset: URIRef
     displacementM: URIRef
+    extentAxes: URIRef
     extentMajor: URIRef
     extentMiddle: URIRef
     extentMinor: URIRef
+    extractionParameters: URIRef
+    extractionSeed: URIRef
     forRobot: URIRef
+    frameDetail: URIRef
+    generator: URIRef
     hasStatus: URIRef
     hypothesized: URIRef
+    inlierRanges: URIRef
     inRuleset: URIRef
     inScene: URIRef
     inlierCount: URIRef
@@ -81,11 +87,13 @@ class WBA(DefinedNamespace):
     normalZ: URIRef
     observes: URIRef
     offset: URIRef
+    omittedKeys: URIRef
     onPrimitive: URIRef
     pointX: URIRef
     pointY: URIRef
     pointZ: URIRef
     primitiveId: URIRef
+    primitiveIndex: URIRef
     radius: URIRef
     rejected: URIRef
     rms: URIRef
@@ -94,20 +102,29 @@ class WBA(DefinedNamespace):
     rulesetDigest: URIRef
     ruleForceThresholdN: URIRef
     explanation: URIRef
+    segment: URIRef
     sensorX: URIRef
     sensorY: URIRef
     sensorZ: URIRef
+    skippedSegments: URIRef
+    sourceHeight: URIRef
     sourcePath: URIRef
+    sourcePoints: URIRef
+    sourceUnits: URIRef
+    sourceValidPoints: URIRef
+    sourceWidth: URIRef
     strategy1a: URIRef
     strategy1b: URIRef
     strategy2a: URIRef
     strategy2b: URIRef
     strategy3: URIRef
     thresholdForceN: URIRef
+    upInInput: URIRef
     upMethod: URIRef
     usedStrategy: URIRef
     validated: URIRef
     validatedBy: URIRef
+    voxelCount: URIRef
     worldFromInput: URIRef
 
 

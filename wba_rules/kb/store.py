@@ -308,6 +308,39 @@ class KnowledgeBase(FactStore):
             table["id"][where] = values
         return table
 
+    def _document_facts(self, scene: URIRef) -> tuple[list[tuple[str, Any]], list[tuple[str, str, Any]]]:
+        """As :meth:`FactStore._document_facts`, read straight from owlready2's tables.
+
+        The two generic queries build an rdflib term per value: 11 s for 10^4 primitives on
+        rdflib over this store; this reads the rows once (tested equal).
+        """
+        db = self._world.graph.db
+        scene_id = storid_of(self._world, str(scene))
+        in_scene = storid_of(self._world, str(WBA.inScene))
+        if scene_id is None:
+            return [], []
+        iris: dict[int, str] = {}
+
+        def iri(storid: int) -> str:
+            if storid not in iris:
+                iris[storid] = self._world._unabbreviate(storid)
+            return iris[storid]
+
+        scene_rows = [(iri(p), o) for p, o in db.execute("SELECT p, o FROM datas WHERE s = ?", (scene_id,))]
+        scene_rows += [(iri(p), iri(o)) for p, o in db.execute("SELECT p, o FROM objs WHERE s = ? AND o > 0",
+                                                                (scene_id,))]
+        if in_scene is None:
+            return scene_rows, []
+        subjects = dict(db.execute("SELECT m.s, r.iri FROM objs m JOIN resources r ON r.storid = m.s "
+                                   "WHERE m.p = ? AND m.o = ?", (in_scene, scene_id)))
+        members = [(subjects[s], iri(p), o) for s, p, o in db.execute(
+            "SELECT d.s, d.p, d.o FROM objs m JOIN datas d ON d.s = m.s WHERE m.p = ? AND m.o = ?",
+            (in_scene, scene_id))]
+        members += [(subjects[s], iri(p), iri(o)) for s, p, o in db.execute(
+            "SELECT x.s, x.p, x.o FROM objs m JOIN objs x ON x.s = m.s WHERE m.p = ? AND m.o = ? AND x.o > 0",
+            (in_scene, scene_id))]
+        return scene_rows, members
+
     def replace_derived(self, ruleset: str, scenes: list[str], facts: SceneFacts, described: list[str]) -> None:
         try:
             stale = self._derived_on(ruleset, scenes)

@@ -1,0 +1,185 @@
+"""kb.document(): the scene it picks, KBs it refuses (older ones, several scenes, broken facts), and
+the new facts as SPARQL and SHACL see them."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pytest
+
+from tests.helpers import sparql_only, synthetic_document
+from wba_rules import KnowledgeBaseError
+from wba_rules.kb import KnowledgeBase
+from wba_rules.kb.facts import scene_iri, scene_key
+
+# What the facts of an older wba-rules lacked (it wrote everything else as now).
+ADDED_PRIMITIVE_FACTS = ("primitiveIndex", "segment", "extentAxes", "inlierRanges")
+ADDED_SCENE_FACTS = ("sourcePoints", "sourceValidPoints", "sourceWidth", "sourceHeight", "sourceUnits", "upInInput",
+                     "frameDetail", "extractionParameters", "extractionSeed", "voxelCount", "skippedSegments",
+                     "generator", "omittedKeys")
+
+
+@pytest.fixture(scope="module")
+def document():
+    return synthetic_document(3)
+
+
+@pytest.fixture(scope="module")
+def other():
+    return synthetic_document(2)
+
+
+def as_before(kb) -> None:
+    """Remove the facts this version added: the KB as an older wba-rules left it."""
+    for name in (*ADDED_PRIMITIVE_FACTS, *ADDED_SCENE_FACTS):
+        kb.update(f"DELETE WHERE {{ ?s wba:{name} ?o }}")
+
+
+@pytest.mark.parametrize("read", ["tables", "sparql"])
+def test_the_document_comes_back_whole_on_both_read_paths(document, read):
+    with KnowledgeBase.open() as kb:
+        scene = kb.assert_primitives(document)
+        back = kb.document(scene) if read == "tables" else sparql_only(kb).document(scene)
+    assert back.to_json() == document.to_json()
+    assert back == document  # PrimitivesDocument's own equality agrees
+
+
+def test_one_scene_needs_no_name_several_do(document, other):
+    with KnowledgeBase.open() as kb:
+        with pytest.raises(KnowledgeBaseError, match=r":memory:: the KB has no scene"):
+            kb.document()
+        first = kb.assert_primitives(document)
+        assert kb.document().to_json() == document.to_json()
+        second = kb.assert_primitives(other)
+        with pytest.raises(KnowledgeBaseError) as error:
+            kb.document()
+        assert "has 2 scenes" in str(error.value) and str(first) in str(error.value) and str(second) in str(error.value)
+        # by IRI, by key, and the one asked for, not the other
+        assert kb.document(second).to_json() == other.to_json()
+        assert kb.document(str(first).rsplit("/", 1)[1]).to_json() == document.to_json()
+        with pytest.raises(KnowledgeBaseError, match="no scene 'nope' in the KB"):
+            kb.document("nope")
+
+
+def test_a_kb_written_before_is_refused_naming_what_it_lacks_and_still_works(document):
+    with KnowledgeBase.open() as kb:
+        scene = kb.assert_primitives(document)
+        before = kb.primitives()
+        as_before(kb)
+        with pytest.raises(KnowledgeBaseError) as error:
+            kb.document()
+        message = str(error.value)
+        assert message.startswith(f":memory:: scene <{scene}> was asserted by an older wba-rules") and "\n" not in message
+        for name in ("generator", "extractionParameters", "voxelCount", "skippedSegments", "extentAxes",
+                     "inlierRanges", "segment", "primitiveIndex"):
+            assert f"wba:{name}" in message, name
+        assert (f"wba:primitiveIndex, wba:segment, wba:extentAxes, wba:inlierRanges on all its "
+                f"{len(document.primitives)} primitives") in message
+        assert "assert its primitives JSON again" in message
+        # Everything else still works as before: the rules' columns, queries, SHACL names the gaps
+        after = kb.primitives()
+        assert all((before[k] == after[k]).all() if before[k].dtype == object else
+                   ((before[k] == after[k]) | (before[k] != before[k])).all() for k in before)
+        conforms, report = kb.validate()
+        assert not conforms and "wba:extentAxes" in report and "wba:generator" in report
+        # Asserting it again gives the document back, under the same IRI
+        assert kb.assert_primitives(document) == scene
+        assert kb.document().to_json() == document.to_json()
+
+
+def test_one_missing_fact_is_named_with_how_many_primitives_lack_it(document):
+    with KnowledgeBase.open() as kb:
+        kb.assert_primitives(document)
+        first = f"<{scene_iri(scene_key(document))}/{document.primitives[0].id}>"
+        kb.update(f"DELETE WHERE {{ {first} wba:segment ?o }}")
+        with pytest.raises(KnowledgeBaseError) as error:
+            kb.document()
+        # Not "an older wba-rules", which lacked every added fact on every primitive
+        assert str(error.value).endswith(f"lacks facts a primitives document needs: wba:segment on 1 of its "
+                                         f"{len(document.primitives)} primitives")
+
+
+def test_facts_missing_from_every_primitive_alone_are_no_older_kb(document):
+    with KnowledgeBase.open() as kb:
+        kb.assert_primitives(document)
+        for name in ADDED_PRIMITIVE_FACTS:
+            kb.update(f"DELETE WHERE {{ ?s wba:{name} ?o }}")
+        with pytest.raises(KnowledgeBaseError) as error:
+            kb.document()
+        # the scene has what an older wba-rules never wrote: something else removed these
+        assert "lacks facts a primitives document needs: wba:primitiveIndex, wba:segment, wba:extentAxes, " \
+               f"wba:inlierRanges on all its {len(document.primitives)} primitives" in str(error.value)
+
+
+@pytest.mark.parametrize("update, words", [
+    ("DELETE {{ ?p wba:inlierRanges ?r }} INSERT {{ ?p wba:inlierRanges '5 3' }} WHERE {{ ?p wba:primitiveId 'P001' ; "
+     "wba:inlierRanges ?r }}", ["/P001>", "a malformed fact", "start >= stop"]),
+    ("DELETE {{ ?p wba:extentAxes ?r }} INSERT {{ ?p wba:extentAxes '1 0 0' }} WHERE {{ ?p wba:primitiveId 'P001' ; "
+     "wba:extentAxes ?r }}", ["/P001>", "holds 3 numbers, not 9"]),
+    ("INSERT {{ ?p wba:segment 7 }} WHERE {{ ?p wba:primitiveId 'P002' }}", ["several values of wba:segment"]),
+    ("DELETE {{ ?s wba:extractionParameters ?j }} INSERT {{ ?s wba:extractionParameters '[1]' }} WHERE {{ "
+     "?s wba:extractionParameters ?j }}", ["wba:extractionParameters is not a JSON object"]),
+    ("DELETE WHERE {{ ?s wba:worldFromInput ?m }}", ["lacks facts a primitives document needs: wba:worldFromInput"]),
+])
+def test_broken_facts_give_an_error_not_a_wrong_document(document, update, words):
+    with KnowledgeBase.open() as kb:
+        kb.assert_primitives(document)
+        kb.update(update.format())
+        for read in (kb.document, lambda: sparql_only(kb).document()):
+            with pytest.raises(KnowledgeBaseError) as error:
+                read()
+            for word in words:
+                assert word in str(error.value), str(error.value)
+
+
+def test_nulls_and_left_out_keys_have_no_fact_and_come_back_apart(document):
+    changed = dataclasses.replace(document, source={"path": None, "points": document.source["points"],
+                                                    "width": None},
+                                  frame={"method": "vector", "detail": ""}, seed=None)
+    with KnowledgeBase.open() as kb:
+        scene = kb.assert_primitives(changed)
+        facts = {str(p).rsplit("#", 1)[1]: o.toPython() for p, o in
+                 kb.query("SELECT ?p ?o WHERE { ?s ?p ?o FILTER(STRSTARTS(STR(?p), STR(wba:))) }",
+                          {"s": scene}).rows}
+        # null path, null width, null seed: no fact; the keys left out are listed
+        assert "sourcePath" not in facts and "sourceWidth" not in facts and "extractionSeed" not in facts
+        assert facts["omittedKeys"] == "source.valid_points source.height source.units frame.up_in_input"
+        assert facts["frameDetail"] == "" and facts["sourcePoints"] == document.source["points"]
+        back = kb.document()
+        assert back.source == {"path": None, "points": document.source["points"], "width": None}
+        assert back.frame == {"method": "vector", "detail": ""} and back.seed is None
+        assert back.to_json() == changed.to_json()
+        assert kb.validate()[0]
+
+
+def test_the_new_facts_are_typed_queryable_and_conform(document):
+    with KnowledgeBase.open() as kb:
+        scene = kb.assert_primitives(document)
+        assert kb.validate()[0]
+        row = kb.query("SELECT ?points ?voxels ?seed ?parameters ?skipped ?up ?generator WHERE { ?s "
+                       "wba:sourcePoints ?points ; wba:voxelCount ?voxels ; wba:extractionSeed ?seed ; "
+                       "wba:extractionParameters ?parameters ; wba:skippedSegments ?skipped ; wba:upInInput ?up ; "
+                       "wba:generator ?generator }", {"s": scene}).rows[0]
+        points, voxels, seed, parameters, skipped, up, generator = (t.toPython() for t in row)
+        assert (points, voxels, seed) == (document.source["points"], document.voxels, document.seed)
+        assert all(type(v) is int for v in (points, voxels, seed))  # xsd:integer, not strings or doubles
+        assert json.loads(parameters) == document.parameters and json.loads(skipped) == []
+        assert up == "0.0 0.0 1.0" and generator == document.generator
+        # A filter on a segment number works as on any number
+        segment = document.primitives[0].segment
+        found = kb.query("SELECT ?id WHERE { ?p wba:segment ?s ; wba:primitiveId ?id FILTER(?s = ?wanted) }",
+                         {"wanted": segment}).column("id")
+        assert sorted(found) == sorted(p.id for p in document.primitives if p.segment == segment)
+        order = kb.query("SELECT ?id WHERE { ?p wba:primitiveIndex ?k ; wba:primitiveId ?id } ORDER BY ?k").column("id")
+        assert order == [p.id for p in document.primitives]
+
+
+def test_an_integer_beyond_64_bits_is_refused_on_assertion_and_nothing_is_written(document):
+    with KnowledgeBase.open() as kb:
+        with pytest.raises(KnowledgeBaseError, match=r"seed: 18446744073709551616 does not fit in the 64-bit"):
+            kb.assert_primitives(dataclasses.replace(document, seed=2 ** 64))
+        huge = dataclasses.replace(document.primitives[1], segment=2 ** 63)
+        with pytest.raises(KnowledgeBaseError, match=r"primitives\[1\]\.segment: 9223372036854775808 does not"):
+            kb.assert_primitives(dataclasses.replace(document, primitives=(document.primitives[0], huge)))
+        assert kb.scenes() == []
