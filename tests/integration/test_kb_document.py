@@ -3,9 +3,12 @@ the new facts as SPARQL and SHACL see them."""
 
 from __future__ import annotations
 
+import base64
 import dataclasses
 import json
+import zlib
 
+import numpy as np
 import pytest
 
 from tests.helpers import sparql_only, synthetic_document
@@ -114,7 +117,7 @@ def test_facts_missing_from_every_primitive_alone_are_no_older_kb(document):
 
 @pytest.mark.parametrize("update, words", [
     ("DELETE {{ ?p wba:inlierRanges ?r }} INSERT {{ ?p wba:inlierRanges '5 3' }} WHERE {{ ?p wba:primitiveId 'P001' ; "
-     "wba:inlierRanges ?r }}", ["/P001>", "a malformed fact", "start >= stop"]),
+     "wba:inlierRanges ?r }}", ["/P001>", "a malformed fact", "does not start with 'z1:'"]),
     ("DELETE {{ ?p wba:extentAxes ?r }} INSERT {{ ?p wba:extentAxes '1 0 0' }} WHERE {{ ?p wba:primitiveId 'P001' ; "
      "wba:extentAxes ?r }}", ["/P001>", "holds 3 numbers, not 9"]),
     ("INSERT {{ ?p wba:segment 7 }} WHERE {{ ?p wba:primitiveId 'P002' }}", ["several values of wba:segment"]),
@@ -131,6 +134,56 @@ def test_broken_facts_give_an_error_not_a_wrong_document(document, update, words
                 read()
             for word in words:
                 assert word in str(error.value), str(error.value)
+
+
+def z1(deltas, tail: bytes = b"") -> str:
+    """A wba:inlierRanges value of these deltas, as docs/formats/kb.md describes it."""
+    data = zlib.compress(np.array(deltas, dtype="<i8").tobytes()) + tail
+    return "z1:" + base64.b64encode(data).decode("ascii")
+
+
+@pytest.mark.parametrize("value, words", [
+    ("z1:eF5jYIAAR!gNAAAYAAI=", "is not base64"),
+    ("z1:" + base64.b64encode(b"no zlib").decode(), "is not zlib data"),
+    (z1([0, 5], tail=b"!"), "followed by extra bytes"),
+    ("z1:" + base64.b64encode(zlib.compress(bytes(12))).decode(), "12 bytes, not pairs of 8-byte integers"),
+    (z1([-1, 5]), "below 0"),
+    (z1([4, 0]), "start >= stop"),
+    (z1([10, 5, -7, 3]), "starts before the previous one stops"),
+])
+def test_a_malformed_inlier_ranges_value_is_a_one_line_error_naming_the_primitive(document, value, words):
+    with KnowledgeBase.open() as kb:
+        kb.assert_primitives(document)
+        kb.update("DELETE { ?p wba:inlierRanges ?r } INSERT { ?p wba:inlierRanges ?value } WHERE { "
+                  "?p wba:primitiveId 'P002' ; wba:inlierRanges ?r }", {"value": value})
+        for read in (kb.document, lambda: sparql_only(kb).document()):
+            with pytest.raises(KnowledgeBaseError) as error:
+                read()
+            message = str(error.value)
+            assert "/P002>: a malformed fact, not a primitives document: wba:inlierRanges" in message, message
+            assert words in message and "\n" not in message, message
+
+
+def test_inlier_indices_no_value_could_hold_are_refused_on_assertion(document):
+    shuffled = dataclasses.replace(document.primitives[1], inlier_indices=np.array([5, 3, 4]))
+    with KnowledgeBase.open() as kb:
+        with pytest.raises(KnowledgeBaseError, match=r"primitives\[1\]\.inlier_indices \(P001\): indices not sorted"):
+            kb.assert_primitives(dataclasses.replace(document, primitives=(document.primitives[0], shuffled)))
+        assert kb.scenes() == []
+
+
+def test_the_inlier_ranges_are_compact_text_sparql_can_still_filter(document):
+    assert all(len(p.inlier_indices) for p in document.primitives)
+    with KnowledgeBase.open() as kb:
+        scene = kb.assert_primitives(document)
+        values = kb.query("SELECT ?r WHERE { ?p wba:inScene ?s ; wba:inlierRanges ?r }", {"s": scene}).column("r")
+        assert len(values) == len(document.primitives) and all(str(v).startswith("z1:") for v in values)
+        assert kb.query("ASK { ?p wba:inlierRanges ?r FILTER(STRSTARTS(?r, 'z1:')) }").boolean
+        kb.update("DELETE { ?p wba:inlierRanges ?r } INSERT { ?p wba:inlierRanges '' } WHERE { "
+                  "?p wba:primitiveId 'P001' ; wba:inlierRanges ?r }")
+        # a primitive without inliers: the empty string, told apart from the rest by SPARQL
+        assert kb.query("SELECT ?id WHERE { ?p wba:primitiveId ?id ; wba:inlierRanges '' }").column("id") == ["P001"]
+        assert len(kb.document().primitives[1].inlier_indices) == 0
 
 
 def test_nulls_and_left_out_keys_have_no_fact_and_come_back_apart(document):

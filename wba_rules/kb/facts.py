@@ -5,18 +5,20 @@ triples, shared by the embedded and the remote store. IRIs are derived from the 
 asserting the same scene twice yields the same IRIs and no duplicates.
 
 Every field of the document has a fact, so that ``FactStore.document`` gives the document
-back exactly: the numbers the rules query as doubles, one property per component; the rest
-(extent axes, inlier ranges, the up vector) as text of numbers separated by spaces, and the
-nested parameters and skipped segments as JSON text. A null value, and a key of ``source``
-or ``frame`` the document leaves out, have no fact; ``wba:omittedKeys`` lists the keys left
-out, so that the two come back apart.
+back exactly: the numbers the rules query as doubles, one property per component; the extent
+axes and the up vector as text of numbers separated by spaces; the inlier ranges as compressed
+text (:func:`encode_flat_ranges`); the nested parameters and skipped segments as JSON text.
+A null value, and a key of ``source`` or ``frame`` the document leaves out, have no fact;
+``wba:omittedKeys`` lists the keys left out, so that the two come back apart.
 """
 
 from __future__ import annotations
 
+import base64
+import binascii
 import hashlib
 import json
-import warnings
+import zlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,11 +27,11 @@ from rdflib.namespace import XSD
 
 from wba_rules.errors import KnowledgeBaseError
 from wba_rules.kb.namespace import DATA, WBA
-from wba_rules.perception.records import PrimitivesDocument
+from wba_rules.perception.records import MAX_INLIERS, PrimitivesDocument
 
 __all__ = ["scene_key", "scene_iri", "primitive_iri", "scene_columns", "SceneFacts", "Column", "scene_facts", "scene_triples", "fact_to_triple",
            "fact_to_ntriples", "CLASS_OF_TYPE", "VECTOR_PROPERTIES", "SOURCE_KEYS", "FRAME_KEYS", "numbers",
-           "parse_numbers", "encode_flat_ranges", "decode_flat_ranges", "document_json"]
+           "parse_numbers", "encode_flat_ranges", "decode_flat_ranges", "RANGES_PREFIX", "document_json"]
 
 CLASS_OF_TYPE = {"plane": WBA.Plane, "cylinder": WBA.Cylinder, "sphere": WBA.Sphere}
 TYPE_OF_CLASS = {v: k for k, v in CLASS_OF_TYPE.items()}
@@ -126,7 +128,7 @@ def scene_columns(document: PrimitivesDocument) -> SceneFacts:
         Column(_P["segment"], _XSD_INTEGER, every, _integers([p.segment for p in primitives], "segment")),
         Column(_P["extentAxes"], "", every, [numbers(v for axis in p.extent_axes for v in axis)
                                              for p in primitives]),
-        Column(_P["inlierRanges"], "", every, [encode_flat_ranges(p.inlier_indices) for p in primitives]),
+        Column(_P["inlierRanges"], "", every, _inlier_ranges(primitives)),
     ]
     for key_, properties in _VECTOR_P.items():
         have = [(i, v) for i, v in enumerate((getattr(p, key_) for p in primitives), 1) if v is not None]
@@ -161,40 +163,92 @@ def parse_numbers(text: str) -> list:
     return json.loads("[" + ",".join(text.split()) + "]")
 
 
+# wba:inlierRanges: "z1:" and the base64 of the zlib-compressed deltas of the flattened ranges
+# (start_0, stop_0 - start_0, start_1 - stop_0, stop_1 - start_1, ...) as little-endian int64;
+# "" for none (docs/formats/kb.md). Level 2: as fast as level 1 and 10% smaller, measured on
+# the benchmark's ranges (level 6, the default, is 15% smaller again and 3x slower).
+RANGES_PREFIX = "z1:"
+RANGES_LEVEL = 2
+_DELTA = np.dtype("<i8")
+_MAX_DELTA_BYTES = 2 * _DELTA.itemsize * MAX_INLIERS  # as many ranges as inliers, at most
+
+
 def encode_flat_ranges(indices: np.ndarray) -> str:
-    """Sorted unique indices as ``start stop start stop ...``: the half-open runs of
-    :func:`~wba_rules.perception.records.encode_ranges`, flattened ('' for none)."""
+    """Sorted unique indices as the text of ``wba:inlierRanges``: ``RANGES_PREFIX`` and the
+    base64 of the zlib-compressed deltas of their half-open runs (the ranges of
+    :func:`~wba_rules.perception.records.encode_ranges`, flattened), '' for none.
+
+    ValueError if the indices are negative or not sorted and unique (no value could hold them).
+    """
     indices = np.asarray(indices, dtype=np.int64)
     if len(indices) == 0:
         return ""
-    breaks = np.flatnonzero(np.diff(indices) != 1) + 1
-    flat = np.empty(2 * (len(breaks) + 1), dtype=np.int64)
-    flat[0::2] = indices[np.concatenate([[0], breaks])]
-    flat[1::2] = indices[np.concatenate([breaks - 1, [len(indices) - 1]])] + 1
-    return " ".join(map(str, flat.tolist()))
+    steps = indices[1:] - indices[:-1]  # slices, not np.diff: this runs once per primitive
+    ends = np.flatnonzero(steps != 1)  # a run ends at each of these positions, and at the last
+    deltas = np.empty(2 * len(ends) + 2, dtype=_DELTA)
+    deltas[0] = indices[0]
+    if len(ends):
+        deltas[1] = ends[0] + 1  # the runs' lengths ...
+        deltas[3:-1:2] = ends[1:] - ends[:-1]
+        deltas[-1] = len(indices) - 1 - ends[-1]
+        gaps = steps[ends] - 1  # ... and the gaps between them
+        deltas[2::2] = gaps
+        if gaps.min() < 0:
+            raise ValueError("indices not sorted and unique")
+    else:
+        deltas[1] = len(indices)
+    if indices[0] < 0:
+        raise ValueError("a negative index")
+    return RANGES_PREFIX + base64.b64encode(zlib.compress(deltas, RANGES_LEVEL)).decode("ascii")
 
 
 def decode_flat_ranges(text: str) -> np.ndarray:
-    """The indices of :func:`encode_flat_ranges`' text, as an int64 array; ValueError if it is not
-    pairs of integers with 0 <= start < stop, each range after the one before."""
+    """The indices of :func:`encode_flat_ranges`' text, as an int64 array; ValueError (never a
+    zlib or binascii error) if it is not that encoding of ranges with 0 <= start < stop, each
+    starting at or after the previous one's stop, all below 2^63, with at most
+    ``MAX_INLIERS`` indices."""
     if not text:
         return np.zeros(0, dtype=np.int64)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")  # numpy warns, and stops, at the first token that is no integer
-        try:
-            flat = np.fromstring(text, dtype=np.int64, sep=" ")
-        except (DeprecationWarning, ValueError):
-            flat = None
-    if flat is None or len(flat) != text.count(" ") + 1 or len(flat) % 2:
-        raise ValueError("not pairs of integers separated by spaces")
-    starts, stops = flat[0::2], flat[1::2]
-    lengths = stops - starts
+    if not text.startswith(RANGES_PREFIX):
+        raise ValueError(f"wba:inlierRanges does not start with {RANGES_PREFIX!r}, the one encoding this "
+                         f"wba-rules reads: {text[:24]!r}")
+    try:
+        packed = base64.b64decode(text[len(RANGES_PREFIX):], validate=True)
+    except binascii.Error as exc:
+        raise ValueError(f"wba:inlierRanges is not base64 after {RANGES_PREFIX!r} ({exc})") from None
+    stream = zlib.decompressobj()
+    try:
+        raw = stream.decompress(packed, _MAX_DELTA_BYTES + 1)
+    except zlib.error as exc:
+        raise ValueError(f"wba:inlierRanges is not zlib data ({exc})") from None
+    if len(raw) > _MAX_DELTA_BYTES:
+        raise ValueError(f"wba:inlierRanges holds more than {MAX_INLIERS} ranges")
+    if not stream.eof or stream.unused_data:
+        raise ValueError("wba:inlierRanges is " + ("cut short" if not stream.eof else "followed by extra bytes")
+                         + " after its zlib data")
+    if len(raw) % (2 * _DELTA.itemsize):
+        raise ValueError(f"wba:inlierRanges holds {len(raw)} bytes, not pairs of 8-byte integers")
+    deltas = np.frombuffer(raw, dtype=_DELTA).astype(np.int64)
+    if not len(deltas):
+        return np.zeros(0, dtype=np.int64)
+    lengths = deltas[1::2]
+    if deltas[0] < 0:
+        raise ValueError(f"wba:inlierRanges starts at {int(deltas[0])}, below 0")
     if (lengths <= 0).any():
-        raise ValueError("a range with start >= stop")
-    if starts[0] < 0 or (starts[1:] < stops[:-1]).any():
-        raise ValueError("ranges that do not increase from 0 without overlapping")
-    offsets = np.repeat(starts - np.concatenate([[0], np.cumsum(lengths)[:-1]]), lengths)
-    return np.arange(int(lengths.sum()), dtype=np.int64) + offsets
+        raise ValueError("wba:inlierRanges has a range with start >= stop")
+    if (deltas[2::2] < 0).any():
+        raise ValueError("wba:inlierRanges has a range that starts before the previous one stops")
+    flat = np.cumsum(deltas)  # wraps below 0 past 2^63 - 1, as every delta is >= 0
+    if (flat < 0).any():
+        raise ValueError("wba:inlierRanges runs past 2^63")
+    total = int(lengths.sum())  # at most the last stop: no wrap
+    if total > MAX_INLIERS:
+        raise ValueError(f"wba:inlierRanges holds more than {MAX_INLIERS} inliers")
+    indices = np.ones(total, dtype=np.int64)  # steps of 1 within a run ...
+    firsts = np.cumsum(lengths) - lengths
+    indices[firsts[0]] = deltas[0]
+    indices[firsts[1:]] = deltas[2::2] + 1  # ... and over each gap to the next run
+    return np.cumsum(indices, out=indices)
 
 
 def document_json(value) -> str:
@@ -211,6 +265,17 @@ def _integers(values: list, key: str) -> list[int]:
         raise KnowledgeBaseError(f"primitives[{bad}].{key}: {values[bad]} does not fit in the 64-bit integers "
                                  "a KB holds")
     return values
+
+
+def _inlier_ranges(primitives) -> list[str]:
+    """:func:`encode_flat_ranges` of every primitive, or KnowledgeBaseError naming the one it refuses."""
+    out = []
+    for k, p in enumerate(primitives):
+        try:
+            out.append(encode_flat_ranges(p.inlier_indices))
+        except ValueError as exc:
+            raise KnowledgeBaseError(f"primitives[{k}].inlier_indices ({p.id}): {exc}") from None
+    return out
 
 
 def _integer(value, where: str) -> int:
