@@ -8,8 +8,9 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.wba-installed
 BENCH_STAMP := $(VENV)/.wba-bench-installed
+MUTATION_STAMP := $(VENV)/.wba-mutation-installed
 
-.PHONY: demo test docs bench conformance setup system-deps clean
+.PHONY: demo test docs bench conformance mutation setup system-deps clean
 
 demo: $(STAMP)
 	$(VENV)/bin/wba demo
@@ -29,6 +30,11 @@ bench: $(STAMP) $(BENCH_STAMP)
 # The W3C SPARQL suites on the embedded store, Oxigraph and rdflib alone: docs/sparql-conformance.md
 conformance: $(STAMP)
 	$(PY) -m tests.conformance.report
+
+# Mutation testing (mutmut) of the rules, the KB and the primitives format; rewrites the report in
+# docs/testing.md. Slow (hours on two cores; docs/testing.md shows how to sample), so not part of make test.
+mutation: $(STAMP) $(MUTATION_STAMP)
+	$(PY) -m tests.mutation.run --write-docs
 
 setup: $(STAMP)
 
@@ -70,6 +76,10 @@ $(STAMP): pyproject.toml | system-deps
 	@[ -x $(PY) ] || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade "pip>=23,<27"
 	$(PY) -m pip install --quiet -e ".[test,docs]"
+	@touch $@
+
+$(MUTATION_STAMP): pyproject.toml | $(STAMP)
+	$(PY) -m pip install --quiet -e ".[test,docs,mutation]"
 	@touch $@
 
 $(BENCH_STAMP): pyproject.toml | $(STAMP)

@@ -61,6 +61,7 @@ nav:
       - Command line: guide/cli.md
       - Library: guide/library.md
       - Development and tests: guide/development.md
+      - "Testing: would the tests catch a bug?": testing.md
   - File formats:
       - Primitives JSON: formats/primitives.md
       - Hypotheses JSON: formats/hypotheses.md

@@ -79,7 +79,9 @@ def _drop(path):
     (_set(("world_from_input",), [[1, 2], [3]]), "world_from_input: expected 4 items, got 2"),
     (_set(("world_from_input",), [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1], [0, 0, 0, 1]]),
      "world_from_input: expected 4 items, got 5"),
-    (_set(("world_from_input",), np.diag([2.0, 1, 1, 1]).tolist()), "world_from_input: not a rigid transform"),
+    (_set(("world_from_input",), np.diag([2.0, 1, 1, 1]).tolist()), "world_from_input: not a rigid transform (a "
+                                                                     "rotation and a translation, last row [0, 0, 0, "
+                                                                     "1])"),
     (_set(("world_from_input",), np.diag([-1.0, 1, 1, 1]).tolist()), "world_from_input: not a rigid transform"),
     (_set(("primitives", 1, "radius"), -0.1), "primitives[1].radius: must be > 0, got -0.1"),
     (_set(("primitives", 2, "radius"), 0), "primitives[2].radius: must be > 0, got 0"),
@@ -111,6 +113,27 @@ def _drop(path):
     (_set(("sensor_position",), "here"), "sensor_position: expected a list, got 'here'"),
     (_set(("frame", "method"), "guess"), "frame.method: unknown value 'guess'; expected one of auto, vector, pose"),
     (_drop(("primitives",)), "missing key 'primitives'"),
+    # The reader skips the schema for ranges that look plain (for speed): each way of not being plain
+    # must still reach the schema's message, not a crash.
+    (_set(("primitives", 0, "inlier_indices"), [[3, 3]]), "primitives[0].inlier_indices[0]: a range is "
+                                                          "[start, stop) with start < stop, got [3, 3]"),
+    (_set(("primitives", 0, "inlier_indices"), [[0, 1, 2]]), "primitives[0].inlier_indices[0]: expected 2 items, "
+                                                             "got 3"),
+    (_set(("primitives", 0, "inlier_indices"), [{"a": 1, "b": 2}]), "primitives[0].inlier_indices[0]: expected a "
+                                                                    "list"),
+    (_set(("primitives", 0, "inlier_indices"), [[0, 2**63]]), "primitives[0].inlier_indices[0][1]: integer out of "
+                                                              "range"),
+    (_set(("primitives", 0, "inlier_indices"), [[2**63, 2**63 + 1]]), "primitives[0].inlier_indices[0][0]: integer "
+                                                                      "out of range"),
+    (_set(("primitives", 0, "inlier_indices"), [[2**63, 5]]), "primitives[0].inlier_indices[0][0]: integer out of "
+                                                              "range"),
+    (_set(("primitives", 0), [1, 2]), "primitives[0]: expected an object, got [1, 2]"),
+    (_set(("primitives", 2, "extent_axes", 0), [2, 0, 0]), "primitives[2].extent_axes[0]: must be a unit vector, "
+                                                           "got length 2"),
+    # The bound is on the whole file: two records of 6 x 10^7 each exceed it, neither alone does.
+    (lambda data: (_set(("primitives", 0, "inlier_indices"), [[0, 60_000_000]])(data),
+                   _set(("primitives", 1, "inlier_indices"), [[5, 60_000_005]])(data)),
+     "primitives[1].inlier_indices: more than 100000000 inliers in the file"),
 ])
 def test_each_bad_value_is_refused_with_its_json_path(tmp_path, valid, change, expected):
     data = copy.deepcopy(valid)
@@ -146,3 +169,87 @@ def test_a_refused_file_stores_nothing_and_derives_nothing(tmp_path, valid, caps
     assert main(["derive", str(tmp_path / "bad.json"), "--ruleset", ARMAR]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"wba: error: {tmp_path / 'bad.json'}: primitives[1].radius: must be > 0, got -0.1"] * 2
+
+
+# Values at the edge of each constraint that the format allows (the documented constraint, not the code,
+# says which side of the edge they are on).
+@pytest.mark.parametrize("change", [
+    pytest.param(lambda data: (_set(("source",), {"path": "x.pcd", "points": 10})(data),
+                               _set(("primitives", 0, "inlier_indices"), [[0, 4], [8, 10]])(data)),
+                 id="a range ending at source.points"),
+    pytest.param(_set(("primitives", 0, "inlier_indices"), [[0, 3], [3, 5]]), id="adjacent ranges"),
+    pytest.param(_set(("primitives", 0, "inlier_indices"), [[0, 1]]), id="one index"),
+    pytest.param(_set(("primitives", 0, "inlier_indices"), []), id="no indices"),
+    pytest.param(_set(("primitives", 2, "extent"), [0.2, 0.2, 0.2]), id="equal extents"),
+    # Three significant digits, as a hand-edited file holds them (UNIT_TOLERANCE = 1e-3).
+    pytest.param(_set(("world_from_input",), [[0.866, -0.5, 0, 1], [0.5, 0.866, 0, 2], [0, 0, 1, 3],
+                                              [0, 0, 0.0004, 1.0004]]), id="a rotation to three digits"),
+    pytest.param(_set(("primitives", 2, "extent_axes"), [[0.866, -0.5, 0], [0.5, 0.866, 0], [0, 0, 1]]),
+                 id="extent axes to three digits"),
+    pytest.param(_set(("primitives", 0, "normal"), [0, 0.6, 0.8009]), id="a normal of length 1.0007"),
+])
+def test_values_at_the_edge_of_a_constraint_are_accepted(tmp_path, valid, change):
+    data = copy.deepcopy(valid)
+    change(data)
+    document = _read(tmp_path, data)
+    record = data["primitives"][0]
+    expected = [i for start, stop in record["inlier_indices"] for i in range(start, stop)]
+    indices = document.primitives[0].inlier_indices
+    assert indices.dtype == np.int64 and indices.tolist() == expected
+
+
+def test_optional_keys_left_out_read_as_their_documented_defaults(tmp_path, valid):
+    data = {key: valid[key] for key in ("format", "format_version", "world_from_input", "sensor_position",
+                                        "primitives")}  # the schema's required keys only
+    document = _read(tmp_path, data)
+    assert (document.source, document.frame, document.parameters) == ({}, {}, {})
+    assert (document.seed, document.voxels, document.skipped_segments, document.generator) == (None, 0, (), "")
+    assert len(document.primitives) == len(valid["primitives"])
+
+
+def test_an_integer_transform_is_read_as_floats_and_written_as_floats(tmp_path, valid):
+    data = {**copy.deepcopy(valid), "world_from_input": [[1, 0, 0, 5], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}
+    document = _read(tmp_path, data)
+    assert document.world_from_input.dtype == np.float64
+    write_primitives(document, tmp_path / "again.json")
+    assert json.loads((tmp_path / "again.json").read_text())["world_from_input"][0] == [1.0, 0.0, 0.0, 5.0]
+
+
+def test_documents_are_equal_exactly_when_their_json_is(tmp_path, valid):
+    first, same = _read(tmp_path, valid), _read(tmp_path, copy.deepcopy(valid))
+    changed = copy.deepcopy(valid)
+    changed["primitives"][0]["rms"] += 1e-9
+    assert first == same
+    assert first != _read(tmp_path, changed)
+    assert first != valid  # a dict with the same content is not a document
+    with pytest.raises(TypeError):
+        hash(first)
+
+
+@pytest.fixture(scope="module")
+def extraction():
+    from wba_rules import extract_primitives
+    from wba_rules.input import cloud_from_array, world_frame
+    from wba_rules.perception.synthetic import make_scene
+
+    scene = make_scene(1, noise_m=0.002, spacing_m=0.02)
+    cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor, source="scene.xyz")
+    return extract_primitives(cloud, frame=world_frame(cloud, up=[0, 0, 1]), rng=3)
+
+
+def test_an_extraction_is_written_with_everything_it_records(tmp_path, extraction):
+    import dataclasses
+
+    from wba_rules import __version__
+    from wba_rules.perception.extraction import SkippedSegment
+
+    extraction = dataclasses.replace(extraction, skipped_segments=(SkippedSegment(4, 17, "fewer points than "
+                                                                                          "min_points"),))
+    write_primitives(extraction, tmp_path / "direct.json")  # an Extraction, not a document
+    data = json.loads((tmp_path / "direct.json").read_text())
+    assert data["seed"] == 3 and extraction.seed == 3
+    assert data["skipped_segments"] == [{"segment": 4, "points": 17, "reason": "fewer points than min_points"}]
+    assert data["generator"] == f"wba-rules {__version__}"
+    assert data["source"]["path"] == "scene.xyz" and data["source"]["points"] == len(extraction.cloud.points)
+    assert [r["id"] for r in data["primitives"]] == [p.id for p in extraction.primitives]
+    assert read_primitives(tmp_path / "direct.json").to_json() == data
