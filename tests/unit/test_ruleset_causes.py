@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -44,6 +45,11 @@ def _problems(path):
     ("[0.1, 0.2]", r"child\.yaml:8:14: body\.hand_span: expected a number in m .*, got \[0\.1, 0\.2\]"),
     ("0", r"child\.yaml:8:14: body\.hand_span: hand_span must be positive"),
     ("{value: wide}", r"child\.yaml:8:\d+: body\.hand_span\.value: expected a number in m"),
+    # a value is shown as written up to 40 characters, and cut to 37 and "..." beyond
+    ("a" * 38, r"child\.yaml:8:14: body\.hand_span: expected a number in m .*, got 'a{38}'$"),
+    ("a" * 39, r"child\.yaml:8:14: body\.hand_span: expected a number in m .*, got 'a{36}\.\.\.$"),
+    ("{value: 0.2, plausible: " + "b" * 38 + "}", r"child\.yaml:8:38: body\.hand_span\.plausible: plausible: "
+                                                  r"expected true or false, got 'b{38}'$"),
 ])
 def test_a_bad_body_value_is_one_problem_naming_it(tmp_path, value, expected):
     problems = _problems(_child(tmp_path, f"body:\n  hand_span: {value}\n"))
@@ -153,3 +159,108 @@ def test_the_schema_takes_the_override_and_refuses_unsafe_names():
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(document, schema)
     assert json.loads(json.dumps(schema)) == schema
+
+
+# New affordance types: each problem once, where it is written, and what uses a refused type is not reported again.
+@pytest.mark.parametrize("section, expected", [
+    ("affordances:\n  Bad-Type: {parent: Grasp}\n  Child: {parent: Bad-Type}\nrules:\n"
+     + RULE.format(name="r1", affordance="Child"),
+     "8:3: affordances.Bad-Type: affordance type 'Bad-Type' must be a CamelCase name"),
+    ("affordances:\n  Grasp: {parent: Lift}\n", "8:3: affordances.Grasp: Grasp is already an affordance type"),
+    ("affordances:\n  Heavy: {parent: Lift, colour: red}\nrules:\n" + RULE.format(name="r1", affordance="Heavy"),
+     "8:25: affordances.Heavy.colour: unknown key 'colour'; expected one of parent, description"),
+    ("affordances:\n  Heavy: {description: no parent}\n",
+     "8:10: affordances.Heavy: unknown parent affordance ''; expected one of Support, Lean, Grasp, Hold, Push, Lift"),
+    ("affordances:\n  Heavy: {parent: Lfit}\n", "8:19: affordances.Heavy.parent: unknown parent affordance 'Lfit'; "
+                                               "expected one of Support, Lean, Grasp, Hold, Push, Lift (did you "
+                                               "mean 'Lift'?)"),
+    # a parent must be declared before its children
+    ("affordances:\n  Heavier: {parent: Heavy}\n  Heavy: {parent: Lift}\n",
+     "8:21: affordances.Heavier.parent: unknown parent affordance 'Heavy'; expected one of Support, Lean, Grasp, "
+     "Hold, Push, Lift"),
+    # a mapping where the parent's name belongs is shown as written
+    ("affordances:\n  Heavy: {parent: {kind: Lift}}\nrules:\n" + RULE.format(name="r1", affordance="Heavy"),
+     "8:19: affordances.Heavy.parent: unknown parent affordance {'kind': 'Lift'}; expected one of Support, Lean, "
+     "Grasp, Hold, Push, Lift"),
+    ("affordances:\n  Heavy: 7\n", "8:10: affordances.Heavy: expected a mapping of affordance keys (parent, "
+                                   "description)"),
+    ("affordances: [Heavy]\n", "7:14: affordances: expected a mapping of new affordance types"),
+    ("affordances: 7\n", "7:14: affordances: expected a mapping of new affordance types"),
+    ("rules:\n" + RULE.format(name="r1", affordance="[Grasp]"),
+     "9:17: rules.r1.affordance: unknown affordance ['Grasp']; expected one of Support, Lean, Grasp, Hold, Push, Lift "
+     "(did you mean 'Grasp'?)"),
+])
+def test_each_affordance_type_problem_is_one_problem_where_it_is_written(tmp_path, section, expected):
+    path = _child(tmp_path, section)
+    problems = _problems(path)
+    assert len(problems) == 1, problems
+    assert problems[0].startswith(f"{path}:{expected}"), problems[0]
+
+
+def test_declared_affordance_types_extend_and_merge_with_the_base(tmp_path):
+    base = tmp_path / "types.yaml"
+    base.write_text(HEAD.format(base=BASE).replace("name: child", "name: types")
+                    + "affordances:\n  Heavy: {parent: Lift, description: needs both arms}\n")
+    child = tmp_path / "child.yaml"
+    child.write_text(HEAD.format(base=base) + "affordances:\n  Heavier: {parent: Heavy}\nrules:\n"
+                     + RULE.format(name="lift_heavier", affordance="Heavier"))
+    ruleset = load_ruleset(child)
+    assert ruleset.affordances == {"Heavy": "Lift", "Heavier": "Heavy"}
+    assert ruleset.rule("lift_heavier").affordance == "Heavier"
+    assert ruleset.files == (str(child), str(base), str(BASE))
+
+
+def test_a_constant_computed_from_an_implausible_one_is_not_warned_again(tmp_path):
+    # 40 arm reaches is implausible for a length; twice that and four times that are too, but their cause is
+    # already reported
+    path = _child(tmp_path, "constants:\n  lambda_7: {value: 40 * arm_reach, unit: m}\n"
+                            "  lambda_8: {value: 2 * lambda_7, unit: m}\n  lambda_9: {value: 2 * lambda_8, unit: m}\n")
+    with pytest.warns(PlausibilityWarning) as caught:
+        ruleset = load_ruleset(path)
+    assert ruleset.constants["lambda_9"].value == pytest.approx(112.0)
+    assert [str(w.message).split(": ")[1] for w in caught] == ["constants.lambda_7.value"]
+
+
+def test_a_bad_rule_name_overridden_by_a_child_is_reported_where_the_child_names_it(tmp_path):
+    base = tmp_path / "named.yaml"
+    base.write_text(HEAD.format(base=BASE).replace("name: child", "name: named") + "rules:\n"
+                    + RULE.format(name="9lives", affordance="Grasp"))
+    child = tmp_path / "child.yaml"
+    child.write_text(HEAD.format(base=base) + "rules:\n  9lives: {confidence: 0.4}\n")
+    problems = _problems(child)
+    assert len(problems) == 1 and problems[0].startswith(f"{child}:8:3: rules.9lives: rule name '9lives'"), problems
+
+
+def test_the_key_makes_any_name_and_version_iri_safe_and_the_digest_hashes_the_content():
+    import dataclasses
+    import hashlib
+
+    ruleset = load_ruleset(BASE)
+    assert ruleset.key == "base/1.0.0"
+    assert dataclasses.replace(ruleset, name="my robot", version="1.0 <beta>").key == "my_robot/1.0__beta_"
+    content = {k: v for k, v in ruleset.to_json().items() if k != "files"}
+    assert ruleset.digest == hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16]
+    assert dataclasses.replace(ruleset, files=("elsewhere.yaml",)).digest == ruleset.digest
+    assert dataclasses.replace(ruleset, rms_limit_m=0.03).digest != ruleset.digest
+
+
+# A problem in one affordance type does not stop the check of the next one.
+@pytest.mark.parametrize("first, path", [
+    ("Bad-Type: {parent: Grasp}", "affordances.Bad-Type"),
+    ("Grasp: {parent: Lift}", "affordances.Grasp"),
+    ("Heavy: 7", "affordances.Heavy"),
+    ("Heavy: {parent: Lfit}", "affordances.Heavy.parent"),
+    ("Bad-Type: {parent: Grasp}\n  Child: {parent: Bad-Type}", "affordances.Bad-Type"),  # Child: not again
+])
+def test_a_problem_in_one_affordance_type_does_not_hide_the_next(tmp_path, first, path):
+    problems = _problems(_child(tmp_path, f"affordances:\n  {first}\n  Second: {{parent: Lfit}}\n"))
+    assert [p.split(": ", 2)[1] for p in problems] == [path, "affordances.Second.parent"], problems
+
+
+def test_a_ruleset_is_read_as_utf8_whatever_the_locale(tmp_path):
+    path = _child(tmp_path, "description: Grüße aus München, 20 °C\n")
+    env = {**os.environ, "LC_ALL": "C", "PYTHONUTF8": "0"}  # an ASCII locale
+    result = subprocess.run([sys.executable, "-m", "wba_rules.cli.main", "rules", "show", str(path), "--format",
+                             "json"], capture_output=True, env=env)
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["description"] == "Grüße aus München, 20 °C"

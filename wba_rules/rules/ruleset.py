@@ -256,7 +256,9 @@ def _did_you_mean(word: str, choices) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
-def _expected(word: str, choices, what: str) -> str:
+def _expected(word: Any, choices, what: str) -> str:
+    if isinstance(word, (dict, list)):  # a mapping or list where a name belongs: shown as written, not as Located
+        word = Located(word, Where("", 1, 1)).plain()
     return f"unknown {what} {word!r}; expected one of {', '.join(choices)}{_did_you_mean(word, choices)}"
 
 
