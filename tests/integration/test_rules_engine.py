@@ -175,6 +175,17 @@ def test_a_document_gives_the_table_the_kb_gives_for_it(kb):
             assert np.allclose(a, b, rtol=0, atol=0, equal_nan=True), key
 
 
+def test_a_document_with_whole_numbers_still_gives_columns_of_doubles():
+    import dataclasses
+
+    document = random_document(1, 6)
+    whole = dataclasses.replace(document, primitives=tuple(dataclasses.replace(p, area=2, rms=0, coverage=1)
+                                                           for p in document.primitives))
+    table = table_from_document(whole)
+    for key in ("area", "rms", "coverage"):
+        assert table[key].dtype == np.float64 and table[key].tolist() == [float(getattr(whole.primitives[0], key))] * 6
+
+
 def test_hypotheses_in_the_kb_with_provenance_idempotent_and_apart(kb):
     armar, small = (load_ruleset(RULESETS / f"{n}.yaml") for n in ("armar3", "small-humanoid"))
     first = derive_into(kb, armar)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import textwrap
 
 import pytest
@@ -417,6 +418,7 @@ def test_the_resolved_ruleset_as_json_is_what_the_file_says(tmp_path):
     ("a: 1\nb: 2\na: 3\n", "3:1: a: duplicate key 'a'"),
     ("base: &b {x: 1}\nother:\n  <<: *b\n", "3:3: other.<<: merge keys (<<) are not supported; use extends:"),
     ("? [a, b]\n: 1\n", "1:3: a key must be a plain name"),
+    ("a:\n  ? [b]\n  : 1\n", "2:5: a: a key must be a plain name"),
     ("s: !!set {a, b}\n", "1:4: s: tag !!set is not allowed (plain YAML values only)"),
     ("s: [1, !thing [1]]\n", "1:8: s[1]: tag !thing is not allowed (plain YAML values only)"),
     ("s: {t: !!binary aGVsbG8=}\n", "1:8: s.t: tag !!binary is not allowed (plain YAML values only)"),
@@ -497,3 +499,20 @@ def test_a_misspelled_body_parameter_does_not_hide_the_next_problem(tmp_path):
     text = GOOD.replace("  hand_span: 0.2", "  hand_spam: 0.2").replace("body_mass: 50", "body_mass: -1")
     problems = _lint(tmp_path, text)[1]
     assert [p.split(": ", 2)[1] for p in problems] == ["body.hand_spam", "body.body_mass"], problems
+
+
+def test_nesting_through_aliases_is_refused_too(tmp_path):
+    # 120 lists written nested (which the YAML parser takes), then 100 aliases each wrapping the one before:
+    # converting it goes deeper than the parser did. The stack is made short for the test so that the depth is
+    # reached with few values.
+    text = "a: &a0 " + "[" * 120 + "1" + "]" * 120 + "\n" + "".join(f"b{k}: &a{k} [*a{k - 1}]\n" for k in range(1, 101))
+    frame, depth = sys._getframe(), 0
+    while frame:
+        frame, depth = frame.f_back, depth + 1
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(depth + 400)
+    try:
+        problems = _lint(tmp_path, text)[1]
+    finally:
+        sys.setrecursionlimit(limit)
+    assert problems == [f"{tmp_path / 'r.yaml'}:1:1: nested too deeply"]
