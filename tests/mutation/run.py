@@ -237,7 +237,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="report on N mutants of each group drawn at random (seeded), testing those not yet tested")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--retest-survivors", action="store_true",
-                        help="re-test only the mutants that survived or had no tests (after adding tests)")
+                        help="re-test the mutants that survived or had no tests (after adding tests); with --sample, "
+                             "also test the sample's untested mutants")
     parser.add_argument("--report-only", action="store_true", help="classify the stored results, run nothing")
     parser.add_argument("--target", type=float, default=0.9)
     parser.add_argument("--write-docs", action="store_true", help=f"put the report into {DOCS.relative_to(REPO)}")
@@ -256,9 +257,11 @@ def main(argv: list[str] | None = None) -> int:
             everything = mutant_names(work)
             chosen = random.Random(args.seed).sample(everything, min(args.sample, len(everything)))
             names = [k for k in chosen if results(work)[k] is None]  # a result from an earlier run stands
-        if args.retest_survivors:
-            names = [k for k, code in results(work).items() if code in SURVIVED | NO_TESTS
-                     and (chosen is None or k in chosen)]
+        if args.retest_survivors:  # an equivalent mutant survives every test: re-testing it costs time only
+            gaps = [k for k, code in results(work).items() if code in SURVIVED | NO_TESTS
+                    and (chosen is None or k in chosen)]
+            names = (names or []) + [row["mutant"] for row in classify(work, {k: 0 for k in gaps}, equivalent)
+                                     if row["status"] != "equivalent"]
         if not args.report_only and names != []:
             run_mutmut(work, args.jobs, names)
         found = results(work)
