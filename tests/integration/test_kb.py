@@ -323,3 +323,67 @@ def test_a_query_about_one_individual_runs_where_bound_queries_run(kb):
     assert routed.engine == "rdflib" and native.engine == "owlready2"
     assert [tuple(map(str, r)) for r in routed.rows] == [tuple(map(str, r)) for r in native.rows] != []
     assert kb.query("SELECT ?s WHERE { ?s a wba:Plane }").engine == "owlready2"  # classes only: native
+
+
+def check_replace_derived(store, document) -> None:
+    """FactStore.replace_derived as its docstring promises, on any store: this ruleset's hypotheses on
+    these scenes and every fact of the described subjects go, then the new facts come; hypotheses of
+    other rulesets, and of this one on other scenes, stay."""
+    import dataclasses
+
+    from rdflib import RDFS
+
+    from wba_rules.kb import DATA, WBA
+    from wba_rules.kb.facts import Column, SceneFacts
+
+    ruleset, other_ruleset = f"{DATA}ruleset/check/1", f"{DATA}ruleset/other/1"
+    here = store.assert_primitives(document)
+    there = store.assert_primitives(dataclasses.replace(document, source={**document.source, "path": "there.xyz"}))
+    on_here, on_there = (f"{scene}/{document.primitives[0].id}" for scene in (here, there))
+    store.update(f"""INSERT DATA {{
+      <{ruleset}> a wba:Ruleset ; rdfs:label "check" ; wba:rulesetDigest "old" .
+      wbad:stale wba:onPrimitive <{on_here}> ; wba:derivedWithRuleset <{ruleset}> ; wba:confidence 0.5 .
+      wbad:elsewhere wba:onPrimitive <{on_there}> ; wba:derivedWithRuleset <{ruleset}> ; wba:confidence 0.25 .
+      wbad:theirs wba:onPrimitive <{on_here}> ; wba:derivedWithRuleset <{other_ruleset}> ; wba:confidence 0.75 .
+    }}""")
+    subjects = {name: f"{DATA}{name}" for name in ("stale", "elsewhere", "theirs", "fresh")}
+
+    def facts_of_interest() -> set[tuple[str, str, str]]:
+        wanted = ", ".join(f"<{s}>" for s in (ruleset, *subjects.values()))
+        return {tuple(map(str, row)) for row in store.query(
+            f"SELECT ?s ?p ?o WHERE {{ ?s ?p ?o FILTER(?s IN ({wanted})) }}").rows}
+
+    before = facts_of_interest()
+    kept = {f for f in before if f[0] in (subjects["elsewhere"], subjects["theirs"])}
+    assert len(kept) == 6
+    label, digest, on, with_ruleset = (str(p) for p in (RDFS.label, WBA.rulesetDigest, WBA.onPrimitive,
+                                                        WBA.derivedWithRuleset))
+    new = SceneFacts(ruleset, [ruleset, subjects["fresh"]], [
+        Column(label, "", [0], ["check"]), Column(digest, "", [0], ["new"]),
+        Column(on, None, [1], [on_here]), Column(with_ruleset, None, [1], [ruleset])])
+    store.replace_derived(ruleset, [str(here)], new, [ruleset, f"{ruleset}/rule/never-stored"])
+    fresh = {(subjects["fresh"], on, on_here), (subjects["fresh"], with_ruleset, ruleset)}
+    assert facts_of_interest() == kept | fresh | {(ruleset, label, "check"), (ruleset, digest, "new")}
+    # No scenes: no hypothesis goes, the described subjects are replaced all the same
+    again = SceneFacts(ruleset, [ruleset], [Column(label, "", [0], ["check, again"])])
+    store.replace_derived(ruleset, [], again, [ruleset])
+    assert facts_of_interest() == kept | fresh | {(ruleset, label, "check, again")}
+
+
+def test_replace_derived_removes_exactly_the_stale_derived_facts(kb, document):
+    check_replace_derived(kb, document)
+
+
+def test_import_reads_a_format_named_as_rdflib_names_it_whatever_the_file_is_called(kb, tmp_path):
+    """An RDF/XML file saved without a suffix that says so, imported with rdflib's name for the format."""
+    from rdflib.compare import isomorphic
+
+    incoming = rdflib.Graph()
+    incoming.add((rdflib.URIRef("https://w3id.org/wba-rules/data/lab"), rdflib.RDFS.label, rdflib.Literal("lab")))
+    incoming.add((rdflib.URIRef("https://w3id.org/wba-rules/data/lab"), rdflib.RDFS.comment,
+                  rdflib.Literal("the room, before the move")))
+    path = tmp_path / "lab-notes.txt"
+    path.write_text(incoming.serialize(format="xml"))
+    assert kb.import_rdf(path, "xml") == 2
+    back = kb.query("CONSTRUCT { wbad:lab ?p ?o } WHERE { wbad:lab ?p ?o }").graph
+    assert isomorphic(back, incoming)

@@ -51,8 +51,11 @@ def refused(argv, capsys, *words) -> str:
 
 
 @pytest.mark.parametrize("argv, words", [
-    ([f"{QUERIES}/large-support-surfaces.rq"], ["min_area", "xsd:double", "not bound"]),
-    ([f"{QUERIES}/large-support-surfaces.rq", "--bind", "min_area=big"], ["min_area", "xsd:double", "'big'"]),
+    # the error names the query file, as docs/guide/knowledge-base.md shows it
+    ([f"{QUERIES}/large-support-surfaces.rq"],
+     [f"{QUERIES}/large-support-surfaces.rq: parameter min_area (xsd:double) is not bound"]),
+    ([f"{QUERIES}/large-support-surfaces.rq", "--bind", "min_area=big"],
+     [f"{QUERIES}/large-support-surfaces.rq: parameter min_area is xsd:double, got 'big'"]),
     ([f"{QUERIES}/large-support-surfaces.rq", "--bind", "min_area=0.1", "--bind", "min_aera=1"], ["min_aera"]),
     (["SELECT ?p WHERE { ?p a wba:Plane }", "--bind", "x y=1"], ["not a variable name"]),
     (["SELECT ?p WHERE { ?p wba:onPrimitive ?q }", "--bind", "q=<a b>"], ["not a valid IRI"]),
@@ -187,3 +190,79 @@ def test_derive_to_a_device_that_fails_leaves_the_kb_as_it_was(kb_file, capsys):
     refused(["derive", "--kb", str(kb_file), "--ruleset", ruleset, "-o", "/dev/full"], capsys, "No space left")
     assert digest(kb_file) == before
     assert stat.S_ISCHR(os.stat("/dev/full").st_mode)  # still the device, not a file renamed over it
+
+
+def _scenes(kb_file, capsys) -> list[str]:
+    """The KB's scene IRIs, read with a query written here, sorted."""
+    assert main(["query", "SELECT ?s WHERE { ?s a wba:Scene }", "--kb", str(kb_file), "--format", "csv"]) == 0
+    return sorted(capsys.readouterr().out.splitlines()[1:])
+
+
+def test_a_scene_lacking_a_fact_is_named_with_the_fact_in_full(kb_file, capsys):
+    (scene,) = _scenes(kb_file, capsys)
+    assert main(["update", "DELETE WHERE { ?s wba:worldFromInput ?m }", "--kb", str(kb_file)]) == 0
+    before = digest(kb_file)
+    err = refused(["kb", "primitives", "--kb", str(kb_file)], capsys)
+    assert err == f"wba: error: {kb_file}: scene <{scene}> lacks facts a primitives document needs: " \
+                  "wba:worldFromInput on the scene"
+    assert digest(kb_file) == before
+
+
+def _z1(deltas: list[int]) -> str:
+    """A wba:inlierRanges value as docs/formats/kb.md describes it: z1: and base64 of zlib of <i8 deltas."""
+    import base64
+    import zlib
+
+    packed = b"".join(d.to_bytes(8, "little", signed=True) for d in deltas)
+    return "z1:" + base64.b64encode(zlib.compress(packed)).decode("ascii")
+
+
+@pytest.mark.parametrize("subject, name, value, problem", [
+    ("scene", "extractionParameters", "[1]", "wba:extractionParameters is not a JSON object"),
+    ("scene", "skippedSegments", '{"a": 1}', "wba:skippedSegments is not a JSON array"),
+    ("P001", "inlierRanges", _z1([4, 0]), "wba:inlierRanges has a range with start >= stop"),
+    ("P001", "inlierRanges", _z1([4, 3, 0, 0, 2, 1]), "wba:inlierRanges has a range with start >= stop"),
+    ("P001", "inlierRanges", _z1([4, 3, 2]), "wba:inlierRanges holds 24 bytes, not pairs of 8-byte integers"),
+])
+def test_a_malformed_fact_is_one_line_naming_its_subject_and_what_is_wrong(kb_file, capsys, subject, name, value,
+                                                                          problem):
+    (scene,) = _scenes(kb_file, capsys)
+    where = "?s a wba:Scene" if subject == "scene" else f"?s wba:primitiveId '{subject}'"
+    assert main(["update", f"DELETE {{ ?s wba:{name} ?old }} INSERT {{ ?s wba:{name} ?value }} WHERE {{ {where} ; "
+                 f"wba:{name} ?old }}", "--bind", f"value={value}", "--kb", str(kb_file)]) == 0
+    before = digest(kb_file)
+    err = refused(["kb", "primitives", "--kb", str(kb_file)], capsys)
+    named = f"<{scene}>" if subject == "scene" else f"<{scene}/{subject}>"
+    assert err == f"wba: error: {kb_file}: {named}: a malformed fact, not a primitives document: {problem}"
+    assert digest(kb_file) == before
+
+
+def test_a_scene_not_in_the_kb_lists_five_scenes_and_how_many_more(kb_file, primitives_json, tmp_path, capsys):
+    import dataclasses
+
+    from wba_rules.perception.records import read_primitives
+
+    document = read_primitives(primitives_json)
+    for k in range(5):  # six scenes in all: five listed, "and 1 more"
+        path = tmp_path / f"scene-{k}.json"
+        write_primitives(dataclasses.replace(document, source={**document.source, "path": f"scene-{k}.xyz"}), path)
+        assert main(["kb", "assert", str(path), "--kb", str(kb_file)]) == 0
+    scenes = _scenes(kb_file, capsys)
+    assert len(scenes) == 6
+    listed = ", ".join(scenes[:5]) + " and 1 more"
+    err = refused(["kb", "primitives", "--kb", str(kb_file), "--scene", "nope"], capsys)
+    assert err == f"wba: error: {kb_file}: no scene 'nope' in the KB (it has {listed})"
+    err = refused(["kb", "primitives", "--kb", str(kb_file)], capsys)
+    assert err == f"wba: error: {kb_file}: the KB has 6 scenes ({listed}): give the scene"
+    assert main(["update", f"DELETE WHERE {{ <{scenes[5]}> ?p ?o }}", "--kb", str(kb_file)]) == 0
+    err = refused(["kb", "primitives", "--kb", str(kb_file), "--scene", "nope"], capsys)
+    assert err == f"wba: error: {kb_file}: no scene 'nope' in the KB (it has {', '.join(scenes[:5])})"
+
+
+def test_an_unknown_prefix_names_the_query_file_and_every_predeclared_prefix(kb_file, tmp_path, capsys):
+    query = tmp_path / "typo.rq"
+    query.write_text("SELECT ?s WHERE { ?s a wab:Plane }")
+    # the prefixes docs/guide/knowledge-base.md says are predeclared, in its order
+    err = refused(["query", str(query), "--kb", str(kb_file)], capsys)
+    assert err == f"wba: error: {query}: unknown prefix 'wab' (predeclared: wba, wbad, rdf, rdfs, owl, xsd, prov, " \
+                  "soma, dul)"

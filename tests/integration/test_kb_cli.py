@@ -97,3 +97,14 @@ def test_bad_primitives_file_writes_nothing(tmp_path):
     result = _run("kb", "assert", str(tmp_path / "bad.json"), "--kb", str(tmp_path / "kb.sqlite"))
     assert result.returncode == 2 and "not a primitives file" in result.stderr
     assert not (tmp_path / "kb.sqlite").exists()
+
+
+def test_kb_primitives_takes_the_scene_as_wba_query_prints_it(kb_file, primitives_json, tmp_path, capsys):
+    """A scene IRI pasted from a query's table, in angle brackets, names the scene as its bare IRI and key do."""
+    assert main(["query", "--kb", str(kb_file), "SELECT ?s WHERE { ?s a wba:Scene }"]) == 0
+    (printed,) = [line for line in capsys.readouterr().out.splitlines() if line.startswith("<")]
+    iri = printed[1:-1]
+    for k, scene in enumerate((printed, iri, iri.rsplit("/", 1)[1])):
+        out = tmp_path / f"back-{k}.json"
+        assert main(["kb", "primitives", "--kb", str(kb_file), "--scene", scene, "-o", str(out)]) == 0, scene
+        assert out.read_bytes() == primitives_json.read_bytes(), scene

@@ -111,3 +111,14 @@ def test_a_kb_with_a_hot_journal_opens_as_last_committed(tmp_path, primitives_fi
     assert kb_path.with_name("kb.sqlite-journal").exists()
     with KnowledgeBase.open(kb_path) as kb:
         assert kb.stats() == before
+
+
+def test_the_lock_file_names_the_holder_while_open_and_nobody_once_closed(tmp_path, primitives_file):
+    """docs/formats/kb.md: KB.lock names the holder (process PID) while the KB is open, and is empty after."""
+    kb_path = tmp_path / "kb.sqlite"
+    lock = tmp_path / "kb.sqlite.lock"
+    for _ in range(2):  # a second holder, too, leaves no name behind
+        with KnowledgeBase.open(kb_path) as kb:
+            kb.assert_primitives(primitives_file)
+            assert lock.read_text() == f"process {os.getpid()}"
+        assert lock.read_text() == ""

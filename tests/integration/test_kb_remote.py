@@ -161,3 +161,60 @@ def test_hypotheses_survive_the_remote_store(remote, document):
     remote.assert_primitives(document)
     derivation = derive_into(remote, RULESETS["armar3"], generated_at=GENERATED_AT)
     assert check_hypotheses(remote, derivation, document) == len(derivation) > 0
+
+
+def test_remote_replace_derived_removes_exactly_the_stale_derived_facts(remote, document):
+    from tests.integration.test_kb import check_replace_derived
+
+    check_replace_derived(remote, document)
+
+
+def test_remote_primitives_are_the_embedded_stores_columns_to_the_dtype(remote, document):
+    """Code written against one store's table (a longer id written into the id column, say) works on the other."""
+    import numpy as np
+
+    with KnowledgeBase.open() as local:
+        for _ in range(2):  # empty, then with a scene
+            there, here = remote.primitives(), local.primitives()
+            assert there.keys() == here.keys()
+            for key in here:
+                assert (there[key].dtype, there[key].shape) == (here[key].dtype, here[key].shape), key
+                if here[key].dtype == object:
+                    assert [str(v) for v in there[key]] == [str(v) for v in here[key]], key
+                else:
+                    np.testing.assert_array_equal(there[key], here[key], err_msg=key)
+            remote.assert_primitives(document)
+            local.assert_primitives(document)
+
+
+def test_remote_export_refuses_a_format_it_cannot_write_and_keeps_every_double(remote, document):
+    import rdflib
+
+    remote.assert_primitives(document)
+    with pytest.raises(KnowledgeBaseError) as error:
+        remote.export("xml")
+    assert str(error.value) == "unknown export format 'xml': expected one of ttl, nt, jsonld"
+    # rdflib writes doubles in Turtle with six digits unless told otherwise, N-Triples in full
+    exact = set(rdflib.Graph().parse(data=remote.export("nt"), format="nt"))
+    assert any(str(o) == repr(document.primitives[0].area) for _, _, o in exact)
+    assert set(rdflib.Graph().parse(data=remote.export("ttl"), format="turtle")) == exact
+
+
+def test_remote_align_adds_the_module_once_beside_other_ontologies(remote):
+    """Beside the wba ontology's header (as an endpoint shared with other tools holds it), the alignment is added
+    whole, and adding it again changes nothing."""
+    import rdflib
+    from rdflib.compare import isomorphic
+
+    from wba_rules.kb import ONTOLOGY_IRI
+    from wba_rules.kb.base import alignment_file
+
+    remote.update(f"INSERT DATA {{ <{ONTOLOGY_IRI}> a owl:Ontology }}")
+    iri, path = alignment_file("soma")
+    assert remote.align("soma") == iri
+    everything = "CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o }"
+    held = remote.query(everything).graph
+    held.remove((rdflib.URIRef(ONTOLOGY_IRI), None, None))
+    assert isomorphic(held, rdflib.Graph().parse(path, format="turtle"))
+    count = len(remote.query(everything).graph)
+    assert remote.align("soma") == iri and len(remote.query(everything).graph) == count

@@ -45,3 +45,18 @@ def test_every_engine_column_round_trips_through_the_kb(document, read):
                 assert table[key][row] == float(expected), (p.id, key)
         kinds.add(p.type)
     assert kinds == {"plane", "cylinder", "sphere"}  # every kind of record, so every optional column, was seen
+
+
+@pytest.mark.parametrize("read", ["tables", "sparql"])
+def test_a_scene_member_that_is_no_primitive_leaves_the_document_and_the_columns_alone(document, read):
+    """Anything else placed in the scene (a note, a label, untyped) is neither a primitive nor an error."""
+    from tests.helpers import sparql_only
+
+    with KnowledgeBase.open() as kb:
+        scene = kb.assert_primitives(document)
+        kb.update('INSERT { wbad:note wba:inScene ?scene ; rdfs:comment "the lab, before the move" ; '
+                  'wba:primitiveId "N1" } WHERE { ?scene a wba:Scene }')
+        store = kb if read == "tables" else sparql_only(kb)
+        assert store.document(scene).to_json() == document.to_json()
+        table = store.primitives(scene)
+    assert sorted(str(i) for i in table["id"]) == sorted(p.id for p in document.primitives)

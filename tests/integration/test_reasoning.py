@@ -22,6 +22,7 @@ def test_a_fresh_kb_is_consistent(document, reasoner, minimum):
         kb.assert_primitives(document)
         report = kb.reason(reasoner)
     assert report.consistent and report.java.major >= minimum
+    assert report.reasoner == reasoner and report.inconsistent_classes == ()
 
 
 def test_a_primitive_that_is_both_plane_and_sphere_is_inconsistent(document):
@@ -43,11 +44,19 @@ def test_cli_exit_status(tmp_path, document, capsys):
     assert main(["kb", "reason", "--kb", str(tmp_path / "kb.sqlite")]) == 1
 
 
-def _fake_java(folder, version: str):
-    """A JAVA_HOME whose java reports ``version``, as ``java -version`` does (on stderr)."""
+def _fake_java(folder, version: str, fails_with: str | None = None):
+    """A JAVA_HOME whose java reports ``version``, as ``java -version`` does (on stderr).
+
+    With ``fails_with``, running anything else prints those lines on stderr and exits 1, as a
+    broken Java installation does.
+    """
     java = folder / "bin" / "java"
     java.parent.mkdir(parents=True)
-    java.write_text(f'#!/bin/sh\necho \'openjdk version "{version}" 2025-04-15\' >&2\n')
+    script = f'#!/bin/sh\necho \'openjdk version "{version}" 2025-04-15\' >&2\n'
+    if fails_with is not None:
+        script = f'#!/bin/sh\nif [ "$1" = "-version" ]; then\n  echo \'openjdk version "{version}"\' >&2\n' \
+            "  exit 0\nfi\n" + "".join(f"echo '{line}' >&2\n" for line in fails_with.splitlines()) + "exit 1\n"
+    java.write_text(script)
     java.chmod(0o755)
     return folder
 
@@ -80,3 +89,57 @@ def test_java_home_wins_when_new_enough(monkeypatch):
     newest = reasoning.find_java(25)
     monkeypatch.setenv("JAVA_HOME", str(reasoning.Path(newest.executable).parents[1]))
     assert reasoning.find_java(17).found_in == "JAVA_HOME"
+
+
+def test_a_new_enough_java_on_path_wins_over_a_newer_installed_one(monkeypatch, tmp_path):
+    """The order the docs give: JAVA_HOME, then PATH, and only then the newest JDK installed."""
+    monkeypatch.delenv("JAVA_HOME", raising=False)
+    monkeypatch.setenv("PATH", str(_fake_java(tmp_path / "on-path", "17.0.15") / "bin"))
+    _fake_java(tmp_path / "jvm" / "jdk-21", "21.0.7")
+    _fake_java(tmp_path / "jvm" / "jdk-25", "25.0.1")
+    monkeypatch.setattr(reasoning, "JVM_FOLDERS", (tmp_path / "jvm",))
+    assert reasoning.find_java(17) == reasoning.JavaRuntime(str(tmp_path / "on-path" / "bin" / "java"), 17, "PATH")
+    # too old on PATH: the newest installed one, not the first
+    assert reasoning.find_java(21) == reasoning.JavaRuntime(str(tmp_path / "jvm" / "jdk-25" / "bin" / "java"), 25,
+                                                            str(tmp_path / "jvm"))
+
+
+def test_an_unknown_reasoner_is_named_with_the_ones_there_are():
+    with KnowledgeBase.open() as kb, pytest.raises(KnowledgeBaseError) as error:
+        kb.reason("fact++")
+    assert str(error.value) == "reason: unknown reasoner 'fact++': expected one of hermit, pellet"
+
+
+def test_a_java_that_fails_to_run_is_a_one_line_error_with_its_last_words(monkeypatch, tmp_path):
+    broken = _fake_java(tmp_path / "jdk", "25.0.1", fails_with="Error occurred during initialization of VM\n"
+                        "Could not reserve enough space for object heap")
+    monkeypatch.setenv("JAVA_HOME", str(broken))
+    with KnowledgeBase.open() as kb:
+        for reasoner in ("hermit", "pellet"):
+            with pytest.raises(KnowledgeBaseError) as error:
+                kb.reason(reasoner)
+            assert str(error.value) == f"reason: {reasoner} failed: Could not reserve enough space for object heap"
+
+
+def test_an_unsatisfiable_class_is_named_in_the_report_and_by_the_cli(tmp_path, document, capsys):
+    odd = "https://w3id.org/wba-rules/data/PlaneAndSphere"  # a subclass of two disjoint classes
+    with KnowledgeBase.open(tmp_path / "kb.sqlite") as kb:
+        kb.assert_primitives(document)
+        kb.update(f"INSERT DATA {{ <{odd}> a owl:Class ; rdfs:subClassOf wba:Plane , wba:Sphere }}")
+        report = kb.reason("hermit")
+    assert report.reasoner == "hermit" and not report.consistent and odd in report.inconsistent_classes
+    assert main(["kb", "reason", "--kb", str(tmp_path / "kb.sqlite")]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("hermit on Java ") and out[1] == "INCONSISTENT" and f"  unsatisfiable: <{odd}>" in out
+
+
+def test_pellet_says_why_the_kb_is_inconsistent(document, capsys, tmp_path):
+    """Pellet prints log lines before its verdict: the report's detail is the verdict, not a log line."""
+    with KnowledgeBase.open(tmp_path / "kb.sqlite") as kb:
+        kb.assert_primitives(document)
+        kb.update("INSERT DATA { wbad:odd a wba:Plane , wba:Sphere }")
+        report = kb.reason("pellet")
+    assert report.reasoner == "pellet" and not report.consistent and report.inconsistent_classes == ()
+    assert report.detail.startswith("ERROR: Ontology is inconsistent"), report.detail
+    assert main(["kb", "reason", "--reasoner", "pellet", "--kb", str(tmp_path / "kb.sqlite")]) == 1
+    assert capsys.readouterr().out.splitlines()[1] == f"INCONSISTENT: {report.detail}"

@@ -14,6 +14,7 @@ import pytest
 from hypothesis import Phase, given, settings, strategies as st
 
 from tests.conformance.w3c import order_keys, same_order, same_solutions
+from wba_rules import QueryError
 from wba_rules.kb import KnowledgeBase
 from wba_rules.kb.namespace import PREFIXES
 from wba_rules.kb.oxigraph import serve
@@ -156,3 +157,25 @@ def test_the_issue_examples_give_sparqls_answer():
         assert str(rdflib.OWL.Class) in types.column("t")
         largest = kb.query("SELECT ?p ?a WHERE { { SELECT (MAX(?b) AS ?a) WHERE { ?q wba:area ?b } } ?p wba:area ?a }")
         assert largest.column("p") == [PREFIXES["wbad"] + "b"]
+
+
+def test_route_types_the_declared_parameters_and_refuses_what_query_refuses():
+    """route() names the engine query() uses; a declared parameter is typed first, so a number given as text (read
+    from a config file, say) keeps the parameterised scan native, as docs/guide/knowledge-base.md says it does."""
+    from tests.conftest import REPO
+
+    text = (REPO / "examples" / "queries" / "large-support-surfaces.rq").read_text()
+    with KnowledgeBase.open() as kb:
+        kb.update('INSERT DATA { wbad:a a wba:Plane ; wba:area "0.5"^^xsd:double ; wba:normalZ "1.0"^^xsd:double ; '
+                  'wba:centroidZ "0.0"^^xsd:double . wbad:b a wba:Plane ; wba:area "2.0"^^xsd:double ; '
+                  'wba:normalZ "1.0"^^xsd:double ; wba:centroidZ "0.75"^^xsd:double }')
+        for value in (0.1, "0.1", 1):
+            result = kb.query(text, {"min_area": value})
+            assert kb.route(text, {"min_area": value}) == (result.engine, "") == ("owlready2", ""), value
+            assert len(result.rows) == (1 if value == 1 else 2), value
+        for bindings, error in (({}, "parameter min_area (xsd:double) is not bound"),
+                                ({"min_area": "big"}, "parameter min_area is xsd:double, got 'big'")):
+            for call in (kb.query, kb.route):
+                with pytest.raises(QueryError) as raised:
+                    call(text, bindings, source="surfaces.rq")
+                assert str(raised.value).startswith(f"surfaces.rq: {error}"), (call, str(raised.value))

@@ -257,7 +257,7 @@ def _query(args: argparse.Namespace) -> int:
             if name in declared and declared[name].datatype == "iri" and short:
                 bindings[name] = kb.resolve_primitive(value)  # a short id (P011) names a primitive when unique
         if hasattr(kb, "route"):
-            engine, why = kb.route(text, bindings)
+            engine, why = kb.route(text, bindings, source=source)
             detail(f"engine: {engine}" + (f" ({why})" if why else ""))
         started = time.perf_counter()
         result = kb.query(text, bindings, source=source)

@@ -104,7 +104,8 @@ def reason(world: owlready2.World, reasoner: str = "hermit") -> ReasoningReport:
     try:
         run(world, debug=0)
     except owlready2.OwlReadyInconsistentOntologyError as exc:
-        return ReasoningReport(reasoner, java, False, (), str(exc).splitlines()[0] if str(exc) else "")
+        lines = str(exc).strip().splitlines()  # the verdict is the last line: Pellet logs warnings before it
+        return ReasoningReport(reasoner, java, False, (), lines[-1] if lines else "")
     except (owlready2.OwlReadyJavaError, subprocess.CalledProcessError, OSError) as exc:
         raise KnowledgeBaseError(f"{reasoner} failed: {str(exc).strip().splitlines()[-1][:300]}",
                                  source="reason") from None

@@ -145,7 +145,8 @@ class RemoteKnowledgeBase(FactStore):
 
     def align(self, name: str) -> str:
         iri, path = alignment_file(name)
-        if not self.query("ASK { ?o a owl:Ontology }", {"o": rdflib.URIRef(iri)}).boolean:
+        # WHERE written out: a remote store binds ?o with a BIND opening it (see query)
+        if not self.query("ASK WHERE { ?o a owl:Ontology }", {"o": rdflib.URIRef(iri)}).boolean:
             body = rdflib.Graph().parse(path, format="turtle").serialize(format="nt")
             self._send_update(f"INSERT DATA {{\n{body}\n}}", source=str(path))
         return iri

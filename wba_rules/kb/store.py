@@ -426,10 +426,14 @@ class KnowledgeBase(FactStore):
             text, prepared = inlined, check_query(inlined)
         return native_refusal(prepared.algebra, self._is_numeric_predicate, _DATA, prepared.prologue), text
 
-    def route(self, text: str, bindings: Mapping[str, Any] | None = None) -> tuple[str, str]:
-        """The engine that :meth:`query` would use, and why not the native one ('' when native)."""
-        prepared = check_query(text)
-        terms = checked_bindings(prepared, bindings, "query", text)
+    def route(self, text: str, bindings: Mapping[str, Any] | None = None, *,
+              source: str = "query") -> tuple[str, str]:
+        """The engine that :meth:`query` would use, and why not the native one ('' when native).
+
+        A malformed query or a bad bound value is the error :meth:`query` gives, naming ``source``.
+        """
+        prepared = check_query(text, source)
+        terms = checked_bindings(prepared, bindings, source, text)
         refusal, _ = self._native_refusal(text, prepared, terms)
         return ("rdflib", refusal) if refusal else ("owlready2", "")
 
