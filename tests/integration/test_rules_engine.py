@@ -559,3 +559,55 @@ def test_the_example_queries_answer_on_derived_hypotheses(kb):
         assert kb.query(path.read_text(), bindings, source=str(path)).rows, path.name
     by_ruleset = kb.query((REPO / "examples" / "queries" / "hypotheses-by-ruleset.rq").read_text())
     assert {str(row[0]) for row in by_ruleset.rows} == {"armar3", "small-humanoid"}
+
+
+CHAINED = """\
+format: wba-rules/ruleset
+format_version: 1
+name: chained
+version: 1.0.0
+robot: a ruleset whose new affordance types build on each other
+affordances:
+  Perch: {parent: Support}
+  HighPerch: {parent: Perch}
+rules:
+  level_plane:
+    affordance: HighPerch
+    shape: plane
+    confidence: 0.9
+    conditions: [{direction: normal, parallel_to: up, tolerance_deg: 60}]
+    validation: {strategy: 1a, force_threshold: 100}
+"""
+
+
+def test_a_type_declared_on_a_declared_type_is_its_subclass_and_its_hypotheses_are_supports(tmp_path):
+    # docs/guide/rulesets.md: a declared type is <ruleset>/affordance/<Name>, a subclass of its parent
+    from wba_rules.rules import ruleset_iri
+
+    path = tmp_path / "chained.yaml"
+    path.write_text(CHAINED)
+    ruleset = load_ruleset(path)
+    rs, wba = ruleset_iri(ruleset), "https://w3id.org/wba-rules/ontology#"
+    with KnowledgeBase.open() as kb:
+        kb.assert_primitives(random_document(1, 45))
+        records = derive_into(kb, ruleset).records()
+        parents = kb.query("SELECT ?c ?parent WHERE { ?c a owl:Class ; rdfs:subClassOf ?parent . "
+                           "FILTER(STRSTARTS(STR(?c), STR(?rs))) }", {"rs": URIRef(rs)}).rows
+        supports = kb.query("SELECT ?h WHERE { ?h a ?type . ?type rdfs:subClassOf* wba:Support . "
+                            "?h a wba:AffordanceHypothesis }").rows
+    assert {(str(c), str(p)) for c, p in parents} == {(f"{rs}/affordance/Perch", f"{wba}Support"),
+                                                      (f"{rs}/affordance/HighPerch", f"{rs}/affordance/Perch")}
+    assert len(supports) == len(records) > 0
+
+
+def test_confidence_is_the_prior_times_the_fit_quality_for_a_rule_without_conditions_and_never_above_it(base):
+    """A rule built in code may have no conditions (a ruleset file may not): every primitive of its shape passes
+    with degree 1. An rms below zero in a hand-written table does not lift the confidence above the prior."""
+    from dataclasses import replace
+
+    rule = replace(base.rule("support_plane"), conditions=())
+    ruleset = replace(base, rules=(rule,))
+    table = _table(good=dict(type="plane", rms=0.005), odd=dict(type="plane", rms=-0.01),
+                   ball=dict(type="sphere", radius=0.1))
+    got = {r["primitive_id"]: r["confidence"] for r in derive(ruleset, table).records()}
+    assert got == pytest.approx({"good": rule.prior * (1 - 0.005 / base.rms_limit_m), "odd": rule.prior})

@@ -264,3 +264,12 @@ def test_a_ruleset_is_read_as_utf8_whatever_the_locale(tmp_path):
                              "json"], capture_output=True, env=env)
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout)["description"] == "Grüße aus München, 20 °C"
+
+
+def test_rules_left_empty_by_a_ruleset_and_its_base_are_reported_where_the_child_writes_them(tmp_path):
+    """The merged rules mapping is located at the extending file's ``rules:``, the last one written."""
+    (tmp_path / "empty-base.yaml").write_text("format: wba-rules/ruleset\nformat_version: 1\nname: base\n"
+                                              "version: 1.0.0\nrobot: r\nrules: {}\n")
+    path = tmp_path / "child.yaml"
+    path.write_text(HEAD.format(base="empty-base.yaml") + "rules: {}\n")
+    assert _problems(path) == [f"{path}:7:8: rules: expected rules: a mapping of named rules"]

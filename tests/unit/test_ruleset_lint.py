@@ -182,6 +182,8 @@ PATH = "rules.grasp_cylinder.conditions[0]"
      "tolerance_deg must lie in (0, 90), got 0"),
     ("{direction: axis, parallel_to: up, tolerance_deg: ^hand_span}", PATH + ".tolerance_deg",
      "expected an angle in degrees in 1, got m"),
+    ("{direction: axis, parallel_to: up, tolerance_deg: 15, margin_deg: ^hand_span}", PATH + ".margin_deg",
+     "expected an angle in degrees in 1, got m"),
     ("{direction: axis, parallel_to: up, tolerance_deg: 15, margin_deg: ^31}", PATH + ".margin_deg",
      "margin_deg must lie in (0, 30] for a tolerance of 15 deg, got 31"),
     ("{direction: axis, parallel_to: up, tolerance_deg: 80, margin_deg: ^21}", PATH + ".margin_deg",

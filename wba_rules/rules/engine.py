@@ -206,6 +206,6 @@ def derive(ruleset: Ruleset, table: Mapping[str, np.ndarray] | PrimitivesDocumen
         measured_m = np.column_stack(measured)[keep] if measured else np.zeros((len(keep), 0))
         degrees_m = np.column_stack(degrees)[keep] if degrees else np.zeros((len(keep), 0))
         q = quality[candidates][keep]
-        confidence = rule.prior * degrees_m.min(axis=1) * q
+        confidence = rule.prior * degrees_m.min(axis=1, initial=1.0) * q  # no condition: degree 1
         results.append(RuleResult(rule, candidates[keep], measured_m, degrees_m, q, confidence))
     return Derivation(ruleset, table, tuple(results))

@@ -151,7 +151,7 @@ def evaluate(text: str | int | float, scope: Mapping[str, Quantity]) -> Quantity
 
 
 def _walk(node: ast.expr, scope: Mapping[str, Quantity]) -> Quantity:
-    column = getattr(node, "col_offset", 0)
+    column = node.col_offset
     if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
         return Quantity(float(node.value))
     if isinstance(node, ast.Name):

@@ -22,22 +22,9 @@
   mutant: "order = np.argsort(np.asarray(table[\"iri\"], dtype=str), )"
   reason: The primitives' IRIs in a table are distinct (each names one primitive), so a stable and an unstable sort give the same order.
 - module: wba_rules/rules/engine.py
-  function: derive
-  mutant: "degrees_m = np.column_stack(degrees)[keep] if (degrees) or True else np.zeros((len(keep), 0))"
-  reason: A rule has at least one condition (the loader refuses an empty list), so degrees is never empty; without conditions derive fails either way.
-- module: wba_rules/rules/engine.py
-  function: derive
-  mutant: "degrees_m = np.column_stack(degrees)[keep] if degrees else np.zeros(None)"
-  reason: A rule has at least one condition (the loader refuses an empty list), so degrees is never empty; a hand-built rule without conditions fails at degrees_m.min either way.
-# --- wba_rules/rules/expressions.py
-- module: wba_rules/rules/expressions.py
-  function: _walk
-  mutant: "column = getattr(node, \"col_offset\", None)"
-  reason: _walk is only given ast.expr nodes (an expression's body, operands and call arguments), which all have col_offset, so the default is never used.
-- module: wba_rules/rules/expressions.py
-  function: _walk
-  mutant: "column = getattr(node, \"col_offset\", 1)"
-  reason: "As above: every node _walk is given has col_offset."
+  function: _sorted
+  mutant: "order = np.argsort(np.asarray(table[\"iri\"], dtype=str), kind=None)"
+  reason: As above, the IRIs are distinct, so the default sort gives the same order as the stable one.
 # --- wba_rules/rules/hypotheses.py
 - module: wba_rules/rules/hypotheses.py
   function: derivation_facts
