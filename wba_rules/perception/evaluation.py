@@ -1,7 +1,20 @@
-"""Scores of extracted primitives against ground truth: type accuracy, angle, radius, IoU."""
+"""Scores of extracted primitives against ground truth: type accuracy, angle, radius, IoU, recall, precision.
+
+Each truth is matched to the primitive whose inliers overlap its points most (by IoU, of any
+type). A truth is *found* when that best match has the truth's type and an IoU of at least
+``FOUND_IOU`` (0.5). Then
+
+* recall = found truths / truths, and
+* precision = primitives that are the found match of some truth / primitives,
+
+each primitive counted once. Fragments of a truth beyond its best match, and fits to
+clutter or to surfaces that are no truth, lower precision; a truth missed, split so finely
+that no piece reaches the IoU, or found as the wrong type lowers recall.
+"""
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
@@ -9,7 +22,9 @@ import numpy as np
 from wba_rules.perception.primitive import Primitive
 from wba_rules.perception.synthetic import GroundTruth
 
-__all__ = ["Match", "Score", "match_primitives"]
+__all__ = ["FOUND_IOU", "Match", "Score", "match_primitives"]
+
+FOUND_IOU = 0.5  # least inlier IoU of a truth's best match for the truth to be found
 
 
 @dataclass(frozen=True)
@@ -21,6 +36,11 @@ class Match:
     angle_error_deg: float | None  # plane normal or cylinder axis
     radius_error_m: float | None
 
+    @property
+    def found(self) -> bool:
+        """The best match has the truth's type and an IoU of at least ``FOUND_IOU``."""
+        return self.primitive is not None and self.type_correct and self.iou >= FOUND_IOU
+
 
 @dataclass(frozen=True)
 class Score:
@@ -31,6 +51,23 @@ class Score:
     def extra_primitives(self) -> int:
         """Primitives that are no truth's best match: fragments, and fits to clutter."""
         return self.primitives - len({m.primitive for m in self.matches if m.primitive is not None})
+
+    @property
+    def truths_found(self) -> int:
+        """Truths found (see ``Match.found``)."""
+        return sum(m.found for m in self.matches)
+
+    @property
+    def recall(self) -> float:
+        """Found truths / truths; 1.0 when there are no truths (none was missed)."""
+        return self.truths_found / len(self.matches) if self.matches else 1.0
+
+    @property
+    def precision(self) -> float:
+        """Primitives that are the found match of some truth / primitives, each counted once;
+        1.0 when there are no primitives (none is wrong)."""
+        matched = {m.primitive for m in self.matches if m.found}
+        return len(matched) / self.primitives if self.primitives else 1.0
 
     @property
     def type_accuracy(self) -> float:
@@ -63,8 +100,17 @@ def match_primitives(primitives: tuple[Primitive, ...], truths: tuple[GroundTrut
     """Match each truth to the primitive whose inliers overlap its points most (by IoU).
 
     ``labels`` gives the truth index of each input point (-1 for none); primitive inlier
-    indices refer to the same points.
+    indices refer to the same points. Primitive ids must be unique: precision counts the
+    primitives matched by their id.
+
+    Raises
+    ------
+    ValueError
+        Two primitives share an id.
     """
+    repeated = sorted(i for i, n in Counter(p.id for p in primitives).items() if n > 1)
+    if repeated:
+        raise ValueError(f"primitive ids must be unique to be scored; repeated: {repeated}")
     matches = []
     for k, truth in enumerate(truths):
         members = np.flatnonzero(labels == k)

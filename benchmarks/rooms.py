@@ -1,0 +1,101 @@
+"""Recall and precision of ``wba_rules.extract_primitives`` on ray-cast rooms (issue 10).
+
+Each scene is ``make_room(seed, noise_m=...)``: a 4 x 3 m floor, two walls, a box, a lying
+pipe, a pole, a ball and a mug on the box, seen by one Kinect-like 640x480 camera (about
+300k points). The extraction gets the known world frame (the points are already z up, so
+the transform is the identity), default parameters and ``rng=0``; the time is that call's
+wall time. Scores are from ``wba_rules.perception.evaluation.match_primitives``: a truth is
+found when its best match by inlier IoU has its type and IoU >= 0.5; recall = found truths /
+truths, precision = primitives that are some truth's found match / primitives.
+
+Run it with ``.venv/bin/python benchmarks/rooms.py [--seeds 0 1 2 3] [--noise-mm 2 5]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import re
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import wba_rules
+from wba_rules.input import cloud_from_array, world_frame
+from wba_rules.perception.evaluation import Score, match_primitives
+from wba_rules.perception.synthetic import NOISE_MODELS, make_room
+
+HEADERS = ["seed", "noise mm", "points", "truths", "primitives", "found", "recall", "precision", "on no truth",
+           "time s"]
+
+
+def machine_lines() -> list[str]:
+    cpuinfo = Path("/proc/cpuinfo")
+    model = re.search(r"^model name\s*:\s*(.+)$", cpuinfo.read_text(), re.M) if cpuinfo.exists() else None
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return [f"CPU: {model.group(1).strip() if model else platform.processor() or 'unknown'}, "
+            f"{os.cpu_count()} logical cores, {usable} usable; load average {os.getloadavg()[0]:.2f} at the start",
+            f"Python {platform.python_version()}, numpy {np.__version__}, wba_rules {wba_rules.__version__}"]
+
+
+def run_scene(seed: int, noise_m: float, noise_model: str) -> tuple[list[str], Score]:
+    scene = make_room(seed, noise_m=noise_m, noise_model=noise_model)
+    cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
+    frame = world_frame(cloud, up=[0, 0, 1])
+    start = time.perf_counter()
+    extraction = wba_rules.extract_primitives(cloud, frame=frame, rng=0)
+    seconds = time.perf_counter() - start
+    score = match_primitives(extraction.primitives, scene.truths, scene.labels)
+    # primitives whose inliers are mostly points of no truth (cylinder ends, the mug's top)
+    stray = sum(np.mean(scene.labels[p.inlier_indices] < 0) > 0.5 for p in extraction.primitives)
+    row = [str(seed), f"{noise_m * 1e3:g}", f"{len(scene.points):,}", str(len(scene.truths)),
+           str(len(extraction.primitives)), str(score.truths_found), f"{score.recall:.2f}", f"{score.precision:.2f}",
+           str(stray), f"{seconds:.1f}"]
+    return row, score
+
+
+def text_table(rows: list[list[str]]) -> str:
+    widths = [max(len(h), *(len(r[k]) for r in rows)) for k, h in enumerate(HEADERS)]
+    lines = [HEADERS, ["-" * w for w in widths], *rows]
+    return "\n".join("  ".join(c.rjust(w) for c, w in zip(line, widths)) for line in lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3], metavar="SEED",
+                        help="room seeds (default 0 1 2 3)")
+    parser.add_argument("--noise-mm", type=float, nargs="+", default=[2.0, 5.0], metavar="MM",
+                        help="range noise sigma in millimetres (default 2 5)")
+    parser.add_argument("--noise-model", choices=NOISE_MODELS, default="constant",
+                        help="constant sigma, or sigma growing with the square of the range (sigma at 2 m)")
+    args = parser.parse_args(argv)
+    if any(s < 0 for s in args.seeds):
+        parser.error("--seeds must be non-negative integers")
+    if any(not np.isfinite(n) or n < 0 for n in args.noise_mm):
+        parser.error("--noise-mm must be finite and >= 0")
+    print("\n".join(machine_lines()))
+    print(f"noise model: {args.noise_model}; extract_primitives defaults, frame = identity (given), rng = 0\n",
+          flush=True)
+    rows, scores = [], []
+    started = time.perf_counter()
+    for noise_mm in args.noise_mm:
+        for seed in args.seeds:
+            print(f"  seed {seed}, {noise_mm:g} mm ...", file=sys.stderr, flush=True)
+            row, score = run_scene(seed, noise_mm / 1e3, args.noise_model)
+            rows.append(row)
+            scores.append(score)
+    print(text_table(rows))
+    recall = statistics.mean(s.recall for s in scores)
+    precision = statistics.mean(s.precision for s in scores)
+    print(f"\nmean recall {recall:.2f}, mean precision {precision:.2f} over "
+          f"{len(rows)} scenes; 'on no truth': primitives whose inliers are mostly unlabelled points")
+    print(f"total time {time.perf_counter() - started:.0f} s (scene generation included)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
