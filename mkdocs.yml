@@ -77,6 +77,8 @@ nav:
       - wba_rules.input: api/input.md
       - wba_rules.perception: api/perception.md
       - wba_rules.perception.records: api/records.md
+      - wba_rules.perception.sampling: api/sampling.md
+      - wba_rules.perception.search: api/search.md
       - wba_rules.perception.synthetic: api/synthetic.md
       - wba_rules.perception.evaluation: api/evaluation.md
       - wba_rules.kb: api/kb.md

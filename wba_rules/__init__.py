@@ -7,7 +7,7 @@ frame) -> :mod:`wba_rules.perception` (planes, cylinders, spheres) -> :mod:`wba_
 
 from wba_rules.errors import (CloudError, CloudNotFoundError, DegenerateGeometryError, FormatError, FrameError,
                               KnowledgeBaseError, OutputError, ParameterError, PlausibilityWarning, QueryError,
-                              QuerySyntaxError, RulesetError, UnitsWarning, UnsupportedQueryError, WbaError,
+                              QuerySyntaxError, RulesetError, SearchCapWarning, UnitsWarning, UnsupportedQueryError, WbaError,
                               WbaWarning)
 from wba_rules.input import Cloud, WorldFrame, load_cloud, load_pose, world_frame
 from wba_rules.perception import Extraction, ExtractionParams, Primitive, extract_primitives
@@ -19,4 +19,4 @@ __all__ = ["__version__", "Cloud", "WorldFrame", "load_cloud", "load_pose", "wor
            "ExtractionParams", "Primitive", "extract_primitives", "read_primitives", "write_primitives",
            "WbaError", "WbaWarning", "UnitsWarning", "CloudError", "CloudNotFoundError", "ParameterError",
            "FrameError", "DegenerateGeometryError", "FormatError", "KnowledgeBaseError", "QueryError", "RulesetError",
-           "OutputError", "PlausibilityWarning", "QuerySyntaxError", "UnsupportedQueryError"]
+           "OutputError", "PlausibilityWarning", "SearchCapWarning", "QuerySyntaxError", "UnsupportedQueryError"]

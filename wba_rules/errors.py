@@ -12,6 +12,7 @@ __all__ = [
     "WbaWarning",
     "UnitsWarning",
     "PlausibilityWarning",
+    "SearchCapWarning",
     "CloudError",
     "CloudNotFoundError",
     "ParameterError",
@@ -50,6 +51,10 @@ class WbaWarning(UserWarning):
 
 class UnitsWarning(WbaWarning):
     """The data look as if they were read in the wrong unit."""
+
+
+class SearchCapWarning(WbaWarning):
+    """A RANSAC round stopped at ``max_hypotheses`` before its stopping rule held: a shape may have been missed."""
 
 
 class PlausibilityWarning(WbaWarning):

@@ -20,15 +20,15 @@ def _extract(scene, params=None, seed=0):
 
 
 # Accuracy over seeds 0-3, as means (one seed's luck neither passes nor fails a change). Measured
-# on 2026-12-13 (noise: type accuracy, max normal/axis error deg, max radius error m, mean inlier
-# IoU, primitives beyond the 8 true ones):
-#   1 mm: 1.00, 0.049, 0.0001, 0.992, 0.0    3 mm: 1.00, 0.153, 0.0004, 0.978, 1.5
-#   5 mm: 1.00, 0.548, 0.0013, 0.847, 11.0 (large surfaces break into fragments: a known weakness)
-# Each bound allows about 1.5 times today's error (1 - IoU for the IoU), so a change that doubles
-# an error fails.
+# on 2026-12-15, after local optimisation until the inliers stop growing (noise: type accuracy,
+# max normal/axis error deg, max radius error m, mean inlier IoU, primitives beyond the 8 true ones):
+#   1 mm: 1.00, 0.054, 0.0001, 0.992, 0.0    3 mm: 1.00, 0.152, 0.0004, 0.979, 0.25
+#   5 mm: 1.00, 0.410, 0.0011, 0.885, 2.75 (before: 0.548, 0.0013, 0.847, 11.0, one refit step only)
+# Each bound allows about 1.5 times today's error (1 - IoU for the IoU; a whole primitive more
+# where 1.5 times is less than one), so a change that doubles an error fails.
 SEEDS = range(4)
-BOUNDS = [(0.001, 0.95, 0.1, 0.00015, 0.988, 0.5), (0.003, 0.95, 0.25, 0.0006, 0.967, 2.5),
-          (0.005, 0.95, 0.8, 0.002, 0.80, 16.0)]
+BOUNDS = [(0.001, 0.95, 0.1, 0.00015, 0.988, 0.5), (0.003, 0.95, 0.25, 0.0006, 0.967, 1.25),
+          (0.005, 0.95, 0.6, 0.0017, 0.83, 4.5)]
 
 
 @pytest.mark.parametrize("noise, accuracy, angle, radius, iou, extra", BOUNDS)

@@ -9,13 +9,14 @@ tau_min < |O| < tau_max and a model is found.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from wba_rules.params import as_rng
 from wba_rules import _open3d
-from wba_rules.errors import CloudError, DegenerateGeometryError
+from wba_rules.errors import CloudError, DegenerateGeometryError, SearchCapWarning
 from wba_rules.input.cloud import Cloud
 from wba_rules.input.frames import WorldFrame, world_frame
 from wba_rules.perception.clustering import euclidean_clusters
@@ -24,7 +25,9 @@ from wba_rules.perception.measures import (axis_span, canonical_axis, occupied_a
                                            plane_hull_area, surface_coordinates)
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.primitive import Primitive
-from wba_rules.perception.ransac import SHAPE_REGISTRY, Model, best_model, inlier_mask, refit, residuals_of
+from wba_rules.perception.ransac import SHAPE_REGISTRY, Model, inlier_mask, refit, residuals_of
+from wba_rules.perception.sampling import CellIndex
+from wba_rules.perception.search import ShapeSearch
 from wba_rules.perception.voxels import VoxelGrid, voxelize
 
 __all__ = ["Extraction", "SkippedSegment", "extract_primitives"]
@@ -33,6 +36,7 @@ __all__ = ["Extraction", "SkippedSegment", "extract_primitives"]
 _SHAPE_PREFERENCE = ("plane", "sphere", "cylinder")
 # The refit inside a round only steers the inlier set; the primitive's own fit uses more points.
 _LOCAL_REFIT_POINTS = 1500
+_LOCAL_STEPS = 5
 # Curved inliers that all lie this close to one plane (a fraction of the distance threshold,
 # for this quantile of them) are taken to be a plane.
 _FLAT_QUANTILE = 0.95
@@ -68,6 +72,11 @@ class Extraction:
         Segments Algorithm 1 did not decompose (more than tau_max points).
     timings_s : dict
         Wall time of each stage, in seconds.
+    hypotheses : dict
+        RANSAC hypotheses drawn, per shape, over all segments.
+    capped_rounds : int
+        Rounds of a shape's search that ``max_hypotheses`` stopped before the stopping rule held
+        (a :class:`~wba_rules.errors.SearchCapWarning` says so).
     """
 
     primitives: tuple[Primitive, ...]
@@ -79,6 +88,8 @@ class Extraction:
     voxels: int
     skipped_segments: tuple[SkippedSegment, ...] = ()
     timings_s: dict[str, float] = field(default_factory=dict)
+    hypotheses: dict[str, int] = field(default_factory=dict)
+    capped_rounds: int = 0
 
 
 def _check_not_degenerate(points: np.ndarray, source: str) -> None:
@@ -156,14 +167,17 @@ def best_shape(inlier_counts: dict[str, int]) -> str:
     return max(inlier_counts, key=lambda name: (inlier_counts[name], -_SHAPE_PREFERENCE.index(name)))
 
 
-def _one_round(remaining: np.ndarray, points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
+def _one_round(segment: np.ndarray, alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.ndarray,
+               normals: np.ndarray, params: ExtractionParams,
                rng: np.random.Generator) -> tuple[Model, np.ndarray] | None:
-    """Best-of-three: the shape whose best hypothesis has the most inliers, refitted."""
-    pts, nrm = points[remaining], normals[remaining]
+    """Best-of-three on the live points of a segment: the shape whose best hypothesis has the most inliers, refitted.
+
+    Returns the model and the mask of its inliers among the live points.
+    """
+    pts, nrm = points[segment][alive], normals[segment][alive]
     found = {}
-    for name in params.shape_list:
-        key = "sphere/four_points" if name == "sphere" and params.sphere_sampler == "four_points" else name
-        result = best_model(SHAPE_REGISTRY[key], pts, nrm, params, rng)
+    for name, search in searches.items():
+        result = search.best(alive, rng)
         if result is not None:
             found[name] = result
     if not found:
@@ -173,12 +187,19 @@ def _one_round(remaining: np.ndarray, points: np.ndarray, normals: np.ndarray, p
     mask = inlier_mask(model, pts, nrm, params)[0]
     if mask.sum() < params.min_inliers:
         return None
-    # One local optimisation step: refit on the inliers and keep it if it explains more.
-    fitted = refit(model, pts[mask], nrm[mask], rng, max_points=_LOCAL_REFIT_POINTS)
-    if fitted is not None and SHAPE_REGISTRY[winner].radius_ok(fitted, params):
+    # Local optimisation: refit on the inliers while that explains more of them (a hypothesis
+    # from a small neighbourhood reaches only part of a noisy surface).
+    for _ in range(_LOCAL_STEPS):
+        fitted = refit(model, pts[mask], nrm[mask], rng, max_points=_LOCAL_REFIT_POINTS)
+        if fitted is None or not SHAPE_REGISTRY[winner].radius_ok(fitted, params):
+            break
         refitted_mask = inlier_mask(fitted, pts, nrm, params)[0]
-        if refitted_mask.sum() >= mask.sum():
-            model, mask = fitted, refitted_mask
+        if refitted_mask.sum() < mask.sum():
+            break
+        grew = refitted_mask.sum() > mask.sum() * 1.01
+        model, mask = fitted, refitted_mask
+        if not grew:
+            break
     if model.shape != "plane" and "plane" in params.shape_list:
         flat = _plane_if_flat(pts[mask], params, rng)
         if flat is not None:
@@ -186,6 +207,16 @@ def _one_round(remaining: np.ndarray, points: np.ndarray, normals: np.ndarray, p
             if flat_mask.sum() >= params.min_inliers:
                 model, mask = flat, flat_mask
     return model, mask
+
+
+def _searches(points: np.ndarray, normals: np.ndarray, params: ExtractionParams) -> dict[str, ShapeSearch]:
+    """One search per shape over a segment, sharing one cell index."""
+    index = CellIndex.build(points, params.sample_radius_m, params.sample_levels)
+    searches = {}
+    for name in params.shape_list:
+        key = "sphere/four_points" if name == "sphere" and params.sphere_sampler == "four_points" else name
+        searches[name] = ShapeSearch(SHAPE_REGISTRY[key], points, normals, index, params)
+    return searches
 
 
 def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, frame: WorldFrame | None = None,
@@ -229,29 +260,45 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     clock["segments"] = time.perf_counter()
     primitives: list[Primitive] = []
     skipped: list[SkippedSegment] = []
+    hypotheses: dict[str, int] = {}
+    capped = 0
     for segment in range(int(labels.max()) + 1):  # largest first
-        remaining = np.flatnonzero(labels == segment)
+        in_segment = np.flatnonzero(labels == segment)
+        alive = np.ones(len(in_segment), dtype=bool)
+        searches = _searches(points[in_segment], normals[in_segment], params) \
+            if params.tau_min < len(in_segment) < params.tau_max else {}
         rounds = 0
-        while params.tau_min < len(remaining) < params.tau_max and rounds < params.max_rounds:
+        while params.tau_min < alive.sum() < params.tau_max and rounds < params.max_rounds:
             rounds += 1
-            result = _one_round(remaining, points, normals, params, rng)
+            result = _one_round(in_segment, alive, searches, points, normals, params, rng)
             if result is None:
                 break
             model, mask = result
-            inliers = remaining[mask]
+            live = np.flatnonzero(alive)
+            inliers = in_segment[live[mask]]
             clusters = euclidean_clusters(points[inliers], params.cluster_eps_m)
             for cluster in range(int(clusters.max(initial=-1)) + 1):
                 members = inliers[clusters == cluster]
                 if len(members) >= params.min_inliers:
                     primitives.append(_build_primitive(model, members, points, normals, sensor, grid, cloud,
                                                        int(segment), params, rng))
-            remaining = remaining[~mask]
-        if len(remaining) >= params.tau_max:
-            skipped.append(SkippedSegment(int(segment), int(len(remaining)),
-                                          f"{len(remaining)} points left, not fewer than tau_max = {params.tau_max}"))
+            alive[live[mask]] = False
+        for name, search in searches.items():
+            hypotheses[name] = hypotheses.get(name, 0) + search.draws.total
+            capped += search.capped_rounds
+        left = int(alive.sum())
+        if left >= params.tau_max:
+            skipped.append(SkippedSegment(int(segment), left,
+                                          f"{left} points left, not fewer than tau_max = {params.tau_max}"))
     clock["ransac"] = time.perf_counter()
+    if capped:
+        warnings.warn(SearchCapWarning(
+            f"{cloud.source}: {capped} RANSAC round(s) stopped at max_hypotheses = {params.max_hypotheses} before a "
+            f"shape of min_inliers = {params.min_inliers} points could be ruled out at search_confidence "
+            f"{params.search_confidence}; raise max_hypotheses to search further"), stacklevel=2)
     named = tuple(replace(p, id=f"P{k:03d}") for k, p in enumerate(primitives))
     stages = ["start", "voxels", "normals", "segments", "ransac"]
     timings = {b: clock[b] - clock[a] for a, b in zip(stages, stages[1:])}
-    return Extraction(named, frame, cloud, params, seed, sensor, len(points), tuple(skipped), timings)
+    return Extraction(named, frame, cloud, params, seed, sensor, len(points), tuple(skipped), timings, hypotheses,
+                      capped)
 

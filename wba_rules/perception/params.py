@@ -52,13 +52,22 @@ class ExtractionParams:
     max_sphere_radius_m: float = param(0.5, _LENGTH_M, "largest sphere radius accepted", "m")
     min_inliers: int = param(50, _COUNT, "fewest inliers (voxel points) for a model to be found, "
                              "and for one euclidean cluster of its inliers to become a primitive", "voxels")
-    hypotheses: int = param(200, Interval(int, 1, 100_000), "RANSAC hypotheses drawn per shape per round", "")
+    hypotheses: int = param(200, Interval(int, 1, 100_000), "RANSAC hypotheses drawn and scored together, "
+                            "per shape; a round draws batches until the stopping rule holds", "")
+    search_confidence: float = param(0.99, Interval(float, 0.0, 1.0, closed="neither"), "a round stops once a "
+                                     "shape as large as its best one would have been found with this probability "
+                                     "(Schnabel et al. 2007), and comes back empty when no shape of min_inliers "
+                                     "points was found at this confidence", "")
+    max_hypotheses: int = param(20_000, Interval(int, 1, None), "most hypotheses per shape in one round, "
+                                "whatever the stopping rule asks for", "")
     score_sample_size: int = param(1000, Interval(int, 10, None), "random points all hypotheses are first "
                                    "scored on; the best refine_top are rescored on ten times as many", "points")
     refine_top: int = param(3, Interval(int, 1, 100), "hypotheses per shape rescored on the wider "
                              "sample; only the winner across shapes is scored on every point", "")
-    sample_radius_m: float = param(0.15, _LENGTH_M, "the companions of a sample's first point are drawn "
-                                   "within this distance of it (local sampling)", "m")
+    sample_radius_m: float = param(0.15, _LENGTH_M, "edge of the largest cell the companions of a sample's "
+                                   "first point are drawn from (local sampling)", "m")
+    sample_levels: int = param(4, Interval(int, 1, 12), "cell sizes companions are drawn from: "
+                               "sample_radius_m, half that, and so on (the levels of an octree)", "")
     cluster_eps_m: float = param(0.02, _LENGTH_M, "neighbour distance of the euclidean clustering that "
                                  "splits one model's inliers into separate primitives", "m")
     area_cell_m: float = param(0.01, _LENGTH_M, "cell edge of the grid on which a primitive's "

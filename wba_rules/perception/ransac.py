@@ -4,7 +4,7 @@ Each shape provides three pure numpy functions over a batch of K hypotheses at o
 ``hypothesize`` (minimal samples to models), ``residuals`` (distance and normal agreement of
 M points to K models, as (K, M) arrays) and ``refit`` (least squares on the inliers). A
 hypothesis whose sample is degenerate (collinear points, parallel normals, a radius out of
-range) is marked invalid instead of raising. :func:`best_model` runs one round for one shape.
+range) is marked invalid instead of raising. :mod:`wba_rules.perception.search` draws and scores them.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from wba_rules.errors import DegenerateGeometryError
 from wba_rules.perception.fitting import fit_cylinder, fit_plane, fit_sphere
 from wba_rules.perception.params import ExtractionParams
 
-__all__ = ["Model", "Shape", "SHAPE_REGISTRY", "best_model", "residuals_of", "inlier_mask"]
+__all__ = ["Model", "Shape", "SHAPE_REGISTRY", "residuals_of", "inlier_mask", "refit"]
 
 _EPS = 1e-12
 _MAX_REFIT_POINTS = 4000
@@ -191,58 +191,3 @@ SHAPE_REGISTRY = {
     "sphere": Shape("sphere", 2, _sphere_hypotheses_normals),
     "sphere/four_points": Shape("sphere", 4, _sphere_hypotheses_points),
 }
-
-
-def _local_samples(points: np.ndarray, count: int, companions: int, radius_m: float,
-                   rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """``count`` samples of 1 + ``companions`` point indices, companions near the first one.
-
-    Drawing the companions from a neighbourhood, not the whole segment, keeps the chance of
-    an all-inlier sample high for small parts of cluttered segments.
-    """
-    first = rng.integers(len(points), size=count)
-    candidates = rng.integers(len(points), size=(count, 8 * companions + 16))
-    distance = np.linalg.norm(points[candidates] - points[first][:, None, :], axis=2)
-    usable = (distance <= radius_m) & (candidates != first[:, None])
-    keys = np.where(usable, rng.random(candidates.shape), np.inf)
-    order = np.argsort(keys, axis=1)[:, :companions]
-    chosen = np.take_along_axis(candidates, order, axis=1)
-    found = np.isfinite(np.take_along_axis(keys, order, axis=1)).all(axis=1)
-    return np.column_stack([first, chosen]), found
-
-
-def best_model(shape: Shape, points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
-               rng: np.random.Generator) -> tuple[Model, float] | None:
-    """One RANSAC round for one shape: the best hypothesis and its estimated inlier count.
-
-    Scoring is preemptive: all hypotheses are scored on ``score_sample_size / 10`` random
-    points, the best fifth on ``score_sample_size``, the best ``refine_top`` of those on ten
-    times as many (or all points, if fewer), and the winner's count is scaled to the whole set. Only the winner across shapes is then scored on every point.
-    Returns None when no valid hypothesis is expected to reach ``min_inliers``.
-    """
-    if len(points) < max(shape.sample_size, params.min_inliers):
-        return None
-    samples, found = _local_samples(points, params.hypotheses, shape.sample_size - 1, params.sample_radius_m, rng)
-    sample_normals = normals[samples]
-    model = shape.hypothesize(points[samples], sample_normals, params)
-    valid = model.valid & found & np.isfinite(sample_normals).all(axis=(1, 2))
-    if not valid.any():
-        return None
-    survivors = np.flatnonzero(valid)
-    # Preemptive scoring: each stage scores the survivors on more points and keeps fewer.
-    stages = ((params.score_sample_size // 10, max(params.refine_top, params.hypotheses // 5)),
-              (params.score_sample_size, params.refine_top), (10 * params.score_sample_size, 1))
-    for sample_size, keep in stages:
-        subset = rng.choice(len(points), min(len(points), max(sample_size, 20)), replace=False)
-        candidates = Model(shape.name, {k: v[survivors] for k, v in model.arrays.items()}, model.valid[survivors])
-        counts = inlier_mask(candidates, points[subset], normals[subset], params).sum(axis=1)
-        order = np.argsort(-counts, kind="stable")[:keep]
-        order = order[counts[order] > 0]
-        if len(order) == 0:
-            return None
-        survivors = survivors[order]
-    best = survivors[0]
-    estimate = counts[order[0]] * len(points) / len(subset)
-    if estimate < params.min_inliers:
-        return None
-    return model.take(int(best)), float(estimate)

@@ -36,6 +36,17 @@ class VoxelGrid:
         positions = offsets + np.arange(lengths.sum())
         return np.sort(self._order[positions])
 
+    @property
+    def sizes(self) -> np.ndarray:
+        """The number of input points in each voxel."""
+        return np.diff(self._starts)
+
+    def draw(self, voxels: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Input points drawn from each of ``voxels`` (K,), one per uniform number in ``u`` (K, M) in [0, 1)."""
+        starts = self._starts[voxels]
+        counts = self._starts[voxels + 1] - starts
+        return self._order[starts[:, None] + (u * counts[:, None]).astype(np.int64)]
+
 
 def voxelize(points: np.ndarray, voxel_size_m: float) -> VoxelGrid:
     """Average ``(N, 3)`` points on a grid of ``voxel_size_m`` cubes."""
