@@ -21,6 +21,7 @@ from wba_rules.input.cloud import Cloud
 from wba_rules.input.frames import WorldFrame, world_frame
 from wba_rules.perception.clustering import euclidean_clusters
 from wba_rules.perception.fitting import check_points, fit_plane
+from wba_rules.perception.merging import Piece, absorb_edges, merge_pieces
 from wba_rules.perception.measures import (axis_span, canonical_axis, occupied_area, oriented_extent,
                                            plane_hull_area, surface_coordinates)
 from wba_rules.perception.params import ExtractionParams
@@ -260,6 +261,8 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     clock["segments"] = time.perf_counter()
     primitives: list[Primitive] = []
     skipped: list[SkippedSegment] = []
+    pieces: list[Piece] = []
+    piece_segments: list[int] = []
     hypotheses: dict[str, int] = {}
     capped = 0
     for segment in range(int(labels.max()) + 1):  # largest first
@@ -280,8 +283,8 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
             for cluster in range(int(clusters.max(initial=-1)) + 1):
                 members = inliers[clusters == cluster]
                 if len(members) >= params.min_inliers:
-                    primitives.append(_build_primitive(model, members, points, normals, sensor, grid, cloud,
-                                                       int(segment), params, rng))
+                    pieces.append(Piece(model, members))
+                    piece_segments.append(int(segment))
             alive[live[mask]] = False
         for name, search in searches.items():
             hypotheses[name] = hypotheses.get(name, 0) + search.draws.total
@@ -291,13 +294,24 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
             skipped.append(SkippedSegment(int(segment), left,
                                           f"{left} points left, not fewer than tau_max = {params.tau_max}"))
     clock["ransac"] = time.perf_counter()
+    merged, merged_segments = [], []
+    for group in merge_pieces(pieces, points, normals, params, rng, sensor):
+        largest = max(group, key=lambda k: len(pieces[k].members))
+        merged.append(Piece(pieces[largest].model, np.sort(np.concatenate([pieces[k].members for k in group]))))
+        merged_segments.append(piece_segments[largest])
+    kept = absorb_edges(merged, points, params)
+    segment_of = {id(p.model): s for p, s in zip(merged, merged_segments)}
+    for piece in kept:
+        primitives.append(_build_primitive(piece.model, piece.members, points, normals, sensor, grid, cloud,
+                                           segment_of[id(piece.model)], params, rng))
+    clock["merge"] = time.perf_counter()
     if capped:
         warnings.warn(SearchCapWarning(
             f"{cloud.source}: {capped} RANSAC round(s) stopped at max_hypotheses = {params.max_hypotheses} before a "
             f"shape of min_inliers = {params.min_inliers} points could be ruled out at search_confidence "
             f"{params.search_confidence}; raise max_hypotheses to search further"), stacklevel=2)
     named = tuple(replace(p, id=f"P{k:03d}") for k, p in enumerate(primitives))
-    stages = ["start", "voxels", "normals", "segments", "ransac"]
+    stages = ["start", "voxels", "normals", "segments", "ransac", "merge"]
     timings = {b: clock[b] - clock[a] for a, b in zip(stages, stages[1:])}
     return Extraction(named, frame, cloud, params, seed, sensor, len(points), tuple(skipped), timings, hypotheses,
                       capped)

@@ -1,0 +1,89 @@
+"""Fragments of one surface merged, edge strips given back (issue 10, point 4)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wba_rules import ExtractionParams, extract_primitives
+from wba_rules.input import cloud_from_array, world_frame
+from wba_rules.perception.merging import Piece, absorb_edges, merge_pieces
+from wba_rules.perception.ransac import Model
+from wba_rules.perception.synthetic import make_room
+
+PARAMS = ExtractionParams()
+SENSOR = np.array([0.0, -2.0, 1.5])
+
+
+def _plane(normal, offset) -> Model:
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    return Model("plane", {"normal": n[None], "offset": np.array([float(offset)])}, np.array([True]))
+
+
+def _grid(x0, x1, y0, y1, z=0.0, step=0.005):
+    x, y = np.meshgrid(np.arange(x0, x1, step), np.arange(y0, y1, step))
+    return np.column_stack([x.ravel(), y.ravel(), np.full(x.size, z)])
+
+
+def _cloud(*parts):
+    points = np.vstack(parts)
+    starts = np.cumsum([0] + [len(p) for p in parts])
+    return points, [np.arange(a, b) for a, b in zip(starts[:-1], starts[1:])]
+
+
+def _groups(pieces, points, sensor=SENSOR):
+    normals = np.tile([0.0, 0.0, 1.0], (len(points), 1))
+    return merge_pieces(pieces, points, normals, PARAMS, np.random.default_rng(0), sensor)
+
+
+def test_coplanar_pieces_that_touch_are_one_surface_and_a_parallel_one_is_not():
+    points, (left, right, above) = _cloud(_grid(0, 0.5, 0, 0.5), _grid(0.51, 1.0, 0, 0.5), _grid(0, 1.0, 0, 0.5, 0.05))
+    floor, shelf = _plane([0, 0, 1], 0.0), _plane([0, 0, 1], -0.05)
+    groups = _groups([Piece(floor, left), Piece(floor, right), Piece(shelf, above)], points)
+    assert groups == [[0, 1], [2]]
+
+
+def test_a_gap_behind_a_nearer_object_is_bridged_and_a_gap_the_sensor_sees_through_is_not():
+    # two floor pieces 30 cm apart along y; the sensor looks along +y from y = -2 m
+    near, far = _grid(-0.5, 0.5, 0, 0.5), _grid(-0.5, 0.5, 0.8, 1.3)
+    # a box face between the sensor and the gap, standing on the floor in front of it: its shadow is the gap
+    box = np.column_stack([_grid(-0.6, 0.6, 0.0, 0.3)[:, 0], np.full(len(_grid(-0.6, 0.6, 0.0, 0.3)), 0.45),
+                           _grid(-0.6, 0.6, 0.0, 0.3)[:, 1]])
+    floor, wall = _plane([0, 0, 1], 0.0), _plane([0, -1, 0], 0.45)
+    points, (a, b, c) = _cloud(near, far, box)
+    assert _groups([Piece(floor, a), Piece(floor, b), Piece(wall, c)], points) == [[0, 1], [2]]
+    points, (a, b) = _cloud(near, far)  # no box: the sensor sees the empty gap
+    assert _groups([Piece(floor, a), Piece(floor, b)], points) == [[0], [1]]
+    assert _groups([Piece(floor, a), Piece(floor, b)], points, sensor=None) == [[0], [1]]
+    # seen from 10 cm above the floor, the lines of sight graze the near piece: the floor hides nothing
+    assert _groups([Piece(floor, a), Piece(floor, b)], points, sensor=np.array([0.0, -2.0, 0.1])) == [[0], [1]]
+
+
+def test_an_edge_strip_goes_back_to_the_faces_that_meet_there_and_a_book_on_the_table_stays():
+    rng = np.random.default_rng(0)
+    floor_pts = _grid(0, 1, 0, 1)
+    wall_pts = _grid(0, 1, 0, 0.5)[:, [0, 2, 1]] + [0, 1.0, 0]  # the plane y = 1, z from 0 to 0.5
+    # points within a centimetre of the edge y = 1, z = 0, on either face, fitted as a 45-degree strip
+    t = rng.uniform(0, 0.008, 300)
+    along = rng.uniform(0, 1, 300)
+    on_floor = rng.random(300) < 0.5
+    strip = np.column_stack([along, np.where(on_floor, 1 - t, 1.0), np.where(on_floor, 0.0, t)])
+    book = _grid(0.2, 0.5, 0.2, 0.4, 0.02)
+    points, (f, w, s, b) = _cloud(floor_pts, wall_pts, strip, book)
+    pieces = [Piece(_plane([0, 0, 1], 0), f), Piece(_plane([0, 1, 0], -1), w),
+              Piece(_plane([0, 1, 1], -1 / np.sqrt(2)), s), Piece(_plane([0, 0, 1], -0.02), b)]
+    kept = absorb_edges(pieces, points, PARAMS)
+    assert [len(p.members) for p in kept] == [len(f) + on_floor.sum(), len(w) + (~on_floor).sum(), len(b)]
+    assert set(kept[0].members) >= set(s[on_floor]) and set(kept[1].members) >= set(s[~on_floor])
+
+
+def test_in_a_room_each_wall_and_the_floor_is_one_primitive_though_the_pole_shadows_the_back_wall():
+    """What a person sees: one floor, one back wall, one side wall, however the objects cut their view."""
+    scene = make_room(1, noise_m=0.005)
+    cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
+    extraction = extract_primitives(cloud, frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
+    for name in ("floor", "back wall", "side wall"):
+        truth = next(k for k, t in enumerate(scene.truths) if t.name == name)
+        points = np.flatnonzero(scene.labels == truth)
+        holders = [p for p in extraction.primitives if np.isin(p.inlier_indices, points).mean() > 0.5]
+        assert len(holders) == 1, (name, [(p.id, p.inlier_count) for p in holders])
+        assert np.isin(points, holders[0].inlier_indices).mean() > 0.95, name

@@ -1,0 +1,233 @@
+"""Fragments of one surface made one primitive again (issue 10, point 4).
+
+Segment borders, the euclidean clustering of a model's inliers and the order of RANSAC's
+rounds can cut one surface into pieces: a floor around the objects on it, a wall behind a
+pole. Two pieces of the same shape are one surface when
+
+* they share a model: their planes, axes or centres and radii agree within the fit
+  thresholds, and most of the smaller piece lies within twice the distance threshold of the
+  larger one's surface, and
+* they touch: their closest points are within ``cluster_eps_m`` of each other, or the gap
+  between them is hidden from the sensor: a point seen closer to the sensor lies on the line
+  of sight to (nearly) every point of the gap. A gap the sensor sees through is empty space:
+  two tables at one height with a passage between them stay two.
+
+Merging is transitive (a union over the pairs) and the merged pieces are refitted as one
+primitive by the caller.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from wba_rules.perception.params import ExtractionParams
+from wba_rules.perception.ransac import Model, residuals_of
+
+__all__ = ["Piece", "absorb_edges", "merge_pieces"]
+
+# A piece shares the other's model when this fraction of its points are the other model's inliers.
+_SHARED = 0.8
+# Points along a gap tested for occlusion, and the fraction that must be hidden.
+_GAP_SAMPLES = 12
+_HIDDEN = 0.9
+# Points compared per piece: enough for the fractions, bounded for large pieces.
+_MAX_COMPARED = 2000
+
+
+@dataclass(frozen=True, eq=False)
+class Piece:
+    """A model and the points (indices into the working cloud) found for it."""
+
+    model: Model
+    members: np.ndarray
+
+
+def _subset(members: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    if len(members) <= _MAX_COMPARED:
+        return members
+    return members[rng.choice(len(members), _MAX_COMPARED, replace=False)]
+
+
+def _shares_model(a: Piece, b: Piece, points: np.ndarray, params: ExtractionParams,
+                  rng: np.random.Generator) -> bool:
+    """Whether the smaller piece lies on the larger one's surface.
+
+    Within twice the distance threshold, and without the normal test: a piece RANSAC left
+    over next to a large one is often made of that surface's noisier points, the ones its
+    inlier test turned away. Whether the models agree in direction is tested beforehand.
+    """
+    small, large = sorted((a, b), key=lambda p: len(p.members))
+    idx = _subset(small.members, rng)
+    distance = residuals_of(large.model, points[idx], np.zeros_like(points[idx]))[0][0]
+    return bool((distance <= 2 * params.distance_threshold_m).mean() >= _SHARED)
+
+
+class _Occupancy:
+    """Which cells of a grid hold a point of the working cloud: a sorted hash, looked up in bulk."""
+
+    def __init__(self, points: np.ndarray, cell_m: float) -> None:
+        self.origin, self.cell = points.min(axis=0) - cell_m, cell_m
+        cells = self._cells(points)
+        self.dims = cells.max(axis=0) + 2
+        keys = self._keys(cells)
+        self.order = np.argsort(keys, kind="stable")
+        self.keys = keys[self.order]
+
+    def _cells(self, q: np.ndarray) -> np.ndarray:
+        return np.floor((q - self.origin) / self.cell).astype(np.int64)
+
+    def _keys(self, cells: np.ndarray) -> np.ndarray:
+        return (cells[:, 0] * self.dims[1] + cells[:, 1]) * self.dims[2] + cells[:, 2]
+
+    def lookup(self, q: np.ndarray) -> np.ndarray:
+        """The index of a point in the cell of each of ``q``, or -1."""
+        cells = self._cells(q)
+        inside = ((cells >= 0) & (cells < self.dims)).all(axis=1)
+        keys = np.where(inside, self._keys(np.clip(cells, 0, self.dims - 1)), -1)
+        at = np.clip(np.searchsorted(self.keys, keys), 0, len(self.keys) - 1)
+        return np.where(inside & (self.keys[at] == keys), self.order[at], -1)
+
+
+def _hidden(start: np.ndarray, stop: np.ndarray, sensor: np.ndarray, surface: Model, points: np.ndarray,
+            occupancy: _Occupancy, params: ExtractionParams) -> bool:
+    """Whether the gap from ``start`` to ``stop`` is behind points seen closer to the sensor.
+
+    Lines of sight are marched in steps of a voxel; a cloud point in a cell one passes through
+    hides the gap, unless it lies on ``surface`` itself (a line of sight grazing the surface).
+    """
+    t = (np.arange(_GAP_SAMPLES) + 0.5) / _GAP_SAMPLES
+    gap = start + t[:, None] * (stop - start)
+    step = params.voxel_size_m
+    ranges = np.linalg.norm(gap - sensor, axis=1)
+    # every line of sight at once: ray k has the samples of s below its own range
+    s = np.arange(step, float(ranges.max()) - params.cluster_eps_m, step)
+    if len(s) == 0:
+        return False
+    ray, depth = np.nonzero(s[None, :] < (ranges - params.cluster_eps_m)[:, None])
+    directions = (gap - sensor) / ranges[:, None]
+    nearest = occupancy.lookup(sensor + s[depth, None] * directions[ray])
+    found = nearest >= 0
+    ray, nearest = ray[found], nearest[found]
+    if not len(ray):
+        return False
+    off_surface = residuals_of(surface, points[nearest], np.zeros_like(points[nearest]))[0][0] \
+        > params.distance_threshold_m
+    hidden = np.zeros(len(gap), dtype=bool)
+    hidden[ray[off_surface]] = True
+    return bool(hidden.mean() >= _HIDDEN)
+
+
+def _touch(a: Piece, b: Piece, points: np.ndarray, tree_a: cKDTree, sensor: np.ndarray | None,
+           occupancy: _Occupancy | None, params: ExtractionParams) -> bool:
+    distance, nearest = tree_a.query(points[b.members])
+    k = int(np.argmin(distance))
+    if distance[k] <= params.cluster_eps_m:
+        return True
+    if sensor is None or occupancy is None:
+        return False
+    return _hidden(points[a.members][nearest[k]], points[b.members][k], sensor, a.model, points, occupancy, params)
+
+
+def _candidate_pairs(pieces: list[Piece], points: np.ndarray, params: ExtractionParams) -> list[tuple[int, int]]:
+    """Pairs of pieces whose models are close enough to be compared point by point (a cheap test on parameters)."""
+    tolerance = 2 * params.distance_threshold_m
+    cos_limit = np.cos(np.deg2rad(params.normal_threshold_deg))
+    pairs = []
+    for shape in ("plane", "cylinder", "sphere"):
+        rows = [i for i, p in enumerate(pieces) if p.model.shape == shape]
+        if len(rows) < 2:
+            continue
+        arrays = {k: np.concatenate([pieces[i].model.arrays[k] for i in rows]) for k in pieces[rows[0]].model.arrays}
+        centroid = np.array([points[pieces[i].members].mean(axis=0) for i in rows])
+        if shape == "plane":
+            n, d = arrays["normal"], arrays["offset"]
+            close = (np.abs(n @ n.T) >= cos_limit) & (np.abs(n @ centroid.T + d[:, None]) <= tolerance)
+        elif shape == "cylinder":
+            axis, point, radius = arrays["axis"], arrays["point"], arrays["radius"]
+            offset = point[None, :, :] - point[:, None, :]
+            off_axis = offset - np.einsum("ijk,ik->ij", offset, axis)[:, :, None] * axis[:, None, :]
+            close = ((np.abs(axis @ axis.T) >= cos_limit) & (np.abs(radius[:, None] - radius[None]) <= tolerance)
+                     & (np.linalg.norm(off_axis, axis=2) <= tolerance))
+        else:
+            center, radius = arrays["center"], arrays["radius"]
+            close = ((np.linalg.norm(center[:, None] - center[None], axis=2) <= tolerance)
+                     & (np.abs(radius[:, None] - radius[None]) <= tolerance))
+        close = close & close.T
+        for a, b in zip(*np.nonzero(np.triu(close, k=1))):
+            pairs.append((rows[a], rows[b]))
+    return sorted(pairs)
+
+
+def merge_pieces(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
+                 rng: np.random.Generator, sensor: np.ndarray | None = None) -> list[list[int]]:
+    """Groups of piece indices that are one surface, each in order; every piece is in one group.
+
+    ``points`` and ``normals`` are the working cloud the members index; ``sensor`` (world frame)
+    lets a gap hidden behind nearer points count as touching.
+    """
+    parent = list(range(len(pieces)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    trees: dict[int, cKDTree] = {}
+    occupancy = None
+    for i, j in _candidate_pairs(pieces, points, params):
+        a, b = pieces[i], pieces[j]
+        if root(i) == root(j) or not _shares_model(a, b, points, params, rng):
+            continue
+        if i not in trees:
+            trees[i] = cKDTree(points[a.members])
+        if occupancy is None and sensor is not None:
+            occupancy = _Occupancy(points, 2 * params.voxel_size_m)  # a ray stepping one voxel crosses no wall unseen
+        if _touch(a, b, points, trees[i], sensor, occupancy, params):
+            parent[root(j)] = root(i)
+    groups: dict[int, list[int]] = {}
+    for i in range(len(pieces)):
+        groups.setdefault(root(i), []).append(i)
+    return sorted(groups.values())
+
+
+def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionParams) -> list[Piece]:
+    """Pieces made of the points along an edge given back to the surfaces that meet there.
+
+    Normals blend across an edge within the normal radius, so the points along a floor-wall
+    or box edge fail both faces' normal test; RANSAC then fits them as a strip of their own
+    (a plane at 45 degrees, a thin cylinder). A piece is such a strip when it touches larger
+    pieces and at least 80% of its points lie within the distance threshold of one of their
+    surfaces; each of its points then joins the nearest of them. A book on a table (its top
+    2 cm above) or a handle on a door stays: its points are farther than the threshold.
+    Returns the pieces left, larger ones with the points they took in, in their order.
+    """
+    order = sorted(range(len(pieces)), key=lambda k: len(pieces[k].members))
+    rank = {k: position for position, k in enumerate(order)}
+    members = {k: pieces[k].members for k in range(len(pieces))}
+    owner = np.full(len(points), -1, dtype=np.int64)  # which piece holds each working point
+    for k in order[::-1]:
+        owner[members[k]] = k
+    held = np.flatnonzero(owner >= 0)
+    tree = cKDTree(points[held])
+    absorbed: set[int] = set()
+    for k in order[:-1]:
+        own = points[members[k]]
+        distance, nearest = tree.query(own, k=8, distance_upper_bound=params.cluster_eps_m)
+        near = owner[held[nearest[np.isfinite(distance)]]]
+        touching = sorted({int(j) for j in near if j != k and j not in absorbed and rank[int(j)] > rank[k]})
+        if not touching:
+            continue
+        distance = np.stack([residuals_of(pieces[j].model, own, np.zeros_like(own))[0][0] for j in touching])
+        if (distance.min(axis=0) <= params.distance_threshold_m).mean() < _SHARED:
+            continue
+        nearest_piece = np.argmin(distance, axis=0)
+        for t, j in enumerate(touching):
+            taken = members[k][nearest_piece == t]
+            members[j] = np.concatenate([members[j], taken])
+            owner[taken] = j
+        absorbed.add(k)
+    return [Piece(pieces[k].model, np.sort(members[k])) for k in range(len(pieces)) if k not in absorbed]
