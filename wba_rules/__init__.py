@@ -6,9 +6,9 @@ frame) -> :mod:`wba_rules.perception` (planes, cylinders, spheres) -> :mod:`wba_
 """
 
 from wba_rules.errors import (CloudError, CloudNotFoundError, DegenerateGeometryError, FormatError, FrameError,
-                              KnowledgeBaseError, OutputError, ParameterError, PlausibilityWarning, QueryError,
-                              QuerySyntaxError, RulesetError, SearchCapWarning, UnitsWarning, UnsupportedQueryError, WbaError,
-                              WbaWarning)
+                              FrameWarning, KnowledgeBaseError, OutputError, ParameterError, PlausibilityWarning,
+                              QueryError, QuerySyntaxError, RulesetError, SearchCapWarning, UnitsWarning,
+                              UnsupportedQueryError, WbaError, WbaWarning)
 from wba_rules.input import Cloud, WorldFrame, load_cloud, load_pose, world_frame
 from wba_rules.perception import Extraction, ExtractionParams, Primitive, extract_primitives
 from wba_rules.perception.records import read_primitives, write_primitives
@@ -19,4 +19,5 @@ __all__ = ["__version__", "Cloud", "WorldFrame", "load_cloud", "load_pose", "wor
            "ExtractionParams", "Primitive", "extract_primitives", "read_primitives", "write_primitives",
            "WbaError", "WbaWarning", "UnitsWarning", "CloudError", "CloudNotFoundError", "ParameterError",
            "FrameError", "DegenerateGeometryError", "FormatError", "KnowledgeBaseError", "QueryError", "RulesetError",
-           "OutputError", "PlausibilityWarning", "SearchCapWarning", "QuerySyntaxError", "UnsupportedQueryError"]
+           "OutputError", "PlausibilityWarning", "SearchCapWarning", "FrameWarning", "QuerySyntaxError",
+           "UnsupportedQueryError"]

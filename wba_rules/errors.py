@@ -13,6 +13,7 @@ __all__ = [
     "UnitsWarning",
     "PlausibilityWarning",
     "SearchCapWarning",
+    "FrameWarning",
     "CloudError",
     "CloudNotFoundError",
     "ParameterError",
@@ -51,6 +52,10 @@ class WbaWarning(UserWarning):
 
 class UnitsWarning(WbaWarning):
     """The data look as if they were read in the wrong unit."""
+
+
+class FrameWarning(WbaWarning):
+    """``--up auto`` is unsure of up: another direction comes close, or the chosen plane faces the sensor."""
 
 
 class SearchCapWarning(WbaWarning):

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wba_rules import extract_primitives, load_cloud
+from wba_rules import FrameWarning, extract_primitives, load_cloud
 from wba_rules.perception import Primitive
 from wba_rules.perception.records import PrimitivesDocument
 
@@ -140,10 +140,47 @@ def test_the_staircase_has_treads_at_rising_heights_and_risers(data_dir):
     assert any(_vertical_plane(p) for p in risers)
 
 
-def test_time_of_flight_scan_in_millimetres_gives_a_table_of_table_size(data_dir):
-    result = _extract(data_dir / "sick-tof" / "static_scene.pcd", units="mm")
-    table = max(result.primitives, key=lambda p: p.area)
-    assert _upward(table) and 0.1 < table.area < 3.0
+def _normal_of(points: np.ndarray) -> np.ndarray:
+    """Total least squares, written here: the direction of least spread."""
+    return np.linalg.svd(points - points.mean(axis=0), full_matrices=False)[2][2]
+
+
+def _angle_deg(a, b) -> float:
+    return float(np.degrees(np.arccos(min(1.0, abs(float(np.dot(a, b))) / np.linalg.norm(a) / np.linalg.norm(b)))))
+
+
+def _pixels(cloud, rows, cols, width):
+    row, col = cloud.source_indices // width, cloud.source_indices % width
+    return cloud.points[(row >= rows[0]) & (row < rows[1]) & (col >= cols[0]) & (col < cols[1])]
+
+
+def test_time_of_flight_scan_in_millimetres_the_table_is_the_support_and_the_wall_is_vertical(data_dir):
+    """The SICK camera writes y up (the image's bottom rows are the table the box and the mug stand on, its top rows
+    the wall behind): --up auto must take the table, not the larger wall the camera faces."""
+    from wba_rules.input import world_frame
+
+    cloud = load_cloud(data_dir / "sick-tof" / "static_scene.pcd", units="mm")
+    with pytest.warns(FrameWarning, match="unsure"):  # the wall is larger: it says it is not sure
+        frame = world_frame(cloud, up="auto", rng=0)
+    # below the box and left of the mug; the top left corner
+    table, wall = _pixels(cloud, (115, 135), (5, 80), 176), _pixels(cloud, (0, 30), (0, 60), 176)
+    assert _angle_deg(frame.up_in_input, _normal_of(table)) < 5
+    assert abs(90 - _angle_deg(frame.up_in_input, _normal_of(wall))) < 10
+    result = extract_primitives(cloud, frame=frame, rng=0)
+    support = max((p for p in result.primitives if _upward(p)), key=lambda p: p.area)
+    assert 0.1 < support.area < 3.0
+    assert any(_vertical_plane(p) and p.area > 0.1 for p in result.primitives)  # the wall
+
+
+def test_office_up_is_the_floor_not_the_far_wall_the_camera_faces(data_dir):
+    """office1: the far wall holds most points, but it faces the camera; the floor, the lowest surface in view
+    (points more than 1.3 m below the level camera), gives up."""
+    from wba_rules.input import world_frame
+
+    cloud = load_cloud(data_dir / "pcl" / "office1.pcd")
+    frame = world_frame(cloud, up="auto", rng=0)
+    floor = cloud.points[cloud.points[:, 1] > 1.3]  # y points down in this camera frame
+    assert len(floor) > 1000 and _angle_deg(frame.up_in_input, _normal_of(floor)) < 5
 
 
 def test_the_two_bodies_see_different_affordances_on_the_desk_and_the_mug(table_scene):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tests.helpers import plane_points
-from wba_rules import FrameError, ParameterError, load_pose, world_frame
+from wba_rules import FrameError, FrameWarning, ParameterError, load_pose, world_frame
 from wba_rules.input import cloud_from_array, parse_up, rotation_between
 
 
@@ -46,7 +46,8 @@ def test_auto_up_recovers_a_tilted_floor(rng):
     points = plane_points(rng, 5000) @ tilt.T
     clutter = rng.uniform(-0.5, 0.5, size=(300, 3))
     cloud = cloud_from_array(np.vstack([points, clutter]))
-    frame = world_frame(cloud, up="auto", rng=0)
+    with pytest.warns(FrameWarning, match="head-on"):  # one plane and nothing else: it could be a wall
+        frame = world_frame(cloud, up="auto", rng=0)
     expected = tilt @ np.array([0.0, 0.0, 1.0])
     sign = 1 if np.dot(frame.up_in_input, expected) > 0 else -1
     np.testing.assert_allclose(frame.up_in_input, sign * expected, atol=0.02)
@@ -88,3 +89,69 @@ def test_auto_up_on_collinear_points_is_refused():
     cloud = cloud_from_array(np.outer(np.linspace(0.5, 2.0, 200), [0.2, -0.1, 1.0]), source="line.xyz")
     with pytest.raises(CloudError, match="line.xyz: --up auto found no plane"):
         world_frame(cloud, up="auto", rng=0)
+
+
+def _patch(rng, center, normal, size, count):
+    from wba_rules.perception.fitting import orthonormal_basis
+
+    e1, e2 = orthonormal_basis(np.asarray(normal, float))
+    uv = rng.uniform(-0.5, 0.5, (count, 2)) * size
+    return np.asarray(center, float) + uv[:, :1] * e1 + uv[:, 1:] * e2
+
+
+def _facing_wall(rng, flip=False):
+    """A level camera (REP-103 optical frame: z forward, y down) 3 m from a wall that fills most of the view, with
+    a strip of floor 1.2 m below it. ``flip``: the same camera writing y up (turned half a turn about z)."""
+    wall = _patch(rng, [0, 0, 3.0], [0, 0, -1], (4.0, 2.5), 6000)
+    floor = _patch(rng, [0, 1.2, 2.0], [0, -1, 0], (4.0, 2.0), 2000)
+    points = np.vstack([wall, floor])
+    return points * [-1, -1, 1] if flip else points
+
+
+@pytest.mark.parametrize("flip", [False, True])
+def test_auto_up_in_a_camera_frame_takes_the_floor_not_the_wall_the_camera_faces(flip):
+    import warnings
+
+    from wba_rules import FrameWarning
+
+    rng = np.random.default_rng(0)
+    cloud = cloud_from_array(_facing_wall(rng, flip))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FrameWarning)  # the prior leaves no doubt here: no warning
+        frame = world_frame(cloud, up="auto", rng=0)
+    truth = np.array([0.0, 1.0, 0.0]) if flip else np.array([0.0, -1.0, 0.0])
+    assert np.degrees(np.arccos(frame.up_in_input @ truth)) < 2
+    assert "deg from the camera's y axis" in frame.detail
+
+
+def test_auto_up_outside_a_camera_frame_takes_the_largest_plane_and_warns_when_it_faces_the_sensor():
+    from wba_rules import FrameWarning
+
+    rng = np.random.default_rng(1)
+    points = _facing_wall(rng)
+    cloud = cloud_from_array(points, sensor_origin=[0.0, 0.0, -0.01])  # not at the origin: no camera frame to go by
+    with pytest.warns(FrameWarning, match="faces the sensor head-on"):
+        frame = world_frame(cloud, up="auto", rng=0)
+    assert np.degrees(np.arccos(frame.up_in_input @ [0.0, 0.0, -1.0])) < 2
+
+
+def test_auto_up_warns_when_two_directions_come_close():
+    from wba_rules import FrameWarning
+
+    rng = np.random.default_rng(2)
+    floor = _patch(rng, [0, 0, 0], [0, 0, 1], (2.0, 2.0), 3000)
+    wall = _patch(rng, [0, 1.0, 1.0], [0, -1, 0], (2.0, 2.0), 2800)
+    cloud = cloud_from_array(np.vstack([floor, wall]), sensor_origin=[0.0, -1.0, 1.5])
+    with pytest.warns(FrameWarning, match=r"another direction comes close \(plane with 5\d% of the points"):
+        frame = world_frame(cloud, up="auto", rng=0)
+    assert np.degrees(np.arccos(frame.up_in_input @ [0.0, 0.0, 1.0])) < 2
+
+
+def test_auto_up_in_a_ray_cast_room_seen_from_its_camera():
+    from wba_rules.perception.synthetic import make_room, points_in_camera
+
+    scene = make_room(3, noise_m=0.005)
+    cloud = cloud_from_array(points_in_camera(scene))
+    frame = world_frame(cloud, up="auto", rng=0)
+    up_in_camera = scene.world_from_camera[:3, :3].T @ [0.0, 0.0, 1.0]
+    assert np.degrees(np.arccos(frame.up_in_input @ up_in_camera)) < 2

@@ -7,12 +7,13 @@ the 4x4 input-to-world transform that is applied to the cloud and recorded in th
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from wba_rules.errors import CloudError, FrameError, ParameterError
+from wba_rules.errors import CloudError, FrameError, FrameWarning, ParameterError
 from wba_rules.input.cloud import Cloud
 from wba_rules.params import as_rng
 
@@ -23,6 +24,13 @@ _AUTO_DISTANCE_M = 0.02
 _AUTO_HYPOTHESES = 512
 _AUTO_SCORE_POINTS = 2000
 _AUTO_MIN_FRACTION = 0.05
+_AUTO_ROUNDS = 12         # planes found one after another; parallel ones count as one direction
+_PARALLEL_COS = np.cos(np.deg2rad(10.0))
+_AUTO_MIN_PLANE = 0.01    # smaller planes end the search (a direction needs _AUTO_MIN_FRACTION in all)
+_CAMERA_VIEW_DEG = 45.0   # a cloud whose median point is this close to +z is taken to be in a camera frame
+_CAMERA_PRIOR_DEG = 35.0  # spread of up about the camera's -y for a roughly level sensor
+_HEAD_ON_DEG = 20.0       # a plane this close to facing the sensor is likely a wall it looks at
+_AUTO_SURE = 0.7          # below this share of the two best directions' weight, --up auto warns
 _RIGID_TOLERANCE = 1e-4
 
 
@@ -120,30 +128,78 @@ def rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.eye(3) + sin * skew + (1 - cos) * skew @ skew
 
 
-def estimate_up(cloud: Cloud, rng: np.random.Generator) -> tuple[np.ndarray, str]:
-    """Up as the normal of the dominant plane, turned toward the sensor.
+def _looks_like_camera_frame(cloud: Cloud, points: np.ndarray) -> bool:
+    """A camera optical frame (REP-103: z forward, y down, x right) with the sensor at its origin."""
+    if np.linalg.norm(cloud.sensor_origin_m) > 1e-9:
+        return False
+    view = np.median(points, axis=0)
+    return bool(view[2] > 0 and view[2] >= np.cos(np.deg2rad(_CAMERA_VIEW_DEG)) * np.linalg.norm(view))
 
-    The largest plane in a scan taken by a robot's head camera is the floor or the table it
-    looks at; its normal, pointing to the side the sensor is on, is up. Walls can win in
-    corridors: give ``--up`` or ``--pose`` there.
+
+def estimate_up(cloud: Cloud, rng: np.random.Generator) -> tuple[np.ndarray, str]:
+    """Up as the normal of a large plane, turned toward the sensor, and how sure that is.
+
+    The largest planes of a scan are found one after another; parallel ones (a second table,
+    the depth steps of one far wall) add up as one direction. In a camera optical frame (the
+    sensor at the origin, looking along +z) a sensor level in roll has up along its y axis:
+    -y in the REP-103 convention (y down), +y for a camera mounted upside down or a driver
+    that writes y up (the SICK time-of-flight scan). Each direction's support is weighted by
+    ``exp(-a**2 / (2 * 35deg**2))`` for the angle a between its normal and the y axis, so the
+    far wall a camera faces (whose normal is the viewing axis) loses to a smaller floor or
+    table. In other frames the largest direction wins. The detail says how far ahead the
+    winner is; a :class:`~wba_rules.errors.FrameWarning` says when the second direction comes
+    close, or when, with no camera frame to go by, the winner faces the sensor head-on.
     """
     points = cloud.points
     if len(points) > _AUTO_SAMPLE_POINTS:
         points = points[rng.choice(len(points), _AUTO_SAMPLE_POINTS, replace=False)]
     if len(points) < 3:
         raise CloudError("too few points to estimate up (--up auto); give --up X,Y,Z", source=cloud.source)
-    try:
-        normal, inliers = _dominant_plane(points, rng)
-    except CloudError as exc:
-        raise CloudError(exc.message, source=cloud.source) from None
-    fraction = len(inliers) / len(points)
-    if fraction < _AUTO_MIN_FRACTION:
-        raise CloudError(f"--up auto found no dominant plane (best has {fraction:.1%} of the points); "
+    camera = _looks_like_camera_frame(cloud, points)
+    candidates = []  # (score, support, normal, angle from -y)
+    left = np.arange(len(points))
+    for _ in range(_AUTO_ROUNDS):
+        if len(left) < 3:
+            break
+        try:
+            normal, inliers = _dominant_plane(points[left], rng)
+        except CloudError as exc:
+            if candidates:
+                break
+            raise CloudError(exc.message, source=cloud.source) from None
+        support = len(inliers) / len(points)
+        if support < _AUTO_MIN_PLANE and candidates:
+            break
+        centroid = points[left[inliers]].mean(axis=0)
+        if np.dot(normal, cloud.sensor_origin_m - centroid) < 0:
+            normal = -normal
+        left = np.delete(left, inliers)
+        twin = next((k for k, c in enumerate(candidates) if abs(float(np.dot(c[2], normal))) > _PARALLEL_COS), None)
+        if twin is not None:  # a parallel plane (a depth step of the same wall, a second table): one direction
+            score, total, kept, angle = candidates[twin]
+            candidates[twin] = (score * (total + support) / total, total + support, kept, angle)
+            continue
+        angle = float(np.degrees(np.arccos(np.clip(abs(normal[1]), 0.0, 1.0))))
+        weight = float(np.exp(-angle**2 / (2 * _CAMERA_PRIOR_DEG**2))) if camera else 1.0
+        candidates.append((support * weight, support, normal, angle))
+    best = max(candidates, key=lambda c: c[0])
+    if best[1] < _AUTO_MIN_FRACTION:
+        raise CloudError(f"--up auto found no dominant plane (best has {best[1]:.1%} of the points); "
                          "give --up X,Y,Z or --pose FILE", source=cloud.source)
-    centroid = points[inliers].mean(axis=0)
-    if np.dot(normal, cloud.sensor_origin_m - centroid) < 0:
-        normal = -normal
-    return normal, f"dominant plane with {fraction:.0%} of the points"
+    runner = max((c[0] for c in candidates if c is not best), default=0.0)
+    margin = best[0] / (best[0] + runner)
+    detail = f"plane with {best[1]:.0%} of the points"
+    if camera:
+        detail += f", {best[3]:.0f} deg from the camera's y axis"
+    detail += f"; {margin:.0%} of the weight of the two best directions"
+    view = np.median(points, axis=0) - cloud.sensor_origin_m
+    head_on = float(np.dot(best[2], -view / max(np.linalg.norm(view), 1e-12))) > np.cos(np.deg2rad(_HEAD_ON_DEG))
+    if margin < _AUTO_SURE or (head_on and not camera):
+        why = "another direction comes close" if margin < _AUTO_SURE \
+            else "the chosen plane faces the sensor head-on (it may be a wall)"
+        warnings.warn(FrameWarning(f"{cloud.source}: --up auto is unsure: {why} ({detail}); "
+                                   "give --up X,Y,Z or --pose FILE to be sure"), stacklevel=3)
+    return best[2], detail
 
 
 def _dominant_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
