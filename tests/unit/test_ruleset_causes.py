@@ -273,3 +273,12 @@ def test_rules_left_empty_by_a_ruleset_and_its_base_are_reported_where_the_child
     path = tmp_path / "child.yaml"
     path.write_text(HEAD.format(base="empty-base.yaml") + "rules: {}\n")
     assert _problems(path) == [f"{path}:7:8: rules: expected rules: a mapping of named rules"]
+
+
+def test_every_problem_of_an_empty_document_names_its_file(tmp_path):
+    path = tmp_path / "empty.yaml"
+    path.write_text("{}\n")
+    problems = _problems(path)
+    assert len(problems) == 6 and all(p.startswith(f"{path}:1:1: ") for p in problems), problems
+    assert problems[-1] == f"{path}:1:1: rules: expected rules: a mapping of named rules"
+

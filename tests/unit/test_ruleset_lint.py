@@ -227,6 +227,7 @@ def test_conditions_resolve_to_numbers_with_the_documented_defaults(tmp_path):
         "{direction: axis, parallel_to: up, tolerance_deg: 20}",  # margin_deg defaults to 10
         "{direction: axis, perpendicular_to: up, tolerance_deg: 15, margin_deg: 30}",  # 2 min(T, 90 - T): allowed
         "{direction: axis, parallel_to: up, tolerance_deg: 89.5, margin_deg: 1}",
+        "{direction: axis, parallel_to: up, tolerance_deg: 0.5, margin_deg: 0.5}",  # (0, 90): under a degree too
         "{measure: radius, max: lambda_1}",  # margin defaults to 0.2 times the larger bound
         "{measure: length, min: -0.5, max: 0.25}",  # ... in absolute value
         "{measure: area, min: 0.01, max: 0.01, margin: 0.002}",  # min = max is a range
@@ -239,12 +240,14 @@ def test_conditions_resolve_to_numbers_with_the_documented_defaults(tmp_path):
         ("direction", "axis", "parallel_to", 20.0, 10.0, None, None, 0.0),
         ("direction", "axis", "perpendicular_to", 15.0, 30.0, None, None, 0.0),
         ("direction", "axis", "parallel_to", 89.5, 1.0, None, None, 0.0),
+        ("direction", "axis", "parallel_to", 0.5, 0.5, None, None, 0.0),
         ("measure", "radius", "", 0.0, 0.0, None, pytest.approx(0.4), pytest.approx(0.2 * 0.4)),
         ("measure", "length", "", 0.0, 0.0, -0.5, 0.25, pytest.approx(0.2 * 0.5)),
         ("measure", "area", "", 0.0, 0.0, 0.01, 0.01, 0.002),
         ("measure", "coverage", "", 0.0, 0.0, 0.5, None, 0.1)]
     assert [c.label for c in ruleset.rules[0].conditions] == [
-        "axis parallel to up", "axis perpendicular to up", "axis parallel to up", "radius <= 0.4",
+        "axis parallel to up", "axis perpendicular to up", "axis parallel to up", "axis parallel to up",
+        "radius <= 0.4",
         "length >= -0.5 and <= 0.25", "area >= 0.01 and <= 0.01", "coverage >= 0.5"]
 
 

@@ -581,10 +581,10 @@ def _condition(item: Located, shape: str, scope: dict[str, Quantity], problems: 
 
 
 def _rules(doc: dict[str, Located], scope: dict[str, Quantity], affordances: dict[str, str],
-           problems: _Problems) -> tuple[Rule, ...]:
+           problems: _Problems, top: Where) -> tuple[Rule, ...]:
     node = doc.get("rules")
     if node is None or not isinstance(node.value, dict) or not node.value:
-        problems.add(node.where if node else Where(_file(doc), 1, 1, "rules"), "expected rules: a mapping of "
+        problems.add(node.where if node else Where(top.file, 1, 1, "rules"), "expected rules: a mapping of "
                      "named rules")
         return ()
     known = (*AFFORDANCES, *affordances)
@@ -646,10 +646,6 @@ def _rules(doc: dict[str, Located], scope: dict[str, Quantity], affordances: dic
         out.append(Rule(name, affordance.value, shape.value, prior.value, tuple(conditions), str(strategy.value),
                         force.value, description))
     return tuple(out)
-
-
-def _file(doc: dict[str, Located]) -> str:
-    return next(iter(doc.values())).where.file if doc else "ruleset"
 
 
 def _affordances(doc: dict[str, Located], problems: _Problems) -> dict[str, str]:
@@ -723,7 +719,7 @@ def lint_ruleset(path: str | Path) -> tuple[Ruleset | None, list[str]]:
         elif item is not None and q is not None:
             problems.add(item.where, "rms_limit must be positive")
     affordances = _affordances(doc, problems)
-    rules = _rules(doc, scope, affordances, problems)
+    rules = _rules(doc, scope, affordances, problems, top)
     if problems.items:
         return None, problems.items
     files = tuple(str(t.where.file) for t in reversed(trees))

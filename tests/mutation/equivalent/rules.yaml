@@ -211,3 +211,15 @@
   function: _table
   mutant: "table[key] = np.array([fields.get(key, )], dtype=np.float64)"
   reason: "As the default None: np.array([None], dtype=np.float64) is [nan]."
+- module: wba_rules/rules/engine.py
+  function: measure_values
+  mutant: "values = np.asarray(table[column], )"
+  reason: Table columns are float arrays (table_from_document and the KB both make them so); an integer column given by hand compares and ramps to the same values.
+- module: wba_rules/rules/ruleset.py
+  function: _text
+  mutant: "return \"XXXX\""
+  reason: This return follows a problem already added (the value is not a string), so the ruleset is refused either way, and "XXXX" passes the name pattern as "" skips it, adding no problem.
+- module: wba_rules/rules/ruleset.py
+  function: _uses
+  mutant: "if not names and not isinstance(value, str):"
+  reason: With no names any() over them is False, and a value that is no string reads as a number, a constant or a container literal without names, so names_in finds none (or fails, which also returns False).
