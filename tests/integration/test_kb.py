@@ -199,6 +199,9 @@ def test_a_file_that_is_not_a_kb(tmp_path):
     sqlite3.connect(other).execute("CREATE TABLE t (x)").connection.commit()
     with pytest.raises(KnowledgeBaseError, match="no wba_meta table"):
         KnowledgeBase.open(other)
+    with pytest.raises(KnowledgeBaseError) as error:
+        KnowledgeBase.open(tmp_path)
+    assert str(error.value) == f"{tmp_path}: is a directory, not a knowledge base file"
 
 
 def test_a_newer_kb_format_is_refused(tmp_path):
@@ -236,6 +239,7 @@ def test_bulk_writes_store_exactly_what_owlready2s_rdflib_store_would(document):
         with slow._data:
             slow._graph.addN((s, p, o, slow._graph) for s, p, o in triples)
         assert _facts(bulk) == _facts(slow)
+        assert set(triples) == _facts(bulk)  # scene_triples are the very terms rdflib reads back (plain strings plain)
         text = "SELECT ?p ?a WHERE { ?p wba:area ?a } ORDER BY ?p"
         assert bulk.query(text).rows == slow.query(text).rows
         # both writers start from the same facts module, so the facts are checked against the document too
@@ -387,3 +391,36 @@ def test_import_reads_a_format_named_as_rdflib_names_it_whatever_the_file_is_cal
     assert kb.import_rdf(path, "xml") == 2
     back = kb.query("CONSTRUCT { wbad:lab ?p ?o } WHERE { wbad:lab ?p ?o }").graph
     assert isomorphic(back, incoming)
+
+
+@pytest.mark.parametrize("text", ["SELECT ?s WHERE { ?s ?p ?o }", "ASK { ?s ?p ?o }",
+                                  "CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o }"])
+def test_a_result_from_rdflib_keeps_the_engine_it_is_given_whatever_its_kind(text):
+    from wba_rules.kb.sparql import QueryResult
+
+    graph = rdflib.Graph()
+    graph.add((rdflib.URIRef("https://example.org/a"), rdflib.RDFS.label, rdflib.Literal("a")))
+    result = QueryResult.from_rdflib(graph.query(text), engine="remote")
+    assert result.engine == "remote" and result.kind == ("graph" if "CONSTRUCT" in text else text.split()[0].lower())
+
+
+@pytest.mark.parametrize("value, expected", [("true", True), ("1", True), (True, True), ("false", False), ("0", False),
+                                             (False, False)])
+def test_a_boolean_parameter_takes_the_lexical_forms_of_xsd_boolean(value, expected):
+    """XML Schema 1.1 Part 2, 3.3.2: xsd:boolean's lexical space is true, false, 1 and 0."""
+    with KnowledgeBase.open() as kb:
+        result = kb.query("# param: flag (xsd:boolean) a switch\nSELECT ?flag WHERE { BIND(?flag AS ?was) }",
+                          {"flag": value})
+    assert result.rows == ((rdflib.Literal(expected),),)
+
+
+def test_a_scene_is_named_by_its_content_not_by_the_order_of_its_keys(kb, document):
+    """docs/formats/kb.md: the scene IRI is derived from the content (source, world_from_input, parameters, seed), so
+    a hand-written file with its keys in another order is the same scene."""
+    import dataclasses
+
+    reordered = dataclasses.replace(document, source=dict(reversed(list(document.source.items()))),
+                                    parameters=dict(reversed(list(document.parameters.items()))))
+    assert list(reordered.source) != list(document.source) and list(reordered.parameters) != list(document.parameters)
+    (scene,) = kb.scenes()
+    assert str(kb.assert_primitives(reordered)) == str(scene) and len(kb.scenes()) == 1

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import os
+import re
 import stat
 import sqlite3
 
@@ -71,6 +72,46 @@ def test_bad_queries_are_refused_and_the_kb_is_untouched(kb_file, capsys, argv, 
     assert digest(kb_file) == before
 
 
+@pytest.mark.parametrize("argv, message", [
+    ([f"{QUERIES}/large-support-surfaces.rq", "--bind", "min_area=0.1", "--bind", "min_aera=1"],
+     f"{QUERIES}/large-support-surfaces.rq: --bind min_aera: the query has no variable ?min_aera; it declares "
+     "min_area"),
+    (["SELECT ?p WHERE { ?p a wba:Plane }", "--bind", "x=1"], "query: --bind x: the query has no variable ?x"),
+])
+def test_a_value_bound_to_no_variable_is_named_with_what_the_query_declares(kb_file, capsys, argv, message):
+    assert refused(["query", *argv, "--kb", str(kb_file)], capsys) == f"wba: error: {message}"
+
+
+def test_a_query_path_that_is_a_directory(kb_file, tmp_path, capsys):
+    folder = tmp_path / "queries.rq"
+    folder.mkdir()
+    err = refused(["query", str(folder), "--kb", str(kb_file)], capsys)
+    assert err == f"wba: error: {folder}: is a directory, not a query file"
+
+
+def test_a_query_too_deeply_nested_for_the_parser_is_one_line_naming_its_file(kb_file, tmp_path, capsys):
+    deep = tmp_path / "deep.rq"
+    deep.write_text("SELECT ?p WHERE { ?p wba:area ?a FILTER(" + "(" * 300 + "?a > 1" + ")" * 300 + ") }")
+    err = refused(["query", str(deep), "--kb", str(kb_file)], capsys)
+    assert err.startswith(f"wba: error: {deep}: invalid SPARQL: ") and "recursion" in err, err
+
+
+def test_a_query_or_update_rdflib_fails_to_evaluate_names_its_file(kb_file, tmp_path, capsys):
+    """SUM over text: rdflib stops with a type error naming the text (a primitive id); the user gets its first line
+    after the file's name."""
+    query = tmp_path / "sum.rq"
+    query.write_text("SELECT (SUM(?id) AS ?total) WHERE { ?p wba:primitiveId ?id }")
+    err = refused(["query", str(query), "--kb", str(kb_file)], capsys)
+    assert err.startswith(f"wba: error: {query}: query failed: ") and re.search(r"'P\d{3}'", err), err
+    update = tmp_path / "sum.ru"
+    update.write_text("INSERT { wbad:total wba:area ?total } WHERE { SELECT (SUM(?id) AS ?total) WHERE { "
+                      "?p wba:primitiveId ?id } }")
+    err = refused(["update", str(update), "--kb", str(kb_file)], capsys)
+    assert err.startswith(f"wba: error: {update}: update failed: ") and re.search(r"'P\d{3}'", err), err
+    assert main(["query", "ASK { wbad:total ?p ?o }", "--kb", str(kb_file)]) == 0
+    assert capsys.readouterr().out.strip() == "no"
+
+
 def test_a_read_with_a_bound_iri_never_writes(kb_file, capsys):
     before = digest(kb_file)
     iri = "<https://w3id.org/wba-rules/data/scene/nowhere/P999>"
@@ -93,12 +134,30 @@ def test_declared_parameter_bound_runs(kb_file, capsys):
     assert capsys.readouterr().out.startswith("plane,area,height")
 
 
-def test_load_and_named_graph_updates_are_refused(kb_file, capsys):
+@pytest.mark.parametrize("update, message", [
+    ("LOAD <file:///etc/passwd>", "LOAD is not supported: the KB does not fetch documents (use wba kb import)"),
+    ("INSERT DATA { GRAPH <http://g> { <http://a> <http://b> <http://c> } }",
+     "GRAPH is not supported: the embedded KB is one default graph"),
+    ("DROP GRAPH <http://g>", "DROP of a named graph is not supported: the embedded KB is one default graph"),
+    ("CLEAR SILENT GRAPH <http://g>", "CLEAR of a named graph is not supported: the embedded KB is one default graph"),
+    ("CREATE GRAPH <http://g>", "CREATE is not supported: the embedded KB is one default graph"),
+    ("COPY DEFAULT TO <http://g>", "COPY is not supported: the embedded KB is one default graph"),
+    ("WITH <http://g> DELETE { ?s ?p ?o } WHERE { ?s ?p ?o }",
+     "WITH and USING are not supported: the embedded KB is one default graph"),
+])
+def test_load_and_named_graph_updates_are_refused(kb_file, capsys, update, message):
     before = digest(kb_file)
-    refused(["update", "LOAD <file:///etc/passwd>", "--kb", str(kb_file)], capsys, "LOAD")
-    refused(["update", "INSERT DATA { GRAPH <http://g> { <http://a> <http://b> <http://c> } }",
-             "--kb", str(kb_file)], capsys, "GRAPH")
+    assert refused(["update", update, "--kb", str(kb_file)], capsys) == f"wba: error: update: {message}"
     assert digest(kb_file) == before
+
+
+@pytest.mark.parametrize("update", ["CLEAR DEFAULT", "CLEAR ALL", "CLEAR SILENT ALL", "DROP DEFAULT", "DROP ALL"])
+def test_clear_and_drop_of_the_whole_store_empty_it(kb_file, capsys, update):
+    """DEFAULT and ALL name the one graph the embedded KB is: SPARQL 1.1 Update (3.2.2, 3.2.3) removes every triple (the
+    primitives with the rest; the ontology comes back when the KB opens again)."""
+    assert main(["update", update, "--kb", str(kb_file)]) == 0
+    assert main(["query", "ASK { ?s wba:primitiveId ?id }", "--kb", str(kb_file)]) == 0
+    assert capsys.readouterr().out.strip() == "no"
 
 
 def test_a_query_file_that_is_not_utf8(kb_file, tmp_path, capsys):
@@ -112,11 +171,13 @@ def test_kb_paths_that_cannot_be_a_kb(tmp_path, primitives_json, capsys):
     a_file.write_text("x")
     refused(["kb", "assert", str(primitives_json), "--kb", str(tmp_path / "nowhere" / "kb.sqlite")], capsys,
             "no such folder")
-    refused(["kb", "assert", str(primitives_json), "--kb", str(tmp_path)], capsys, "directory")
+    err = refused(["kb", "assert", str(primitives_json), "--kb", str(tmp_path)], capsys)
+    assert err == f"wba: error: {tmp_path}: is a directory, not a knowledge base file"
     refused(["kb", "assert", str(primitives_json), "--kb", str(a_file / "kb.sqlite")], capsys, "not a folder")
     (tmp_path / "locked.sqlite.lock").mkdir()
     refused(["kb", "assert", str(primitives_json), "--kb", str(tmp_path / "locked.sqlite")], capsys, "lock")
-    refused(["kb", "stats", "--kb", str(tmp_path)], capsys, "directory")
+    err = refused(["kb", "stats", "--kb", str(tmp_path)], capsys)
+    assert err == f"wba: error: {tmp_path}: is a directory, not a knowledge base"
     assert a_file.read_text() == "x"
 
 
@@ -140,6 +201,16 @@ def test_a_corrupted_kb_is_refused_by_reads_and_writes(kb_file, primitives_json,
     assert hashlib.sha256(kb_file.read_bytes()).hexdigest() == before
 
 
+def test_a_file_with_an_sqlite_header_and_no_database_after_it_is_named(tmp_path, capsys):
+    """The 16 bytes every SQLite file starts with (sqlite.org/fileformat.html), then bytes that are no database."""
+    bad = tmp_path / "kb.sqlite"
+    bad.write_bytes(b"SQLite format 3\x00" + b"\xa5" * 4080)
+    before = digest(bad)
+    err = refused(["kb", "stats", "--kb", str(bad)], capsys)
+    assert err == f"wba: error: {bad}: not a readable SQLite database: file is not a database"
+    assert digest(bad) == before
+
+
 def test_a_format_version_that_is_not_a_number(kb_file, capsys):
     with sqlite3.connect(kb_file) as db:
         db.execute("UPDATE wba_meta SET value = 'one' WHERE key = 'format_version'")
@@ -161,15 +232,18 @@ def test_export_to_a_path_that_cannot_be_written(kb_file, tmp_path, capsys):
     assert "<https://w3id.org/wba-rules/ontology#Plane>" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("update, words", [
-    ("DELETE DATA { ?s wba:area 1 }", ["variable in DELETE DATA"]),
-    ("INSERT DATA { wbad:s wba:area ?x }", ["variable in INSERT DATA"]),
-    ("DELETE DATA { _:b wba:area 1 }", ["blank node in DELETE DATA"]),
-    ("DELETE { _:b wba:area ?o } WHERE { ?s wba:area ?o }", ["blank node in a DELETE template"]),
+@pytest.mark.parametrize("update, message", [  # SPARQL 1.1 Query, 19.6 (data blocks) and notes 8 and 9
+    ("DELETE DATA { ?s wba:area 1 }", "a variable in DELETE DATA: data blocks hold terms only"),
+    ("INSERT DATA { wbad:s wba:area ?x }", "a variable in INSERT DATA: data blocks hold terms only"),
+    ("DELETE DATA { _:b wba:area 1 }", "a blank node in DELETE DATA is not allowed"),
+    ("DELETE { _:b wba:area ?o } WHERE { ?s wba:area ?o }", "a blank node in a DELETE template is not allowed"),
 ])
-def test_updates_the_grammar_forbids_are_syntax_errors(kb_file, capsys, update, words):
+def test_updates_the_grammar_forbids_are_syntax_errors(kb_file, tmp_path, capsys, update, message):
     before = digest(kb_file)
-    refused(["update", update, "--kb", str(kb_file)], capsys, *words)
+    assert refused(["update", update, "--kb", str(kb_file)], capsys) == f"wba: error: update: {message}"
+    path = tmp_path / "fix.ru"
+    path.write_text(update)
+    assert refused(["update", str(path), "--kb", str(kb_file)], capsys) == f"wba: error: {path}: {message}"
     assert digest(kb_file) == before
 
 
@@ -178,7 +252,8 @@ def test_evaluation_failures_do_not_leak_the_evaluators_internals():
 
     internal = TypeError("'>' not supported between instances of 'Literal' and 'int'")
     message = str(evaluation_error(internal, "update", "u.ru"))
-    assert message.startswith("u.ru: update failed:") and "Literal" not in message and "--debug" in message
+    assert message == "u.ru: update failed: rdflib could not evaluate it (TypeError inside the evaluator; " \
+                      "wba --debug shows where)"
     plain = str(evaluation_error(ValueError("a date out of range\nsecond line"), "query", "q.rq"))
     assert plain == "q.rq: query failed: a date out of range"
 
@@ -198,13 +273,27 @@ def _scenes(kb_file, capsys) -> list[str]:
     return sorted(capsys.readouterr().out.splitlines()[1:])
 
 
-def test_a_scene_lacking_a_fact_is_named_with_the_fact_in_full(kb_file, capsys):
+@pytest.mark.parametrize("updates, problem", [
+    (["DELETE WHERE { ?s wba:worldFromInput ?m }"], "lacks facts a primitives document needs: wba:worldFromInput on "
+     "the scene"),
+    # the facts lacking on most primitives first
+    (["DELETE { ?p wba:segment ?s } WHERE { ?p wba:primitiveId 'P000' ; wba:segment ?s }",
+      "DELETE WHERE { ?p wba:extentAxes ?a }"],
+     "lacks facts a primitives document needs: wba:extentAxes on all its {n} primitives; wba:segment on 1 of its {n} "
+     "primitives"),
+    (["INSERT { ?p wba:segment 99 } WHERE { ?p wba:primitiveId 'P000' }"],
+     "has several values of wba:segment, which hold one value each: not a document"),
+])
+def test_a_scene_lacking_a_fact_is_named_with_the_fact_in_full(kb_file, primitives_json, capsys, updates, problem):
+    from wba_rules.perception.records import read_primitives
+
     (scene,) = _scenes(kb_file, capsys)
-    assert main(["update", "DELETE WHERE { ?s wba:worldFromInput ?m }", "--kb", str(kb_file)]) == 0
+    for update in updates:
+        assert main(["update", update, "--kb", str(kb_file)]) == 0
     before = digest(kb_file)
     err = refused(["kb", "primitives", "--kb", str(kb_file)], capsys)
-    assert err == f"wba: error: {kb_file}: scene <{scene}> lacks facts a primitives document needs: " \
-                  "wba:worldFromInput on the scene"
+    n = len(read_primitives(primitives_json).primitives)
+    assert err == f"wba: error: {kb_file}: scene <{scene}> {problem.format(n=n)}"
     assert digest(kb_file) == before
 
 
@@ -223,6 +312,8 @@ def _z1(deltas: list[int]) -> str:
     ("P001", "inlierRanges", _z1([4, 0]), "wba:inlierRanges has a range with start >= stop"),
     ("P001", "inlierRanges", _z1([4, 3, 0, 0, 2, 1]), "wba:inlierRanges has a range with start >= stop"),
     ("P001", "inlierRanges", _z1([4, 3, 2]), "wba:inlierRanges holds 24 bytes, not pairs of 8-byte integers"),
+    # docs/formats/kb.md: indices are below 2^63 (64-bit signed)
+    ("P001", "inlierRanges", _z1([2 ** 63 - 2, 1, 0, 1]), "wba:inlierRanges runs past 2^63"),
 ])
 def test_a_malformed_fact_is_one_line_naming_its_subject_and_what_is_wrong(kb_file, capsys, subject, name, value,
                                                                           problem):

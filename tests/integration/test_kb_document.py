@@ -164,11 +164,15 @@ def test_a_malformed_inlier_ranges_value_is_a_one_line_error_naming_the_primitiv
             assert words in message and "\n" not in message, message
 
 
-def test_inlier_indices_no_value_could_hold_are_refused_on_assertion(document):
-    shuffled = dataclasses.replace(document.primitives[1], inlier_indices=np.array([5, 3, 4]))
+@pytest.mark.parametrize("indices, problem", [([5, 3, 4], "indices not sorted and unique"),
+                                              ([-1, 0, 1], "a negative index"), ([-2], "a negative index")])
+def test_inlier_indices_no_value_could_hold_are_refused_on_assertion(document, indices, problem):
+    """docs/formats/kb.md: inlier ranges are increasing indices from 0 into the input's points."""
+    bad = dataclasses.replace(document.primitives[1], inlier_indices=np.array(indices))
     with KnowledgeBase.open() as kb:
-        with pytest.raises(KnowledgeBaseError, match=r"primitives\[1\]\.inlier_indices \(P001\): indices not sorted"):
-            kb.assert_primitives(dataclasses.replace(document, primitives=(document.primitives[0], shuffled)))
+        with pytest.raises(KnowledgeBaseError) as error:
+            kb.assert_primitives(dataclasses.replace(document, primitives=(document.primitives[0], bad)))
+        assert str(error.value) == f"primitives[1].inlier_indices ({bad.id}): {problem}"
         assert kb.scenes() == []
 
 

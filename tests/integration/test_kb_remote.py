@@ -97,6 +97,83 @@ def test_the_remote_store_checks_bound_values_as_the_embedded_one_does(remote):
     assert remote.query(text, {"min_area": 0.1}).kind == "select"
 
 
+
+@pytest.mark.parametrize("text, bindings, message", [
+    ("INSERT DATA { wbad:x a wba:Scene }", {"id": "P001"},
+     "bound values apply to a single DELETE/INSERT ... WHERE update"),
+    ("INSERT DATTA { wbad:x a wba:Scene }", None, None),
+    ("DELETE DATA { _:b wba:area 1 }", None, "a blank node in DELETE DATA is not allowed"),
+])
+def test_the_remote_store_refuses_the_updates_the_embedded_one_does_naming_their_file(remote, text, bindings, message):
+    with KnowledgeBase.open() as local, pytest.raises(QueryError) as here:
+        local.update(text, bindings, source="fix.ru")
+    with pytest.raises(QueryError) as there:
+        remote.update(text, bindings, source="fix.ru")
+    assert str(there.value) == str(here.value)
+    assert str(there.value).startswith("fix.ru: ") and (message is None or str(there.value) == f"fix.ru: {message}")
+
+
+def test_requests_are_sparql_protocol_posts_with_its_media_types():
+    """SPARQL 1.1 Protocol 2.1.3 and 2.2.2: a query POSTed directly is application/sparql-query, an update
+    application/sparql-update; the results are asked for in the formats the store parses."""
+    import http.server
+    import threading
+
+    seen = []
+
+    class Endpoint(http.server.BaseHTTPRequestHandler):
+        def do_POST(self):
+            body = self.rfile.read(int(self.headers["Content-Length"])).decode("utf-8")
+            seen.append((self.path, self.headers["Content-Type"], self.headers["Accept"]))
+            if self.path == "/update":
+                kind, data = None, b""
+            elif "CONSTRUCT {" in body:
+                kind, data = "application/n-triples", b""
+            elif "ASK {" in body:
+                kind, data = "application/sparql-results+json", b'{"head": {}, "boolean": true}'
+            else:
+                kind, data = "application/sparql-results+json", b'{"head": {"vars": ["s"]}, "results": ' \
+                    b'{"bindings": []}}'
+            self.send_response(200 if data or kind else 204)
+            if kind:
+                self.send_header("Content-Type", kind)
+            self.send_header("Content-Length", str(len(data)))
+            self.end_headers()
+            self.wfile.write(data)
+
+        def log_message(self, *args):
+            pass
+
+    endpoint = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Endpoint)
+    threading.Thread(target=endpoint.serve_forever, daemon=True).start()
+    try:
+        with RemoteKnowledgeBase.open(f"http://127.0.0.1:{endpoint.server_port}") as kb:  # an ASK first
+            assert kb.query("SELECT ?s WHERE { ?s ?p ?o }").rows == ()
+            assert len(kb.query("CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o }").graph) == 0
+            kb.update("INSERT DATA { wbad:x a wba:Scene }")
+    finally:
+        endpoint.shutdown()
+        endpoint.server_close()
+    results = ("/query", "application/sparql-query", "application/sparql-results+json")
+    assert seen == [results, results, ("/query", "application/sparql-query", "application/n-triples"),
+                    ("/update", "application/sparql-update", "*/*")]
+
+
+def test_serving_without_oxigraph_installed_says_how_to_install_it(monkeypatch, tmp_path):
+    import sys
+    import tomllib
+
+    from tests.conftest import REPO
+
+    extra = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["optional-dependencies"]["test"]
+    (requirement,) = [r for r in extra if r.startswith("oxigraph")]  # the version range the tests install
+    monkeypatch.setattr(sys, "executable", str(tmp_path / "python"))
+    monkeypatch.setenv("PATH", str(tmp_path))
+    with pytest.raises(KnowledgeBaseError) as error, serve(tmp_path / "data"):
+        pass
+    assert str(error.value) == f"oxigraph: the oxigraph server is not installed: pip install '{requirement}'"
+
+
 # ----------------------------------------------------------------------------- documents and hypotheses
 def test_a_document_survives_the_remote_store_field_by_field(remote, document, tmp_path):
     import dataclasses

@@ -143,3 +143,17 @@ def test_pellet_says_why_the_kb_is_inconsistent(document, capsys, tmp_path):
     assert report.detail.startswith("ERROR: Ontology is inconsistent"), report.detail
     assert main(["kb", "reason", "--reasoner", "pellet", "--kb", str(tmp_path / "kb.sqlite")]) == 1
     assert capsys.readouterr().out.splitlines()[1] == f"INCONSISTENT: {report.detail}"
+
+
+def test_of_equally_new_installed_javas_the_first_looked_at_wins(monkeypatch, tmp_path):
+    """docs/guide/knowledge-base.md looks in /usr/lib/jvm (the first JVM folder) newest first: of two JDKs of one
+    version the one found first is used, Debian's default-java link before the JDK it points to."""
+    monkeypatch.delenv("JAVA_HOME", raising=False)
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))
+    system, other = tmp_path / "lib-jvm", tmp_path / "opt-java"
+    for jdk in (system / "default-java", system / "java-25-openjdk-amd64", other / "jdk-25"):
+        _fake_java(jdk, "25.0.1")
+    _fake_java(system / "java-21-openjdk-amd64", "21.0.7")
+    monkeypatch.setattr(reasoning, "JVM_FOLDERS", (system, other))
+    assert reasoning.find_java(17) == reasoning.JavaRuntime(str(system / "default-java" / "bin" / "java"), 25,
+                                                            str(system))

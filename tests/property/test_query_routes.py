@@ -179,3 +179,28 @@ def test_route_types_the_declared_parameters_and_refuses_what_query_refuses():
                 with pytest.raises(QueryError) as raised:
                     call(text, bindings, source="surfaces.rq")
                 assert str(raised.value).startswith(f"surfaces.rq: {error}"), (call, str(raised.value))
+
+
+@pytest.mark.parametrize("text, engine, words", [
+    # docs/guide/knowledge-base.md: COUNT of anything, SUM/MIN/MAX/AVG of numeric variables, with GROUP BY, are native
+    ("SELECT ?t (COUNT(?p) AS ?n) WHERE { ?p a ?t ; wba:primitiveId ?id } GROUP BY ?t", "owlready2", []),
+    ("SELECT ?t (COUNT(?id) AS ?n) WHERE { ?p a ?t ; wba:primitiveId ?id } GROUP BY ?t", "owlready2", []),
+    ("SELECT ?t (SUM(?a) AS ?s) (MAX(?a) AS ?m) WHERE { ?p a ?t ; wba:area ?a } GROUP BY ?t", "owlready2", []),
+    ("SELECT ?t (MIN(?id) AS ?first) WHERE { ?p a ?t ; wba:primitiveId ?id } GROUP BY ?t", "rdflib", ["MIN"]),
+    # everything else runs on rdflib, and route() says why
+    ("SELECT ?p WHERE { ?p wba:area ?a FILTER(isIRI(?p)) }", "rdflib", ["FILTER"]),
+    ("SELECT ?p ?id WHERE { ?p wba:area ?a OPTIONAL { ?p wba:primitiveId ?id FILTER(?a > 1) } }", "rdflib",
+     ["FILTER", "OPTIONAL"]),
+])
+def test_route_sends_the_documented_shapes_to_the_native_engine_and_says_why_not_the_others(text, engine, words):
+    with KnowledgeBase.open() as kb:
+        kb.update('INSERT DATA { wbad:a a wba:Plane ; wba:area "0.5"^^xsd:double ; wba:primitiveId "A" . '
+                  'wbad:b a wba:Plane ; wba:area "2.0"^^xsd:double ; wba:primitiveId "B" . '
+                  'wbad:c a wba:Sphere ; wba:area "1.0"^^xsd:double ; wba:primitiveId "C" }')
+        routed, why = kb.route(text)
+        result = kb.query(text)
+        exported = rdflib.Graph().parse(data=kb.export("nt"), format="nt")
+    assert (routed, result.engine) == (engine, engine), why
+    assert (why == "") == (engine == "owlready2") and all(word in why for word in words), why
+    reference = exported.query(_header() + text)
+    assert not same_solutions(tuple(str(v) for v in reference.vars), [tuple(r) for r in reference], *_rows(result))

@@ -6,7 +6,7 @@ import pytest
 from rdflib import URIRef
 
 from wba_rules import QueryError
-from wba_rules.kb.sparql import check_query, with_bindings
+from wba_rules.kb.sparql import check_query, declared_parameters, with_bindings
 
 
 def test_binds_open_the_outermost_where_group():
@@ -34,9 +34,22 @@ def test_no_bindings_leave_the_text_alone():
     assert with_bindings("ASK { ?s ?p ?o }", {}) == "ASK { ?s ?p ?o }"
 
 
-def test_bindings_need_a_where_clause():
-    with pytest.raises(QueryError, match="explicit WHERE"):
-        with_bindings("ASK { ?s ?p ?o }", {"s": 1}, "q.rq")
+@pytest.mark.parametrize("source, named", [(("q.rq",), "q.rq"), ((), "query")])
+def test_bindings_need_a_where_clause(source, named):
+    """The error names the file, or the kind of text (as check_query does) when no file is given."""
+    with pytest.raises(QueryError) as error:
+        with_bindings("ASK { ?s ?p ?o }", {"s": 1}, *source)
+    assert str(error.value) == f"{named}: bound values need an explicit WHERE {{ ... }} to bind into"
+
+
+@pytest.mark.parametrize("source, named", [(("q.rq",), "q.rq"), ((), "query")])
+def test_a_parameter_of_an_unknown_type_names_its_line_and_the_types_there_are(source, named):
+    # the types docs/guide/knowledge-base.md lists for # param:
+    text = "# Areas.\n# param: min_area (xsd:float) smallest area\nSELECT ?p WHERE { ?p wba:area ?a }"
+    with pytest.raises(QueryError) as error:
+        declared_parameters(text, *source)
+    assert str(error.value) == f"{named}: line 2: parameter min_area: unknown type 'xsd:float' (expected one of " \
+                               "xsd:double, xsd:decimal, xsd:integer, xsd:string, xsd:boolean, iri)"
 
 
 def test_an_evil_string_stays_one_literal():

@@ -507,6 +507,9 @@ class KnowledgeBase(FactStore):
             if all(op.name in ("Modify", "DeleteWhere") for op in prepared.algebra):
                 _modify_with_bindings(self._graph, prepared, {})
             else:
+                for op in prepared.algebra:  # CLEAR/DROP of DEFAULT or ALL (others are refused): the one graph
+                    if op.name in ("Clear", "Drop"):  # rdflib asks a dataset for ALL and for DROP
+                        op.name, op["graphiri"] = "Clear", "DEFAULT"
                 self._graph.update(prepared)
 
     def reason(self, reasoner: str = "hermit"):

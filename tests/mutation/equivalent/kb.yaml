@@ -24,9 +24,44 @@
     no solution and so deletes nothing: the same as sending no DELETE
     (tests/integration/test_kb.py::check_replace_derived runs that case on Oxigraph)."
 
+# --- wba_rules/kb/sparql.py
+- module: wba_rules/kb/sparql.py
+  function: refuse_datasets
+  mutant: "name = getattr(node, \"name\", None)"
+  reason: "The name is only compared with \"ServiceGraphPattern\" and \"Graph\": a node without a name is neither,
+    whether its name is read as \"\" or as None."
+- module: wba_rules/kb/sparql.py
+  function: _ExactLiteral._literal_n3
+  mutant: "return super()._literal_n3(None, qname_callback)"
+  reason: "rdflib's Literal._literal_n3 only tests use_plain for truth (`if use_plain and ...`), and None is as false
+    as False."
+
 # --- wba_rules/kb/store.py
 - module: wba_rules/kb/store.py
   function: KnowledgeBase.primitives
   mutant: "rows = [] if ids[\"type\"] is None and not classes else db.execute("
   reason: "Where the two differ the query still finds no rows: with rdf:type unknown it asks for p = NULL, which matches
     nothing, and with no class known SQLite's IN () matches nothing; both give the empty list the original returns."
+- module: wba_rules/kb/store.py
+  function: KnowledgeBase.primitives
+  mutant: "at = np.searchsorted(subjects, s_col, sorter=order).clip(None, n - 1)"
+  reason: "np.searchsorted returns positions from 0 to n, never below 0, so a lower bound of 0 in the clip changes
+    nothing."
+- module: wba_rules/kb/store.py
+  function: KnowledgeBase._derived_on
+  mutant: "if None in ids.values() and not scene_ids:"
+  reason: "Where the two differ the SQL still finds no hypothesis: with an IRI never stored it asks for a column =
+    NULL, which matches nothing, and with no scene stored SQLite's IN () matches nothing; both return the empty list
+    the original returns."
+- module: wba_rules/kb/store.py
+  function: _native_row
+  mutant: "out.append(None)"
+  reason: "Only a \"value\" column is changed, which owlready2 gives to a constant in the SELECT clause; the router
+    (routing.py) sends owlready2 only projections of variables bound by the pattern and aggregates of them, whose
+    columns are objs or datas, so no query reaches this branch."
+- module: wba_rules/kb/store.py
+  function: _native_row
+  mutant: "i += 2"
+  reason: "Only a \"value\" column is changed, which owlready2 gives to a constant in the SELECT clause; the router
+    (routing.py) sends owlready2 only projections of variables bound by the pattern and aggregates of them, whose
+    columns are objs or datas, so no query reaches this branch."
