@@ -87,6 +87,9 @@ def _run(*args):
     ("garbage", [], "bad.pcd: not a PCD file"),
     ("cloud", ["--units", "furlong"], "unknown unit 'furlong'"),
     ("cloud", ["--up", "0,0,0"], "the vector 0,0,0 has zero length"),
+    ("cloud", ["--sensor", "1,2"], "--sensor: expected three finite numbers X,Y,Z, got '1,2'"),
+    ("cloud", ["--sensor", "1,nan,2"], "--sensor: expected three finite numbers X,Y,Z, got '1,nan,2'"),
+    ("cloud", ["--sensor", "up"], "--sensor: expected X,Y,Z, got 'up'"),
     ("cloud", ["--voxel-size-m", "-1"], "The 'voxel_size_m' parameter must be"),
     ("few", [], "fewer than tau_min"),
     ("nan", [], "no valid points"),
@@ -113,6 +116,21 @@ def test_bad_input_is_one_line_exit_2(tmp_path, make, args, message):
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0] and "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize("sensor_mm, facing", [("0,0,2000", 1.0), ("0,0,-1500", -1.0)])
+def test_the_sensor_given_is_recorded_and_plane_normals_face_it(tmp_path, sensor_mm, facing):
+    """An XYZ file has no sensor position: --sensor gives it, in the file's units and frame."""
+    rng = np.random.default_rng(0)
+    floor = np.column_stack([rng.uniform(-0.2, 0.2, (8000, 2)), rng.normal(0, 0.001, 8000)]) * 1000  # millimetres
+    path = tmp_path / "floor.xyz"
+    np.savetxt(path, floor)
+    out = tmp_path / "p.json"
+    assert main(["extract", str(path), "--units", "mm", "--up", "0,0,1", "--sensor", sensor_mm, "-o", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["sensor_position"] == pytest.approx([float(v) / 1000 for v in sensor_mm.split(",")])
+    (plane,) = data["primitives"]
+    assert plane["normal"][2] == pytest.approx(facing, abs=1e-3)
 
 
 def test_failed_extraction_keeps_an_existing_output(tmp_path):

@@ -38,6 +38,9 @@ def add_input_options(parser: argparse.ArgumentParser) -> None:
                        "to take the normal of the dominant plane (default auto)")
     frame.add_argument("--pose", default=None, metavar="FILE", help="4x4 sensor-to-world matrix "
                        "(text, 16 numbers, or .npy)")
+    parser.add_argument("--sensor", default=None, metavar="X,Y,Z", help="the sensor position in the cloud's frame "
+                        "and --units, for files without one (PLY, XYZ, NPY: the origin otherwise); replaces a "
+                        "PCD's VIEWPOINT. Plane normals face it; it is recorded as sensor_position")
     parser.add_argument("--seed", type=int, default=0, help="random seed; the same seed gives the same "
                         "output (default 0)")
 
@@ -50,8 +53,26 @@ def params_from(args: argparse.Namespace):
     return ExtractionParams(**given)
 
 
+def parse_sensor(text: str | None):
+    """``--sensor X,Y,Z``: three finite numbers, or ParameterError naming the option."""
+    import numpy as np
+
+    from wba_rules.errors import ParameterError
+
+    if text is None:
+        return None
+    try:
+        vector = np.array([float(v) for v in text.split(",")], dtype=np.float64)
+    except ValueError:
+        raise ParameterError(f"expected X,Y,Z, got {text!r}", source="--sensor") from None
+    if vector.shape != (3,) or not np.isfinite(vector).all():
+        raise ParameterError(f"expected three finite numbers X,Y,Z, got {text!r}", source="--sensor")
+    return vector
+
+
 def run_extraction(cloud_path: str, args: argparse.Namespace, params, *, units: str = "m",
-                   up: str = "auto", pose: str | None = None, file_format: str | None = None):
+                   up: str = "auto", pose: str | None = None, file_format: str | None = None,
+                   sensor: str | None = None):
     from wba_rules.input import load_cloud, load_pose, world_frame
     from wba_rules.input.frames import parse_up
     from wba_rules.perception import extract_primitives
@@ -61,7 +82,8 @@ def run_extraction(cloud_path: str, args: argparse.Namespace, params, *, units: 
     as_rng(args.seed)  # a bad seed, like a bad --up, fails before the cloud is read
     up_value = parse_up(up)
     pose_matrix = load_pose(pose) if pose else None
-    cloud = load_cloud(cloud_path, units=units, file_format=file_format)
+    sensor_position = parse_sensor(sensor)
+    cloud = load_cloud(cloud_path, units=units, file_format=file_format, sensor=sensor_position)
     frame = world_frame(cloud, up=up_value, pose=pose_matrix, rng=args.seed)
     return extract_primitives(cloud, params, frame=frame, rng=args.seed)
 
@@ -69,4 +91,4 @@ def run_extraction(cloud_path: str, args: argparse.Namespace, params, *, units: 
 def extraction_from_args(args: argparse.Namespace):
     """The extraction of ``args.cloud`` with every input and extraction option the command was given."""
     return run_extraction(args.cloud, args, params_from(args), units=args.units, up=args.up, pose=args.pose,
-                          file_format=args.file_format)
+                          file_format=args.file_format, sensor=args.sensor)

@@ -90,7 +90,8 @@ def _sensor_origin(origin: np.ndarray | None, scale: float, source: str) -> np.n
     return origin
 
 
-def load_cloud(path: str | Path, *, units: str = "m", file_format: str | None = None) -> Cloud:
+def load_cloud(path: str | Path, *, units: str = "m", file_format: str | None = None,
+               sensor: np.ndarray | None = None) -> Cloud:
     """Read a PCD, PLY, XYZ or NPY point cloud.
 
     Parameters
@@ -102,6 +103,10 @@ def load_cloud(path: str | Path, *, units: str = "m", file_format: str | None = 
         or, read in cm or mm, less than 5 cm, the sign of metres read as millimetres.
     file_format : {"pcd", "ply", "xyz", "npy"}, optional
         Overrides the format guessed from the file name.
+    sensor : (3,) array_like, optional
+        The sensor position in the file's frame and units. PLY, XYZ and NPY files have none
+        (the origin is assumed); for a PCD it replaces the ``VIEWPOINT``. Plane normals are
+        turned toward it, and it is recorded in the output (``sensor_position``, world frame).
 
     Raises
     ------
@@ -136,5 +141,7 @@ def load_cloud(path: str | Path, *, units: str = "m", file_format: str | None = 
         points, colors = read_xyz(source, raw)
     else:
         points, colors, shape = read_npy(source, raw)
+    if sensor is not None:
+        origin = sensor
     return cloud_from_array(points, colors=colors, units=units, source=source, image_shape=shape,
                             sensor_origin=origin)
