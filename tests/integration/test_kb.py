@@ -424,3 +424,36 @@ def test_a_scene_is_named_by_its_content_not_by_the_order_of_its_keys(kb, docume
     assert list(reordered.source) != list(document.source) and list(reordered.parameters) != list(document.parameters)
     (scene,) = kb.scenes()
     assert str(kb.assert_primitives(reordered)) == str(scene) and len(kb.scenes()) == 1
+
+
+def test_an_empty_kb_counts_zero_of_everything():
+    with KnowledgeBase.open() as kb:
+        stats = kb.stats()
+    assert {k: stats[k] for k in ("scenes", "primitives", "planes", "cylinders", "spheres")} == dict.fromkeys(
+        ("scenes", "primitives", "planes", "cylinders", "spheres"), 0)
+
+
+def test_an_iri_parameter_takes_an_iri_whose_scheme_is_in_capitals():
+    """RFC 3987: a scheme is letters, digits, + - . starting with a letter, of either case."""
+    text = "# param: p (iri)\nSELECT ?o WHERE { ?p ?q ?o }"
+    with KnowledgeBase.open() as kb:
+        kb.update("INSERT DATA { <HTTPS://EXAMPLE.ORG/P1> rdfs:label 'one' }")
+        rows = kb.query(text, {"p": "HTTPS://EXAMPLE.ORG/P1"}, source="q.rq").rows
+        with pytest.raises(QueryError, match=r"^q\.rq: parameter p is an IRI, got '1https://example.org/p'$"):
+            kb.query(text, {"p": "1https://example.org/p"}, source="q.rq")
+    assert [str(o) for (o,) in rows] == ["one"]
+
+
+def test_a_nan_bound_to_a_double_is_refused_naming_the_query_file():
+    with KnowledgeBase.open() as kb, pytest.raises(QueryError) as error:
+        kb.query("# param: x (xsd:double)\nSELECT ?s WHERE { ?s ?p ?o FILTER(?o > ?x) }", {"x": float("nan")},
+                 source="q.rq")
+    assert str(error.value) == "q.rq: parameter x is NaN"
+
+
+def test_an_rdf_file_that_cannot_be_read_is_named_in_the_error(tmp_path):
+    path = tmp_path / "broken.ttl"
+    path.write_text("<a> <b> .\n")
+    with KnowledgeBase.open() as kb, pytest.raises(KnowledgeBaseError) as error:
+        kb.import_rdf(path)
+    assert str(error.value).startswith(f"{path}: cannot read RDF: ")

@@ -65,3 +65,13 @@
   reason: "Only a \"value\" column is changed, which owlready2 gives to a constant in the SELECT clause; the router
     (routing.py) sends owlready2 only projections of variables bound by the pattern and aggregates of them, whose
     columns are objs or datas, so no query reaches this branch."
+- module: wba_rules/kb/store.py
+  function: KnowledgeBase.align
+  mutant: "if not self.query(\"ask { ?o a owl:ontology }\", {\"o\": URIRef(iri)}).boolean:"
+  reason: "The lowered ASK never matches, so the module is loaded again on every call; owlready2 loads an
+    ontology it holds already as a no-op (686 triples after one call and after two), so only the time differs."
+- module: wba_rules/kb/store.py
+  function: KnowledgeBase.import_rdf
+  mutant: "fmt = EXPORT_FORMATS.get(file_format or path.suffix.rstrip(\".\"), file_format)"
+  reason: "With the suffix not found the format is None and rdflib guesses it from the file name, which gives
+    the same format as the table for each of its suffixes (rdflib.util.guess_format: turtle, nt, json-ld)."
