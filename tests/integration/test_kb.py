@@ -457,3 +457,21 @@ def test_an_rdf_file_that_cannot_be_read_is_named_in_the_error(tmp_path):
     with KnowledgeBase.open() as kb, pytest.raises(KnowledgeBaseError) as error:
         kb.import_rdf(path)
     assert str(error.value).startswith(f"{path}: cannot read RDF: ")
+
+
+def test_blank_nodes_come_back_from_the_native_engine_as_blank_nodes():
+    """The ontology's lists (owl:unionOf, owl:members) are blank nodes; rdflib over the exported graph says so too."""
+    query = "SELECT ?s WHERE { ?s rdf:first ?o }"
+    with KnowledgeBase.open() as kb:
+        assert kb.route(query) == ("owlready2", "")
+        native = kb.query(query).rows
+        exported = rdflib.Graph().parse(data=kb.export("nt"), format="nt")
+    expected = [s for s, _, _ in exported.triples((None, rdflib.RDF.first, None))]
+    assert len(native) == len(expected) > 0
+    assert all(isinstance(s, rdflib.BNode) for (s,) in native) and all(isinstance(s, rdflib.BNode) for s in expected)
+
+
+def test_an_update_reading_a_named_graph_is_refused_naming_its_file():
+    with KnowledgeBase.open() as kb, pytest.raises(QueryError) as error:
+        kb.update("DELETE { ?s ?p ?o } WHERE { GRAPH <urn:g> { ?s ?p ?o } }", source="u.ru")
+    assert str(error.value) == "u.ru: GRAPH is not supported: the embedded KB is one default graph"
