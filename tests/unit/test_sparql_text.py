@@ -56,3 +56,11 @@ def test_an_evil_string_stays_one_literal():
     out = with_bindings("SELECT ?s WHERE { ?s wba:primitiveId ?id }", {"id": 'x" ) } DROP ALL #'})
     assert 'BIND("x\\" ) } DROP ALL #" AS ?id)' in out
     check_query(out)
+
+
+def test_a_dataset_clause_is_refused_as_the_query_when_no_file_is_named():
+    from wba_rules.kb.sparql import refuse_datasets
+
+    with pytest.raises(QueryError) as error:
+        refuse_datasets(check_query("SELECT * FROM <urn:x> WHERE { ?s ?p ?o }"))
+    assert str(error.value) == "query: FROM and FROM NAMED are not supported: the embedded KB is one default graph"

@@ -75,3 +75,8 @@
   mutant: "fmt = EXPORT_FORMATS.get(file_format or path.suffix.rstrip(\".\"), file_format)"
   reason: "With the suffix not found the format is None and rdflib guesses it from the file name, which gives
     the same format as the table for each of its suffixes (rdflib.util.guess_format: turtle, nt, json-ld)."
+- module: wba_rules/kb/facts.py
+  function: encode_flat_ranges
+  mutant: "deltas[3:-2:2] = ends[1:] - ends[:-1]"
+  reason: "deltas has an even length 2k + 2, so stepping by 2 from index 3 the stops -1 and -2 take the same odd
+    indices, 3 to 2k - 1: the same slice."
