@@ -295,3 +295,12 @@ def test_remote_align_adds_the_module_once_beside_other_ontologies(remote):
     assert isomorphic(held, rdflib.Graph().parse(path, format="turtle"))
     count = len(remote.query(everything).graph)
     assert remote.align("soma") == iri and len(remote.query(everything).graph) == count
+
+
+def test_describe_on_the_remote_store_gives_the_resources_triples_as_a_graph(remote, document):
+    remote.assert_primitives(document)
+    (iri,) = remote.query("SELECT ?p WHERE { ?p wba:primitiveId 'P000' } LIMIT 1").rows[0]
+    described = remote.query(f"DESCRIBE <{iri}>")
+    expected = remote.query(f"CONSTRUCT {{ <{iri}> ?p ?o }} WHERE {{ <{iri}> ?p ?o }}").graph
+    assert described.kind == "graph" and len(expected) > 5
+    assert set(expected) <= set(described.graph)

@@ -64,3 +64,20 @@ def test_a_dataset_clause_is_refused_as_the_query_when_no_file_is_named():
     with pytest.raises(QueryError) as error:
         refuse_datasets(check_query("SELECT * FROM <urn:x> WHERE { ?s ?p ?o }"))
     assert str(error.value) == "query: FROM and FROM NAMED are not supported: the embedded KB is one default graph"
+
+
+def test_a_graph_pattern_is_refused_in_full():
+    from wba_rules.kb.sparql import refuse_datasets
+
+    with pytest.raises(QueryError) as error:
+        refuse_datasets(check_query("SELECT * WHERE { GRAPH <urn:g> { ?s ?p ?o } }"), "q.rq")
+    assert str(error.value) == "q.rq: GRAPH is not supported: the embedded KB is one default graph"
+
+
+def test_a_query_file_that_cannot_be_opened_says_why(tmp_path):
+    from wba_rules.kb.sparql import read_sparql_file
+
+    path = tmp_path / ("q" * 300 + ".rq")  # longer than a file name may be (ENAMETOOLONG)
+    with pytest.raises(QueryError) as error:
+        read_sparql_file(path)
+    assert str(error.value) == f"{path}: cannot read: File name too long"
