@@ -475,3 +475,14 @@ def test_an_update_reading_a_named_graph_is_refused_naming_its_file():
     with KnowledgeBase.open() as kb, pytest.raises(QueryError) as error:
         kb.update("DELETE { ?s ?p ?o } WHERE { GRAPH <urn:g> { ?s ?p ?o } }", source="u.ru")
     assert str(error.value) == "u.ru: GRAPH is not supported: the embedded KB is one default graph"
+
+
+@pytest.mark.parametrize("declaration, message", [
+    ("# param: x (xsd:double)", "q.rq: parameter x (xsd:double) is not bound: give --bind x=VALUE"),
+    ("# param: x (xsd:double) smallest area in m^2",
+     "q.rq: parameter x (xsd:double) is not bound: give --bind x=VALUE (smallest area in m^2)"),
+])
+def test_a_parameter_left_unbound_is_named_with_its_type_and_what_it_means(declaration, message):
+    with KnowledgeBase.open() as kb, pytest.raises(QueryError) as error:
+        kb.query(f"{declaration}\nSELECT ?s WHERE {{ ?s ?p ?o FILTER(?o > ?x) }}", source="q.rq")
+    assert str(error.value) == message

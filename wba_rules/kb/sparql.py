@@ -263,7 +263,9 @@ def refuse_update_datasets(prepared, source: str = "update") -> None:
 
 
 # ----------------------------------------------------------------- parameters
-_PARAMETER = re.compile(r"^\s*#\s*param:\s*\??([A-Za-z_][A-Za-z0-9_]*)\s*(?:\(([^)]*)\))?\s*(.*)$", re.MULTILINE)
+# [ \t], not \s, after the name: a declaration without a doc must not take the next line as its doc
+_PARAMETER = re.compile(r"^[ \t]*#[ \t]*param:[ \t]*\??([A-Za-z_][A-Za-z0-9_]*)[ \t]*(?:\(([^)]*)\))?[ \t]*(.*)$",
+                        re.MULTILINE)
 _VARNAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 PARAMETER_TYPES = {"xsd:double": XSD.double, "xsd:decimal": XSD.decimal, "xsd:integer": XSD.integer,
                    "xsd:string": XSD.string, "xsd:boolean": XSD.boolean, "iri": None}

@@ -80,3 +80,7 @@
   mutant: "deltas[3:-2:2] = ends[1:] - ends[:-1]"
   reason: "deltas has an even length 2k + 2, so stepping by 2 from index 3 the stops -1 and -2 take the same odd
     indices, 3 to 2k - 1: the same slice."
+- module: wba_rules/kb/store.py
+  function: KnowledgeBase.primitives
+  mutant: "\"id\": np.full(n, None, dtype=None),"
+  reason: "np.full with the fill value None makes an object array whatever dtype says, so the column is the same."
