@@ -262,7 +262,6 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     primitives: list[Primitive] = []
     skipped: list[SkippedSegment] = []
     pieces: list[Piece] = []
-    piece_segments: list[int] = []
     hypotheses: dict[str, int] = {}
     capped = 0
     for segment in range(int(labels.max()) + 1):  # largest first
@@ -283,8 +282,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
             for cluster in range(int(clusters.max(initial=-1)) + 1):
                 members = inliers[clusters == cluster]
                 if len(members) >= params.min_inliers:
-                    pieces.append(Piece(model, members))
-                    piece_segments.append(int(segment))
+                    pieces.append(Piece(model, members, int(segment)))
             alive[live[mask]] = False
         for name, search in searches.items():
             hypotheses[name] = hypotheses.get(name, 0) + search.draws.total
@@ -294,16 +292,14 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
             skipped.append(SkippedSegment(int(segment), left,
                                           f"{left} points left, not fewer than tau_max = {params.tau_max}"))
     clock["ransac"] = time.perf_counter()
-    merged, merged_segments = [], []
+    merged = []
     for group in merge_pieces(pieces, points, normals, params, rng, sensor):
-        largest = max(group, key=lambda k: len(pieces[k].members))
-        merged.append(Piece(pieces[largest].model, np.sort(np.concatenate([pieces[k].members for k in group]))))
-        merged_segments.append(piece_segments[largest])
-    kept = absorb_edges(merged, points, params)
-    segment_of = {id(p.model): s for p, s in zip(merged, merged_segments)}
-    for piece in kept:
+        largest = pieces[max(group, key=lambda k: len(pieces[k].members))]
+        merged.append(Piece(largest.model, np.sort(np.concatenate([pieces[k].members for k in group])),
+                            largest.segment))
+    for piece in absorb_edges(merged, points, params):
         primitives.append(_build_primitive(piece.model, piece.members, points, normals, sensor, grid, cloud,
-                                           segment_of[id(piece.model)], params, rng))
+                                           piece.segment, params, rng))
     clock["merge"] = time.perf_counter()
     if capped:
         warnings.warn(SearchCapWarning(

@@ -39,10 +39,11 @@ _MAX_COMPARED = 2000
 
 @dataclass(frozen=True, eq=False)
 class Piece:
-    """A model and the points (indices into the working cloud) found for it."""
+    """A model, the points (indices into the working cloud) found for it, and the segment it came from."""
 
     model: Model
     members: np.ndarray
+    segment: int = -1
 
 
 def _subset(members: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -230,4 +231,5 @@ def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionPara
             members[j] = np.concatenate([members[j], taken])
             owner[taken] = j
         absorbed.add(k)
-    return [Piece(pieces[k].model, np.sort(members[k])) for k in range(len(pieces)) if k not in absorbed]
+    return [Piece(pieces[k].model, np.sort(members[k]), pieces[k].segment) for k in range(len(pieces))
+            if k not in absorbed]

@@ -11,8 +11,6 @@ when it has drawn ``max_hypotheses`` (the result then says so).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from wba_rules.perception.params import ExtractionParams
@@ -119,6 +117,6 @@ class ShapeSearch:
             return None
         top, _ = self._best(self._pool, counts, params.refine_top)
         final, final_counts = self._best(top, self._score(top, live, 10 * params.score_sample_size, rng), 1)
-        if final is None or final_counts[0] < params.min_inliers or math.isnan(final_counts[0]):
+        if final is None or final_counts[0] < params.min_inliers:
             return None
         return final, float(final_counts[0])
