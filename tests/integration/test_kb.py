@@ -61,6 +61,32 @@ def test_select_runs_natively_and_bound_numbers_too_but_not_bound_iris(kb):
     assert iri.engine == "rdflib" and float(iri.rows[0][0]) == float(native.rows[0][1])
 
 
+def test_a_bound_decimal_is_compared_as_a_decimal_never_truncated(kb):
+    """owlready2's native engine takes no bindings, so bound numbers are written into its text; an xsd:decimal
+    (Python's Decimal) is not one it writes, and must not become the integer below it."""
+    from decimal import Decimal
+
+    radii = [float(row[0]) for row in kb.query("SELECT ?r WHERE { ?p a wba:Cylinder ; wba:radius ?r }").rows]
+    bound = kb.query("SELECT ?p WHERE { ?p a wba:Cylinder ; wba:radius ?r FILTER(?r < ?max) }",
+                     {"max": Decimal("0.06")})
+    assert bound.engine == "rdflib"
+    assert len(bound.rows) == sum(r < 0.06 for r in radii) > 0
+
+
+def test_a_failed_update_is_undone_and_a_later_write_does_not_commit_it(tmp_path, document):
+    path = tmp_path / "kb.sqlite"
+    with KnowledgeBase.open(path) as kb:
+        kb.assert_primitives(document)
+        with pytest.raises(QueryError, match="update failed"):
+            kb.update("INSERT DATA { wbad:first wba:area 1.0 } ; INSERT { wbad:total wba:area ?t } WHERE { "
+                      "SELECT (SUM(?id) AS ?t) WHERE { ?p wba:primitiveId ?id } }")
+        assert not kb.query("ASK { wbad:first ?p ?o }").boolean
+        kb.update("INSERT DATA { wbad:second wba:area 2.0 }")
+    with KnowledgeBase.open(path) as kb:
+        assert not kb.query("ASK { wbad:first ?p ?o }").boolean
+        assert kb.query("ASK { wbad:second wba:area 2.0 }").boolean
+
+
 @pytest.mark.parametrize("text, check", [
     ("ASK { ?s a wba:Sphere }", lambda r: r.kind == "ask" and r.boolean is True),
     ("CONSTRUCT { ?s a wba:Thing } WHERE { ?s a wba:Sphere }", lambda r: r.kind == "graph" and len(r.graph) == 2),

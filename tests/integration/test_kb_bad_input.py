@@ -112,6 +112,18 @@ def test_a_query_or_update_rdflib_fails_to_evaluate_names_its_file(kb_file, tmp_
     assert capsys.readouterr().out.strip() == "no"
 
 
+def test_a_failed_update_request_undoes_the_operations_before_the_failing_one(kb_file, capsys):
+    """SPARQL 1.1 Update (section 2): a request is atomic. Its first operation succeeds, its second fails on rdflib
+    (SUM over text); the KB keeps neither."""
+    before = digest(kb_file)
+    update = ("INSERT DATA { wbad:first wba:area 1.0 } ; INSERT { wbad:total wba:area ?total } WHERE { "
+              "SELECT (SUM(?id) AS ?total) WHERE { ?p wba:primitiveId ?id } }")
+    refused(["update", update, "--kb", str(kb_file)], capsys, "update failed")
+    assert digest(kb_file) == before
+    assert main(["query", "ASK { wbad:first ?p ?o }", "--kb", str(kb_file)]) == 0
+    assert capsys.readouterr().out.strip() == "no"
+
+
 def test_a_read_with_a_bound_iri_never_writes(kb_file, capsys):
     before = digest(kb_file)
     iri = "<https://w3id.org/wba-rules/data/scene/nowhere/P999>"

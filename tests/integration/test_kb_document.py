@@ -136,6 +136,16 @@ def test_broken_facts_give_an_error_not_a_wrong_document(document, update, words
                 assert word in str(error.value), str(error.value)
 
 
+def test_a_class_a_user_adds_to_a_primitive_is_no_second_value(document):
+    """rdf:type may hold several values (a user tags a primitive, a reasoner adds a class); the document ignores
+    the classes that are not a primitive's shape, and is the one asserted."""
+    with KnowledgeBase.open() as kb:
+        kb.assert_primitives(document)
+        kb.update("INSERT { ?p a <http://example.org/Inspected> } WHERE { ?p wba:primitiveId 'P001' }")
+        for read in (kb.document, lambda: sparql_only(kb).document()):
+            assert read().to_json() == document.to_json()
+
+
 def z1(deltas, tail: bytes = b"") -> str:
     """A wba:inlierRanges value of these deltas, as docs/formats/kb.md describes it."""
     data = zlib.compress(np.array(deltas, dtype="<i8").tobytes()) + tail

@@ -70,6 +70,25 @@ def test_an_endpoint_that_is_not_there():
         RemoteKnowledgeBase.open(f"http://127.0.0.1:{free_port()}")
 
 
+@pytest.mark.parametrize("url, query, update", [
+    ("http://h:1", "http://h:1/query", "http://h:1/update"),
+    ("http://h:1/", "http://h:1/query", "http://h:1/update"),  # a trailing slash adds no empty path segment
+    ("https://h/sparql/query", "https://h/sparql/query", "https://h/sparql/update"),
+])
+def test_the_endpoints_derived_from_a_url(url, query, update):
+    kb = RemoteKnowledgeBase(url)
+    assert (kb.location, kb._update_endpoint) == (query, update)
+
+
+@pytest.mark.parametrize("query, update", [("", None), ("ftp://h/query", None), ("http://h/query", ""),
+                                           ("http://h/query", "h/update")])
+def test_an_endpoint_that_is_no_http_url_is_refused_naming_it(query, update):
+    with pytest.raises(KnowledgeBaseError) as error:
+        RemoteKnowledgeBase(query, update)
+    named = query if update is None else update
+    assert str(error.value) == f"{named or repr(named)}: not an http(s) URL of a SPARQL endpoint"
+
+
 def test_cli_against_the_endpoint(server, tmp_path, document, capsys):
     from wba_rules.cli.main import main
     from wba_rules.perception.records import write_primitives

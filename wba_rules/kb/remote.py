@@ -47,10 +47,10 @@ class RemoteKnowledgeBase(FactStore):
 
     def __init__(self, query_endpoint: str, update_endpoint: str | None = None, *,
                  timeout_s: float = _TIMEOUT_S) -> None:
-        for url in (query_endpoint, update_endpoint):
-            parts = urllib.parse.urlsplit(url or "http://x")
+        for url in (query_endpoint, update_endpoint) if update_endpoint is not None else (query_endpoint,):
+            parts = urllib.parse.urlsplit(url if isinstance(url, str) else "")
             if parts.scheme not in ("http", "https") or not parts.netloc:
-                raise KnowledgeBaseError("not an http(s) URL of a SPARQL endpoint", source=str(url))
+                raise KnowledgeBaseError("not an http(s) URL of a SPARQL endpoint", source=str(url) if url else repr(url))
         base = query_endpoint.rstrip("/")
         if update_endpoint is None and not base.endswith("/query"):
             query_endpoint, update_endpoint = base + "/query", base + "/update"

@@ -389,7 +389,6 @@ class KnowledgeBase(FactStore):
         refuse_datasets(prepared, source)
         terms = checked_bindings(prepared, bindings, source, text)
         db = self._world.graph.db
-        pending = db.in_transaction
         try:
             native_text = self._native_text(text, prepared, terms)
             if native_text is not None:
@@ -404,7 +403,9 @@ class KnowledgeBase(FactStore):
             except Exception as exc:
                 raise evaluation_error(exc, "query", source) from exc
         finally:
-            if not pending and db.in_transaction:
+            # every write commits or rolls back before it returns, so what is open here is only
+            # the IRIs this query registered while resolving its terms
+            if db.in_transaction:
                 db.rollback()
 
     def _native_text(self, text: str, prepared, terms) -> str | None:
@@ -488,22 +489,28 @@ class KnowledgeBase(FactStore):
         """
         prepared = check_bindable_update(text, bindings, source)
         refuse_update_datasets(prepared, source)
-        with self._data:
-            try:
-                if bindings:
-                    _modify_with_bindings(self._graph, prepared, bindings_of(bindings))
-                else:
-                    self._update_unbound(text, prepared)
-            except QueryError:
-                raise
-            except Exception as exc:
-                raise evaluation_error(exc, "update", source) from exc
+        try:
+            with self._data:
+                try:
+                    if bindings:
+                        _modify_with_bindings(self._graph, prepared, bindings_of(bindings))
+                    else:
+                        self._update_unbound(text, prepared)
+                except QueryError:
+                    raise
+                except Exception as exc:
+                    raise evaluation_error(exc, "update", source) from exc
+        except BaseException:
+            # a request is atomic (SPARQL 1.1 Update, 2): the operations before the failing one are undone
+            self._world.graph.db.rollback()
+            raise
         self.save()
 
     def _update_unbound(self, text: str, prepared) -> None:
         try:
             self._world.sparql(prefix_header() + text)
         except Exception:  # a form the native engine lacks
+            self._world.graph.db.rollback()  # whatever part of the request it ran before giving up
             if all(op.name in ("Modify", "DeleteWhere") for op in prepared.algebra):
                 _modify_with_bindings(self._graph, prepared, {})
             else:

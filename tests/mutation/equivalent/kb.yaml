@@ -84,3 +84,13 @@
   function: KnowledgeBase.primitives
   mutant: "\"id\": np.full(n, None, dtype=None),"
   reason: "np.full with the fill value None makes an object array whatever dtype says, so the column is the same."
+- module: wba_rules/kb/store.py
+  function: KnowledgeBase.primitives
+  mutant: "subjects = np.array([row[0] for row in rows], dtype=None)"
+  reason: "The row ids are Python ints below 2^63, which NumPy stores as int64 without being told; an empty
+    list would give float64, but with no rows `place` returns before it uses the array."
+- module: wba_rules/kb/facts.py
+  function: decode_flat_ranges
+  mutant: "raw = stream.decompress(packed, _MAX_DELTA_BYTES + 2)"
+  reason: "The limit only bounds how much is inflated: any output longer than _MAX_DELTA_BYTES, one byte or two
+    over, is refused by the next line with the same message, and shorter output is the same either way."
