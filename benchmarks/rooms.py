@@ -14,6 +14,7 @@ Run it with ``.venv/bin/python benchmarks/rooms.py [--seeds 0 1 2 3] [--noise-mm
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import platform
 import re
@@ -27,9 +28,10 @@ import numpy as np
 import wba_rules
 from wba_rules.input import cloud_from_array, world_frame
 from wba_rules.perception.evaluation import Score, match_primitives
+from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.synthetic import NOISE_MODELS, make_room
 
-HEADERS = ["seed", "noise mm", "points", "truths", "primitives", "found", "recall", "precision", "on no truth",
+HEADERS = ["noise", "segments", "seed", "noise mm", "points", "truths", "primitives", "found", "recall", "precision", "on no truth",
            "time s"]
 
 
@@ -42,17 +44,18 @@ def machine_lines() -> list[str]:
             f"Python {platform.python_version()}, numpy {np.__version__}, wba_rules {wba_rules.__version__}"]
 
 
-def run_scene(seed: int, noise_m: float, noise_model: str) -> tuple[list[str], Score]:
+def run_scene(seed: int, noise_m: float, noise_model: str, setting: str,
+              segmentation: str) -> tuple[list[str], Score]:
     scene = make_room(seed, noise_m=noise_m, noise_model=noise_model)
     cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
     frame = world_frame(cloud, up=[0, 0, 1])
     start = time.perf_counter()
-    extraction = wba_rules.extract_primitives(cloud, frame=frame, rng=0)
+    extraction = wba_rules.extract_primitives(cloud, ExtractionParams(noise=setting, segmentation=segmentation), frame=frame, rng=0)
     seconds = time.perf_counter() - start
     score = match_primitives(extraction.primitives, scene.truths, scene.labels)
     # primitives whose inliers are mostly points of no truth (cylinder ends, the mug's top)
     stray = sum(np.mean(scene.labels[p.inlier_indices] < 0) > 0.5 for p in extraction.primitives)
-    row = [str(seed), f"{noise_m * 1e3:g}", f"{len(scene.points):,}", str(len(scene.truths)),
+    row = [setting, segmentation, str(seed), f"{noise_m * 1e3:g}", f"{len(scene.points):,}", str(len(scene.truths)),
            str(len(extraction.primitives)), str(score.truths_found), f"{score.recall:.2f}", f"{score.precision:.2f}",
            str(stray), f"{seconds:.1f}"]
     return row, score
@@ -72,27 +75,34 @@ def main(argv: list[str] | None = None) -> int:
                         help="range noise sigma in millimetres (default 2 5)")
     parser.add_argument("--noise-model", choices=NOISE_MODELS, default="constant",
                         help="constant sigma, or sigma growing with the square of the range (sigma at 2 m)")
+    parser.add_argument("--noise", nargs="+", default=["none", "auto"], metavar="SETTING",
+                        help="ExtractionParams.noise settings to compare in the same run (default none auto)")
+    parser.add_argument("--segmentation", nargs="+", default=["euclidean"], metavar="METHOD",
+                        help="ExtractionParams.segmentation methods to compare in the same run (default euclidean)")
     args = parser.parse_args(argv)
     if any(s < 0 for s in args.seeds):
         parser.error("--seeds must be non-negative integers")
     if any(not np.isfinite(n) or n < 0 for n in args.noise_mm):
         parser.error("--noise-mm must be finite and >= 0")
     print("\n".join(machine_lines()))
-    print(f"noise model: {args.noise_model}; extract_primitives defaults, frame = identity (given), rng = 0\n",
-          flush=True)
-    rows, scores = [], []
+    print(f"scene noise: {args.noise_model}; extract_primitives defaults but noise, frame = identity (given), "
+          "rng = 0\n", flush=True)
+    rows, scores = [], {}
     started = time.perf_counter()
-    for noise_mm in args.noise_mm:
-        for seed in args.seeds:
-            print(f"  seed {seed}, {noise_mm:g} mm ...", file=sys.stderr, flush=True)
-            row, score = run_scene(seed, noise_mm / 1e3, args.noise_model)
-            rows.append(row)
-            scores.append(score)
+    for setting, segmentation in itertools.product(args.noise, args.segmentation):
+        for noise_mm in args.noise_mm:
+            for seed in args.seeds:
+                print(f"  noise={setting}, {segmentation}, seed {seed}, {noise_mm:g} mm ...", file=sys.stderr,
+                      flush=True)
+                row, score = run_scene(seed, noise_mm / 1e3, args.noise_model, setting, segmentation)
+                rows.append(row)
+                scores.setdefault(f"noise={setting}, segmentation={segmentation}", []).append(score)
     print(text_table(rows))
-    recall = statistics.mean(s.recall for s in scores)
-    precision = statistics.mean(s.precision for s in scores)
-    print(f"\nmean recall {recall:.2f}, mean precision {precision:.2f} over "
-          f"{len(rows)} scenes; 'on no truth': primitives whose inliers are mostly unlabelled points")
+    print()
+    for setting, found in scores.items():
+        print(f"{setting}: mean recall {statistics.mean(s.recall for s in found):.2f}, mean precision "
+              f"{statistics.mean(s.precision for s in found):.2f} over {len(found)} scenes")
+    print("'on no truth': primitives whose inliers are mostly unlabelled points")
     print(f"total time {time.perf_counter() - started:.0f} s (scene generation included)")
     return 0
 

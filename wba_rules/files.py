@@ -19,7 +19,7 @@ from pathlib import Path
 
 from wba_rules.errors import OutputError
 
-__all__ = ["STDOUT", "check_writable", "write_text_safely"]
+__all__ = ["STDOUT", "check_writable", "write_text_safely", "write_bytes_safely"]
 
 STDOUT = "-"
 
@@ -90,13 +90,23 @@ def write_text_safely(path: str | Path, text: str) -> None:
         sys.stdout.write(text)
         sys.stdout.flush()
         return
+    write_bytes_safely(path, text.encode("utf-8"))
+
+
+def write_bytes_safely(path: str | Path, data: bytes) -> None:
+    """:func:`write_text_safely` for bytes (a binary PLY, a NumPy array); ``-`` is stdout's buffer."""
+    if str(path) == STDOUT:
+        sys.stdout.flush()
+        sys.stdout.buffer.write(data)
+        sys.stdout.buffer.flush()
+        return
     check_writable(path)
     source, target = str(path), _target(path)
     info = _stat_or_none(target, source)
     if info is not None and not stat.S_ISREG(info.st_mode):
-        _write_in_place(target, text, source)
+        _write_in_place(target, data, source)
     else:
-        _replace(target, text, info, source)
+        _replace(target, data, info, source)
 
 
 def _stat_or_none(target: Path, source: str) -> os.stat_result | None:
@@ -109,25 +119,25 @@ def _stat_or_none(target: Path, source: str) -> os.stat_result | None:
         raise OutputError(f"not writable: {exc.strerror}", source=source) from None
 
 
-def _write_in_place(target: Path, text: str, source: str) -> None:
+def _write_in_place(target: Path, data: bytes, source: str) -> None:
     try:
-        with open(target, "w", encoding="utf-8") as stream:
-            stream.write(text)
+        with open(target, "wb") as stream:
+            stream.write(data)
     except OSError as exc:
         raise OutputError(_reason(exc), source=source) from None
 
 
-def _replace(target: Path, text: str, info: os.stat_result | None, source: str) -> None:
+def _replace(target: Path, data: bytes, info: os.stat_result | None, source: str) -> None:
     temporary = _temporary_name(target)
     try:
         descriptor = _create_exclusive(temporary)
     except OSError as exc:
         raise OutputError(_reason(exc), source=source) from None
     try:
-        with os.fdopen(descriptor, "w", encoding="utf-8") as stream:
+        with os.fdopen(descriptor, "wb") as stream:
             if info is not None:
                 os.fchmod(stream.fileno(), stat.S_IMODE(info.st_mode))  # a replaced file keeps its permissions
-            stream.write(text)
+            stream.write(data)
             stream.flush()
             os.fsync(stream.fileno())  # the rename must not publish data still in the page cache
         os.replace(temporary, target)

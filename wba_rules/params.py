@@ -17,7 +17,7 @@ import numpy as np
 
 from wba_rules.errors import ParameterError
 
-__all__ = ["Interval", "Options", "Subset", "param", "check_params", "describe_params", "params_to_dict", "as_rng"]
+__all__ = ["Interval", "Options", "OptionOrNumber", "Subset", "param", "check_params", "describe_params", "params_to_dict", "as_rng"]
 
 
 @dataclass(frozen=True)
@@ -75,7 +75,32 @@ class Options:
         return ["no-such-option", 3]
 
 
-def param(default: Any, constraint: Interval | Options, doc: str, unit: str | None = None) -> Any:
+@dataclass(frozen=True)
+class OptionOrNumber:
+    """One of ``options``, or a number in ``interval`` (also written as text, as the command line gives it)."""
+
+    options: tuple[str, ...]
+    interval: Interval
+    kind: type = str
+
+    def accepts(self, value: Any) -> bool:
+        if isinstance(value, str) and value in self.options:
+            return True
+        if isinstance(value, str):
+            try:
+                value = float(value)
+            except ValueError:
+                return False
+        return self.interval.accepts(value)
+
+    def __str__(self) -> str:
+        return "one of " + ", ".join(repr(v) for v in self.options) + f" or {self.interval}"
+
+    def invalid_values(self) -> list[Any]:
+        return ["no-such-option", "nan", *[v for v in self.interval.invalid_values() if not isinstance(v, str)]]
+
+
+def param(default: Any, constraint: Interval | Options | OptionOrNumber, doc: str, unit: str | None = None) -> Any:
     """Declare a dataclass field with its constraint, unit and one-line doc."""
     return dataclasses.field(default=default, metadata={"constraint": constraint, "doc": doc, "unit": unit})
 

@@ -39,7 +39,7 @@ def test_quiet_prints_nothing_but_results_and_verbose_says_how(kb_file, tmp_path
     assert main(["-q", "kb", "assert", str(primitives), "--kb", str(kb_file)]) == 0
     assert capsys.readouterr().err == ""
     assert main(["kb", "assert", str(primitives), "--kb", str(kb_file)]) == 0
-    assert "asserted 8 primitives" in capsys.readouterr().err
+    assert f"asserted {len(synthetic_document(1).primitives)} primitives" in capsys.readouterr().err
     assert main(["-v", "query", "SELECT ?p WHERE { ?p a wba:Plane }", "--kb", str(kb_file)]) == 0
     err = capsys.readouterr().err
     assert "engine: owlready2" in err and "3 rows in" in err

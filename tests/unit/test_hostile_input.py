@@ -52,7 +52,7 @@ def test_lengths_below_a_tenth_of_a_millimetre_are_refused(name, value):
 
 def test_extraction_at_the_smallest_lengths_leaks_no_numpy_warning(rng):
     smallest = {name: 1e-4 for name in LENGTHS}
-    smallest.update(max_cylinder_radius_m=2e-4, max_sphere_radius_m=2e-4)
+    smallest.update(max_cylinder_radius_m=2e-4, max_sphere_radius_m=2e-4, lccp_seed_m=2e-4)
     cloud = cloud_from_array(plane_points(rng, 500))
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -53,6 +53,18 @@ def build_parser() -> argparse.ArgumentParser:
     add_extraction_options(extract)
     extract.set_defaults(handler=_extract)
 
+    segment = commands.add_parser("segment", help="cut a cloud into the segments Algorithm 1 decomposes",
+                                  description="Cut a point cloud into segments: LCCP's locally convex parts, "
+                                  "euclidean clusters or one segment (--segmentation), on the working voxel "
+                                  "points, one label per point of the file.")
+    segment.add_argument("cloud", help="the point cloud file")
+    segment.add_argument("-o", "--output", default=None, metavar="FILE",
+                         help="FILE.ply: the points with an int 'segment' property; FILE.npy: one label per "
+                         "point of the file, -1 for dropped points (default: print the segments' sizes)")
+    add_input_options(segment)
+    add_extraction_options(segment)
+    segment.set_defaults(handler=_segment)
+
     demo = commands.add_parser("demo", help="run the pipeline on a bundled real scan",
                                description="Extract primitives from the bundled PCL table-top scan "
                                "(a mug on a table, Kinect) and print what was found.")
@@ -88,6 +100,32 @@ def _extract(args: argparse.Namespace) -> int:
         print(f"\n{len(extraction.primitives)} primitives from {len(extraction.cloud)} points "
               f"({extraction.voxels} voxels) in {sum(extraction.timings_s.values()):.2f} s; "
               f"up from {extraction.frame.method} ({extraction.frame.detail})")
+    return EXIT_OK
+
+
+def _segment(args: argparse.Namespace) -> int:
+    from wba_rules.cli.common import params_from, parse_sensor
+    from wba_rules.input import load_cloud
+    import numpy as np
+
+    from wba_rules.perception.segmentation import check_segments_path, segment_cloud, write_segments
+
+    if args.output:
+        check_segments_path(args.output)  # before the work, not after
+    params = params_from(args)
+    cloud = load_cloud(args.cloud, units=args.units, file_format=args.file_format, sensor=parse_sensor(args.sensor))
+    segmentation = segment_cloud(cloud, params)
+    labels = segmentation.labels
+    if args.output:
+        write_segments(segmentation, args.output)
+        info(f"wrote {segmentation.segments} segments ({segmentation.method}) of {len(cloud)} points to "
+             f"{args.output}")
+        return EXIT_OK
+    sizes = np.bincount(labels[labels >= 0], minlength=segmentation.segments)
+    print_rows(["segment", "points"], [[k, int(n)] for k, n in enumerate(sizes)], "table")
+    unlabelled = int((labels[cloud.source_indices] < 0).sum())
+    print(f"\n{segmentation.segments} segments ({segmentation.method}) of {len(cloud)} valid points; {unlabelled} "
+          f"in no segment, {cloud.n_source_points - len(cloud)} not valid")
     return EXIT_OK
 
 

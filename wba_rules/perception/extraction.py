@@ -15,7 +15,6 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from wba_rules.params import as_rng
-from wba_rules import _open3d
 from wba_rules.errors import CloudError, DegenerateGeometryError, SearchCapWarning
 from wba_rules.input.cloud import Cloud
 from wba_rules.input.frames import WorldFrame, world_frame
@@ -24,12 +23,14 @@ from wba_rules.perception.fitting import check_points, fit_plane
 from wba_rules.perception.merging import Piece, absorb_edges, merge_pieces
 from wba_rules.perception.measures import (axis_span, canonical_axis, occupied_area, oriented_extent,
                                            plane_hull_area, surface_coordinates)
+from wba_rules.perception.noise import NoiseModel
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.primitive import Primitive
 from wba_rules.perception.ransac import SHAPE_REGISTRY, Model, inlier_mask, refit, residuals_of
 from wba_rules.perception.sampling import CellIndex
+from wba_rules.perception.segmentation import segment_labels, working_cloud
 from wba_rules.perception.search import ShapeSearch
-from wba_rules.perception.voxels import VoxelGrid, voxelize
+from wba_rules.perception.voxels import VoxelGrid
 
 __all__ = ["Extraction", "SkippedSegment", "extract_primitives"]
 
@@ -78,6 +79,8 @@ class Extraction:
     capped_rounds : int
         Rounds of a shape's search that ``max_hypotheses`` stopped before the stopping rule held
         (a :class:`~wba_rules.errors.SearchCapWarning` says so).
+    noise : NoiseModel
+        The depth noise the thresholds followed (:mod:`wba_rules.perception.noise`).
     """
 
     primitives: tuple[Primitive, ...]
@@ -91,6 +94,7 @@ class Extraction:
     timings_s: dict[str, float] = field(default_factory=dict)
     hypotheses: dict[str, int] = field(default_factory=dict)
     capped_rounds: int = 0
+    noise: NoiseModel = NoiseModel(0.0, 0.0, "none")
 
 
 def _check_not_degenerate(points: np.ndarray, source: str) -> None:
@@ -145,8 +149,8 @@ def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, norm
                      coverage=coverage, segment=segment, **record)
 
 
-def _plane_if_flat(points: np.ndarray, params: ExtractionParams, rng: np.random.Generator) -> Model | None:
-    """A plane through ``points`` if they are flat within the distance threshold, else None.
+def _plane_if_flat(points: np.ndarray, limit: float, rng: np.random.Generator) -> Model | None:
+    """A plane through ``points`` if they are flat within ``limit`` (the distance threshold), else None.
 
     A cylinder or sphere of large radius seen over a small patch (a stair riser, a box
     face) explains the points as well as a plane; the simpler model is the truer one.
@@ -158,7 +162,7 @@ def _plane_if_flat(points: np.ndarray, params: ExtractionParams, rng: np.random.
     except DegenerateGeometryError:
         return None
     deviation = np.quantile(np.abs(points @ plane.normal + plane.offset), _FLAT_QUANTILE)
-    if deviation > params.distance_threshold_m * _FLAT_FRACTION:
+    if deviation > limit * _FLAT_FRACTION:
         return None
     return Model("plane", {"normal": plane.normal[None], "offset": np.array([plane.offset])}, np.array([True]))
 
@@ -169,13 +173,13 @@ def best_shape(inlier_counts: dict[str, int]) -> str:
 
 
 def _one_round(segment: np.ndarray, alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.ndarray,
-               normals: np.ndarray, params: ExtractionParams,
+               normals: np.ndarray, tolerance: np.ndarray, params: ExtractionParams,
                rng: np.random.Generator) -> tuple[Model, np.ndarray] | None:
     """Best-of-three on the live points of a segment: the shape whose best hypothesis has the most inliers, refitted.
 
     Returns the model and the mask of its inliers among the live points.
     """
-    pts, nrm = points[segment][alive], normals[segment][alive]
+    pts, nrm, tol = points[segment][alive], normals[segment][alive], tolerance[segment][alive]
     found = {}
     for name, search in searches.items():
         result = search.best(alive, rng)
@@ -185,7 +189,7 @@ def _one_round(segment: np.ndarray, alive: np.ndarray, searches: dict[str, Shape
         return None
     winner = best_shape({name: result[1] for name, result in found.items()})
     model = found[winner][0]
-    mask = inlier_mask(model, pts, nrm, params)[0]
+    mask = inlier_mask(model, pts, nrm, params, tol)[0]
     if mask.sum() < params.min_inliers:
         return None
     # Local optimisation: refit on the inliers while that explains more of them (a hypothesis
@@ -194,7 +198,7 @@ def _one_round(segment: np.ndarray, alive: np.ndarray, searches: dict[str, Shape
         fitted = refit(model, pts[mask], nrm[mask], rng, max_points=_LOCAL_REFIT_POINTS)
         if fitted is None or not SHAPE_REGISTRY[winner].radius_ok(fitted, params):
             break
-        refitted_mask = inlier_mask(fitted, pts, nrm, params)[0]
+        refitted_mask = inlier_mask(fitted, pts, nrm, params, tol)[0]
         if refitted_mask.sum() < mask.sum():
             break
         grew = refitted_mask.sum() > mask.sum() * 1.01
@@ -202,21 +206,22 @@ def _one_round(segment: np.ndarray, alive: np.ndarray, searches: dict[str, Shape
         if not grew:
             break
     if model.shape != "plane" and "plane" in params.shape_list:
-        flat = _plane_if_flat(pts[mask], params, rng)
+        flat = _plane_if_flat(pts[mask], float(np.median(tol[mask])), rng)
         if flat is not None:
-            flat_mask = inlier_mask(flat, pts, nrm, params)[0]
+            flat_mask = inlier_mask(flat, pts, nrm, params, tol)[0]
             if flat_mask.sum() >= params.min_inliers:
                 model, mask = flat, flat_mask
     return model, mask
 
 
-def _searches(points: np.ndarray, normals: np.ndarray, params: ExtractionParams) -> dict[str, ShapeSearch]:
+def _searches(points: np.ndarray, normals: np.ndarray, tolerance: np.ndarray,
+              params: ExtractionParams) -> dict[str, ShapeSearch]:
     """One search per shape over a segment, sharing one cell index."""
     index = CellIndex.build(points, params.sample_radius_m, params.sample_levels)
     searches = {}
     for name in params.shape_list:
         key = "sphere/four_points" if name == "sphere" and params.sphere_sampler == "four_points" else name
-        searches[name] = ShapeSearch(SHAPE_REGISTRY[key], points, normals, index, params)
+        searches[name] = ShapeSearch(SHAPE_REGISTRY[key], points, normals, index, params, tolerance)
     return searches
 
 
@@ -252,12 +257,9 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     frame = frame or world_frame(cloud, up="auto", rng=rng)
     world = frame.apply(cloud.points)
     sensor = frame.apply(cloud.sensor_origin_m[None])[0]
-    grid = voxelize(world, params.voxel_size_m)
-    points = grid.centers
-    clock["voxels"] = time.perf_counter()
-    normals = _open3d.estimate_normals(points, params.normal_radius_m, params.normal_max_nn, sensor)
-    clock["normals"] = time.perf_counter()
-    labels = euclidean_clusters(points, params.segment_eps_m)
+    work = working_cloud(world, sensor, params, depths=cloud.points[:, 2], clock=clock)
+    grid, points, normals, noise, tol = work.grid, work.points, work.normals, work.noise, work.tolerances
+    labels = segment_labels(work, params)
     clock["segments"] = time.perf_counter()
     primitives: list[Primitive] = []
     skipped: list[SkippedSegment] = []
@@ -267,12 +269,12 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     for segment in range(int(labels.max()) + 1):  # largest first
         in_segment = np.flatnonzero(labels == segment)
         alive = np.ones(len(in_segment), dtype=bool)
-        searches = _searches(points[in_segment], normals[in_segment], params) \
+        searches = _searches(points[in_segment], normals[in_segment], tol.distance_m[in_segment], params) \
             if params.tau_min < len(in_segment) < params.tau_max else {}
         rounds = 0
         while params.tau_min < alive.sum() < params.tau_max and rounds < params.max_rounds:
             rounds += 1
-            result = _one_round(in_segment, alive, searches, points, normals, params, rng)
+            result = _one_round(in_segment, alive, searches, points, normals, tol.distance_m, params, rng)
             if result is None:
                 break
             model, mask = result
@@ -293,11 +295,11 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
                                           f"{left} points left, not fewer than tau_max = {params.tau_max}"))
     clock["ransac"] = time.perf_counter()
     merged = []
-    for group in merge_pieces(pieces, points, normals, params, rng, sensor):
+    for group in merge_pieces(pieces, points, normals, params, rng, sensor, tol.distance_m):
         largest = pieces[max(group, key=lambda k: len(pieces[k].members))]
         merged.append(Piece(largest.model, np.sort(np.concatenate([pieces[k].members for k in group])),
                             largest.segment))
-    for piece in absorb_edges(merged, points, params):
+    for piece in absorb_edges(merged, points, params, tol.distance_m):
         primitives.append(_build_primitive(piece.model, piece.members, points, normals, sensor, grid, cloud,
                                            piece.segment, params, rng))
     clock["merge"] = time.perf_counter()
@@ -310,5 +312,5 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     stages = ["start", "voxels", "normals", "segments", "ransac", "merge"]
     timings = {b: clock[b] - clock[a] for a, b in zip(stages, stages[1:])}
     return Extraction(named, frame, cloud, params, seed, sensor, len(points), tuple(skipped), timings, hypotheses,
-                      capped)
+                      capped, noise)
 

@@ -7,7 +7,9 @@ pole. Two pieces of the same shape are one surface when
 * they share a model: their planes, axes or centres and radii agree within the fit
   thresholds, and most of the smaller piece lies within twice the distance threshold of the
   larger one's surface, and
-* they touch: their closest points are within ``cluster_eps_m`` of each other, or the gap
+* they touch: their closest points are within ``cluster_eps_m`` of each other (or within the
+  inlier distance there, when the noise model makes it wider: the slabs of a quantised
+  depth are a step apart), or the gap
   between them is hidden from the sensor: a point seen closer to the sensor lies on the line
   of sight to (nearly) every point of the gap. A gap the sensor sees through is empty space:
   two tables at one height with a passage between them stay two.
@@ -46,6 +48,11 @@ class Piece:
     segment: int = -1
 
 
+def _limit(tolerance: np.ndarray | None, idx: np.ndarray, params: ExtractionParams) -> float | np.ndarray:
+    """The inlier distance of the working points ``idx``: from the noise model if given, else fixed."""
+    return params.distance_threshold_m if tolerance is None else tolerance[idx]
+
+
 def _subset(members: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     if len(members) <= _MAX_COMPARED:
         return members
@@ -53,7 +60,7 @@ def _subset(members: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 
 
 def _shares_model(a: Piece, b: Piece, points: np.ndarray, params: ExtractionParams,
-                  rng: np.random.Generator) -> bool:
+                  rng: np.random.Generator, tolerance: np.ndarray | None = None) -> bool:
     """Whether the smaller piece lies on the larger one's surface.
 
     Within twice the distance threshold, and without the normal test: a piece RANSAC left
@@ -63,7 +70,7 @@ def _shares_model(a: Piece, b: Piece, points: np.ndarray, params: ExtractionPara
     small, large = sorted((a, b), key=lambda p: len(p.members))
     idx = _subset(small.members, rng)
     distance = residuals_of(large.model, points[idx], np.zeros_like(points[idx]))[0][0]
-    return bool((distance <= 2 * params.distance_threshold_m).mean() >= _SHARED)
+    return bool((distance <= 2 * _limit(tolerance, idx, params)).mean() >= _SHARED)
 
 
 class _Occupancy:
@@ -93,7 +100,7 @@ class _Occupancy:
 
 
 def _hidden(start: np.ndarray, stop: np.ndarray, sensor: np.ndarray, surface: Model, points: np.ndarray,
-            occupancy: _Occupancy, params: ExtractionParams) -> bool:
+            occupancy: _Occupancy, params: ExtractionParams, tolerance: np.ndarray | None = None) -> bool:
     """Whether the gap from ``start`` to ``stop`` is behind points seen closer to the sensor.
 
     Lines of sight are marched in steps of a voxel; a cloud point in a cell one passes through
@@ -115,26 +122,29 @@ def _hidden(start: np.ndarray, stop: np.ndarray, sensor: np.ndarray, surface: Mo
     if not len(ray):
         return False
     off_surface = residuals_of(surface, points[nearest], np.zeros_like(points[nearest]))[0][0] \
-        > params.distance_threshold_m
+        > _limit(tolerance, nearest, params)
     hidden = np.zeros(len(gap), dtype=bool)
     hidden[ray[off_surface]] = True
     return bool(hidden.mean() >= _HIDDEN)
 
 
 def _touch(a: Piece, b: Piece, points: np.ndarray, tree_a: cKDTree, sensor: np.ndarray | None,
-           occupancy: _Occupancy | None, params: ExtractionParams) -> bool:
+           occupancy: _Occupancy | None, params: ExtractionParams, tolerance: np.ndarray | None = None) -> bool:
     distance, nearest = tree_a.query(points[b.members])
     k = int(np.argmin(distance))
-    if distance[k] <= params.cluster_eps_m:
+    # a gap narrower than the inlier distance there is noise or a depth step, not space
+    if distance[k] <= max(params.cluster_eps_m, float(_limit(tolerance, b.members[k], params))):
         return True
     if sensor is None or occupancy is None:
         return False
-    return _hidden(points[a.members][nearest[k]], points[b.members][k], sensor, a.model, points, occupancy, params)
+    return _hidden(points[a.members][nearest[k]], points[b.members][k], sensor, a.model, points, occupancy, params,
+                   tolerance)
 
 
-def _candidate_pairs(pieces: list[Piece], points: np.ndarray, params: ExtractionParams) -> list[tuple[int, int]]:
+def _candidate_pairs(pieces: list[Piece], points: np.ndarray, params: ExtractionParams,
+                     tolerance: np.ndarray | None = None) -> list[tuple[int, int]]:
     """Pairs of pieces whose models are close enough to be compared point by point (a cheap test on parameters)."""
-    tolerance = 2 * params.distance_threshold_m
+    typical = np.array([float(np.median(_limit(tolerance, p.members, params))) for p in pieces])
     cos_limit = np.cos(np.deg2rad(params.normal_threshold_deg))
     pairs = []
     for shape in ("plane", "cylinder", "sphere"):
@@ -143,19 +153,20 @@ def _candidate_pairs(pieces: list[Piece], points: np.ndarray, params: Extraction
             continue
         arrays = {k: np.concatenate([pieces[i].model.arrays[k] for i in rows]) for k in pieces[rows[0]].model.arrays}
         centroid = np.array([points[pieces[i].members].mean(axis=0) for i in rows])
+        tolerance_ij = 2 * np.maximum(typical[rows][:, None], typical[rows][None, :])
         if shape == "plane":
             n, d = arrays["normal"], arrays["offset"]
-            close = (np.abs(n @ n.T) >= cos_limit) & (np.abs(n @ centroid.T + d[:, None]) <= tolerance)
+            close = (np.abs(n @ n.T) >= cos_limit) & (np.abs(n @ centroid.T + d[:, None]) <= tolerance_ij)
         elif shape == "cylinder":
             axis, point, radius = arrays["axis"], arrays["point"], arrays["radius"]
             offset = point[None, :, :] - point[:, None, :]
             off_axis = offset - np.einsum("ijk,ik->ij", offset, axis)[:, :, None] * axis[:, None, :]
-            close = ((np.abs(axis @ axis.T) >= cos_limit) & (np.abs(radius[:, None] - radius[None]) <= tolerance)
-                     & (np.linalg.norm(off_axis, axis=2) <= tolerance))
+            close = ((np.abs(axis @ axis.T) >= cos_limit) & (np.abs(radius[:, None] - radius[None]) <= tolerance_ij)
+                     & (np.linalg.norm(off_axis, axis=2) <= tolerance_ij))
         else:
             center, radius = arrays["center"], arrays["radius"]
-            close = ((np.linalg.norm(center[:, None] - center[None], axis=2) <= tolerance)
-                     & (np.abs(radius[:, None] - radius[None]) <= tolerance))
+            close = ((np.linalg.norm(center[:, None] - center[None], axis=2) <= tolerance_ij)
+                     & (np.abs(radius[:, None] - radius[None]) <= tolerance_ij))
         close = close & close.T
         for a, b in zip(*np.nonzero(np.triu(close, k=1))):
             pairs.append((rows[a], rows[b]))
@@ -163,11 +174,13 @@ def _candidate_pairs(pieces: list[Piece], points: np.ndarray, params: Extraction
 
 
 def merge_pieces(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
-                 rng: np.random.Generator, sensor: np.ndarray | None = None) -> list[list[int]]:
+                 rng: np.random.Generator, sensor: np.ndarray | None = None,
+                 tolerance: np.ndarray | None = None) -> list[list[int]]:
     """Groups of piece indices that are one surface, each in order; every piece is in one group.
 
     ``points`` and ``normals`` are the working cloud the members index; ``sensor`` (world frame)
-    lets a gap hidden behind nearer points count as touching.
+    lets a gap hidden behind nearer points count as touching; ``tolerance`` gives each working
+    point's inlier distance (the fixed threshold if None).
     """
     parent = list(range(len(pieces)))
 
@@ -179,15 +192,15 @@ def merge_pieces(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, p
 
     trees: dict[int, cKDTree] = {}
     occupancy = None
-    for i, j in _candidate_pairs(pieces, points, params):
+    for i, j in _candidate_pairs(pieces, points, params, tolerance):
         a, b = pieces[i], pieces[j]
-        if root(i) == root(j) or not _shares_model(a, b, points, params, rng):
+        if root(i) == root(j) or not _shares_model(a, b, points, params, rng, tolerance):
             continue
         if i not in trees:
             trees[i] = cKDTree(points[a.members])
         if occupancy is None and sensor is not None:
             occupancy = _Occupancy(points, 2 * params.voxel_size_m)  # a ray stepping one voxel crosses no wall unseen
-        if _touch(a, b, points, trees[i], sensor, occupancy, params):
+        if _touch(a, b, points, trees[i], sensor, occupancy, params, tolerance):
             parent[root(j)] = root(i)
     groups: dict[int, list[int]] = {}
     for i in range(len(pieces)):
@@ -195,7 +208,8 @@ def merge_pieces(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, p
     return sorted(groups.values())
 
 
-def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionParams) -> list[Piece]:
+def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionParams,
+                 tolerance: np.ndarray | None = None) -> list[Piece]:
     """Pieces made of the points along an edge given back to the surfaces that meet there.
 
     Normals blend across an edge within the normal radius, so the points along a floor-wall
@@ -223,7 +237,7 @@ def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionPara
         if not touching:
             continue
         distance = np.stack([residuals_of(pieces[j].model, own, np.zeros_like(own))[0][0] for j in touching])
-        if (distance.min(axis=0) <= params.distance_threshold_m).mean() < _SHARED:
+        if (distance.min(axis=0) <= _limit(tolerance, members[k], params)).mean() < _SHARED:
             continue
         nearest_piece = np.argmin(distance, axis=0)
         for t, j in enumerate(touching):

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from wba_rules.errors import ParameterError
-from wba_rules.params import Interval, Options, Subset, check_params, param
+from wba_rules.params import Interval, OptionOrNumber, Options, Subset, check_params, param
 
 __all__ = ["ExtractionParams", "SHAPES"]
 
@@ -33,8 +33,23 @@ class ExtractionParams:
                                  "estimation; a point with fewer than 3 neighbours in it uses up to 10 within "
                                  "3x the radius, and with fewer still gets no normal and fits nothing", "m")
     normal_max_nn: int = param(30, Interval(int, 3, 1000), "most neighbours used for one normal", "points")
+    noise: str = param("none", OptionOrNumber(("none", "auto", "kinect"), Interval(float, 0.0, 0.5)),
+                       "depth noise the thresholds follow (see wba_rules.perception.noise): 'none' keeps the fixed "
+                       "thresholds, 'auto' estimates sigma(range) from the cloud, 'kinect' is the published quadratic "
+                       "model, a number is a constant sigma in metres; the values used are recorded", "")
     segment_eps_m: float = param(0.02, _LENGTH_M, "neighbour distance of the euclidean clustering that "
                                  "splits the cloud into segments", "m")
+    segmentation: str = param("lccp", Options(("lccp", "euclidean", "none")), "how the cloud is cut into "
+                              "the segments Algorithm 1 decomposes one by one: LCCP's locally convex parts (Stein "
+                              "et al. 2014, the paper's), euclidean clusters (segment_eps_m), or one segment")
+    lccp_voxel_m: float = param(0.0075, _LENGTH_M, "LCCP: edge of the voxels supervoxels are built on (PCL's "
+                                "example default); raised to 2 point spacings where the points are sparser, "
+                                "so that a surface's voxels touch", "m")
+    lccp_seed_m: float = param(0.03, _LENGTH_M, "LCCP: spacing of the supervoxel seeds (PCL's example default), "
+                               "at least twice lccp_voxel_m; scaled with it", "m")
+    lccp_concavity_deg: float = param(10.0, Interval(float, 0.0, 180.0), "LCCP: a concave edge still joins two "
+                                      "supervoxels whose normals differ by less than this (Stein et al.'s and "
+                                      "PCL's 10)", "deg")
     tau_min: int = param(100, Interval(int, 3, None), "Algorithm 1's tau_min: a segment is decomposed "
                          "while more than this many of its voxel points remain unexplained; fewer valid "
                          "points in the whole cloud is an error", "points")
@@ -84,6 +99,9 @@ class ExtractionParams:
             if getattr(self, low) >= getattr(self, high):
                 raise ParameterError(f"The {low!r} parameter ({getattr(self, low)!r}) must be smaller than "
                                      f"{high!r} ({getattr(self, high)!r}).", source="ExtractionParams")
+        if self.lccp_seed_m < 2 * self.lccp_voxel_m:
+            raise ParameterError(f"The 'lccp_seed_m' parameter ({self.lccp_seed_m!r}) must be at least twice "
+                                 f"'lccp_voxel_m' ({self.lccp_voxel_m!r}).", source="ExtractionParams")
 
     @property
     def shape_list(self) -> tuple[str, ...]:

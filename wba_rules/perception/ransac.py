@@ -51,7 +51,7 @@ def _unit_rows(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return v / np.maximum(norm, _EPS)[:, None], norm
 
 
-def _plane_hypotheses(p: np.ndarray, n: np.ndarray, params: ExtractionParams) -> Model:
+def _plane_hypotheses(p: np.ndarray, n: np.ndarray, params: ExtractionParams, tolerance=None) -> Model:
     cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     normal, norm = _unit_rows(cross)
     scale = np.linalg.norm(p[:, 1] - p[:, 0], axis=1) * np.linalg.norm(p[:, 2] - p[:, 0], axis=1)
@@ -70,7 +70,7 @@ def _closest_between_lines(p1, d1, p2, d2):
     return (b * e - d) / safe, (e - b * d) / safe
 
 
-def _cylinder_hypotheses(p: np.ndarray, n: np.ndarray, params: ExtractionParams) -> Model:
+def _cylinder_hypotheses(p: np.ndarray, n: np.ndarray, params: ExtractionParams, tolerance=None) -> Model:
     p1, p2, n1, n2 = p[:, 0], p[:, 1], n[:, 0], n[:, 1]
     axis, sine = _unit_rows(np.cross(n1, n2))
     # Both normal lines meet the axis; project the second into the first's cross-section.
@@ -80,12 +80,13 @@ def _cylinder_hypotheses(p: np.ndarray, n: np.ndarray, params: ExtractionParams)
     r1 = np.abs(s)
     r2 = np.abs(t)
     radius = 0.5 * (r1 + r2)
-    valid = ((sine > _MIN_SINE_NORMALS) & np.isfinite(radius) & (np.abs(r1 - r2) < params.distance_threshold_m * 2)
+    valid = ((sine > _MIN_SINE_NORMALS) & np.isfinite(radius) & (np.abs(r1 - r2) < 2 * _limit(params, tolerance))
              & (radius >= params.min_cylinder_radius_m) & (radius <= params.max_cylinder_radius_m))
     return Model("cylinder", {"point": np.nan_to_num(point), "axis": axis, "radius": np.nan_to_num(radius)}, valid)
 
 
-def _sphere_hypotheses_normals(p: np.ndarray, n: np.ndarray, params: ExtractionParams) -> Model:
+def _sphere_hypotheses_normals(p: np.ndarray, n: np.ndarray, params: ExtractionParams,
+                               tolerance=None) -> Model:
     p1, p2, n1, n2 = p[:, 0], p[:, 1], n[:, 0], n[:, 1]
     s, t = _closest_between_lines(p1, n1, p2, n2)
     q1 = p1 + s[:, None] * n1
@@ -96,13 +97,14 @@ def _sphere_hypotheses_normals(p: np.ndarray, n: np.ndarray, params: ExtractionP
     radius = 0.5 * (r1 + r2)
     gap = np.linalg.norm(q1 - q2, axis=1)
     sine = np.linalg.norm(np.cross(n1, n2), axis=1)
-    tolerance = params.distance_threshold_m * 2
-    valid = ((sine > _MIN_SINE_NORMALS) & np.isfinite(radius) & (gap < tolerance) & (np.abs(r1 - r2) < tolerance)
+    limit = 2 * _limit(params, tolerance)
+    valid = ((sine > _MIN_SINE_NORMALS) & np.isfinite(radius) & (gap < limit) & (np.abs(r1 - r2) < limit)
              & (radius >= params.min_sphere_radius_m) & (radius <= params.max_sphere_radius_m))
     return Model("sphere", {"center": np.nan_to_num(center), "radius": np.nan_to_num(radius)}, valid)
 
 
-def _sphere_hypotheses_points(p: np.ndarray, n: np.ndarray, params: ExtractionParams) -> Model:
+def _sphere_hypotheses_points(p: np.ndarray, n: np.ndarray, params: ExtractionParams,
+                              tolerance=None) -> Model:
     # 2 (p_i - p_0) . c = |p_i|^2 - |p_0|^2 for i = 1..3: a 3x3 system per hypothesis.
     a = 2.0 * (p[:, 1:] - p[:, :1])
     b = np.einsum("kij,kij->ki", p[:, 1:], p[:, 1:]) - _dot_rows(p[:, 0], p[:, 0])[:, None]
@@ -139,11 +141,18 @@ def residuals_of(model: Model, points: np.ndarray, normals: np.ndarray) -> tuple
     return distance, np.abs(radial) / np.maximum(rho, _EPS)
 
 
-def inlier_mask(model: Model, points: np.ndarray, normals: np.ndarray, params: ExtractionParams) -> np.ndarray:
-    """(K, M) boolean: within the distance threshold and the normal-angle threshold."""
+def _limit(params: ExtractionParams, tolerance: np.ndarray | None) -> float | np.ndarray:
+    """The inlier distance: per point (or per sample) from the noise model, else the fixed threshold."""
+    return params.distance_threshold_m if tolerance is None else tolerance
+
+
+def inlier_mask(model: Model, points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
+                tolerance: np.ndarray | None = None) -> np.ndarray:
+    """(K, M) boolean: within the distance threshold (``tolerance``, (M,), per point if given) and the
+    normal-angle threshold."""
     distance, cosine = residuals_of(model, points, normals)
     with np.errstate(invalid="ignore"):
-        return (distance <= params.distance_threshold_m) & (cosine >= np.cos(np.deg2rad(params.normal_threshold_deg)))
+        return (distance <= _limit(params, tolerance)) & (cosine >= np.cos(np.deg2rad(params.normal_threshold_deg)))
 
 
 def _refit(model: Model, points: np.ndarray, normals: np.ndarray) -> Model:
@@ -175,7 +184,7 @@ def refit(model: Model, points: np.ndarray, normals: np.ndarray, rng: np.random.
 class Shape:
     name: str
     sample_size: int
-    hypothesize: Callable[[np.ndarray, np.ndarray, ExtractionParams], Model]
+    hypothesize: Callable[..., Model]  # (points, normals, params, tolerance per sample or None)
 
     def radius_ok(self, model: Model, params: ExtractionParams) -> bool:
         if self.name == "plane":

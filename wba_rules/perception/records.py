@@ -108,7 +108,7 @@ class PrimitivesDocument:
             frame={"method": extraction.frame.method, "up_in_input": extraction.frame.up_in_input.tolist(),
                    "detail": extraction.frame.detail},
             sensor_position=tuple(extraction.sensor_position.tolist()),
-            parameters=params_to_dict(extraction.params),
+            parameters={**params_to_dict(extraction.params), **extraction.noise.as_parameters()},
             seed=extraction.seed,
             voxels=extraction.voxels,
             skipped_segments=tuple({"segment": s.segment, "points": s.points, "reason": s.reason}

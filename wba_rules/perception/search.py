@@ -45,11 +45,14 @@ class ShapeSearch:
     index : CellIndex
         Built over ``points``.
     params : ExtractionParams
+    tolerance : (M,) array, optional
+        Each point's inlier distance (from the noise model); the fixed threshold if None.
     """
 
     def __init__(self, shape: Shape, points: np.ndarray, normals: np.ndarray, index: CellIndex,
-                 params: ExtractionParams) -> None:
+                 params: ExtractionParams, tolerance: np.ndarray | None = None) -> None:
         self.shape, self.points, self.normals, self.index, self.params = shape, points, normals, index, params
+        self.tolerance = tolerance
         self.draws = Draws(index.levels, shape.sample_size)
         self.capped_rounds = 0  # rounds stopped by max_hypotheses, not by the stopping rule
         self._pool: Model | None = None
@@ -57,7 +60,8 @@ class ShapeSearch:
     def _score(self, model: Model, live: np.ndarray, size: int, rng: np.random.Generator) -> np.ndarray:
         """Inlier counts of ``model``'s hypotheses on ``size`` random live points, scaled to all of them."""
         subset = live[rng.choice(len(live), min(len(live), max(size, 20)), replace=False)]
-        counts = inlier_mask(model, self.points[subset], self.normals[subset], self.params).sum(axis=1)
+        tolerance = None if self.tolerance is None else self.tolerance[subset]
+        counts = inlier_mask(model, self.points[subset], self.normals[subset], self.params, tolerance).sum(axis=1)
         return counts * (len(live) / len(subset))
 
     def _best(self, model: Model | None, counts: np.ndarray, keep: int) -> tuple[Model | None, np.ndarray]:
@@ -71,7 +75,8 @@ class ShapeSearch:
         samples, complete = self.index.samples(alive, count, self.shape.sample_size - 1, rng)
         self.draws.add(count, len(live))
         sample_normals = self.normals[samples]
-        model = self.shape.hypothesize(self.points[samples], sample_normals, params)
+        tolerance = None if self.tolerance is None else self.tolerance[samples[:, 0]]
+        model = self.shape.hypothesize(self.points[samples], sample_normals, params, tolerance)
         rows = np.flatnonzero(model.valid & complete & np.isfinite(sample_normals).all(axis=(1, 2)))
         found: Model | None = _rows(model, rows)
         for size, keep in ((params.score_sample_size // 10, max(params.refine_top, count // 5)),

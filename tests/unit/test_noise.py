@@ -1,0 +1,106 @@
+"""The depth-noise model: estimated from clouds of known noise, and the thresholds it sets (closed forms)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wba_rules import ParameterError
+from wba_rules.perception import ExtractionParams
+from wba_rules.perception.segmentation import estimate_normals
+from wba_rules.perception.noise import (KINECT_QUADRATIC_PER_M, REFERENCE_SIGMA_M, NoiseModel, estimate_noise,
+                                        noise_model, tolerances)
+from wba_rules.perception.voxels import voxelize
+
+SENSOR = np.zeros(3)
+
+
+def facing_patches(depths, sigma_of_depth, rng, size_m=0.6, spacing_m=0.004) -> np.ndarray:
+    """Square patches facing a sensor at the origin, one per depth, with Gaussian depth noise, voxel-averaged."""
+    g = np.arange(-size_m / 2, size_m / 2, spacing_m)
+    x, y = (a.ravel() for a in np.meshgrid(g, g))
+    clouds = []
+    for k, depth in enumerate(depths):
+        offset = (k - len(depths) / 2) * size_m  # side by side, so no patch hides another
+        z = depth + rng.normal(0.0, sigma_of_depth(depth), x.size)
+        clouds.append(np.column_stack([x + offset, y, z]))
+    return voxelize(np.concatenate(clouds), 0.005).centers
+
+
+@pytest.mark.parametrize("sigma", [0.002, 0.005, 0.01])
+def test_a_constant_noise_is_estimated_as_constant(sigma):
+    rng = np.random.default_rng(1)
+    points = facing_patches([1.0, 2.0, 3.0, 4.0], lambda d: sigma, rng)
+    model = estimate_noise(points, SENSOR)
+    assert model.source == "auto"
+    for depth in (1.0, 2.0, 3.0, 4.0):
+        # the voxels average the noise a little across the patch, never along the depth when sigma >= a voxel
+        assert 0.75 * sigma <= model.sigma(np.array([depth]))[0] <= 1.15 * sigma, (depth, model)
+
+
+def test_a_noise_growing_with_the_square_of_the_range_is_estimated_so():
+    rng = np.random.default_rng(2)
+    k = 1.5e-3  # Kinect-like: 6 mm at 2 m, 24 mm at 4 m
+    points = facing_patches([1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0], lambda d: k * d**2, rng)
+    model = estimate_noise(points, SENSOR)
+    for depth in (1.5, 2.5, 4.0):
+        assert model.sigma(np.array([depth]))[0] == pytest.approx(k * depth**2, rel=0.3), (depth, model)
+    assert model.sigma(np.array([4.0]))[0] > 4 * model.sigma(np.array([1.5]))[0]  # 7.1x in truth
+
+
+def test_a_noiseless_cloud_has_no_noise():
+    points = facing_patches([1.0, 2.0, 3.0], lambda d: 0.0, np.random.default_rng(0))
+    assert estimate_noise(points, SENSOR).sigma(np.array([3.0]))[0] < 1e-4
+
+
+def test_the_named_models():
+    points = np.zeros((10, 3))
+    assert noise_model("none", points, SENSOR) == NoiseModel(0.0, 0.0, "none")
+    assert noise_model("0.004", points, SENSOR) == NoiseModel(0.004, 0.0, "fixed")
+    assert noise_model(0.004, points, SENSOR) == NoiseModel(0.004, 0.0, "fixed")
+    kinect = noise_model("kinect", points, SENSOR)
+    assert kinect.sigma(np.array([5.0]))[0] == pytest.approx(0.04)  # Khoshelham and Elberink's 4 cm at 5 m
+    assert KINECT_QUADRATIC_PER_M == pytest.approx(0.0016)
+    # sqrt(sigma0^2 + (k r^2)^2)
+    assert NoiseModel(0.003, 0.001, "fixed").sigma(np.array([2.0]))[0] == pytest.approx(0.005)
+
+
+def test_the_thresholds_follow_sigma_and_never_fall_below_the_fixed_ones():
+    params = ExtractionParams()
+    points = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 2.0], [0.0, 0.0, 4.0]])
+    none = tolerances(NoiseModel(0.0, 0.0, "none"), points, SENSOR, params)
+    assert (none.distance_m == params.distance_threshold_m).all()
+    assert (none.normal_radius_m == params.normal_radius_m).all()
+    assert (none.normal_max_nn == params.normal_max_nn).all()
+    model = NoiseModel(0.0, 0.0025, "fixed")  # sigma 2.5, 10 and 40 mm
+    tol = tolerances(model, points, SENSOR, params)
+    np.testing.assert_allclose(tol.sigma_m, [0.0025, 0.01, 0.04])
+    np.testing.assert_allclose(tol.distance_m, [params.distance_threshold_m, 0.03, 0.12])  # 3 sigma, at least 1 cm
+    growth = np.sqrt(np.array([0.0025, 0.01, 0.04]) / REFERENCE_SIGMA_M)  # 1, 2, 4
+    np.testing.assert_allclose(tol.normal_radius_m, params.normal_radius_m * growth)
+    layers = np.maximum(1.0, 4 * np.array([0.0025, 0.01, 0.04]) / params.voxel_size_m)  # 2, 8, 32
+    np.testing.assert_array_equal(tol.normal_max_nn,
+                                  np.minimum(np.round(params.normal_max_nn * growth**2 * layers), 1000))
+
+
+def test_normals_of_a_noisy_wall_are_right_once_the_noise_is_known():
+    """At 5 mm noise the fixed 2 cm / 30-neighbour normals tilt by a median of more than 10 degrees; the radius and
+    the neighbour count the noise asks for bring that under 5 (the wall's normal is z)."""
+    rng = np.random.default_rng(3)
+    points = facing_patches([1.5], lambda d: 0.005, rng, size_m=0.8, spacing_m=0.003)
+    sensor = np.array([0.0, 0.0, 0.0])
+    params = ExtractionParams()
+
+    def median_tilt(model):
+        normals = estimate_normals(points, tolerances(model, points, sensor, params), params, sensor)
+        return np.median(np.degrees(np.arccos(np.clip(np.abs(normals[:, 2]), 0.0, 1.0))))
+
+    assert median_tilt(NoiseModel(0.0, 0.0, "none")) > 10.0
+    assert median_tilt(NoiseModel(0.005, 0.0, "fixed")) < 5.0
+
+
+@pytest.mark.parametrize("value", ["loud", "nan", "-0.001", -0.001, 0.6, "1e9", True])
+def test_a_noise_that_is_no_model_nor_metres_in_range_is_refused(value):
+    with pytest.raises(ParameterError, match="The 'noise' parameter must be one of 'none', 'auto', 'kinect' or a "
+                                             r"float in \[0, 0.5\]"):
+        ExtractionParams(noise=value)

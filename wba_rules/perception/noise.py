@@ -1,0 +1,225 @@
+"""How noisy the points are at each range, and the fit thresholds that follow from it.
+
+A depth sensor's error grows with range: for a Kinect-class (structured light or stereo
+disparity) sensor the depth is inversely proportional to the disparity, so a fixed disparity
+error gives a depth error that grows with the square of the range (Khoshelham and Elberink
+2012, "Accuracy and resolution of Kinect depth data for indoor mapping applications": about
+4 cm at 5 m). The model here is
+
+    sigma(r) = sqrt(sigma0^2 + (k r^2)^2)
+
+for the points after voxel averaging, with ``sigma0`` the range-independent part (a
+time-of-flight or laser scanner, or a synthetic cloud with constant noise) and ``k`` the
+quadratic coefficient. It is given (``--noise METRES``: sigma0 alone; ``--noise kinect``:
+k = 1.6e-3 / m, the figure above), or estimated from the cloud (``--noise auto``): the spread
+of the points about a plane fitted to a 5 cm patch, the median of each range band, fitted by
+least squares.
+
+A disparity sensor also quantises depth: its depths take discrete values whose step grows
+with the square of the depth, step(z) = q z^2 (Khoshelham and Elberink: about 7 cm at 5 m).
+A plane seen at such a range is a stack of parallel slabs one step apart, each flat to the
+millimetre. ``auto`` finds the step in the input's depths (z of a camera-frame cloud): few
+distinct values, whose gaps divided by z^2 agree; ``kinect`` takes q = 2.8e-3 / m.
+
+From sigma at a point's range follow, point by point:
+
+* the inlier distance: 3 sigma (a Gaussian's 99.7%), and at least 1.5 depth steps, so that
+  a plane on one slab reaches the next ones and the slabs of a surface are one surface;
+  never below ``distance_threshold_m``;
+* the normal radius: the tilt error of a PCA normal over a patch of radius R grows as
+  sigma / R^2 at a given point density, so R grows as sqrt(sigma), from ``normal_radius_m``
+  at :data:`REFERENCE_SIGMA_M`, the noise the default parameters suit. The neighbour count
+  grows with the patch's area and with the depth of the slab the noise spreads the voxels
+  over. Quantisation counts as noise of step / sqrt(12) (a uniform error over one step).
+
+With ``noise = "none"`` sigma is 0 and every threshold is the fixed parameter, as before a
+noise model existed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from wba_rules.perception.params import ExtractionParams
+
+__all__ = ["NoiseModel", "KINECT_QUADRATIC_PER_M", "KINECT_STEP_PER_M", "REFERENCE_SIGMA_M", "noise_model",
+           "estimate_noise", "depth_step", "Tolerances", "tolerances"]
+
+# Khoshelham and Elberink 2012: the random depth error reaches about 4 cm at 5 m, the depth
+# resolution about 7 cm.
+KINECT_QUADRATIC_PER_M = 0.04 / 5.0**2
+KINECT_STEP_PER_M = 0.07 / 5.0**2
+# The noise the default thresholds suit (a Kinect-class frame at 1 to 1.5 m).
+REFERENCE_SIGMA_M = 0.0025
+# A Gaussian's 99.7% lie within 3 sigma.
+_INLIER_SIGMAS = 3.0
+# A plane on one slab of a quantised surface reaches the slabs on either side (one step away)
+# only if the inlier distance is clearly more than a step; refitted, it then lies across them.
+_INLIER_STEPS = 1.5
+# The patch the spread is measured on: wide against a few cm of noise, narrow against a room's surfaces.
+_PATCH_M = 0.05
+_MAX_PATCH_M = 0.5
+_PATCHES = 1200
+_MIN_PATCH_POINTS = 20
+_RANGE_BANDS = 8
+_MAX_NEIGHBOURS = 200
+# Quantised depths: at least this many distinct values, and at most one per this many points.
+_MIN_LEVELS = 8
+_POINTS_PER_LEVEL = 100
+
+
+@dataclass(frozen=True)
+class NoiseModel:
+    """sigma(r) = sqrt(sigma0_m^2 + (quadratic_per_m r^2)^2) of the voxel points at range r from the
+    sensor, and the depth step step(r) = step_per_m r^2 (0: depths are not quantised).
+
+    ``source`` says where it came from: ``none``, ``fixed`` (given in metres), ``kinect``
+    (the published model) or ``auto`` (estimated from the cloud).
+    """
+
+    sigma0_m: float
+    quadratic_per_m: float
+    source: str
+    step_per_m: float = 0.0
+
+    def sigma(self, range_m: np.ndarray) -> np.ndarray:
+        return np.sqrt(self.sigma0_m**2 + (self.quadratic_per_m * np.asarray(range_m, dtype=np.float64) ** 2) ** 2)
+
+    def step(self, range_m: np.ndarray) -> np.ndarray:
+        return self.step_per_m * np.asarray(range_m, dtype=np.float64) ** 2
+
+    def as_parameters(self) -> dict[str, float | str]:
+        """The values used, as the output's parameters record them."""
+        return {"noise_sigma0_m": self.sigma0_m, "noise_quadratic_per_m": self.quadratic_per_m,
+                "noise_step_per_m": self.step_per_m, "noise_source": self.source}
+
+
+def noise_model(spec: str | float, points: np.ndarray, sensor: np.ndarray,
+                depths: np.ndarray | None = None) -> NoiseModel:
+    """The model ``ExtractionParams.noise`` names: none, auto, kinect, or sigma in metres.
+
+    ``depths`` are the input's depths (z of a camera-frame cloud), where ``auto`` looks for
+    quantisation; ``points`` (voxel points) and ``sensor`` are where it measures the noise.
+    """
+    if spec == "none":
+        return NoiseModel(0.0, 0.0, "none")
+    if spec == "kinect":
+        return NoiseModel(0.0, KINECT_QUADRATIC_PER_M, "kinect", KINECT_STEP_PER_M)
+    if spec == "auto":
+        step = depth_step(depths) if depths is not None else 0.0
+        return replace(estimate_noise(points, sensor, step_per_m=step), step_per_m=step)
+    return NoiseModel(float(spec), 0.0, "fixed")
+
+
+def depth_step(depths: np.ndarray) -> float:
+    """q of a depth quantisation step(z) = q z^2 in ``depths``, or 0 when they are not so quantised.
+
+    Quantised means at most one distinct value per hundred points, and gaps between
+    consecutive distinct values that, divided by z^2, agree within 25% (their quartiles).
+    """
+    depths = np.asarray(depths, dtype=np.float64)
+    depths = depths[np.isfinite(depths) & (depths > 0)]
+    values = np.unique(depths)
+    if len(values) < _MIN_LEVELS or len(values) > len(depths) / _POINTS_PER_LEVEL:
+        return 0.0
+    middle = 0.5 * (values[1:] + values[:-1])
+    ratio = np.diff(values) / middle**2
+    low, q, high = np.quantile(ratio, [0.25, 0.5, 0.75])
+    return float(q) if high - low <= 0.25 * q else 0.0
+
+
+def _spreads(points: np.ndarray, tree, queries: np.ndarray, radius_m: np.ndarray,
+             rng: np.random.Generator) -> np.ndarray:
+    """The spread about its least-squares plane of each query's patch (NaN with too few points).
+
+    Up to ``_MAX_NEIGHBOURS`` points are drawn at random from the ball, not the nearest ones,
+    whose ball would shrink into the slab of a noisy surface and see less than its depth.
+    """
+    balls = tree.query_ball_point(points[queries], radius_m)
+    chosen = np.zeros((len(queries), _MAX_NEIGHBOURS), dtype=np.int64)
+    found = np.zeros((len(queries), _MAX_NEIGHBOURS), dtype=bool)
+    for k, ball in enumerate(balls):
+        if len(ball) > _MAX_NEIGHBOURS:
+            ball = rng.choice(ball, _MAX_NEIGHBOURS, replace=False)
+        chosen[k, :len(ball)], found[k, :len(ball)] = ball, True
+    weight = found[..., None].astype(np.float64)
+    count = np.maximum(weight.sum(axis=1), 1.0)
+    patch = points[chosen]
+    mean = (patch * weight).sum(axis=1) / count
+    centred = (patch - mean[:, None]) * weight
+    covariance = np.einsum("kni,knj->kij", centred, centred) / count[:, None]
+    spread = np.sqrt(np.maximum(np.linalg.eigvalsh(covariance)[:, 0], 0.0))
+    return np.where(found.sum(axis=1) >= _MIN_PATCH_POINTS, spread, np.nan)
+
+
+def estimate_noise(points: np.ndarray, sensor: np.ndarray, rng: np.random.Generator | None = None, *,
+                   step_per_m: float = 0.0) -> NoiseModel:
+    """sigma0 and k fitted to the spread of ``points`` about local planes, band by range band.
+
+    The spread of a patch is the root of the smallest eigenvalue of its covariance. A patch
+    must be wide against the noise (else its plane tilts into the noise): one whose spread is
+    more than a tenth of its radius is measured again ten spreads wide. Edges and curved
+    parts spread more than the noise does; the median of a band is that of its flat patches
+    as long as most of a scene is locally flat (floors, walls, table tops). With a depth step
+    q r^2, a patch's spread is that of the noise and of the quantisation, step^2 / 12 in
+    variance; the latter is taken out.
+    """
+    from scipy.spatial import cKDTree
+
+    rng = rng or np.random.default_rng(0)
+    queries = rng.choice(len(points), min(_PATCHES, len(points)), replace=False)
+    tree = cKDTree(points)
+    radius = np.full(len(queries), _PATCH_M)
+    spread = _spreads(points, tree, queries, radius, rng)
+    for _ in range(2):
+        wide = np.flatnonzero(spread > radius / 10)
+        if not len(wide):
+            break
+        radius[wide] = np.minimum(10 * spread[wide], _MAX_PATCH_M)
+        spread[wide] = _spreads(points, tree, queries[wide], radius[wide], rng)
+    measured = np.isfinite(spread)
+    if measured.sum() < _RANGE_BANDS:
+        return NoiseModel(0.0, 0.0, "auto")
+    spread, queries = spread[measured], queries[measured]
+    ranges = np.linalg.norm(points[queries] - sensor, axis=1)
+    edges = np.quantile(ranges, np.linspace(0.0, 1.0, _RANGE_BANDS + 1))
+    band = np.clip(np.searchsorted(edges, ranges, side="right") - 1, 0, _RANGE_BANDS - 1)
+    r = np.array([np.median(ranges[band == b]) for b in range(_RANGE_BANDS) if (band == b).any()])
+    s = np.array([np.median(spread[band == b]) for b in range(_RANGE_BANDS) if (band == b).any()])
+    # sigma^2 = a + b r^4, both terms non-negative: least squares, then the better of the
+    # one-term fits when a coefficient comes out negative
+    variance = np.maximum(s**2 - (step_per_m * r**2) ** 2 / 12.0, 0.0)
+    s = np.sqrt(variance)
+    design = np.column_stack([np.ones_like(r), r**4])
+    (a, b), *_ = np.linalg.lstsq(design, s**2, rcond=None)
+    if a < 0 or b < 0:
+        only_a = (float(np.mean(s**2)), 0.0)
+        only_b = (0.0, float(max((r**4) @ s**2 / max((r**4) @ (r**4), 1e-300), 0.0)))
+        a, b = min((only_a, only_b), key=lambda ab: float(np.sum((ab[0] + ab[1] * r**4 - s**2) ** 2)))
+    return NoiseModel(float(np.sqrt(a)), float(np.sqrt(b)), "auto")
+
+
+@dataclass(frozen=True, eq=False)
+class Tolerances:
+    """Per voxel point: sigma, the inlier distance, and the normal radius and neighbour count."""
+
+    sigma_m: np.ndarray
+    distance_m: np.ndarray
+    normal_radius_m: np.ndarray
+    normal_max_nn: np.ndarray
+
+
+def tolerances(model: NoiseModel, points: np.ndarray, sensor: np.ndarray, params: ExtractionParams) -> Tolerances:
+    ranges = np.linalg.norm(points - sensor, axis=1)
+    step = model.step(ranges)
+    distance = np.maximum(params.distance_threshold_m, np.maximum(_INLIER_SIGMAS * model.sigma(ranges),
+                                                                  _INLIER_STEPS * step))
+    sigma = np.sqrt(model.sigma(ranges) ** 2 + step**2 / 12.0)
+    growth = np.sqrt(np.maximum(1.0, sigma / REFERENCE_SIGMA_M))
+    radius = params.normal_radius_m * growth
+    # the voxels of a noisy surface fill a slab about 4 sigma deep, voxel_size_m per layer
+    layers = np.maximum(1.0, 4.0 * sigma / params.voxel_size_m)
+    max_nn = np.minimum(np.round(params.normal_max_nn * growth**2 * layers), 1000).astype(np.int64)
+    return Tolerances(sigma, distance, radius, max_nn)

@@ -1,0 +1,179 @@
+"""The working cloud (voxel points, noise, normals) and its segments: the steps before Algorithm 1.
+
+Both :func:`wba_rules.perception.extract_primitives` and ``wba segment`` start here: the
+points are averaged on the voxel grid, the noise model sets each point's thresholds
+(:mod:`wba_rules.perception.noise`), normals are fitted with the radius those ask for, and the
+working points are cut into segments: LCCP's locally convex parts (Stein et al. 2014, the
+seed paper's [26]; :mod:`wba_rules.perception.lccp`), euclidean clusters, or one segment.
+"""
+
+from __future__ import annotations
+
+import io
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from wba_rules import _open3d
+from wba_rules.errors import OutputError
+from wba_rules.files import STDOUT, check_writable, write_bytes_safely
+from wba_rules.input.cloud import Cloud
+from wba_rules.perception.clustering import euclidean_clusters
+from wba_rules.perception.lccp import LCCPParams, lccp_segments, median_spacing
+from wba_rules.perception.noise import NoiseModel, Tolerances, noise_model, tolerances
+from wba_rules.perception.params import ExtractionParams
+from wba_rules.perception.voxels import VoxelGrid, voxelize
+
+__all__ = ["WorkingCloud", "Segmentation", "working_cloud", "estimate_normals", "segment_labels", "segment_cloud",
+           "SEGMENT_FORMATS", "check_segments_path", "write_segments"]
+
+# Normals wider than the fixed radius: from voxels a third of the radius wide, up to this many of them.
+_COARSE_VOXELS_PER_RADIUS = 3.0
+_COARSE_MAX_NN = 100
+# LCCP's voxels at least this many point spacings wide, or a sparse surface's voxels do not touch
+# (at 1.5, a 2 m floor of 20k random points left islands).
+_LCCP_VOXELS_PER_SPACING = 2.0
+
+
+@dataclass(frozen=True, eq=False)
+class WorkingCloud:
+    """The voxel points Algorithm 1 works on, with their normals, noise and thresholds."""
+
+    grid: VoxelGrid
+    normals: np.ndarray
+    noise: NoiseModel
+    tolerances: Tolerances
+    sensor: np.ndarray
+
+    @property
+    def points(self) -> np.ndarray:
+        return self.grid.centers
+
+
+def working_cloud(points: np.ndarray, sensor: np.ndarray, params: ExtractionParams, *,
+                  depths: np.ndarray | None = None, clock: dict | None = None) -> WorkingCloud:
+    """Voxel points, noise model, thresholds and normals of ``points`` seen from ``sensor``.
+
+    ``depths`` (the input's z, for a camera-frame cloud) is where ``noise = auto`` looks for
+    depth quantisation; ``clock`` gets the times after the voxels and after the normals.
+    """
+    clock = {} if clock is None else clock
+    grid = voxelize(points, params.voxel_size_m)
+    clock["voxels"] = time.perf_counter()
+    noise = noise_model(params.noise, grid.centers, sensor, depths=depths)
+    tol = tolerances(noise, grid.centers, sensor, params)
+    normals = estimate_normals(grid.centers, tol, params, sensor)
+    clock["normals"] = time.perf_counter()
+    return WorkingCloud(grid, normals, noise, tol, np.asarray(sensor, dtype=np.float64))
+
+
+def estimate_normals(points: np.ndarray, tol: Tolerances, params: ExtractionParams, sensor: np.ndarray) -> np.ndarray:
+    """Normals with the radius each point's noise asks for.
+
+    Radii are rounded up to steps of sqrt(2) from ``normal_radius_m``. The points of the first
+    step get Open3D's normals at that radius and ``normal_max_nn``. A wider step would need
+    the neighbours of a thick, noisy slab (thousands for each point); instead the whole cloud
+    is averaged on voxels a third of that radius wide, which also averages the noise, and
+    each point of the step takes the normal of its coarse voxel, fitted over the radius.
+    Without noise, this is one pass at the fixed radius.
+    """
+    steps = np.ceil(np.round(2.0 * np.log2(tol.normal_radius_m / params.normal_radius_m), 6)).astype(np.int64)
+    normals = np.empty_like(points)
+    ranges = np.linalg.norm(points - sensor, axis=1)
+    for step in np.unique(steps):
+        at = np.flatnonzero(steps == step)
+        radius = params.normal_radius_m * np.sqrt(2.0) ** step
+        if step == 0:
+            normals[at] = _open3d.estimate_normals(points, radius, int(tol.normal_max_nn[at].max()), sensor)[at]
+            continue
+        # the step's points lie in a shell of ranges; its neighbours within the radius of it
+        near = np.flatnonzero((ranges >= ranges[at].min() - radius) & (ranges <= ranges[at].max() + radius))
+        coarse = voxelize(points[near], radius / _COARSE_VOXELS_PER_RADIUS)
+        fitted = _open3d.estimate_normals(coarse.centers, radius, _COARSE_MAX_NN, sensor)
+        position = np.empty(len(points), dtype=np.int64)
+        position[near] = np.arange(len(near))
+        normals[at] = fitted[coarse.point_voxel[position[at]]]
+    return normals
+
+
+def segment_labels(work: WorkingCloud, params: ExtractionParams) -> np.ndarray:
+    """The segment of each working point, 0.. largest first, -1 for none (``params.segmentation``)."""
+    points = work.points
+    if params.segmentation == "none":
+        return np.zeros(len(points), dtype=np.int64)
+    if params.segmentation == "euclidean":
+        return euclidean_clusters(points, params.segment_eps_m)
+    spacing = median_spacing(points) if len(points) >= 2 else 0.0
+    voxel = max(params.lccp_voxel_m, _LCCP_VOXELS_PER_SPACING * spacing)
+    settings = LCCPParams(voxel_m=voxel, seed_m=params.lccp_seed_m * voxel / params.lccp_voxel_m,
+                          concavity_tolerance_deg=params.lccp_concavity_deg)
+    return lccp_segments(points, work.normals, settings, sensor=work.sensor)
+
+
+@dataclass(frozen=True, eq=False)
+class Segmentation:
+    """The segments of a cloud, as :func:`segment_cloud` gives them.
+
+    Attributes
+    ----------
+    labels : (n_source_points,) int64 array
+        The segment of each point of the file, in its order: 0.. largest first, -1 for points
+        that are not valid (NaN) or that no segment holds.
+    cloud : Cloud
+    method : str
+        ``params.segmentation``.
+    noise : NoiseModel
+    """
+
+    labels: np.ndarray
+    cloud: Cloud
+    method: str
+    noise: NoiseModel
+
+    @property
+    def segments(self) -> int:
+        return int(self.labels.max(initial=-1)) + 1
+
+
+def segment_cloud(cloud: Cloud, params: ExtractionParams | None = None) -> Segmentation:
+    """The segments Algorithm 1 would decompose, in the cloud's own frame, one label per point of the file."""
+    params = params or ExtractionParams()
+    work = working_cloud(cloud.points, cloud.sensor_origin_m, params, depths=cloud.points[:, 2])
+    voxel_labels = segment_labels(work, params)
+    labels = np.full(cloud.n_source_points, -1, dtype=np.int64)
+    labels[cloud.source_indices] = voxel_labels[work.grid.point_voxel]
+    return Segmentation(labels, cloud, params.segmentation, work.noise)
+
+
+SEGMENT_FORMATS = (".ply", ".npy")
+
+
+def check_segments_path(path: str | Path) -> None:
+    """OutputError unless ``path`` names a format :func:`write_segments` writes, and can be written."""
+    if str(path) != STDOUT and Path(path).suffix.lower() not in SEGMENT_FORMATS:
+        raise OutputError(f"cannot tell the format from the name: expected a name ending in "
+                          f"{' or '.join(SEGMENT_FORMATS)}", source=str(path))
+    check_writable(path)
+
+
+def write_segments(segmentation: Segmentation, path: str | Path) -> None:
+    """``.npy``: the labels, one per point of the file (-1: dropped). ``.ply``: the valid points (the
+    cloud's frame, metres) with an int ``segment`` property, binary little-endian."""
+    check_segments_path(path)
+    if Path(path).suffix.lower() == ".npy":
+        buffer = io.BytesIO()
+        np.save(buffer, segmentation.labels, allow_pickle=False)
+        write_bytes_safely(path, buffer.getvalue())
+        return
+    cloud = segmentation.cloud
+    rows = np.zeros(len(cloud.points), dtype=[("x", "<f8"), ("y", "<f8"), ("z", "<f8"), ("segment", "<i4")])
+    for k, axis in enumerate("xyz"):
+        rows[axis] = cloud.points[:, k]
+    rows["segment"] = segmentation.labels[cloud.source_indices]
+    header = ("ply\nformat binary_little_endian 1.0\n"
+              f"comment wba-rules segments ({segmentation.method}) of {Path(cloud.source).name}; -1: no segment\n"
+              f"element vertex {len(rows)}\nproperty double x\nproperty double y\nproperty double z\n"
+              "property int segment\nend_header\n")
+    write_bytes_safely(path, header.encode("ascii") + rows.tobytes())
