@@ -77,6 +77,10 @@ nav:
       - wba_rules.input: api/input.md
       - wba_rules.perception: api/perception.md
       - wba_rules.perception.records: api/records.md
+      - wba_rules.perception.noise: api/noise.md
+      - wba_rules.perception.segmentation: api/segmentation.md
+      - wba_rules.perception.lccp: api/lccp.md
+      - wba_rules.perception.supervoxels: api/supervoxels.md
       - wba_rules.perception.sampling: api/sampling.md
       - wba_rules.perception.search: api/search.md
       - wba_rules.perception.merging: api/merging.md
