@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from wba_rules import FrameWarning, extract_primitives, load_cloud
-from wba_rules.perception import Primitive
+from wba_rules.perception import ExtractionParams, Primitive
 from wba_rules.perception.records import PrimitivesDocument
 
 pytestmark = pytest.mark.realdata
@@ -200,3 +200,33 @@ def test_the_two_bodies_see_different_affordances_on_the_desk_and_the_mug(table_
                              for pid in (table.id, mug.id)}
     assert "Grasp" in affordances["armar3"][mug.id] and "Grasp" not in affordances["small-humanoid"][mug.id]
     assert "Support" in affordances["small-humanoid"][table.id] and "Support" not in affordances["armar3"][table.id]
+
+
+def test_heights_are_measured_from_the_floor_when_one_is_in_view(data_dir, floor_scene, table_scene):
+    """The containers stand on a floor: it becomes z = 0, the camera is above it, the containers' primitives are
+    above it. The desk is seen from above with its front and the floor's edge below it: no floor, heights stay
+    measured from the sensor."""
+    floor = max(floor_scene.primitives, key=lambda p: p.area)
+    assert abs(floor.offset) < 0.01 and "z = 0 at the floor" in floor_scene.frame.detail
+    assert 0.2 < floor_scene.sensor_position[2] < 2.0  # a camera held or mounted above the floor
+    assert all(p.centroid[2] > -0.02 for p in floor_scene.primitives)
+    kept = extract_primitives(load_cloud(data_dir / "pcl" / "milk_cartoon_all_small_clorox.pcd"),
+                              ExtractionParams(origin="sensor"), rng=0)
+    assert kept.sensor_position[2] == 0.0 and "z = 0 at the floor" not in kept.frame.detail
+    below = max(kept.primitives, key=lambda p: p.area)
+    assert below.centroid[2] == pytest.approx(floor.centroid[2] - floor_scene.sensor_position[2], abs=0.01)
+    assert "z = 0 at the floor" not in table_scene.frame.detail and table_scene.sensor_position[2] == 0.0
+
+
+def test_the_far_wall_of_the_office_is_one_plane_across_its_depth_steps(data_dir):
+    """office1's depths come in Kinect disparity steps, 7 cm apart at 5 m (Khoshelham and Elberink 2012: about
+    2.8e-3 z^2); with the quantisation in the noise model, most of the far wall (beyond 5 m) is one vertical
+    plane rather than a stack of slabs."""
+    from wba_rules.perception.noise import depth_step
+
+    cloud = load_cloud(data_dir / "pcl" / "office1.pcd")
+    assert 2.5e-3 < depth_step(cloud.points[:, 2]) < 3.2e-3
+    result = extract_primitives(cloud, ExtractionParams(noise="auto"), rng=0)
+    far = cloud.source_indices[cloud.points[:, 2] > 5.0]
+    wall = max(result.primitives, key=lambda p: np.isin(p.inlier_indices, far).sum())
+    assert _vertical_plane(wall) and np.isin(far, wall.inlier_indices).mean() > 0.7

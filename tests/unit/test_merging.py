@@ -43,7 +43,7 @@ def test_coplanar_pieces_that_touch_are_one_surface_and_a_parallel_one_is_not():
 
 
 def test_a_gap_behind_a_nearer_object_is_bridged_and_a_gap_the_sensor_sees_through_is_not():
-    # two floor pieces 30 cm apart along y; the sensor looks along +y from y = -2 m
+    # two table tops 30 cm apart along y, at one height; the sensor looks along +y from y = -2 m
     near, far = _grid(-0.5, 0.5, 0, 0.5), _grid(-0.5, 0.5, 0.8, 1.3)
     # a box face between the sensor and the gap, standing on the floor in front of it: its shadow is the gap
     box = np.column_stack([_grid(-0.6, 0.6, 0.0, 0.3)[:, 0], np.full(len(_grid(-0.6, 0.6, 0.0, 0.3)), 0.45),
@@ -51,11 +51,19 @@ def test_a_gap_behind_a_nearer_object_is_bridged_and_a_gap_the_sensor_sees_throu
     floor, wall = _plane([0, 0, 1], 0.0), _plane([0, -1, 0], 0.45)
     points, (a, b, c) = _cloud(near, far, box)
     assert _groups([Piece(floor, a), Piece(floor, b), Piece(wall, c)], points) == [[0, 1], [2]]
-    points, (a, b) = _cloud(near, far)  # no box: the sensor sees the empty gap
+    # no box: through the passage the sensor sees the floor 70 cm below (or the wall behind), so the gap is
+    # empty space
+    below = _grid(-1.5, 1.5, 0.0, 3.0, -0.7, step=0.01)
+    wall_behind = _grid(-1.5, 1.5, -0.7, 1.0, step=0.01)[:, [0, 2, 1]] + [0.0, 3.0, 0.0]
+    points, (a, b, _, _) = _cloud(near, far, below, wall_behind)
     assert _groups([Piece(floor, a), Piece(floor, b)], points) == [[0], [1]]
     assert _groups([Piece(floor, a), Piece(floor, b)], points, sensor=None) == [[0], [1]]
-    # seen from 10 cm above the floor, the lines of sight graze the near piece: the floor hides nothing
+    # seen from 10 cm above the tops, the lines of sight graze the near piece, which hides nothing
     assert _groups([Piece(floor, a), Piece(floor, b)], points, sensor=np.array([0.0, -2.0, 0.1])) == [[0], [1]]
+    # nothing behind the gap either: a hole in the data (no return), not evidence that the surface stops
+    points, (a, b) = _cloud(near, far)
+    assert _groups([Piece(floor, a), Piece(floor, b)], points) == [[0, 1]]
+    assert _groups([Piece(floor, a), Piece(floor, b)], points, sensor=None) == [[0], [1]]  # no sensor, no sight
 
 
 def test_an_edge_strip_goes_back_to_the_faces_that_meet_there_and_a_book_on_the_table_stays():

@@ -55,6 +55,13 @@ class WorldFrame:
     up_in_input: np.ndarray
     detail: str = ""
 
+    def translated(self, t: np.ndarray, note: str) -> "WorldFrame":
+        """This frame followed by a translation ``t`` of the world, ``note`` added to the detail."""
+        world_from_input = self.world_from_input.copy()
+        world_from_input[:3, 3] += np.asarray(t, dtype=np.float64)
+        return WorldFrame(world_from_input, self.method, self.up_in_input, f"{self.detail}; {note}" if self.detail
+                          else note)
+
     def apply(self, points: np.ndarray) -> np.ndarray:
         """Transform ``(N, 3)`` input points to the world frame."""
         rotation, translation = self.world_from_input[:3, :3], self.world_from_input[:3, 3]

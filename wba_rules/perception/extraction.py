@@ -20,6 +20,7 @@ from wba_rules.input.cloud import Cloud
 from wba_rules.input.frames import WorldFrame, world_frame
 from wba_rules.perception.clustering import euclidean_clusters
 from wba_rules.perception.fitting import check_points, fit_plane
+from wba_rules.perception.floor import find_floor, plane_height, translated
 from wba_rules.perception.merging import Piece, absorb_edges, merge_pieces
 from wba_rules.perception.measures import (axis_span, canonical_axis, occupied_area, oriented_extent,
                                            plane_hull_area, surface_coordinates)
@@ -308,6 +309,14 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
             f"{cloud.source}: {capped} RANSAC round(s) stopped at max_hypotheses = {params.max_hypotheses} before a "
             f"shape of min_inliers = {params.min_inliers} points could be ruled out at search_confidence "
             f"{params.search_confidence}; raise max_hypotheses to search further"), stacklevel=2)
+    if params.origin == "floor" or (params.origin == "auto" and frame.method != "pose"):
+        floor = find_floor(primitives, points, tol.distance_m)
+        if floor is not None:
+            height = plane_height(floor)
+            shift = np.array([0.0, 0.0, -height])
+            primitives = [translated(p, shift) for p in primitives]
+            frame = frame.translated(shift, f"z = 0 at the floor, {-height:.3f} m below the sensor")
+            sensor = sensor + shift
     named = tuple(replace(p, id=f"P{k:03d}") for k, p in enumerate(primitives))
     stages = ["start", "voxels", "normals", "segments", "ransac", "merge"]
     timings = {b: clock[b] - clock[a] for a, b in zip(stages, stages[1:])}

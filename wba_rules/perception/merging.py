@@ -11,8 +11,9 @@ pole. Two pieces of the same shape are one surface when
   inlier distance there, when the noise model makes it wider: the slabs of a quantised
   depth are a step apart), or the gap
   between them is hidden from the sensor: a point seen closer to the sensor lies on the line
-  of sight to (nearly) every point of the gap. A gap the sensor sees through is empty space:
-  two tables at one height with a passage between them stay two.
+  of sight to (nearly) every point of the gap, or nothing is seen behind it (a hole in the
+  data). A gap the sensor sees through is empty space: two tables at one height with a
+  passage between them stay two.
 
 Merging is transitive (a union over the pairs) and the merged pieces are refitted as one
 primitive by the caller.
@@ -35,6 +36,8 @@ _SHARED = 0.8
 # Points along a gap tested for occlusion, and the fraction that must be hidden.
 _GAP_SAMPLES = 12
 _HIDDEN = 0.9
+# How far behind a gap a line of sight is followed to see whether the gap is free space.
+_BEYOND_M = 3.0
 # Points compared per piece: enough for the fractions, bounded for large pieces.
 _MAX_COMPARED = 2000
 
@@ -101,10 +104,15 @@ class _Occupancy:
 
 def _hidden(start: np.ndarray, stop: np.ndarray, sensor: np.ndarray, surface: Model, points: np.ndarray,
             occupancy: _Occupancy, params: ExtractionParams, tolerance: np.ndarray | None = None) -> bool:
-    """Whether the gap from ``start`` to ``stop`` is behind points seen closer to the sensor.
+    """Whether the gap from ``start`` to ``stop`` is hidden: behind points seen closer to the sensor, or
+    never seen through.
 
     Lines of sight are marched in steps of a voxel; a cloud point in a cell one passes through
     hides the gap, unless it lies on ``surface`` itself (a line of sight grazing the surface).
+    Free space is seen: a line of sight through an empty gap meets something behind it (the
+    floor under a passage between two tables). A line of sight that meets nothing behind the
+    gap either is a hole in the data (no return from a dark patch, sparse sampling), no
+    evidence that the surface stops.
     """
     t = (np.arange(_GAP_SAMPLES) + 0.5) / _GAP_SAMPLES
     gap = start + t[:, None] * (stop - start)
@@ -119,12 +127,15 @@ def _hidden(start: np.ndarray, stop: np.ndarray, sensor: np.ndarray, surface: Mo
     nearest = occupancy.lookup(sensor + s[depth, None] * directions[ray])
     found = nearest >= 0
     ray, nearest = ray[found], nearest[found]
-    if not len(ray):
-        return False
-    off_surface = residuals_of(surface, points[nearest], np.zeros_like(points[nearest]))[0][0] \
-        > _limit(tolerance, nearest, params)
     hidden = np.zeros(len(gap), dtype=bool)
-    hidden[ray[off_surface]] = True
+    if len(ray):
+        off_surface = residuals_of(surface, points[nearest], np.zeros_like(points[nearest]))[0][0] \
+            > _limit(tolerance, nearest, params)
+        hidden[ray[off_surface]] = True
+    beyond = np.arange(params.cluster_eps_m, _BEYOND_M, step)
+    behind = occupancy.lookup((gap[:, None, :] + beyond[None, :, None] * directions[:, None, :]).reshape(-1, 3))
+    seen_through = (behind.reshape(len(gap), len(beyond)) >= 0).any(axis=1)
+    hidden |= ~seen_through
     return bool(hidden.mean() >= _HIDDEN)
 
 

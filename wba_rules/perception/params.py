@@ -43,13 +43,17 @@ class ExtractionParams:
                               "the segments Algorithm 1 decomposes one by one: LCCP's locally convex parts (Stein "
                               "et al. 2014, the paper's), euclidean clusters (segment_eps_m), or one segment")
     lccp_voxel_m: float = param(0.0075, _LENGTH_M, "LCCP: edge of the voxels supervoxels are built on (PCL's "
-                                "example default); raised to 2 point spacings where the points are sparser, "
+                                "example default); raised to 1.5 point spacings where the points are sparser, "
                                 "so that a surface's voxels touch", "m")
     lccp_seed_m: float = param(0.03, _LENGTH_M, "LCCP: spacing of the supervoxel seeds (PCL's example default), "
                                "at least twice lccp_voxel_m; scaled with it", "m")
     lccp_concavity_deg: float = param(10.0, Interval(float, 0.0, 180.0), "LCCP: a concave edge still joins two "
                                       "supervoxels whose normals differ by less than this (Stein et al.'s and "
                                       "PCL's 10)", "deg")
+    origin: str = param("auto", Options(("auto", "floor", "sensor")), "where z = 0 is: 'floor' moves it onto "
+                        "the floor when one is found (the lowest upward plane of 0.25 m^2 or more with almost no "
+                        "point below it), 'sensor' keeps it at the sensor's height, 'auto' is floor unless the "
+                        "frame came from a pose")
     tau_min: int = param(100, Interval(int, 3, None), "Algorithm 1's tau_min: a segment is decomposed "
                          "while more than this many of its voxel points remain unexplained; fewer valid "
                          "points in the whole cloud is an error", "points")

@@ -32,9 +32,8 @@ __all__ = ["WorkingCloud", "Segmentation", "working_cloud", "estimate_normals", 
 # Normals wider than the fixed radius: from voxels a third of the radius wide, up to this many of them.
 _COARSE_VOXELS_PER_RADIUS = 3.0
 _COARSE_MAX_NN = 100
-# LCCP's voxels at least this many point spacings wide, or a sparse surface's voxels do not touch
-# (at 1.5, a 2 m floor of 20k random points left islands).
-_LCCP_VOXELS_PER_SPACING = 2.0
+# LCCP's voxels at least this many point spacings wide, or a sparse surface's voxels do not touch.
+_LCCP_VOXELS_PER_SPACING = 1.5
 
 
 @dataclass(frozen=True, eq=False)
