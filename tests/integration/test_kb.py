@@ -398,6 +398,10 @@ def check_replace_derived(store, document) -> None:
     again = SceneFacts(ruleset, [ruleset], [Column(label, "", [0], ["check, again"])])
     store.replace_derived(ruleset, [], again, [ruleset])
     assert facts_of_interest() == kept | fresh | {(ruleset, label, "check, again")}
+    # Two scenes at once: this ruleset's hypotheses on either go, the other ruleset's stay
+    store.replace_derived(ruleset, [str(here), str(there)], again, [ruleset])
+    theirs = {f for f in kept if f[0] == subjects["theirs"]}
+    assert len(theirs) == 3 and facts_of_interest() == theirs | {(ruleset, label, "check, again")}
 
 
 def test_replace_derived_removes_exactly_the_stale_derived_facts(kb, document):

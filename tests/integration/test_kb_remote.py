@@ -66,14 +66,19 @@ def test_malformed_query_is_caught_before_the_server(remote):
 
 
 def test_an_endpoint_that_is_not_there():
-    with pytest.raises(KnowledgeBaseError, match="cannot reach the SPARQL endpoint"):
-        RemoteKnowledgeBase.open(f"http://127.0.0.1:{free_port()}")
+    url = f"http://127.0.0.1:{free_port()}"
+    with pytest.raises(KnowledgeBaseError) as error:
+        RemoteKnowledgeBase.open(url)
+    # the endpoint, and why the connection failed (the OS's words, not urllib's wrapper around them)
+    message = str(error.value)
+    assert message.startswith(f"{url}/query: cannot reach the SPARQL endpoint: [Errno ") and "urlopen" not in message
 
 
 @pytest.mark.parametrize("url, query, update", [
     ("http://h:1", "http://h:1/query", "http://h:1/update"),
     ("http://h:1/", "http://h:1/query", "http://h:1/update"),  # a trailing slash adds no empty path segment
     ("https://h/sparql/query", "https://h/sparql/query", "https://h/sparql/update"),
+    ("http://h/DATASETX/", "http://h/DATASETX/query", "http://h/DATASETX/update"),  # only the slash goes
 ])
 def test_the_endpoints_derived_from_a_url(url, query, update):
     kb = RemoteKnowledgeBase(url)
@@ -323,3 +328,111 @@ def test_describe_on_the_remote_store_gives_the_resources_triples_as_a_graph(rem
     expected = remote.query(f"CONSTRUCT {{ <{iri}> ?p ?o }} WHERE {{ <{iri}> ?p ?o }}").graph
     assert described.kind == "graph" and len(expected) > 5
     assert set(expected) <= set(described.graph)
+
+
+# the prefixes docs/guide/knowledge-base.md says a query may use, and the namespaces each names
+PREDECLARED = {"wba": "https://w3id.org/wba-rules/ontology#", "wbad": "https://w3id.org/wba-rules/data/",
+               "rdf": "http://www.w3.org/1999/02/22-rdf-syntax-ns#", "rdfs": "http://www.w3.org/2000/01/rdf-schema#",
+               "owl": "http://www.w3.org/2002/07/owl#", "xsd": "http://www.w3.org/2001/XMLSchema#",
+               "prov": "http://www.w3.org/ns/prov#", "soma": "http://www.ease-crc.org/ont/SOMA.owl#",
+               "dul": "http://www.ontologydesignpatterns.org/ont/dul/DUL.owl#"}
+
+
+@pytest.mark.parametrize("text", ["CONSTRUCT { ?p a wba:Sphere ; wba:radius ?r } WHERE { ?p a wba:Sphere ; "
+                                  "wba:radius ?r }", "DESCRIBE ?p WHERE { ?p a wba:Sphere }"])
+def test_a_graph_result_names_its_terms_with_the_predeclared_prefixes_on_either_store(remote, document, text):
+    """A graph result is printed as Turtle (`wba query` with CONSTRUCT): with the prefixes the query could use, bound
+    to their namespaces, whichever store answered."""
+    remote.assert_primitives(document)
+    with KnowledgeBase.open() as local:
+        local.assert_primitives(document)
+        for store in (remote, local):
+            result = store.query(text)
+            assert result.engine == ("remote" if store is remote else "rdflib")
+            bound = {name: str(iri) for name, iri in result.graph.namespaces()}
+            assert {name: bound.get(name) for name in PREDECLARED} == PREDECLARED, store
+            turtle = result.to_table()
+            assert "@prefix wba: <https://w3id.org/wba-rules/ontology#> ." in turtle and " a wba:Sphere " in turtle
+
+
+def test_json_results_from_the_remote_store_keep_each_kind_of_term(remote):
+    """SPARQL 1.1 Query Results JSON Format ("Encoding RDF terms"), as the remote store writes what the endpoint
+    answered."""
+    remote.update('INSERT DATA { wbad:a wba:segment [ rdfs:label "chat"@fr , "x" ; wba:area 1.5 ] }')
+    text = ("SELECT ?s ?b ?label ?area ?none WHERE { ?s wba:segment ?b . ?b rdfs:label ?label ; wba:area ?area "
+            "OPTIONAL { ?b wba:radius ?none } } ORDER BY ?label")
+    data = remote.query(text).to_json()
+    assert data["head"] == {"vars": ["s", "b", "label", "area", "none"]}
+    first, second = data["results"]["bindings"]
+    assert first["s"] == {"type": "uri", "value": "https://w3id.org/wba-rules/data/a"}
+    assert first["label"] == {"type": "literal", "value": "chat", "xml:lang": "fr"}
+    assert second["label"] == {"type": "literal", "value": "x"}
+    assert first["area"] == {"type": "literal", "value": "1.5", "datatype": "http://www.w3.org/2001/XMLSchema#decimal"}
+    assert first["b"]["type"] == "bnode" and set(first["b"]) == {"type", "value"} and first["b"] == second["b"]
+    assert "none" not in first and "none" not in second
+
+
+def test_an_endpoint_that_refuses_a_request_is_quoted_naming_what_was_sent(document):
+    """SPARQL 1.1 Protocol 2.1.4 and 2.2.4: a request the service cannot parse is HTTP 400, another failure a 5xx; the
+    error gives the first line the service sent, or the status's reason phrase when it sent nothing, after the name of
+    what was sent: the file, or the command's own update (assert, derive)."""
+    import http.server
+    import threading
+
+    from wba_rules import QuerySyntaxError
+    from wba_rules.kb.base import alignment_file
+    from wba_rules.kb.facts import Column, SceneFacts
+
+    class Refusing(http.server.BaseHTTPRequestHandler):
+        def do_POST(self):
+            asked = self.rfile.read(int(self.headers["Content-Length"]))
+            status, body = (400, b"") if self.path == "/query" else (500, b"the store is read-only\xff\nas configured")
+            if b"ASK" in asked:  # align asks first whether the module is there: no
+                status, body = 200, b'{"head": {}, "boolean": false}'
+            self.send_response(status)
+            if status == 200:
+                self.send_header("Content-Type", "application/sparql-results+json")
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, *args):
+            pass
+
+    endpoint = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Refusing)
+    threading.Thread(target=endpoint.serve_forever, daemon=True).start()
+    refused = "the endpoint refused it (HTTP 500): the store is read-only\ufffd"  # a byte that is no UTF-8, replaced
+    try:
+        kb = RemoteKnowledgeBase(f"http://127.0.0.1:{endpoint.server_port}")
+        with pytest.raises(QuerySyntaxError) as error:
+            kb.query("SELECT ?s WHERE { ?s ?p ?o }", source="q.rq")
+        assert str(error.value) == "q.rq: the endpoint refused it (HTTP 400): Bad Request"
+        calls = [(lambda: kb.update("INSERT DATA { wbad:x a wba:Scene }", source="u.ru"), f"u.ru: {refused}"),
+                 (lambda: kb.assert_primitives(document), f"assert: {refused}"),
+                 (lambda: kb.replace_derived("urn:r", ["urn:s"], SceneFacts("urn:r", ["urn:r"], [
+                     Column("urn:p", "", [0], ["x"])]), []), f"derive: {refused}"),
+                 (lambda: kb.align("soma"), f"{alignment_file('soma')[1]}: {refused}")]
+        for call, message in calls:
+            with pytest.raises(QueryError) as error:
+                call()
+            assert type(error.value) is QueryError and str(error.value) == message
+    finally:
+        endpoint.shutdown()
+        endpoint.server_close()
+
+
+def test_the_remote_store_names_the_kind_of_text_when_no_file_is_given_and_exports_turtle_by_default(remote):
+    import rdflib
+
+    from tests.conftest import REPO
+
+    text = (REPO / "examples" / "queries" / "large-support-surfaces.rq").read_text()
+    with pytest.raises(QueryError) as error:
+        remote.query(text)
+    assert str(error.value).startswith("query: parameter min_area (xsd:double) is not bound")
+    with pytest.raises(QueryError) as error:
+        remote.update("INSERT DATA { wbad:x a wba:Scene }", {"id": "P001"})
+    assert str(error.value) == "update: bound values apply to a single DELETE/INSERT ... WHERE update"
+    remote.update('INSERT DATA { wbad:x a wba:Scene ; wba:area "0.123456789"^^xsd:double }')
+    exported = rdflib.Graph().parse(data=remote.export(), format="turtle")
+    assert set(exported) == set(rdflib.Graph().parse(data=remote.export("nt"), format="nt"))

@@ -72,7 +72,7 @@ GROUPS = {
                "tests/integration/test_kb_primitives_cli.py", "tests/integration/test_soma_alignment.py",
                "tests/integration/test_reasoning.py", "tests/property/test_query_routes.py",
                "tests/property/test_kb_document_round_trip.py", "tests/fuzz/test_query_fuzz.py",
-               "tests/conformance/test_w3c_sparql.py")),
+               "tests/conformance/test_w3c_sparql.py", "tests/unit/test_kb_inlier_ranges.py")),
 }
 
 

@@ -204,3 +204,153 @@ def test_route_sends_the_documented_shapes_to_the_native_engine_and_says_why_not
     assert (why == "") == (engine == "owlready2") and all(word in why for word in words), why
     reference = exported.query(_header() + text)
     assert not same_solutions(tuple(str(v) for v in reference.vars), [tuple(r) for r in reference], *_rows(result))
+
+
+# ----------------------------------------------------------------------------- every shape and every refusal
+ROUTE_DATA = ('INSERT DATA { wbad:a a wba:Plane ; wba:area "0.5"^^xsd:double ; wba:radius "1.0"^^xsd:double ; '
+              'wba:primitiveId "A" . wbad:b a wba:Plane ; wba:area "2.0"^^xsd:double ; wba:primitiveId "B" . '
+              'wbad:c a wba:Sphere ; wba:area "1.0"^^xsd:double ; wba:radius "0.25"^^xsd:double ; '
+              'wba:primitiveId "C" }')
+
+
+@pytest.fixture(scope="module")
+def routed():
+    """One KB for the route tests (route() and query() write nothing), and its export read by rdflib."""
+    with KnowledgeBase.open() as kb:
+        kb.update(ROUTE_DATA)
+        yield kb, rdflib.Graph().parse(data=kb.export("nt"), format="nt")
+
+
+AREA = "SELECT ?p WHERE { ?p wba:area ?a FILTER(%s) }"
+GROUPED = "SELECT ?t (%s AS ?x) WHERE { ?p a ?t ; wba:area ?a } GROUP BY ?t"
+
+
+@pytest.mark.parametrize("text", [
+    # the module docstring of wba_rules/kb/routing.py lists these shapes as the native ones
+    *(AREA % f"?a {op} 1.0" for op in ("<", "<=", ">", ">=", "=", "!=")),
+    AREA % "?a > 0.25 && ?a < 1.5", AREA % "?a < 0.75 || ?a > 1.5", AREA % "?a > -0.5", AREA % "?a < +1.5",
+    AREA % "1 < ?a",
+    # a numeric literal of each numeric datatype
+    *(AREA % f"?a > {number}" for number in ("1", "1.0", "1.0e0", '"1"^^xsd:float', '"1"^^xsd:int',
+                                             '"1"^^xsd:long', '"1"^^xsd:decimal', '"1"^^xsd:integer')),
+    "SELECT ?p ?a WHERE { ?p wba:area ?a } ORDER BY ?a LIMIT 2 OFFSET 1",
+    "SELECT ?p ?a WHERE { ?p wba:area ?a } ORDER BY DESC(?a)",
+    "SELECT ?p WHERE { ?p wba:area ?a } ORDER BY ASC(?a) LIMIT 1",
+    "SELECT DISTINCT ?t WHERE { ?p a ?t ; wba:area ?a }",
+    "SELECT REDUCED ?p WHERE { ?p wba:area ?a }",
+    *(GROUPED % f"{aggregate}(?a)" for aggregate in ("COUNT", "SUM", "MIN", "MAX", "AVG")),
+    GROUPED % "COUNT(*)",
+    "SELECT (COUNT(*) AS ?n) WHERE { ?p wba:area ?a }",
+    "SELECT (COUNT(?p) AS ?n) WHERE { ?p wba:area ?a }",
+    "SELECT ?p ?r WHERE { ?p wba:area ?a OPTIONAL { ?p wba:radius ?r } }",
+    "SELECT ?p ?r ?id WHERE { ?p wba:area ?a OPTIONAL { ?p wba:radius ?r } ?p wba:primitiveId ?id }",
+    "SELECT ?t (COUNT(?r) AS ?n) WHERE { ?p a ?t OPTIONAL { ?p wba:radius ?r } } GROUP BY ?t",
+    "SELECT ?p ?a WHERE { ?p a wba:Plane ; wba:area ?a }",
+    "SELECT ?p ?id WHERE { ?p wba:area ?a OPTIONAL { ?p wba:primitiveId ?id } ?p wba:radius ?r FILTER(?r > 0.5) }",
+])
+def test_each_native_shape_runs_natively_and_gives_sparqls_answer(routed, text):
+    kb, exported = routed
+    assert kb.route(text) == ("owlready2", "")
+    result = kb.query(text)
+    reference = exported.query(_header() + text)
+    reference_vars, reference_rows = tuple(str(v) for v in reference.vars), [tuple(r) for r in reference]
+    assert result.engine == "owlready2"
+    problem = same_solutions(reference_vars, reference_rows, *_rows(result))
+    keys = order_keys(check_query(text).algebra)
+    if not problem and keys:
+        problem = same_order(reference_vars, reference_rows, *_rows(result), keys)
+    assert not problem, problem
+
+
+@pytest.mark.parametrize("text, reason", [
+    # the reason is what `wba query -v` prints after "engine: rdflib", one per refusal of wba_rules/kb/routing.py
+    ("ASK { ?p wba:area ?a }", "AskQuery (only SELECT runs natively)"),
+    ("CONSTRUCT { ?p wba:area ?a } WHERE { ?p wba:area ?a }", "ConstructQuery (only SELECT runs natively)"),
+    ("DESCRIBE ?p WHERE { ?p wba:area ?a }", "DescribeQuery (only SELECT runs natively)"),
+    ("SELECT ?p FROM <urn:x> WHERE { ?p wba:area ?a }", "FROM clause"),
+    ("BASE <http://example.org/> SELECT ?p WHERE { ?p wba:area ?a }", "BASE (owlready2 resolves no relative IRIs)"),
+    ("SELECT ?p (?a * 2 AS ?b) WHERE { ?p wba:area ?a }", "an expression in SELECT or BIND"),
+    ("SELECT ?p ?b WHERE { ?p wba:area ?a BIND(?a AS ?b) }", "an expression in SELECT or BIND"),
+    (GROUPED % "COUNT(DISTINCT ?a)", "COUNT DISTINCT"),
+    (GROUPED % "SUM(DISTINCT ?a)", "SUM DISTINCT"),
+    (GROUPED % "GROUP_CONCAT(?a)", "GROUPCONCAT"),
+    (GROUPED % "SUM(?a * 2)", "an aggregate of an expression"),
+    ("SELECT (COUNT(?p) AS ?n) WHERE { ?p a ?t } GROUP BY (STR(?t))", "GROUP BY an expression"),
+    # HAVING, with and without the aggregate it tests in SELECT (rdflib puts it above the aggregates' renamings)
+    ("SELECT ?t (COUNT(?p) AS ?n) WHERE { ?p a ?t } GROUP BY ?t HAVING (COUNT(?p) > 1)", "HAVING"),
+    ("SELECT ?t WHERE { ?p a ?t } GROUP BY ?t HAVING (COUNT(?p) > 1)", "HAVING"),
+    ("SELECT ?t WHERE { ?p a ?t ; wba:area ?a } GROUP BY ?t HAVING (?t != wba:Plane)", "HAVING"),
+    ("SELECT ?p WHERE { ?p wba:area ?a } ORDER BY ?p", "ORDER BY other than numeric variables bound outside OPTIONAL"),
+    ("SELECT ?p WHERE { ?p wba:area ?a } ORDER BY STR(?a)",
+     "ORDER BY other than numeric variables bound outside OPTIONAL"),
+    ("SELECT ?p ?r WHERE { ?p wba:area ?a OPTIONAL { ?p wba:radius ?r } } ORDER BY ?r",
+     "ORDER BY other than numeric variables bound outside OPTIONAL"),
+    ("SELECT (COUNT(?z) AS ?n) WHERE { ?p a ?t }", "COUNT of a variable the pattern does not bind"),
+    ("SELECT ?t (MIN(?id) AS ?n) WHERE { ?p a ?t ; wba:primitiveId ?id } GROUP BY ?t",
+     "MIN of a non-numeric or optional variable"),
+    ("SELECT ?t (AVG(?r) AS ?n) WHERE { ?p a ?t OPTIONAL { ?p wba:radius ?r } } GROUP BY ?t",
+     "AVG of a non-numeric or optional variable"),
+    ("SELECT ?r (COUNT(?p) AS ?n) WHERE { ?p a ?t OPTIONAL { ?p wba:radius ?r } } GROUP BY ?r",
+     "GROUP BY a variable bound only in OPTIONAL"),
+    ("SELECT (SUM(?a) AS ?s) WHERE { ?p wba:area ?a }", "an aggregate other than COUNT without GROUP BY"),
+    ("SELECT (COUNT(?p) AS ?n) (MAX(?a) AS ?m) WHERE { ?p wba:area ?a }",
+     "an aggregate other than COUNT without GROUP BY"),
+    ("SELECT ?z WHERE { ?p wba:area ?a }", "?z is projected but never bound"),
+    ("SELECT ?p WHERE { ?p wba:area ?a OPTIONAL { ?p wba:radius ?r FILTER(?r > 1) } }", "a FILTER inside OPTIONAL"),
+    ("SELECT ?p WHERE { ?p wba:area ?a OPTIONAL { { ?p wba:radius ?r } UNION { ?p wba:length ?r } } }",
+     "OPTIONAL of a non-basic pattern"),
+    ("SELECT ?p WHERE { ?p a ?t OPTIONAL { ?p wba:area ?a } OPTIONAL { ?q wba:radius ?a } }",
+     "an OPTIONAL joining on a variable bound only in another OPTIONAL"),
+    ("SELECT ?p WHERE { ?p a ?t OPTIONAL { ?p wba:area ?a } ?q wba:radius ?a }",
+     "a join on a variable bound only in OPTIONAL"),
+    ("SELECT ?p WHERE { ?p a ?t OPTIONAL { ?p wba:area ?a } { ?q wba:radius ?r OPTIONAL { ?q wba:length ?l } } }",
+     "a join on a variable bound only in OPTIONAL"),
+    ("SELECT ?p WHERE { { ?p wba:area ?a } UNION { ?p wba:radius ?a } }", "Union pattern"),
+    ("SELECT ?p WHERE { ?p wba:area ?a MINUS { ?p a wba:Sphere } }", "Minus pattern"),
+    ("SELECT * WHERE { }", "an empty pattern"),
+    ("SELECT ?p WHERE { ?p ?q ?a }", "a variable or path in predicate position"),
+    ("SELECT ?p WHERE { ?p wba:area/wba:radius ?a }", "a variable or path in predicate position"),
+    ("SELECT ?p WHERE { ?p wba:area [] }", "a blank node in a pattern"),
+    ("SELECT ?p WHERE { _:b wba:area ?p }", "a blank node in a pattern"),
+    ("SELECT ?p WHERE { ?p wba:primitiveId 'A' }", "a literal in a pattern"),
+    ("SELECT ?a WHERE { wbad:a wba:area ?a }", "names an asserted individual (rdflib starts from it)"),
+    ("SELECT ?p WHERE { ?p wba:onPrimitive wbad:a }", "names an asserted individual (rdflib starts from it)"),
+    ("SELECT * WHERE { wba:Plane rdfs:subClassOf wba:Primitive }", "a pattern without variables"),
+    (AREA % "?a > 'x'", "a FILTER comparing other than numeric variables bound outside OPTIONAL and numbers"),
+    (AREA % "1 < 2", "a FILTER comparing other than numeric variables bound outside OPTIONAL and numbers"),
+    (AREA % "?a > -?a", "a FILTER comparing other than numeric variables bound outside OPTIONAL and numbers"),
+    (AREA % "?a > ?unbound", "a FILTER comparing other than numeric variables bound outside OPTIONAL and numbers"),
+    (AREA % "?a > 1 && ?p = ?p", "a FILTER comparing other than numeric variables bound outside OPTIONAL and numbers"),
+    (AREA % 'STR(?a) = "1"', "a FILTER comparing other than numeric variables bound outside OPTIONAL and numbers"),
+    ("SELECT ?p WHERE { ?p wba:area ?a OPTIONAL { ?p wba:radius ?r } FILTER(?r > 0.5) }",
+     "a FILTER comparing other than numeric variables bound outside OPTIONAL and numbers"),
+    ("SELECT ?p WHERE { ?p wba:primitiveId ?id FILTER(?id > 1) }",
+     "a FILTER comparing other than numeric variables bound outside OPTIONAL and numbers"),
+    ("SELECT ?p WHERE { ?p wba:area ?a . ?a wba:radius ?r FILTER(?a > 1) }",  # ?a is also a subject: not a number
+     "a FILTER comparing other than numeric variables bound outside OPTIONAL and numbers"),
+    # a text bound outside an OPTIONAL that gives the same variable numbers: still a text (Oxigraph: no row, and SUM
+    # unbound; the native engine gave every row, and 0.0)
+    ("SELECT ?p WHERE { ?p wba:primitiveId ?x OPTIONAL { ?p wba:area ?x } FILTER(?x > 1) }",
+     "a FILTER comparing other than numeric variables bound outside OPTIONAL and numbers"),
+    ("SELECT ?t (SUM(?x) AS ?s) WHERE { ?p a ?t ; wba:primitiveId ?x OPTIONAL { ?p wba:area ?x } } GROUP BY ?t",
+     "SUM of a non-numeric or optional variable"),
+    ("SELECT ?p WHERE { ?p wba:primitiveId ?x OPTIONAL { ?p wba:area ?x } } ORDER BY ?x",
+     "ORDER BY other than numeric variables bound outside OPTIONAL"),
+    (AREA % "isIRI(?p)", "a FILTER other than comparisons of numbers"),
+    (AREA % "!(?a > 1)", "a FILTER other than comparisons of numbers"),
+    (AREA % "?a IN (1, 2)", "a FILTER other than comparisons of numbers"),
+    (AREA % "?a < 2 || isIRI(?p)", "a FILTER other than comparisons of numbers"),
+])
+def test_route_gives_the_whole_reason_for_each_shape_the_native_engine_may_not_answer(routed, text, reason):
+    kb, _ = routed
+    assert kb.route(text) == ("rdflib", reason)
+
+
+def test_a_bound_value_other_than_an_unprojected_number_is_routed_to_rdflib_and_says_so(routed):
+    kb, _ = routed
+    text = "SELECT ?p WHERE { ?p wba:area ?a FILTER(?a > ?min) }"
+    assert kb.route(text, {"min": 0.75}) == ("owlready2", "")
+    for bindings in ({"min": "0.75"}, {"min": rdflib.URIRef("https://example.org/x")}):
+        assert kb.route(text, bindings) == ("rdflib", "bound values other than unprojected numbers")
+    assert kb.route("SELECT ?p ?a WHERE { ?p wba:area ?a }", {"a": 0.5}) == \
+        ("rdflib", "bound values other than unprojected numbers")

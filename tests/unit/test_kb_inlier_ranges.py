@@ -106,7 +106,8 @@ def test_random_ranges_match_the_recipe(steps, first):
 def test_a_value_written_by_hand_with_adjacent_ranges_or_no_ranges_reads():
     # The writer merges adjacent ranges and writes "" for none; a reader takes both spellings.
     assert np.array_equal(decode_flat_ranges(packed([2, 3, 0, 2])), runs((2, 7)))
-    assert len(decode_flat_ranges(packed([]))) == 0
+    none = decode_flat_ranges(packed([]))
+    assert len(none) == 0 and none.dtype == np.int64  # as the docstring says of every result
 
 
 MALFORMED = {

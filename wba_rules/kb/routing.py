@@ -85,6 +85,8 @@ def _check_query(algebra, is_numeric_predicate, data_prefix, prologue) -> None:
             raise _Refused("an expression in SELECT or BIND")
         aggregated.add(node.var)
         node = node.p
+    if node.name == "Filter" and _over_aggregates(node.p):
+        raise _Refused("HAVING")
     if getattr(node, "name", None) == "AggregateJoin":
         for aggregate in node.A:
             kind = aggregate.name.rstrip("_")
@@ -96,9 +98,7 @@ def _check_query(algebra, is_numeric_predicate, data_prefix, prologue) -> None:
             if not (isinstance(aggregate.vars, Variable) or aggregate.vars == "*"):
                 raise _Refused("an aggregate of an expression")
             aggregate_inputs.append((kind, aggregate.vars))
-        group = node.p
-        if group.name != "Group":
-            raise _Refused("HAVING or an aggregate over a non-group")
+        group = node.p  # rdflib builds an AggregateJoin over a Group only (GROUP BY, or implicit)
         group_keys = list(group.expr or [])
         if not all(isinstance(k, Variable) for k in group_keys):
             raise _Refused("GROUP BY an expression")
@@ -135,6 +135,13 @@ def _check_query(algebra, is_numeric_predicate, data_prefix, prologue) -> None:
             raise _Refused(f"?{variable} is projected but never bound")
 
 
+def _over_aggregates(node) -> bool:
+    """Whether ``node`` is the aggregates, under their renamings: a FILTER over it is a HAVING."""
+    while node.name == "Extend":
+        node = node.p
+    return node.name == "AggregateJoin"
+
+
 def _pattern(node, is_numeric_predicate, data_prefix) -> tuple[set, set, set]:
     """(variables bound in every solution, variables bound by OPTIONAL only, numeric variables)."""
     name = getattr(node, "name", None)
@@ -146,11 +153,13 @@ def _pattern(node, is_numeric_predicate, data_prefix) -> tuple[set, set, set]:
         if getattr(node.p2, "name", None) != "BGP":
             raise _Refused("OPTIONAL of a non-basic pattern")
         bound, maybe, numeric = _pattern(node.p1, is_numeric_predicate, data_prefix)
-        inner, _, inner_numeric = _bgp(node.p2.triples, is_numeric_predicate, data_prefix)
+        inner, _, _ = _bgp(node.p2.triples, is_numeric_predicate, data_prefix)
         if inner & maybe:
             # a second OPTIONAL joining on a variable the first may leave unbound: NULL in SQL
             raise _Refused("an OPTIONAL joining on a variable bound only in another OPTIONAL")
-        return bound, maybe | (inner - bound), numeric | inner_numeric
+        # The OPTIONAL adds no numbers: a variable bound outside it keeps the values bound there (a text,
+        # say), and one bound only inside it is never compared, ordered or summed natively.
+        return bound, maybe | (inner - bound), numeric
     if name == "Join":  # { A OPTIONAL { B } C }: C joins what A and B gave
         left = _pattern(node.p1, is_numeric_predicate, data_prefix)
         right = _pattern(node.p2, is_numeric_predicate, data_prefix)

@@ -54,7 +54,8 @@ def read_sparql_file(path: str | Path, kind: str = "query") -> str:
         raise QueryError(f"not UTF-8 text (byte {exc.start}): a SPARQL {kind} file must be UTF-8",
                          source=str(path)) from None
     except IsADirectoryError:
-        raise QueryError(f"is a directory, not a {kind} file", source=str(path)) from None
+        article = "an" if kind == "update" else "a"
+        raise QueryError(f"is a directory, not {article} {kind} file", source=str(path)) from None
     except FileNotFoundError:
         raise QueryError(f"no such {kind} file", source=str(path)) from None
     except OSError as exc:
@@ -256,9 +257,11 @@ def refuse_update_datasets(prepared, source: str = "update") -> None:
                                         source=source)
         clauses = [operation] + [dict.get(operation, k) for k in ("insert", "delete")
                                  if dict.get(operation, k) is not None]
-        if any(dict.get(clause, "quads") for clause in clauses) or any(
-                getattr(node, "name", "") in ("Graph", "ServiceGraphPattern")
-                for node in _walk(dict.get(operation, "where"))):
+        where = [getattr(node, "name", "") for node in _walk(dict.get(operation, "where"))]
+        if "ServiceGraphPattern" in where:
+            raise UnsupportedQueryError("SERVICE is not supported: an update of the KB reads the KB only",
+                                        source=source)
+        if any(dict.get(clause, "quads") for clause in clauses) or "Graph" in where:
             raise UnsupportedQueryError("GRAPH is not supported: the embedded KB is one default graph", source=source)
 
 
@@ -432,7 +435,7 @@ class QueryResult:
         else:
             writer.writerow(self.variables)
             for row in self.rows:
-                writer.writerow(["" if t is None else str(t) for t in row])
+                writer.writerow([_csv_term(t) for t in row])
         return out.getvalue()
 
     def to_table(self) -> str:
@@ -445,6 +448,14 @@ class QueryResult:
         lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in cells]
         lines.insert(1, "  ".join("-" * w for w in widths))
         return "\n".join(lines) + f"\n({len(self.rows)} rows)"
+
+
+def _csv_term(term: Term | None) -> str:
+    """A CSV cell (SPARQL 1.1 Query Results CSV, "CSV Terms"): IRIs bare, blank nodes ``_:label``, literals'
+    lexical forms."""
+    if term is None:
+        return ""
+    return f"_:{term}" if isinstance(term, BNode) else str(term)
 
 
 def _json_term(term: Term) -> dict[str, str]:

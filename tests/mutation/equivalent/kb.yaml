@@ -23,6 +23,30 @@
   reason: "With no scenes the mutant sends a DELETE over VALUES ?scene { }, valid SPARQL 1.1 (DataBlockValue*) that has
     no solution and so deletes nothing: the same as sending no DELETE
     (tests/integration/test_kb.py::check_replace_derived runs that case on Oxigraph)."
+- module: wba_rules/kb/remote.py
+  function: RemoteKnowledgeBase.align
+  mutant: "body = rdflib.Graph().parse(path, ).serialize(format=\"nt\")"
+  reason: "Without a format rdflib's Graph.parse guesses one from the file name (rdflib.util.guess_format) and falls
+    back to Turtle when it cannot; the path is a shipped alignment module of namespace.ALIGNMENTS, whose only file,
+    wba-soma.ttl, guesses as turtle: the format the original names."
+
+# --- wba_rules/kb/routing.py
+- module: wba_rules/kb/routing.py
+  function: _check_query
+  mutant: "kind = aggregate.name.rstrip(\"XX_XX\")"
+  reason: "rstrip takes a set of characters, and {X, _} strips the same as {_} from rdflib's aggregate names
+    (Aggregate_Count, Aggregate_Sum, ..., Aggregate_GroupConcat): each ends in a lowercase letter, so neither set
+    strips anything."
+- module: wba_rules/kb/routing.py
+  function: _check_query
+  mutant: "kind = aggregate.name.rstrip(None)"
+  reason: "rstrip(None) strips whitespace, and rdflib's aggregate names (Aggregate_Count, ..., Aggregate_GroupConcat)
+    have none, nor a trailing underscore for the original to strip: the name is the same either way."
+- module: wba_rules/kb/routing.py
+  function: _check_query
+  mutant: "kind = aggregate.name.lstrip(\"_\")"
+  reason: "rdflib's aggregate names (Aggregate_Count, ..., Aggregate_GroupConcat) start with A and end with a
+    lowercase letter: stripping underscores from either end leaves them as they are."
 
 # --- wba_rules/kb/sparql.py
 - module: wba_rules/kb/sparql.py
@@ -30,6 +54,21 @@
   mutant: "name = getattr(node, \"name\", None)"
   reason: "The name is only compared with \"ServiceGraphPattern\" and \"Graph\": a node without a name is neither,
     whether its name is read as \"\" or as None."
+- module: wba_rules/kb/sparql.py
+  function: refuse_datasets
+  mutant: "name = getattr(node, \"name\", \"XXXX\")"
+  reason: "The name is only compared with \"ServiceGraphPattern\" and \"Graph\": a node without a name (a row of
+    VALUES) is neither, whether its name is read as \"\" or as \"XXXX\"."
+- module: wba_rules/kb/sparql.py
+  function: refuse_update_datasets
+  mutant: "where = [getattr(node, \"name\", \"XXXX\") for node in _walk(dict.get(operation, \"where\"))]"
+  reason: "The names are only searched for \"ServiceGraphPattern\" and \"Graph\": a node without a name (a row of
+    VALUES) is neither, whether its name is read as \"\" or as \"XXXX\"."
+- module: wba_rules/kb/sparql.py
+  function: refuse_update_datasets
+  mutant: "where = [getattr(node, \"name\", None) for node in _walk(dict.get(operation, \"where\"))]"
+  reason: "The names are only searched for \"ServiceGraphPattern\" and \"Graph\": a node without a name (a row of
+    VALUES) is neither, whether its name is read as \"\" or as None."
 - module: wba_rules/kb/sparql.py
   function: _ExactLiteral._literal_n3
   mutant: "return super()._literal_n3(None, qname_callback)"
