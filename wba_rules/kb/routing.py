@@ -87,7 +87,7 @@ def _check_query(algebra, is_numeric_predicate, data_prefix, prologue) -> None:
         node = node.p
     if node.name == "Filter" and _over_aggregates(node.p):
         raise _Refused("HAVING")
-    if getattr(node, "name", None) == "AggregateJoin":
+    if node.name == "AggregateJoin":
         for aggregate in node.A:
             kind = aggregate.name.rstrip("_")
             if kind == "Aggregate_Sample":  # the implicit SAMPLE of a GROUP BY key

@@ -267,8 +267,13 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     pieces: list[Piece] = []
     hypotheses: dict[str, int] = {}
     capped = 0
-    for segment in range(int(labels.max()) + 1):  # largest first
-        in_segment = np.flatnonzero(labels == segment)
+    # each segment's points from one sort, not one pass over the cloud per segment (LCCP gives thousands)
+    order = np.argsort(labels, kind="stable")
+    bounds = np.searchsorted(labels[order], np.arange(int(labels.max(initial=-1)) + 2))
+    for segment in range(int(labels.max(initial=-1)) + 1):  # largest first
+        in_segment = order[bounds[segment]:bounds[segment + 1]]
+        if len(in_segment) <= params.tau_min:
+            continue  # too small to decompose: no round would run
         alive = np.ones(len(in_segment), dtype=bool)
         searches = _searches(points[in_segment], normals[in_segment], tol.distance_m[in_segment], params) \
             if params.tau_min < len(in_segment) < params.tau_max else {}

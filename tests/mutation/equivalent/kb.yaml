@@ -29,6 +29,11 @@
   reason: "Without a format rdflib's Graph.parse guesses one from the file name (rdflib.util.guess_format) and falls
     back to Turtle when it cannot; the path is a shipped alignment module of namespace.ALIGNMENTS, whose only file,
     wba-soma.ttl, guesses as turtle: the format the original names."
+- module: wba_rules/kb/remote.py
+  function: RemoteKnowledgeBase.align
+  mutant: "body = rdflib.Graph().parse(path, format=None).serialize(format=\"nt\")"
+  reason: "format=None is rdflib's default, so this is the mutant above: the format guessed from wba-soma.ttl's
+    name is turtle."
 
 # --- wba_rules/kb/routing.py
 - module: wba_rules/kb/routing.py
