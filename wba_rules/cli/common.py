@@ -31,8 +31,17 @@ def add_extraction_options(parser: argparse.ArgumentParser) -> None:
 
 def add_input_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--units", default="m", help="unit the cloud is written in: m, cm or mm (default m)")
-    parser.add_argument("--format", dest="file_format", default=None, help="pcd, ply, xyz or npy "
-                        "(default: from the file name)")
+    parser.add_argument("--format", dest="file_format", default=None, help="pcd, ply, xyz or npy, or png, pgm or "
+                        "tiff for a depth image (default: from the file name)")
+    parser.add_argument("--intrinsics", default=None, metavar="FX,FY,CX,CY|FILE.json", help="a depth image's "
+                        "pinhole camera in pixels (required for one), or a JSON file with fx, fy, cx, cy and "
+                        "optionally width, height; the cloud is in the camera's optical frame")
+    depth = parser.add_mutually_exclusive_group()
+    depth.add_argument("--depth-encoding", default=None, metavar="mm|tum|sun|nyu", help="what a depth image's "
+                       "values mean: mm (default), tum (1/5000 m), sun (mm rotated by 3 bits), nyu (Kinect "
+                       "disparity, little-endian PGM)")
+    depth.add_argument("--depth-scale", type=float, default=None, metavar="S", help="a depth image's raw "
+                       "values per metre (metres = raw / S), instead of --depth-encoding")
     frame = parser.add_mutually_exclusive_group()
     frame.add_argument("--up", default="auto", help="up direction in the cloud's frame as X,Y,Z, or 'auto' "
                        "to take the normal of the dominant plane (default auto)")
@@ -72,7 +81,8 @@ def parse_sensor(text: str | None):
 
 def run_extraction(cloud_path: str, args: argparse.Namespace, params, *, units: str = "m",
                    up: str = "auto", pose: str | None = None, file_format: str | None = None,
-                   sensor: str | None = None):
+                   sensor: str | None = None, intrinsics: str | None = None, depth_encoding: str | None = None,
+                   depth_scale: float | None = None):
     from wba_rules.input import load_cloud, load_pose, world_frame
     from wba_rules.input.frames import parse_up
     from wba_rules.perception import extract_primitives
@@ -83,7 +93,8 @@ def run_extraction(cloud_path: str, args: argparse.Namespace, params, *, units: 
     up_value = parse_up(up)
     pose_matrix = load_pose(pose) if pose else None
     sensor_position = parse_sensor(sensor)
-    cloud = load_cloud(cloud_path, units=units, file_format=file_format, sensor=sensor_position)
+    cloud = load_cloud(cloud_path, units=units, file_format=file_format, sensor=sensor_position,
+                       intrinsics=intrinsics, depth_encoding=depth_encoding, depth_scale=depth_scale)
     frame = world_frame(cloud, up=up_value, pose=pose_matrix, rng=args.seed)
     return extract_primitives(cloud, params, frame=frame, rng=args.seed)
 
@@ -91,4 +102,5 @@ def run_extraction(cloud_path: str, args: argparse.Namespace, params, *, units: 
 def extraction_from_args(args: argparse.Namespace):
     """The extraction of ``args.cloud`` with every input and extraction option the command was given."""
     return run_extraction(args.cloud, args, params_from(args), units=args.units, up=args.up, pose=args.pose,
-                          file_format=args.file_format, sensor=args.sensor)
+                          file_format=args.file_format, sensor=args.sensor, intrinsics=args.intrinsics,
+                          depth_encoding=args.depth_encoding, depth_scale=args.depth_scale)

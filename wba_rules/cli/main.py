@@ -42,8 +42,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     extract = commands.add_parser("extract", help="find planes, cylinders and spheres in a cloud",
                                   description="Find planes, cylinders and spheres in a point cloud "
-                                  "(PCD, PLY, XYZ or NPY), in a z-up world frame.")
-    extract.add_argument("cloud", help="the point cloud file")
+                                  "(PCD, PLY, XYZ or NPY) or a depth image (PNG, PGM or TIFF, with "
+                                  "--intrinsics), in a z-up world frame.")
+    extract.add_argument("cloud", help="the point cloud file or depth image")
     extract.add_argument("-o", "--output", default=None, metavar="FILE",
                          help="write the primitives JSON here, - for stdout (default: print a table)")
     extract.add_argument("--output-format", default="table", choices=RESULT_FORMATS,
@@ -57,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
                                   description="Cut a point cloud into segments: LCCP's locally convex parts, "
                                   "euclidean clusters or one segment (--segmentation), on the working voxel "
                                   "points, one label per point of the file.")
-    segment.add_argument("cloud", help="the point cloud file")
+    segment.add_argument("cloud", help="the point cloud file or depth image")
     segment.add_argument("-o", "--output", default=None, metavar="FILE",
                          help="FILE.ply: the points with an int 'segment' property; FILE.npy: one label per "
                          "point of the file, -1 for dropped points (default: print the segments' sizes)")
@@ -113,7 +114,8 @@ def _segment(args: argparse.Namespace) -> int:
     if args.output:
         check_segments_path(args.output)  # before the work, not after
     params = params_from(args)
-    cloud = load_cloud(args.cloud, units=args.units, file_format=args.file_format, sensor=parse_sensor(args.sensor))
+    cloud = load_cloud(args.cloud, units=args.units, file_format=args.file_format, sensor=parse_sensor(args.sensor),
+                       intrinsics=args.intrinsics, depth_encoding=args.depth_encoding, depth_scale=args.depth_scale)
     segmentation = segment_cloud(cloud, params)
     labels = segmentation.labels
     if args.output:

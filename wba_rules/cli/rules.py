@@ -37,7 +37,7 @@ def register(commands) -> None:
     run = commands.add_parser("run", help="extract, assert and derive in one go",
                               description="Extract primitives from a cloud, assert them into a KB and derive "
                               "hypotheses with a ruleset.")
-    run.add_argument("cloud", help="the point cloud file")
+    run.add_argument("cloud", help="the point cloud file or depth image")
     run.add_argument("--ruleset", required=True)
     run.add_argument("--kb", required=True)
     run.add_argument("-o", "--output", default=None, metavar="FILE", help="also write the hypotheses JSON")

@@ -2,26 +2,29 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
 from wba_rules.errors import CloudError, CloudNotFoundError, ParameterError
 from wba_rules.input.arrays import read_npy, read_xyz
 from wba_rules.input.cloud import Cloud
+from wba_rules.input.depth import DEPTH_FORMATS, Intrinsics, depth_to_cloud, parse_intrinsics, read_depth_image
 from wba_rules.input.pcd import read_pcd
 from wba_rules.input.ply import read_ply
 from wba_rules.input.units import metres_per_unit, warn_if_implausible_extent
 
 __all__ = ["load_cloud", "cloud_from_array", "SUPPORTED_FORMATS"]
 
-SUPPORTED_FORMATS = ("pcd", "ply", "xyz", "npy")
+SUPPORTED_FORMATS = ("pcd", "ply", "xyz", "npy") + DEPTH_FORMATS
+_FORMAT_ALIASES = {"txt": "xyz", "tif": "tiff"}
 
 
 def _format_of(path: Path, file_format: str | None) -> str:
     fmt = (file_format or path.suffix.lstrip(".")).lower()
-    if fmt == "txt":
-        fmt = "xyz"
+    fmt = _FORMAT_ALIASES.get(fmt, fmt)
     if fmt not in SUPPORTED_FORMATS:
         raise ParameterError(f"{path}: unsupported format {fmt!r}: expected one of {', '.join(SUPPORTED_FORMATS)}",
                              source="format")
@@ -91,8 +94,9 @@ def _sensor_origin(origin: np.ndarray | None, scale: float, source: str) -> np.n
 
 
 def load_cloud(path: str | Path, *, units: str = "m", file_format: str | None = None,
-               sensor: np.ndarray | None = None) -> Cloud:
-    """Read a PCD, PLY, XYZ or NPY point cloud.
+               sensor: np.ndarray | None = None, intrinsics: Intrinsics | str | Path | Sequence[float] | None = None,
+               depth_encoding: str | None = None, depth_scale: float | None = None) -> Cloud:
+    """Read a PCD, PLY, XYZ or NPY point cloud, or a depth image (PNG, PGM, TIFF) with its intrinsics.
 
     Parameters
     ----------
@@ -101,12 +105,21 @@ def load_cloud(path: str | Path, *, units: str = "m", file_format: str | None = 
         The unit the file is written in; points are converted to metres. A UnitsWarning is
         issued when the result spans more than a room, the sign of millimetres read as metres,
         or, read in cm or mm, less than 5 cm, the sign of metres read as millimetres.
-    file_format : {"pcd", "ply", "xyz", "npy"}, optional
-        Overrides the format guessed from the file name.
+    file_format : {"pcd", "ply", "xyz", "npy", "png", "pgm", "tiff"}, optional
+        Overrides the format guessed from the file name (``.txt`` is xyz, ``.tif`` tiff).
     sensor : (3,) array_like, optional
         The sensor position in the file's frame and units. PLY, XYZ and NPY files have none
-        (the origin is assumed); for a PCD it replaces the ``VIEWPOINT``. Plane normals are
-        turned toward it, and it is recorded in the output (``sensor_position``, world frame).
+        (the origin is assumed; for a depth image it is the camera's centre); for a PCD it
+        replaces the ``VIEWPOINT``. Plane normals are turned toward it, and it is recorded in
+        the output (``sensor_position``, world frame).
+    intrinsics : Intrinsics, "fx,fy,cx,cy", four numbers or a JSON file, optional
+        The depth camera's pinhole model; required for a depth image, refused for a cloud.
+        The cloud is in the camera's optical frame (x right, y down, z forward), organized,
+        its ``source_indices`` the pixels ``row * W + col`` (see :func:`depth_to_cloud`).
+    depth_encoding : {"mm", "tum", "sun", "nyu"}, optional
+        What a depth image's raw values mean (default ``mm``; see :func:`read_depth_image`).
+    depth_scale : float, optional
+        Raw values per metre, instead of ``depth_encoding``.
 
     Raises
     ------
@@ -115,7 +128,8 @@ def load_cloud(path: str | Path, *, units: str = "m", file_format: str | None = 
     CloudError
         The file is truncated, garbage, empty, or has no valid point.
     ParameterError
-        Unknown unit or format.
+        Unknown unit or format; a depth image without intrinsics, or with ``units`` other
+        than metres; depth options for a point cloud; bad intrinsics, encoding or scale.
     """
     path = Path(path)
     metres_per_unit(units)
@@ -123,6 +137,11 @@ def load_cloud(path: str | Path, *, units: str = "m", file_format: str | None = 
     source = str(path)
     if not path.is_file():
         raise CloudNotFoundError("no such file", source=source)
+    if fmt in DEPTH_FORMATS:
+        return _load_depth_image(path, units, sensor, intrinsics, depth_encoding, depth_scale)
+    if intrinsics is not None or depth_encoding is not None or depth_scale is not None:
+        raise ParameterError("intrinsics, a depth encoding and a depth scale apply to depth images (PNG, PGM, "
+                             f"TIFF) only, not to a {fmt} cloud", source=source)
     try:
         raw = path.read_bytes()
     except OSError as exc:
@@ -145,3 +164,20 @@ def load_cloud(path: str | Path, *, units: str = "m", file_format: str | None = 
         origin = sensor
     return cloud_from_array(points, colors=colors, units=units, source=source, image_shape=shape,
                             sensor_origin=origin)
+
+
+def _load_depth_image(path: Path, units: str, sensor, intrinsics, depth_encoding: str | None,
+                      depth_scale: float | None) -> Cloud:
+    source = str(path)
+    if intrinsics is None:
+        raise ParameterError("a depth image needs the camera intrinsics to become a cloud: give --intrinsics "
+                             "fx,fy,cx,cy or FILE.json", source=source)
+    if units != "m":
+        # The encoding says what the raw values are; a unit on top would scale them twice.
+        raise ParameterError(f"units {units!r} do not apply to a depth image: give --depth-encoding or "
+                             "--depth-scale", source=source)
+    camera = parse_intrinsics(intrinsics)  # before the image is read: a typo fails fast
+    cloud = depth_to_cloud(read_depth_image(path, depth_encoding, depth_scale), camera, source=source)
+    if sensor is not None:
+        cloud = dataclasses.replace(cloud, sensor_origin_m=_sensor_origin(sensor, 1.0, source))
+    return cloud
