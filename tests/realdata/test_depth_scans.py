@@ -13,7 +13,7 @@ import pytest
 
 from wba_rules import extract_primitives, load_cloud, read_primitives
 from wba_rules.cli.main import main
-from wba_rules.perception import Primitive
+from wba_rules.perception import ExtractionParams, Primitive
 
 pytestmark = pytest.mark.realdata
 
@@ -65,6 +65,25 @@ def test_the_tum_globe_is_a_sphere_of_globe_size_where_the_globe_is(tum):
     assert 50 <= u <= 170 and 5 <= v <= 115, (u, v)
     inlier_u, inlier_v = _pixels(globe)
     assert 50 <= np.median(inlier_u) <= 170 and 5 <= np.median(inlier_v) <= 115
+
+
+def test_with_the_noise_measured_the_tum_globe_is_one_sphere(data_dir):
+    """At 2.7 m the Kinect's noise is about a centimetre (Khoshelham and Elberink 2012); with the fixed 1 cm
+    inlier distance the globe comes out as two spheres whose points disagree by more than it. With the noise
+    estimated from the cloud (noise="auto") it is one sphere: no second sphere projects onto the globe."""
+    path = data_dir / "tum-nyu-sun" / "TUM_depth.png"
+    result = extract_primitives(load_cloud(path, intrinsics=TUM_INTRINSICS, depth_encoding="tum"),
+                                ExtractionParams(noise="auto"), rng=0)
+    on_globe = []
+    for p in result.primitives:
+        if p.type == "sphere":
+            u, v = _project(p.center, result, TUM_INTRINSICS)
+            inlier_u, inlier_v = _pixels(p)
+            centred = 50 <= u <= 170 and 5 <= v <= 115
+            if centred and 50 <= np.median(inlier_u) <= 170 and 5 <= np.median(inlier_v) <= 115 and p.radius > 0.1:
+                on_globe.append(p)
+    assert len(on_globe) == 1, [(p.id, p.radius, p.inlier_count) for p in on_globe]
+    assert 0.18 <= on_globe[0].radius <= 0.32
 
 
 def test_the_tum_floor_and_desk_tops_are_upward_planes_at_their_heights(tum):
