@@ -79,6 +79,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="ExtractionParams.noise settings to compare in the same run (default none auto)")
     parser.add_argument("--segmentation", nargs="+", default=["euclidean"], metavar="METHOD",
                         help="ExtractionParams.segmentation methods to compare in the same run (default euclidean)")
+    parser.add_argument("--cgal", action="store_true", help="also run CGAL's efficient_RANSAC (benchmarks/"
+                        "extraction.py's baseline, the 'bench' extra) on each scene, side by side")
     args = parser.parse_args(argv)
     if any(s < 0 for s in args.seeds):
         parser.error("--seeds must be non-negative integers")
@@ -97,6 +99,22 @@ def main(argv: list[str] | None = None) -> int:
                 row, score = run_scene(seed, noise_mm / 1e3, args.noise_model, setting, segmentation)
                 rows.append(row)
                 scores.setdefault(f"noise={setting}, segmentation={segmentation}", []).append(score)
+    if args.cgal:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        import extraction as baseline  # benchmarks/extraction.py: the CGAL runner, GPL, never imported by the library
+
+        baseline.load_cgal()
+        for noise_mm in args.noise_mm:
+            for seed in args.seeds:
+                print(f"  CGAL, seed {seed}, {noise_mm:g} mm ...", file=sys.stderr, flush=True)
+                scene = make_room(seed, noise_m=noise_mm / 1e3, noise_model=args.noise_model)
+                cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
+                work = baseline.working_cloud(cloud, world_frame(cloud, up=[0, 0, 1]), 1)
+                run = baseline.run_cgal(work, 1, truth=scene)
+                rows.append(["CGAL", "-", str(seed), f"{noise_mm:g}", f"{len(scene.points):,}", str(len(scene.truths)),
+                             str(run.found), str(run.score.truths_found), f"{run.score.recall:.2f}",
+                             f"{run.score.precision:.2f}", "-", f"{run.seconds:.1f}"])
+                scores.setdefault("CGAL efficient_RANSAC", []).append(run.score)
     print(text_table(rows))
     print()
     for setting, found in scores.items():
