@@ -59,3 +59,33 @@ def test_the_segmentation_is_recorded_and_an_lccp_seed_below_two_voxels_is_refus
     with pytest.raises(ParameterError, match=r"The 'lccp_seed_m' parameter \(0.01\) must be at least twice "
                                              r"'lccp_voxel_m' \(0.0075\)"):
         ExtractionParams(lccp_seed_m=0.01)
+
+
+def test_lccp_parts_too_small_to_decompose_are_pooled_where_they_touch():
+    from wba_rules.perception.segmentation import _pool_small_parts
+
+    rng = np.random.default_rng(0)
+    big = rng.uniform(0, 1, (300, 3)) * [1.0, 1.0, 0.0]  # a floor patch, one segment
+    halves = rng.uniform(0, 0.05, (60, 3)) + [3.0, 0.0, 0.0]  # one small object LCCP cut in two
+    far = rng.uniform(0, 0.05, (40, 3)) + [6.0, 0.0, 0.0]  # a small part on its own
+    points = np.concatenate([big, halves, far])
+    labels = np.concatenate([np.zeros(300), np.repeat([1, 2], 30), np.full(40, 3)]).astype(np.int64)
+    pooled = _pool_small_parts(points, labels, ExtractionParams(tau_min=100, segment_eps_m=0.02))
+    assert (pooled[:300] == 0).all()
+    assert len(set(pooled[300:360])) == 1 and pooled[300] == 1  # the two halves, one segment, second largest
+    assert (pooled[360:] == 2).all()
+
+
+def test_a_sparse_scene_keeps_most_of_its_small_objects_with_lccp():
+    """30k points over the synthetic scene (about 1.2 cm apart): LCCP's supervoxels are few on a ball or a mug,
+    and their parts fall below tau_min. Unpooled, 6 of the 8 true primitives are found; pooled, 7 (euclidean
+    segments find all 8 at this density: LCCP still loses one, see docs/benchmarks.md)."""
+    from wba_rules.perception.evaluation import match_primitives
+    from wba_rules.perception.synthetic import scaled_scene
+
+    scene = scaled_scene(0, 30_000, noise_m=0.003)
+    cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
+    result = wba_rules.extract_primitives(cloud, ExtractionParams(segmentation="lccp"),
+                                          frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
+    score = match_primitives(result.primitives, scene.truths, scene.labels)
+    assert score.truths_found >= len(scene.truths) - 1 and score.type_accuracy == 1.0, score

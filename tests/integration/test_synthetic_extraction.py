@@ -20,16 +20,16 @@ def _extract(scene, params=None, seed=0):
 
 
 # Accuracy over seeds 0-3, as means (one seed's luck neither passes nor fails a change). Measured
-# on 2026-12-15, with local optimisation until the inliers stop growing and fragments merged
-# (noise: type accuracy, max normal/axis error deg, max radius error m, mean inlier IoU,
-# primitives beyond the 8 true ones):
-#   1 mm: 1.00, 0.053, 0.0001, 0.992, 0.0    3 mm: 1.00, 0.142, 0.0005, 0.981, 0.0
-#   5 mm: 1.00, 0.264, 0.0012, 0.888, 0.75 (before both: 0.548, 0.0013, 0.847, 11.0)
+# on 2026-12-15 with LCCP segments (the default), small parts pooled, local optimisation until the
+# inliers stop growing, and fragments merged (noise: type accuracy, max normal/axis error deg, max
+# radius error m, mean inlier IoU, primitives beyond the 8 true ones):
+#   1 mm: 1.00, 0.060, 0.0001, 0.992, 0.0    3 mm: 1.00, 0.152, 0.0004, 0.982, 0.0
+#   5 mm: 1.00, 0.365, 0.0013, 0.879, 0.5 (euclidean segments: 0.264, 0.0012, 0.888, 0.75)
 # Each bound allows about 1.5 times today's error (1 - IoU for the IoU; a whole primitive more
 # where 1.5 times is less than one), so a change that doubles an error fails.
 SEEDS = range(4)
-BOUNDS = [(0.001, 0.95, 0.1, 0.00015, 0.988, 0.5), (0.003, 0.95, 0.25, 0.00075, 0.971, 0.5),
-          (0.005, 0.95, 0.4, 0.0018, 0.83, 1.75)]
+BOUNDS = [(0.001, 0.95, 0.09, 0.00015, 0.987, 0.5), (0.003, 0.95, 0.23, 0.0006, 0.972, 0.5),
+          (0.005, 0.95, 0.55, 0.002, 0.818, 1.5)]
 
 
 @pytest.mark.parametrize("noise, accuracy, angle, radius, iou, extra", BOUNDS)

@@ -108,7 +108,29 @@ def segment_labels(work: WorkingCloud, params: ExtractionParams) -> np.ndarray:
     voxel = max(params.lccp_voxel_m, _LCCP_VOXELS_PER_SPACING * spacing)
     settings = LCCPParams(voxel_m=voxel, seed_m=params.lccp_seed_m * voxel / params.lccp_voxel_m,
                           concavity_tolerance_deg=params.lccp_concavity_deg)
-    return lccp_segments(points, work.normals, settings, sensor=work.sensor)
+    return _pool_small_parts(points, lccp_segments(points, work.normals, settings, sensor=work.sensor), params)
+
+
+def _pool_small_parts(points: np.ndarray, labels: np.ndarray, params: ExtractionParams) -> np.ndarray:
+    """LCCP's parts too small for Algorithm 1 (tau_min points or fewer), pooled by euclidean clustering.
+
+    In a sparse cloud LCCP can cut a small object (a ball, a mug) into parts of a few dozen
+    points each, which Algorithm 1 would skip; the parts that touch become one segment again,
+    as euclidean clustering alone would have made them. Labels are renumbered largest first.
+    """
+    sizes = np.bincount(labels[labels >= 0], minlength=int(labels.max(initial=-1)) + 1)
+    small = (labels >= 0) & (sizes[np.maximum(labels, 0)] <= params.tau_min)
+    if not small.any():
+        return labels
+    pooled = labels.copy()
+    clusters = euclidean_clusters(points[small], params.segment_eps_m)
+    pooled[small] = np.where(clusters >= 0, clusters + int(labels.max()) + 1, -1)
+    kept = pooled >= 0
+    _, renumbered, counts = np.unique(pooled[kept], return_inverse=True, return_counts=True)
+    rank = np.empty(len(counts), dtype=np.int64)
+    rank[np.argsort(-counts, kind="stable")] = np.arange(len(counts))
+    pooled[kept] = rank[renumbered.reshape(-1)]
+    return pooled
 
 
 @dataclass(frozen=True, eq=False)
