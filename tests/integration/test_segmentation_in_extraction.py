@@ -74,6 +74,8 @@ def test_lccp_parts_too_small_to_decompose_are_pooled_where_they_touch():
     assert (pooled[:300] == 0).all()
     assert len(set(pooled[300:360])) == 1 and pooled[300] == 1  # the two halves, one segment, second largest
     assert (pooled[360:] == 2).all()
+    nothing = np.full(len(points), -1)  # LCCP gave no segment (a cloud of one voxel, no normals)
+    assert (_pool_small_parts(points, nothing, ExtractionParams()) == -1).all()
 
 
 def test_a_sparse_scene_keeps_most_of_its_small_objects_with_lccp():

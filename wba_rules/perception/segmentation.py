@@ -118,7 +118,9 @@ def _pool_small_parts(points: np.ndarray, labels: np.ndarray, params: Extraction
     points each, which Algorithm 1 would skip; the parts that touch become one segment again,
     as euclidean clustering alone would have made them. Labels are renumbered largest first.
     """
-    sizes = np.bincount(labels[labels >= 0], minlength=int(labels.max(initial=-1)) + 1)
+    if not (labels >= 0).any():
+        return labels
+    sizes = np.bincount(labels[labels >= 0])
     small = (labels >= 0) & (sizes[np.maximum(labels, 0)] <= params.tau_min)
     if not small.any():
         return labels
