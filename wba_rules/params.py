@@ -17,7 +17,7 @@ import numpy as np
 
 from wba_rules.errors import ParameterError
 
-__all__ = ["Interval", "Options", "OptionOrNumber", "Subset", "param", "check_params", "describe_params", "params_to_dict", "as_rng"]
+__all__ = ["Interval", "Options", "OptionOrNumber", "Flag", "Subset", "param", "check_params", "describe_params", "params_to_dict", "as_rng"]
 
 
 @dataclass(frozen=True)
@@ -100,7 +100,23 @@ class OptionOrNumber:
         return ["no-such-option", "nan", *[v for v in self.interval.invalid_values() if not isinstance(v, str)]]
 
 
-def param(default: Any, constraint: Interval | Options | OptionOrNumber, doc: str, unit: str | None = None) -> Any:
+@dataclass(frozen=True)
+class Flag:
+    """True or False, and nothing else (1, 0 and "yes" are refused)."""
+
+    kind: type = bool
+
+    def accepts(self, value: Any) -> bool:
+        return isinstance(value, (bool, np.bool_))
+
+    def __str__(self) -> str:
+        return "a bool (True or False)"
+
+    def invalid_values(self) -> list[Any]:
+        return [1, "yes", None]
+
+
+def param(default: Any, constraint: Interval | Options | OptionOrNumber | Flag, doc: str, unit: str | None = None) -> Any:
     """Declare a dataclass field with its constraint, unit and one-line doc."""
     return dataclasses.field(default=default, metadata={"constraint": constraint, "doc": doc, "unit": unit})
 

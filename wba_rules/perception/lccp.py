@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
-from typing import Any
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -38,10 +37,10 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from wba_rules.errors import CloudError, ParameterError
-from wba_rules.params import Interval, check_params, param
+from wba_rules.params import Flag, Interval, check_params, param
 from wba_rules.perception.supervoxels import Supervoxels, supervoxels
 
-__all__ = ["LCCPParams", "LCCPResult", "Flag", "lccp", "lccp_segments", "edge_convexity", "k_convex",
+__all__ = ["LCCPParams", "LCCPResult", "lccp", "lccp_segments", "edge_convexity", "k_convex",
            "merge_small_segments", "median_spacing", "adjusted_rand_index"]
 
 # Lengths as in ExtractionParams: 0.1 mm (finer than any depth sensor resolves) to 10 m.
@@ -55,22 +54,6 @@ _SANITY_MAX_DEG, _SANITY_SLOPE, _SANITY_OFFSET_DEG = 60.0, 0.25, 25.0
 # PCL's example defaults (7.5 mm voxels, 3 cm seeds) suit a Kinect at about 1 m, where its points
 # are 1.5-2 mm apart: a voxel edge of about four point spacings.
 _VOXELS_PER_SPACING = 4.0
-
-
-@dataclass(frozen=True)
-class Flag:
-    """True or False, and nothing else (1, 0 and "yes" are refused)."""
-
-    kind: type = bool
-
-    def accepts(self, value: Any) -> bool:
-        return isinstance(value, (bool, np.bool_))
-
-    def __str__(self) -> str:
-        return "a bool (True or False)"
-
-    def invalid_values(self) -> list[Any]:
-        return [1, "yes", None]
 
 
 @dataclass(frozen=True)

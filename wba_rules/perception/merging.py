@@ -27,7 +27,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from wba_rules.perception.params import ExtractionParams
-from wba_rules.perception.ransac import Model, residuals_of
+from wba_rules.perception.ransac import Model, inlier_distance, residuals_of
 
 __all__ = ["Piece", "absorb_edges", "merge_pieces"]
 
@@ -52,8 +52,8 @@ class Piece:
 
 
 def _limit(tolerance: np.ndarray | None, idx: np.ndarray, params: ExtractionParams) -> float | np.ndarray:
-    """The inlier distance of the working points ``idx``: from the noise model if given, else fixed."""
-    return params.distance_threshold_m if tolerance is None else tolerance[idx]
+    """The inlier distance of the working points ``idx`` (see :func:`~wba_rules.perception.ransac.inlier_distance`)."""
+    return inlier_distance(params, None if tolerance is None else tolerance[idx])
 
 
 def _subset(members: np.ndarray, rng: np.random.Generator) -> np.ndarray:

@@ -18,7 +18,7 @@ from wba_rules.errors import DegenerateGeometryError
 from wba_rules.perception.fitting import fit_cylinder, fit_plane, fit_sphere
 from wba_rules.perception.params import ExtractionParams
 
-__all__ = ["Model", "Shape", "SHAPE_REGISTRY", "residuals_of", "inlier_mask", "refit"]
+__all__ = ["Model", "Shape", "SHAPE_REGISTRY", "residuals_of", "inlier_distance", "inlier_mask", "refit"]
 
 _EPS = 1e-12
 _MAX_REFIT_POINTS = 4000
@@ -80,7 +80,7 @@ def _cylinder_hypotheses(p: np.ndarray, n: np.ndarray, params: ExtractionParams,
     r1 = np.abs(s)
     r2 = np.abs(t)
     radius = 0.5 * (r1 + r2)
-    valid = ((sine > _MIN_SINE_NORMALS) & np.isfinite(radius) & (np.abs(r1 - r2) < 2 * _limit(params, tolerance))
+    valid = ((sine > _MIN_SINE_NORMALS) & np.isfinite(radius) & (np.abs(r1 - r2) < 2 * inlier_distance(params, tolerance))
              & (radius >= params.min_cylinder_radius_m) & (radius <= params.max_cylinder_radius_m))
     return Model("cylinder", {"point": np.nan_to_num(point), "axis": axis, "radius": np.nan_to_num(radius)}, valid)
 
@@ -97,7 +97,7 @@ def _sphere_hypotheses_normals(p: np.ndarray, n: np.ndarray, params: ExtractionP
     radius = 0.5 * (r1 + r2)
     gap = np.linalg.norm(q1 - q2, axis=1)
     sine = np.linalg.norm(np.cross(n1, n2), axis=1)
-    limit = 2 * _limit(params, tolerance)
+    limit = 2 * inlier_distance(params, tolerance)
     valid = ((sine > _MIN_SINE_NORMALS) & np.isfinite(radius) & (gap < limit) & (np.abs(r1 - r2) < limit)
              & (radius >= params.min_sphere_radius_m) & (radius <= params.max_sphere_radius_m))
     return Model("sphere", {"center": np.nan_to_num(center), "radius": np.nan_to_num(radius)}, valid)
@@ -141,7 +141,7 @@ def residuals_of(model: Model, points: np.ndarray, normals: np.ndarray) -> tuple
     return distance, np.abs(radial) / np.maximum(rho, _EPS)
 
 
-def _limit(params: ExtractionParams, tolerance: np.ndarray | None) -> float | np.ndarray:
+def inlier_distance(params: ExtractionParams, tolerance: np.ndarray | None) -> float | np.ndarray:
     """The inlier distance: per point (or per sample) from the noise model, else the fixed threshold."""
     return params.distance_threshold_m if tolerance is None else tolerance
 
@@ -152,7 +152,7 @@ def inlier_mask(model: Model, points: np.ndarray, normals: np.ndarray, params: E
     normal-angle threshold."""
     distance, cosine = residuals_of(model, points, normals)
     with np.errstate(invalid="ignore"):
-        return (distance <= _limit(params, tolerance)) & (cosine >= np.cos(np.deg2rad(params.normal_threshold_deg)))
+        return (distance <= inlier_distance(params, tolerance)) & (cosine >= np.cos(np.deg2rad(params.normal_threshold_deg)))
 
 
 def _refit(model: Model, points: np.ndarray, normals: np.ndarray) -> Model:

@@ -104,10 +104,11 @@ def segment_labels(work: WorkingCloud, params: ExtractionParams) -> np.ndarray:
         return np.zeros(len(points), dtype=np.int64)
     if params.segmentation == "euclidean":
         return euclidean_clusters(points, params.segment_eps_m)
-    spacing = median_spacing(points) if len(points) >= 2 else 0.0
-    voxel = max(params.lccp_voxel_m, _LCCP_VOXELS_PER_SPACING * spacing)
-    settings = LCCPParams(voxel_m=voxel, seed_m=params.lccp_seed_m * voxel / params.lccp_voxel_m,
+    settings = LCCPParams(voxel_m=params.lccp_voxel_m, seed_m=params.lccp_seed_m,
                           concavity_tolerance_deg=params.lccp_concavity_deg)
+    spacing = median_spacing(points) if len(points) >= 2 else 0.0
+    if _LCCP_VOXELS_PER_SPACING * spacing > settings.voxel_m:
+        settings = settings.scaled_to_spacing(spacing, _LCCP_VOXELS_PER_SPACING)
     return _pool_small_parts(points, lccp_segments(points, work.normals, settings, sensor=work.sensor), params)
 
 
