@@ -29,7 +29,7 @@ import wba_rules
 from wba_rules.input import cloud_from_array, world_frame
 from wba_rules.perception.evaluation import Score, match_primitives
 from wba_rules.perception.params import ExtractionParams
-from wba_rules.perception.synthetic import NOISE_MODELS, make_room
+from wba_rules.perception.synthetic import NOISE_MODELS, make_room, points_in_camera
 
 HEADERS = ["noise", "segments", "seed", "noise mm", "points", "truths", "primitives", "found", "recall", "precision", "on no truth",
            "time s"]
@@ -44,11 +44,20 @@ def machine_lines() -> list[str]:
             f"Python {platform.python_version()}, numpy {np.__version__}, wba_rules {wba_rules.__version__}"]
 
 
-def run_scene(seed: int, noise_m: float, noise_model: str, setting: str,
-              segmentation: str) -> tuple[list[str], Score]:
-    scene = make_room(seed, noise_m=noise_m, noise_model=noise_model)
+def room_cloud(seed: int, noise_m: float, noise_model: str, depth_step_per_m: float):
+    """The room, and its cloud with the known frame: in the camera's frame (with its pose) when the depths are
+    quantised, since quantisation is along the camera's z; else in the world frame (the identity)."""
+    scene = make_room(seed, noise_m=noise_m, noise_model=noise_model, depth_step_per_m=depth_step_per_m)
+    if depth_step_per_m:
+        cloud = cloud_from_array(points_in_camera(scene))
+        return scene, cloud, world_frame(cloud, pose=scene.world_from_camera)
     cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
-    frame = world_frame(cloud, up=[0, 0, 1])
+    return scene, cloud, world_frame(cloud, up=[0, 0, 1])
+
+
+def run_scene(seed: int, noise_m: float, noise_model: str, setting: str,
+              segmentation: str, depth_step_per_m: float = 0.0) -> tuple[list[str], Score]:
+    scene, cloud, frame = room_cloud(seed, noise_m, noise_model, depth_step_per_m)
     start = time.perf_counter()
     extraction = wba_rules.extract_primitives(cloud, ExtractionParams(noise=setting, segmentation=segmentation), frame=frame, rng=0)
     seconds = time.perf_counter() - start
@@ -79,6 +88,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="ExtractionParams.noise settings to compare in the same run (default none auto)")
     parser.add_argument("--segmentation", nargs="+", default=["euclidean"], metavar="METHOD",
                         help="ExtractionParams.segmentation methods to compare in the same run (default euclidean)")
+    parser.add_argument("--depth-step-per-m", type=float, default=0.0, metavar="Q",
+                        help="quantise depths in disparity steps of Q z^2 (a Kinect: 2.85e-3); default 0, none")
     parser.add_argument("--cgal", action="store_true", help="also run CGAL's efficient_RANSAC (benchmarks/"
                         "extraction.py's baseline, the 'bench' extra) on each scene, side by side")
     args = parser.parse_args(argv)
@@ -87,8 +98,8 @@ def main(argv: list[str] | None = None) -> int:
     if any(not np.isfinite(n) or n < 0 for n in args.noise_mm):
         parser.error("--noise-mm must be finite and >= 0")
     print("\n".join(machine_lines()))
-    print(f"scene noise: {args.noise_model}; extract_primitives defaults but noise, frame = identity (given), "
-          "rng = 0\n", flush=True)
+    print(f"scene noise: {args.noise_model}, depth step {args.depth_step_per_m:g} z^2; extract_primitives defaults "
+          "but noise, frame given (identity, or the camera's pose when quantised), rng = 0\n", flush=True)
     rows, scores = [], {}
     started = time.perf_counter()
     for setting, segmentation in itertools.product(args.noise, args.segmentation):
@@ -96,7 +107,8 @@ def main(argv: list[str] | None = None) -> int:
             for seed in args.seeds:
                 print(f"  noise={setting}, {segmentation}, seed {seed}, {noise_mm:g} mm ...", file=sys.stderr,
                       flush=True)
-                row, score = run_scene(seed, noise_mm / 1e3, args.noise_model, setting, segmentation)
+                row, score = run_scene(seed, noise_mm / 1e3, args.noise_model, setting, segmentation,
+                                       args.depth_step_per_m)
                 rows.append(row)
                 scores.setdefault(f"noise={setting}, segmentation={segmentation}", []).append(score)
     if args.cgal:
@@ -107,9 +119,8 @@ def main(argv: list[str] | None = None) -> int:
         for noise_mm in args.noise_mm:
             for seed in args.seeds:
                 print(f"  CGAL, seed {seed}, {noise_mm:g} mm ...", file=sys.stderr, flush=True)
-                scene = make_room(seed, noise_m=noise_mm / 1e3, noise_model=args.noise_model)
-                cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
-                work = baseline.working_cloud(cloud, world_frame(cloud, up=[0, 0, 1]), 1)
+                scene, cloud, frame = room_cloud(seed, noise_mm / 1e3, args.noise_model, args.depth_step_per_m)
+                work = baseline.working_cloud(cloud, frame, 1)
                 run = baseline.run_cgal(work, 1, truth=scene)
                 rows.append(["CGAL", "-", str(seed), f"{noise_mm:g}", f"{len(scene.points):,}", str(len(scene.truths)),
                              str(run.found), str(run.score.truths_found), f"{run.score.recall:.2f}",

@@ -116,6 +116,7 @@ def random_document(seed: int, size: int):
             centroid=tuple(rng.uniform(-2, 2, 3).tolist()), extent=extent,
             extent_axes=((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)), inlier_count=int(rng.integers(50, 5000)),
             inlier_indices=np.arange(3, dtype=np.int64), rms=float(rng.uniform(0, 0.03)),
+            expected_rms=float(np.random.default_rng([seed, k]).uniform(0, 0.01)),  # own stream: rng's draws as before
             coverage=float(rng.uniform(0, 1)), segment=0, **model))
     return dataclasses.replace(base, primitives=tuple(primitives), source={"path": f"random-{seed}.xyz"})
 

@@ -77,7 +77,8 @@ def primitives(draw, primitive_id: str) -> Primitive:
         extent=tuple(sorted((draw(_non_negative) for _ in range(3)), reverse=True)),
         extent_axes=tuple(tuple(row) for row in draw(_rotations).tolist()),
         inlier_count=draw(st.one_of(st.just(len(inliers)), st.integers(0, INT64[1]))), inlier_indices=inliers,
-        rms=draw(_non_negative), coverage=draw(st.floats(0, 1)), segment=draw(st.integers(0, INT64[1])), **model)
+        rms=draw(_non_negative), expected_rms=draw(_non_negative), coverage=draw(st.floats(0, 1)),
+        segment=draw(st.integers(0, INT64[1])), **model)
 
 
 def _maybe(draw, key: str, value_strategy, out: dict) -> None:

@@ -18,7 +18,7 @@ from wba_rules.perception.synthetic import make_scene
 
 RECORD_KEYS = {"plane": {"normal", "offset"}, "cylinder": {"point", "axis", "radius", "length"},
                "sphere": {"center", "radius"}}
-COMMON_KEYS = {"id", "type", "area", "centroid", "inlier_count", "rms"}
+COMMON_KEYS = {"id", "type", "area", "centroid", "inlier_count", "rms", "expected_rms"}
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +33,7 @@ def test_extract_writes_the_documented_json(scene_file, tmp_path, capsys):
     out = tmp_path / "p.json"
     assert main(["extract", str(scene_file), "--up", "0,0,1", "-o", str(out)]) == 0
     data = json.loads(out.read_text())
-    assert data["format"] == "wba-rules/primitives" and data["format_version"] == 1
+    assert data["format"] == "wba-rules/primitives" and data["format_version"] == 2
     assert np.allclose(data["world_from_input"], np.eye(4))
     assert data["parameters"]["voxel_size_m"] == 0.005 and data["seed"] == 0
     assert {r["type"] for r in data["primitives"]} == {"plane", "cylinder", "sphere"}

@@ -40,7 +40,7 @@ def test_the_shipped_schema_is_published_versioned_and_generated():
     shipped = json.loads(SCHEMA_FILE.read_text())
     assert shipped == hypotheses_schema()  # regenerate with: wba rules schema hypotheses -o <SCHEMA_FILE>
     jsonschema.Draft202012Validator.check_schema(shipped)
-    assert shipped["$id"] == "https://w3id.org/wba-rules/schema/hypotheses/1"
+    assert shipped["$id"] == "https://w3id.org/wba-rules/schema/hypotheses/2"
 
 
 @pytest.mark.parametrize("name", ["numpy.json", "sparql.json"])
@@ -56,7 +56,7 @@ def test_both_engines_write_what_the_schema_describes_and_the_reader_returns_it(
     (lambda d: d["hypotheses"][0].update(rule='bad rule "> <x'), "hypotheses[0].rule: must match"),
     (lambda d: d["hypotheses"][0].pop("primitive"), "hypotheses[0]: missing key 'primitive'"),
     (lambda d: d["ruleset"].update(digest=7), "ruleset.digest: expected a string, got 7"),
-    (lambda d: d.update(format_version=2), "format_version 2 is not supported (this is wba-rules reading version 1; "
+    (lambda d: d.update(format_version=3), "format_version 3 is not supported (this is wba-rules reading version 2; "
                                            "upgrade wba-rules for newer files)"),
     (lambda d: d.update(format_version=0), "format_version 0 is not supported"),
     (lambda d: d.update(format_version=True), "format_version True is not supported"),

@@ -275,8 +275,29 @@ def test_a_record_gives_the_hypothesis_its_rule_validation_and_explanation(engin
                                          "dot_up": pytest.approx(math.cos(a))},
                             "threshold": {"max_deviation_deg": 20.0, "margin_deg": 10.0},
                             "degree": pytest.approx(degree)}],
-            "fit_quality": {"rms_m": 0.005, "rms_limit_m": 0.02, "quality": 0.75},
-            "formula": "confidence = prior * min(condition degrees) * fit quality"}}
+            "fit_quality": {"rms_m": 0.005, "expected_rms_m": 0.0, "rms_limit_m": 0.02, "quality": 0.75},
+            "formula": "confidence = prior * min(condition degrees) * fit quality, fit quality = "
+                       "clip(1 - max(rms, expected rms) / rms limit, 0, 1)"}}
+
+
+@pytest.mark.parametrize("rms, expected_rms, quality", [
+    (0.0, 0.005, 0.75),     # a slab flat to the millimetre, 5 mm noise expected: judged by the noise
+    (0.005, 0.0025, 0.75),  # a fit worse than the noise: judged by its rms
+    (0.0, 0.03, 0.0),       # noise beyond the limit: no fit is good enough
+    (0.001, float("nan"), 0.95),  # a primitive asserted before expected_rms existed: rms alone
+])
+def test_the_fit_quality_is_judged_by_the_larger_of_rms_and_the_expected_noise(engine, rms, expected_rms, quality):
+    table = _table(p=dict(type="plane", normal=(0.0, 0.0, 1.0), area=1.0, extent=(1, 1, 0.01), rms=rms,
+                          expected_rms=expected_rms))
+    records = derive(engine, table).records()
+    if quality == 0.0:
+        assert [r["confidence"] for r in records] == [0.0]
+        return
+    (record,) = records
+    assert record["explanation"]["fit_quality"]["quality"] == pytest.approx(quality)
+    assert record["confidence"] == pytest.approx(0.8 * quality)  # up_plane's prior; the normal is straight up
+    assert record["explanation"]["fit_quality"]["expected_rms_m"] == (0.0 if math.isnan(expected_rms)
+                                                                     else expected_rms)
 
 
 def test_a_perpendicular_condition_explains_its_deviation_from_horizontal(oracle):

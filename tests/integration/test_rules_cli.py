@@ -31,7 +31,7 @@ def test_derive_json_to_json(files, tmp_path, capsys):
     out = tmp_path / "h.json"
     assert main(["derive", str(primitives), "--ruleset", ARMAR, "-o", str(out)]) == 0
     document = json.loads(out.read_text())
-    assert document["format"] == "wba-rules/hypotheses" and document["format_version"] == 1
+    assert document["format"] == "wba-rules/hypotheses" and document["format_version"] == 2
     record = document["hypotheses"][0]
     assert {"primitive", "affordance", "confidence", "rule", "explanation"} <= set(record)
     assert "hypotheses from 45 primitives with armar3" in capsys.readouterr().err

@@ -41,6 +41,7 @@ def _table(**primitives):
     for key in ("offset", "radius", "length", "area", "coverage"):
         table[key] = np.array([p.get(key, np.nan) for p in primitives.values()], dtype=float)
     table["rms"] = np.array([p.get("rms", 0.002) for p in primitives.values()], dtype=float)
+    table["expected_rms"] = np.array([p.get("expected_rms", 0.0) for p in primitives.values()], dtype=float)
     table["centroid"] = np.zeros((n, 3))
     return table
 

@@ -24,7 +24,7 @@ from wba_rules.perception.primitive import MODEL_KEYS
 from wba_rules.perception.records import read_primitives, write_primitives
 
 VECTORS = ("normal", "point", "axis", "center", "centroid", "extent")
-SCALARS = ("offset", "radius", "length", "area", "rms", "coverage")
+SCALARS = ("offset", "radius", "length", "area", "rms", "expected_rms", "coverage")
 
 
 def check_columns(table: dict, document) -> None:

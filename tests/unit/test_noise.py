@@ -8,8 +8,8 @@ import pytest
 from wba_rules import ParameterError
 from wba_rules.perception import ExtractionParams
 from wba_rules.perception.segmentation import estimate_normals
-from wba_rules.perception.noise import (KINECT_QUADRATIC_PER_M, REFERENCE_SIGMA_M, NoiseModel, estimate_noise,
-                                        noise_model, tolerances)
+from wba_rules.perception.noise import (KINECT_QUADRATIC_PER_M, REFERENCE_SIGMA_M, NoiseModel, depth_step,
+                                        estimate_noise, noise_model, tolerances)
 from wba_rules.perception.voxels import voxelize
 
 SENSOR = np.zeros(3)
@@ -97,6 +97,18 @@ def test_normals_of_a_noisy_wall_are_right_once_the_noise_is_known():
 
     assert median_tilt(NoiseModel(0.0, 0.0, "none")) > 10.0
     assert median_tilt(NoiseModel(0.005, 0.0, "fixed")) < 5.0
+
+
+def test_quantised_depths_are_found_through_float_rounding():
+    q, rng = 2.8e-3, np.random.default_rng(0)
+    levels = rng.integers(80, 400, 50_000)
+    depths = 1.0 / (levels * q)
+    assert depth_step(depths) == pytest.approx(q, rel=0.01)
+    # a rotation to the world and back leaves depths a few ulps apart: still the same levels
+    rotated = depths * (1.0 + rng.uniform(-4e-16, 4e-16, len(depths)))
+    assert len(np.unique(rotated)) > len(np.unique(depths))
+    assert depth_step(rotated) == pytest.approx(q, rel=0.01)
+    assert depth_step(depths + rng.normal(0, 0.001, len(depths))) == 0.0  # noise, not steps
 
 
 @pytest.mark.parametrize("value", ["loud", "nan", "-0.001", -0.001, 0.6, "1e9", True])

@@ -41,8 +41,8 @@ def test_the_shipped_schema_is_published_versioned_and_generated():
     shipped = json.loads(SCHEMA_FILE.read_text())
     assert shipped == primitives_schema()  # regenerate with: wba rules schema primitives -o <SCHEMA_FILE>
     jsonschema.Draft202012Validator.check_schema(shipped)
-    assert shipped["$id"] == "https://w3id.org/wba-rules/schema/primitives/1"
-    assert shipped["properties"]["format_version"] == {"const": 1}
+    assert shipped["$id"] == "https://w3id.org/wba-rules/schema/primitives/2"
+    assert shipped["properties"]["format_version"] == {"enum": [1, 2]}
 
 
 def test_what_extraction_writes_follows_the_schema_key_for_key():
@@ -109,6 +109,12 @@ def _drop(path):
     (_set(("primitives", 0, "radius"), 0.1), "primitives[0]: unknown key 'radius'"),
     (_drop(("primitives", 1, "length")), "primitives[1]: missing key 'length'"),
     (_set(("primitives", 0, "rms"), True), "primitives[0].rms: expected a number, got True"),
+    (_set(("primitives", 0, "expected_rms"), -0.001), "primitives[0].expected_rms: must be >= 0, got -0.001"),
+    (_drop(("primitives", 2, "expected_rms")), "primitives[2]: 'expected_rms' is required in format_version 2"),
+    (_set(("format_version",), 1), "primitives[0]: 'expected_rms' is not a key of format_version 1 (it came with "
+                                   "version 2)"),
+    (_set(("format_version",), 3), "format_version 3 is not supported (this is wba-rules reading version 2; "
+                                   "upgrade wba-rules for newer files)"),
     (_set(("primitives", 0, "segment"), 10**30), "primitives[0].segment: integer out of range"),
     (_set(("sensor_position",), "here"), "sensor_position: expected a list, got 'here'"),
     (_set(("frame", "method"), "guess"), "frame.method: unknown value 'guess'; expected one of auto, vector, pose"),
@@ -205,6 +211,18 @@ def test_optional_keys_left_out_read_as_their_documented_defaults(tmp_path, vali
     assert (document.source, document.frame, document.parameters) == ({}, {}, {})
     assert (document.seed, document.voxels, document.skipped_segments, document.generator) == (None, 0, (), "")
     assert len(document.primitives) == len(valid["primitives"])
+
+
+def test_a_version_1_file_reads_with_no_expected_noise_and_is_written_as_version_2(tmp_path, valid):
+    data = copy.deepcopy(valid)
+    data["format_version"] = 1
+    for record in data["primitives"]:
+        del record["expected_rms"]  # version 1 had no such key
+    document = _read(tmp_path, data)
+    assert [p.expected_rms for p in document.primitives] == [0.0] * len(valid["primitives"])
+    assert [p.rms for p in document.primitives] == [r["rms"] for r in valid["primitives"]]
+    again = document.to_json()
+    assert again["format_version"] == 2 and {r["expected_rms"] for r in again["primitives"]} == {0.0}
 
 
 def test_an_integer_transform_is_read_as_floats_and_written_as_floats(tmp_path, valid):

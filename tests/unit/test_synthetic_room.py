@@ -308,10 +308,34 @@ def test_a_surface_with_too_few_points_is_no_truth():
 @pytest.mark.parametrize("kwargs, name", [({"noise_m": -0.001}, "noise_m"), ({"noise_model": "linear"}, "noise_model"),
                                           ({"reference_range_m": 0.0}, "reference_range_m"),
                                           ({"max_depth_m": float("nan")}, "max_depth_m"),
-                                          ({"min_truth_points": 0}, "min_truth_points")])
+                                          ({"min_truth_points": 0}, "min_truth_points"),
+                                          ({"depth_step_per_m": -1e-3}, "depth_step_per_m"),
+                                          ({"depth_step_per_m": float("inf")}, "depth_step_per_m")])
 def test_bad_arguments_name_the_parameter(kwargs, name):
     with pytest.raises(ParameterError, match=f"'{name}' parameter of make_room .* Got"):
         make_room(0, **kwargs)
+
+
+def test_quantised_depths_are_disparity_steps_and_stay_on_their_rays():
+    q = 2.85e-3
+    plain, stepped = make_room(0, noise_m=0.002), make_room(0, noise_m=0.002, depth_step_per_m=q)
+    depth = points_in_camera(stepped)[:, 2]
+    disparity = 1.0 / (depth * q)
+    # every depth is 1 / (k q) for an integer k: what a disparity sensor can report
+    assert np.abs(disparity - np.round(disparity)).max() < 1e-6
+    levels = np.unique(np.round(disparity))
+    assert len(levels) < len(depth) / 1000  # a few hundred values for 300k points
+    # neighbouring levels lie q z^2 apart (to first order in the step)
+    z = 1.0 / (levels * q)
+    gaps = -np.diff(z)
+    assert np.allclose(gaps[np.diff(levels) == 1], q * (z[:-1] * z[1:])[np.diff(levels) == 1], rtol=1e-9)
+    # each point moved along its own ray, by at most half a step
+    assert np.array_equal(plain.pixels, stepped.pixels) and np.array_equal(plain.labels, stepped.labels)
+    rays = (plain.points - plain.sensor) / np.linalg.norm(plain.points - plain.sensor, axis=1, keepdims=True)
+    moved = stepped.points - plain.points
+    assert np.allclose(np.cross(moved, rays), 0.0, atol=1e-9)
+    plain_depth = points_in_camera(plain)[:, 2]
+    assert (np.abs(depth - plain_depth) <= 0.5 * q * plain_depth**2 * 1.01 + 1e-9).all()
 
 
 # --------------------------------------------------------------------------- recall and precision

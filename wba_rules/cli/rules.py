@@ -205,7 +205,7 @@ def _show(args: argparse.Namespace) -> int:
     print("\nconstants:")
     for c in ruleset.constants.values():
         print(f"  {c.name:9s} = {c.expression} = {c.value:.6g} {c.unit}   ({c.reason})")
-    print(f"\nfit quality: q = clip(1 - rms / {ruleset.rms_limit_m:g} m, 0, 1)")
+    print(f"\nfit quality: q = clip(1 - max(rms, expected rms) / {ruleset.rms_limit_m:g} m, 0, 1)")
     print("confidence = prior * min(condition degrees) * q\n\nrules:")
     for r in ruleset.rules:
         print(f"  {r.name}: {r.affordance} on a {r.shape}, prior {r.prior:g}, validation {r.strategy} at "
@@ -350,7 +350,10 @@ def _print_explanation(explanation: dict) -> None:
     for c in explanation["conditions"]:
         print(f"      {c['condition']}: measured {_measured(c)}, threshold {_threshold(c)}, degree {c['degree']:.3f}")
     q = explanation["fit_quality"]
-    print(f"      fit: rms {q['rms_m'] * 1000:.2f} mm of {q['rms_limit_m'] * 1000:g} mm, quality {q['quality']:.3f}")
+    expected = q.get("expected_rms_m", 0.0)  # a version 1 file has none
+    noise = f" (the sensor's noise there: {expected * 1000:.2f} mm)" if expected else ""
+    print(f"      fit: rms {q['rms_m'] * 1000:.2f} mm{noise} of {q['rms_limit_m'] * 1000:g} mm, "
+          f"quality {q['quality']:.3f}")
 
 
 def _print_failures(rule, single) -> None:

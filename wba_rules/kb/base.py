@@ -21,7 +21,7 @@ from wba_rules.kb.facts import (CLASS_OF_TYPE, EXTENT_PROPERTIES, FRAME_KEYS, SC
 from wba_rules.kb.namespace import ALIGNMENTS, ONTOLOGY_VERSION, WBA
 from wba_rules.kb.sparql import QueryResult
 from wba_rules.perception.primitive import MODEL_KEYS, Primitive
-from wba_rules.perception.records import PrimitivesDocument
+from wba_rules.perception.records import ADDED_KEYS, PrimitivesDocument
 
 __all__ = ["FactStore", "alignment_file"]
 
@@ -39,18 +39,21 @@ def alignment_file(name: str) -> tuple[str, Path]:
     return iri, path
 
 _EXTENTS = ("extentMajor", "extentMiddle", "extentMinor")
-_COLUMNS = ["p", "type", "scene", "primitiveId"] + [f"{k}{c}" for k in VECTOR_PROPERTIES for c in "XYZ"] \
-    + list(SCALAR_PROPERTIES) + list(_EXTENTS)
+_NS = str(WBA._NS)
+# Optional columns: variable (a record key, or a vector's component) -> the property's local name.
+_OPTIONAL_COLUMNS = {**{f"{k}{c}": f"{k}{c}" for k in VECTOR_PROPERTIES for c in "XYZ"},
+                     **{key: str(p)[len(_NS):] for key, p in SCALAR_PROPERTIES.items()}, **{n: n for n in _EXTENTS}}
+_COLUMNS = ["p", "type", "scene", "primitiveId", *_OPTIONAL_COLUMNS]
 _PRIMITIVES_QUERY = (
     f"SELECT ?{' ?'.join(_COLUMNS)} WHERE {{\n  ?p a ?type ; wba:inScene ?scene ; wba:primitiveId ?primitiveId .\n"
     "  VALUES ?type { wba:Plane wba:Cylinder wba:Sphere }\n"
-    + "".join(f"  OPTIONAL {{ ?p wba:{name} ?{name} }}\n" for name in _COLUMNS[4:]) + "} ORDER BY ?p")
+    + "".join(f"  OPTIONAL {{ ?p wba:{local} ?{name} }}\n" for name, local in _OPTIONAL_COLUMNS.items())
+    + "} ORDER BY ?p")
 _COUNT_QUERY = "SELECT ?type (COUNT(?s) AS ?n) WHERE { ?s a ?type . VALUES ?type { wba:Scene wba:Plane " \
                "wba:Cylinder wba:Sphere } } GROUP BY ?type"
 # The facts document() reads: every fact of the scene, and every fact of each primitive in it.
 _SCENE_FACTS_QUERY = "SELECT ?property ?value WHERE { ?scene ?property ?value }"
 _MEMBER_FACTS_QUERY = "SELECT ?s ?property ?value WHERE { ?s wba:inScene ?scene ; ?property ?value }"
-_NS = str(WBA._NS)
 _RDF_TYPE = "http://www.w3.org/1999/02/22-rdf-syntax-ns#type"
 # Scene facts every document has (the source and frame keys are checked against wba:omittedKeys).
 _SCENE_REQUIRED = ("worldFromInput", "sensorX", "sensorY", "sensorZ", "generator", "extractionParameters",
@@ -176,7 +179,8 @@ class FactStore(ABC):
         Returns a dict of arrays of equal length N, ordered by IRI: ``iri``, ``scene``, ``id``
         and ``type`` (str), ``normal``, ``point``, ``axis``, ``center``, ``centroid`` and
         ``extent`` (N, 3), and ``offset``, ``radius``, ``length``, ``area``, ``rms``,
-        ``coverage`` (N,); NaN where a key does not apply.
+        ``expected_rms``, ``coverage`` (N,); NaN where a key does not apply (and ``expected_rms``
+        of a primitive asserted before it existed).
         """
         bindings = None if scene is None else {"scene": URIRef(str(scene))}
         result = self.query(_PRIMITIVES_QUERY, bindings)
@@ -317,4 +321,5 @@ def _primitive(facts: dict[str, list], classes: dict[str, str]) -> Primitive:
         extent=tuple(float(one[str(p)[len(_NS):]]) for p in EXTENT_PROPERTIES),  # type: ignore[arg-type]
         extent_axes=(tuple(axes[0:3]), tuple(axes[3:6]), tuple(axes[6:9])),  # type: ignore[arg-type]
         inlier_count=int(one["inlierCount"]), inlier_indices=decode_flat_ranges(str(one["inlierRanges"])),
-        rms=float(one["rms"]), coverage=float(one["coverage"]), segment=int(one["segment"]), **model)
+        rms=float(one["rms"]), coverage=float(one["coverage"]), segment=int(one["segment"]),
+        expected_rms=float(one.get("expectedRms", ADDED_KEYS["expected_rms"])), **model)

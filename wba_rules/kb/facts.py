@@ -44,7 +44,7 @@ VECTOR_PROPERTIES = {
     "centroid": (WBA.centroidX, WBA.centroidY, WBA.centroidZ),
 }
 SCALAR_PROPERTIES = {"offset": WBA.offset, "radius": WBA.radius, "length": WBA.length, "area": WBA.area,
-                     "rms": WBA.rms, "coverage": WBA.coverage}
+                     "rms": WBA.rms, "expected_rms": WBA.expectedRms, "coverage": WBA.coverage}
 EXTENT_PROPERTIES = (WBA.extentMajor, WBA.extentMiddle, WBA.extentMinor)
 
 

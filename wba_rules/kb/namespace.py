@@ -97,6 +97,7 @@ class WBA(DefinedNamespace):
     radius: URIRef
     rejected: URIRef
     rms: URIRef
+    expectedRms: URIRef
     ruleName: URIRef
     rulesetVersion: URIRef
     rulesetDigest: URIRef

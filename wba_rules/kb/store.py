@@ -277,7 +277,7 @@ class KnowledgeBase(FactStore):
             "id": np.full(n, None, dtype=object),
             "type": np.array([classes[row[1]] for row in rows], dtype=object)}
         columns = {f"{key}{c}": (key, k) for key, props in VECTOR_PROPERTIES.items() for k, c in enumerate("XYZ")}
-        columns.update({key: (key, None) for key in SCALAR_PROPERTIES})
+        columns.update({str(p)[len(str(WBA._NS)):]: (key, None) for key, p in SCALAR_PROPERTIES.items()})
         columns.update({name: ("extent", k) for k, name in enumerate(("extentMajor", "extentMiddle", "extentMinor"))})
         for key in (*VECTOR_PROPERTIES, "extent"):
             table[key] = np.full((n, 3), np.nan)

@@ -44,6 +44,9 @@ _LOCAL_STEPS = 5
 # for this quantile of them) are taken to be a plane.
 _FLAT_QUANTILE = 0.95
 _FLAT_FRACTION = 1.0
+# Curved inliers this close to one plane (a fraction of the distance threshold, 3 sigma: so
+# within the noise) show no curvature at all: a curved fit to them is decided by normals alone.
+_SLAB_FRACTION = 1.0 / 3.0
 
 
 @dataclass(frozen=True)
@@ -112,7 +115,7 @@ def _check_not_degenerate(points: np.ndarray, source: str) -> None:
 
 def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, normals: np.ndarray,
                      sensor: np.ndarray, grid: VoxelGrid, cloud: Cloud, segment: int,
-                     params: ExtractionParams, rng: np.random.Generator) -> Primitive:
+                     params: ExtractionParams, rng: np.random.Generator, sigma: np.ndarray) -> Primitive:
     shape = SHAPE_REGISTRY[model.shape]
     member_points = points[members]
     fitted = refit(model, member_points, normals[members], rng)
@@ -121,6 +124,7 @@ def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, norm
     arrays = {k: v[0] for k, v in model.arrays.items()}
     distance, _ = residuals_of(model, member_points, normals[members])
     rms = float(np.sqrt(np.mean(distance[0] ** 2)))
+    expected_rms = float(np.sqrt(np.mean(sigma[members] ** 2)))
     centroid = member_points.mean(axis=0)
     lengths, axes = oriented_extent(member_points)
     uv = surface_coordinates(model.shape, member_points, arrays)
@@ -147,25 +151,21 @@ def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, norm
     return Primitive(id="", type=model.shape, area=area, centroid=tuple(centroid.tolist()),
                      extent=tuple(lengths.tolist()), extent_axes=tuple(tuple(a) for a in axes.tolist()),
                      inlier_count=int(len(source_indices)), inlier_indices=source_indices, rms=rms,
-                     coverage=coverage, segment=segment, **record)
+                     coverage=coverage, segment=segment, expected_rms=expected_rms, **record)
 
 
-def _plane_if_flat(points: np.ndarray, limit: float, rng: np.random.Generator) -> Model | None:
-    """A plane through ``points`` if they are flat within ``limit`` (the distance threshold), else None.
-
-    A cylinder or sphere of large radius seen over a small patch (a stair riser, a box
-    face) explains the points as well as a plane; the simpler model is the truer one.
-    """
+def _flat_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[Model, float] | None:
+    """The least-squares plane through ``points`` and how far from it they lie (the
+    ``_FLAT_QUANTILE`` of their distances), or None when no plane is defined."""
     if len(points) > _LOCAL_REFIT_POINTS:
         points = points[rng.choice(len(points), _LOCAL_REFIT_POINTS, replace=False)]
     try:
         plane = fit_plane(points)
     except DegenerateGeometryError:
         return None
-    deviation = np.quantile(np.abs(points @ plane.normal + plane.offset), _FLAT_QUANTILE)
-    if deviation > limit * _FLAT_FRACTION:
-        return None
-    return Model("plane", {"normal": plane.normal[None], "offset": np.array([plane.offset])}, np.array([True]))
+    deviation = float(np.quantile(np.abs(points @ plane.normal + plane.offset), _FLAT_QUANTILE))
+    return Model("plane", {"normal": plane.normal[None], "offset": np.array([plane.offset])}, np.array([True])), \
+        deviation
 
 
 def best_shape(inlier_counts: dict[str, int]) -> str:
@@ -175,10 +175,17 @@ def best_shape(inlier_counts: dict[str, int]) -> str:
 
 def _one_round(segment: np.ndarray, alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.ndarray,
                normals: np.ndarray, tolerance: np.ndarray, params: ExtractionParams,
-               rng: np.random.Generator) -> tuple[Model, np.ndarray] | None:
+               rng: np.random.Generator) -> tuple[Model | None, np.ndarray] | None:
     """Best-of-three on the live points of a segment: the shape whose best hypothesis has the most inliers, refitted.
 
-    Returns the model and the mask of its inliers among the live points.
+    Returns the model and the mask of its inliers among the live points. The model is None
+    when the winner is curved but its inliers show no curvature: they lie on one plane within
+    the noise (a third of the distance threshold), while that plane is refused by the normal
+    test. On a quantised depth image that is one depth step's slab across a surface seen
+    obliquely: the points lie on the slab, the normals, estimated across several slabs,
+    follow the surface, and only the normals decide which curved model fits. No shape can be
+    told from such points, so they are set aside rather than given a sphere or a cylinder of
+    any radius.
     """
     pts, nrm, tol = points[segment][alive], normals[segment][alive], tolerance[segment][alive]
     found = {}
@@ -206,12 +213,17 @@ def _one_round(segment: np.ndarray, alive: np.ndarray, searches: dict[str, Shape
         model, mask = fitted, refitted_mask
         if not grew:
             break
-    if model.shape != "plane" and "plane" in params.shape_list:
-        flat = _plane_if_flat(pts[mask], float(np.median(tol[mask])), rng)
-        if flat is not None:
-            flat_mask = inlier_mask(flat, pts, nrm, params, tol)[0]
-            if flat_mask.sum() >= params.min_inliers:
-                model, mask = flat, flat_mask
+    if model.shape != "plane":
+        # A cylinder or sphere of large radius seen over a small patch (a stair riser, a box
+        # face) explains the points as well as a plane; the simpler model is the truer one.
+        limit = float(np.median(tol[mask]))
+        flat = _flat_plane(pts[mask], rng)
+        if flat is not None and flat[1] <= limit * _FLAT_FRACTION:
+            plane_mask = inlier_mask(flat[0], pts, nrm, params, tol)[0] if "plane" in params.shape_list else None
+            if plane_mask is not None and plane_mask.sum() >= params.min_inliers:
+                return flat[0], plane_mask
+            if flat[1] <= limit * _SLAB_FRACTION:
+                return None, mask  # on one plane within the noise, yet refused by it: a slab
     return model, mask
 
 
@@ -285,6 +297,9 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
                 break
             model, mask = result
             live = np.flatnonzero(alive)
+            if model is None:
+                alive[live[mask]] = False
+                continue
             inliers = in_segment[live[mask]]
             clusters = euclidean_clusters(points[inliers], params.cluster_eps_m)
             for cluster in range(int(clusters.max(initial=-1)) + 1):
@@ -307,7 +322,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
                             largest.segment))
     for piece in absorb_edges(merged, points, params, tol.distance_m):
         primitives.append(_build_primitive(piece.model, piece.members, points, normals, sensor, grid, cloud,
-                                           piece.segment, params, rng))
+                                           piece.segment, params, rng, tol.sigma_m))
     clock["merge"] = time.perf_counter()
     if capped:
         warnings.warn(SearchCapWarning(

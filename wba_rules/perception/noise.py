@@ -68,6 +68,7 @@ _MAX_NEIGHBOURS = 200
 # Quantised depths: at least this many distinct values, and at most one per this many points.
 _MIN_LEVELS = 8
 _POINTS_PER_LEVEL = 100
+_DEPTH_DECIMALS = 6  # metres: a micrometre
 
 
 @dataclass(frozen=True)
@@ -118,10 +119,12 @@ def depth_step(depths: np.ndarray) -> float:
 
     Quantised means at most one distinct value per hundred points, and gaps between
     consecutive distinct values that, divided by z^2, agree within 25% (their quartiles).
+    Values are told apart to the micrometre, finer than any depth sensor resolves, so that
+    depths that went through a rotation and back (float rounding) still count as one.
     """
     depths = np.asarray(depths, dtype=np.float64)
     depths = depths[np.isfinite(depths) & (depths > 0)]
-    values = np.unique(depths)
+    values = np.unique(np.round(depths, _DEPTH_DECIMALS))
     if len(values) < _MIN_LEVELS or len(values) > len(depths) / _POINTS_PER_LEVEL:
         return 0.0
     middle = 0.5 * (values[1:] + values[:-1])

@@ -52,6 +52,12 @@ class Primitive:
         col`` for organized clouds), full resolution.
     rms : float
         Root mean square of the inliers' distance to the fitted surface.
+    expected_rms : float
+        The rms the sensor's noise alone would give these inliers at their range: the root
+        mean square of the noise model's sigma over them, depth quantisation included
+        (:mod:`wba_rules.perception.noise`); 0 when no noise model was used (``noise =
+        "none"``). An ``rms`` well below it is a fit to the sensor's resolution (a slab of
+        one depth step), not a perfect surface.
     coverage : float in [0, 1]
         Observed area over the area of the fitted surface's span: the convex hull of the
         inliers for a plane, ``2 pi r length`` for a cylinder, ``4 pi r^2`` for a sphere.
@@ -70,6 +76,7 @@ class Primitive:
     rms: float
     coverage: float
     segment: int
+    expected_rms: float = 0.0
     normal: Vector | None = None
     offset: float | None = None
     point: Vector | None = None

@@ -1,9 +1,9 @@
-"""The primitives JSON format (``wba extract -o primitives.json``), version 1.
+"""The primitives JSON format (``wba extract -o primitives.json``), version 2.
 
 Layout::
 
     {
-      "format": "wba-rules/primitives", "format_version": 1, "generator": "wba-rules 0.1.0",
+      "format": "wba-rules/primitives", "format_version": 2, "generator": "wba-rules 0.1.0",
       "source": {"path": ..., "points": N, "valid_points": n, "width": W, "height": H, "units": "m"},
       "world_from_input": [[4 x 4]],          # input-frame points to the z-up world frame
       "frame": {"method": "auto|vector|pose", "up_in_input": [x, y, z], "detail": "..."},
@@ -16,14 +16,17 @@ Layout::
 Each record has ``id``, ``type``, the model keys of its type (plane: ``normal``, ``offset``;
 cylinder: ``point``, ``axis``, ``radius``, ``length``; sphere: ``center``, ``radius``) and
 ``area``, ``centroid``, ``extent``, ``extent_axes``, ``inlier_count``, ``inlier_indices``,
-``rms``, ``coverage``, ``segment``. All lengths are metres, areas square metres, in the world
+``rms``, ``expected_rms``, ``coverage``, ``segment``. All lengths are metres, areas square metres, in the world
 frame. ``inlier_indices`` lists half-open ranges ``[start, stop)`` of input point indices,
 which keeps the dense runs of an organized cloud short. Floats are written with Python's
 shortest round-trip repr, so reading and writing again is exact.
 
 The format is published as a JSON Schema, ``primitives.schema.json`` beside this module
-(``$id`` ``https://w3id.org/wba-rules/schema/primitives/1``; ``wba rules schema primitives``
-prints it). Reading checks a document against it, then checks what a schema cannot say:
+(``$id`` ``https://w3id.org/wba-rules/schema/primitives/2``; ``wba rules schema primitives``
+prints it). Version 2 added ``expected_rms``, the rms the noise model expects of a
+primitive's inliers; version 1 files are still read, their primitives with ``expected_rms``
+0 (no noise model), as an extraction with ``noise = "none"`` gives. Reading checks a document
+against it, then checks what a schema cannot say:
 ``normal``, ``axis`` and ``extent_axes`` unit vectors (within UNIT_TOLERANCE), a rigid
 ``world_from_input``, ranges with start < stop in increasing order, unique ids. An id is
 letters, digits, ``_``, ``.`` and ``-`` only (ID_PATTERN), because it becomes part of an IRI.
@@ -50,8 +53,10 @@ __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "SCHEMA_FILE", "ID_PATTERN", "Primit
            "read_primitives", "encode_ranges", "decode_ranges"]
 
 FORMAT_NAME = "wba-rules/primitives"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 COMMON_KEYS = ("area", "centroid", "extent", "extent_axes", "inlier_count", "rms", "coverage", "segment")
+# Keys a record of an older version may lack, with the value that reads as what that version meant.
+ADDED_KEYS = {"expected_rms": 0.0}
 # Ids become part of IRIs (``.../scene/KEY/ID``), so only characters no IRI needs escaped.
 ID_PATTERN = r"^[A-Za-z0-9_.-]+$"
 MAX_ID_LENGTH = 128
@@ -140,6 +145,8 @@ def _record(p: Primitive) -> dict[str, Any]:
         value = getattr(p, key)
         record[key] = [list(v) for v in value] if key == "extent_axes" else (list(value) if isinstance(value, tuple)
                                                                               else value)
+    for key in ADDED_KEYS:
+        record[key] = getattr(p, key)
     record["inlier_indices"] = encode_ranges(p.inlier_indices)
     return record
 
@@ -242,7 +249,7 @@ def _check_geometry(data: dict[str, Any]) -> None:
 
 
 def _primitive(record: dict[str, Any]) -> Primitive:
-    """A record that passed the schema and the geometry checks."""
+    """A record that passed the schema and the geometry checks (and the version's required keys)."""
     def vector(key: str) -> tuple[float, float, float]:
         return tuple(float(v) for v in record[key])  # type: ignore[return-value]
 
@@ -253,7 +260,19 @@ def _primitive(record: dict[str, Any]) -> Primitive:
         id=record["id"], type=kind, area=float(record["area"]), centroid=vector("centroid"),
         extent=vector("extent"), extent_axes=tuple(tuple(float(v) for v in a) for a in record["extent_axes"]),
         inlier_count=int(record["inlier_count"]), inlier_indices=decode_ranges(record["inlier_indices"]),
-        rms=float(record["rms"]), coverage=float(record["coverage"]), segment=int(record["segment"]), **model)
+        rms=float(record["rms"]), coverage=float(record["coverage"]), segment=int(record["segment"]),
+        expected_rms=float(record.get("expected_rms", ADDED_KEYS["expected_rms"])), **model)
+
+
+def _check_version_keys(data: dict[str, Any], version: int) -> None:
+    """Version 2 records carry the keys it added; version 1 records never had them."""
+    for k, record in enumerate(data["primitives"]):
+        for key in ADDED_KEYS:
+            if version >= 2 and key not in record:
+                raise FormatError(f"primitives[{k}]: {key!r} is required in format_version {version}")
+            if version < 2 and key in record:
+                raise FormatError(f"primitives[{k}]: {key!r} is not a key of format_version {version} "
+                                  f"(it came with version 2)")
 
 
 def _document(data: Any) -> PrimitivesDocument:
@@ -264,6 +283,7 @@ def _document(data: Any) -> PrimitivesDocument:
         raise FormatError(f"format_version {version!r} is not supported (this is wba-rules reading "
                           f"version {FORMAT_VERSION}; upgrade wba-rules for newer files)")
     validate(_without_plain_ranges(data), SCHEMA_FILE)
+    _check_version_keys(data, version)
     _check_geometry(data)
     return PrimitivesDocument(
         primitives=tuple(_primitive(r) for r in data["primitives"]), source=dict(data.get("source", {})),

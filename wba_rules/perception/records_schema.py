@@ -1,4 +1,4 @@
-"""The primitives JSON Schema (format ``wba-rules/primitives``, version 1), from the record layout.
+"""The primitives JSON Schema (format ``wba-rules/primitives``, versions 1 and 2), from the record layout.
 
 The shipped file ``primitives.schema.json`` is this function's output (a test keeps them
 equal) and is what :func:`~wba_rules.perception.records.read_primitives` validates every
@@ -15,6 +15,9 @@ from typing import Any
 from wba_rules.perception.primitive import MODEL_KEYS, PRIMITIVE_TYPES
 from wba_rules.perception.records import (COMMON_KEYS, FORMAT_NAME, FORMAT_VERSION, ID_PATTERN, MAX_ID_LENGTH,
                                           UNIT_TOLERANCE)
+
+# Every version this reader accepts; a newer file is refused before the schema is consulted.
+_VERSIONS = list(range(1, FORMAT_VERSION + 1))
 
 __all__ = ["primitives_schema"]
 
@@ -57,6 +60,9 @@ def primitives_schema() -> dict[str, Any]:
             "half-open [start, stop) ranges of input point indices: start < stop, increasing, not overlapping, "
             "stop <= source.points (checked by the reader)")},
         "rms": _LENGTH,
+        "expected_rms": {"type": "number", "minimum": 0, "description": (
+            "metres: the rms the noise model expects of the inliers at their range, 0 without one; required "
+            "from format_version 2 (checked by the reader)")},
         "coverage": {"type": "number", "minimum": 0, "maximum": 1},
         "segment": _COUNT,
     }
@@ -79,7 +85,7 @@ def primitives_schema() -> dict[str, Any]:
     skipped = _closed({"segment": _COUNT, "points": _COUNT, "reason": {"type": "string"}},
                       ["segment", "points", "reason"])
     top = _closed({
-        "format": {"const": FORMAT_NAME}, "format_version": {"const": FORMAT_VERSION},
+        "format": {"const": FORMAT_NAME}, "format_version": {"enum": _VERSIONS},
         "generator": {"type": "string"}, "source": source,
         "world_from_input": _array(_array(_NUMBER, 4), 4, "4x4 rigid transform from input to the z-up world "
                                    "frame (checked by the reader)"),

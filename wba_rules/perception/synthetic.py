@@ -332,7 +332,7 @@ def _room_layout(rng: np.random.Generator) -> tuple[np.ndarray, list[_Surface]]:
 
 
 def _check_room_args(noise_m: float, noise_model: str, reference_range_m: float, max_depth_m: float | None,
-                     min_truth_points: int) -> None:
+                     min_truth_points: int, depth_step_per_m: float) -> None:
     def bad(name: str, expected: str, value) -> ParameterError:
         return ParameterError(f"The {name!r} parameter of make_room must be {expected}. Got {value!r} instead.",
                               source=name)
@@ -348,11 +348,13 @@ def _check_room_args(noise_m: float, noise_model: str, reference_range_m: float,
     if isinstance(min_truth_points, bool) or not isinstance(min_truth_points, (int, np.integer)) \
             or min_truth_points < 1:
         raise bad("min_truth_points", "an int >= 1", min_truth_points)
+    if not (np.isfinite(depth_step_per_m) and 0 <= depth_step_per_m < 0.1):
+        raise bad("depth_step_per_m", "a finite float in [0, 0.1)", depth_step_per_m)
 
 
 def make_room(rng: np.random.Generator | int | None = 0, *, noise_m: float = 0.005, noise_model: str = "constant",
               reference_range_m: float = 2.0, max_depth_m: float | None = 4.0, camera: PinholeCamera = KINECT,
-              min_truth_points: int = 100) -> Scene:
+              min_truth_points: int = 100, depth_step_per_m: float = 0.0) -> Scene:
     """A room seen by one depth camera, ray cast: one ray per pixel, each to its nearest surface.
 
     A 4 x 3 m floor (z = 0, x in [-2, 2], y in [0, 3]) with two 2.5 m walls (y = 3 and
@@ -391,6 +393,12 @@ def make_room(rng: np.random.Generator | int | None = 0, *, noise_m: float = 0.0
     min_truth_points : int, default 100
         A surface hit by fewer rays is not a truth (its points are labelled -1): a box face
         seen edge-on, or one that is hidden, is not something an extractor could find.
+    depth_step_per_m : float, default 0.0
+        Quantise the measured depth as a disparity sensor does: depth is ``1 / (k q)`` for
+        integers k (disparity in steps of q), so consecutive depths lie ``q z^2`` apart (the
+        Kinect's is about 2.8e-3 per metre: 7 cm at 5 m, Khoshelham and Elberink 2012). Each
+        point keeps its pixel's ray and takes the quantised depth (the z of the camera frame)
+        of its noisy measurement. 0: no quantisation.
 
     Returns
     -------
@@ -419,9 +427,10 @@ def make_room(rng: np.random.Generator | int | None = 0, *, noise_m: float = 0.0
     pole's and the mug's bottoms) can never be seen and are left out, as is the box's bottom.
 
     Noise moves each point along its ray (the range is measured, the direction is the
-    pixel's). No outliers, mixed pixels or depth quantisation are simulated.
+    pixel's), then the depth is quantised when ``depth_step_per_m`` is given. No outliers or
+    mixed pixels are simulated.
     """
-    _check_room_args(noise_m, noise_model, reference_range_m, max_depth_m, min_truth_points)
+    _check_room_args(noise_m, noise_model, reference_range_m, max_depth_m, min_truth_points, depth_step_per_m)
     rng = as_rng(rng, "rng")
     world_from_camera, surfaces = _room_layout(rng)
     origin = world_from_camera[:3, 3]
@@ -441,6 +450,10 @@ def make_room(rng: np.random.Generator | int | None = 0, *, noise_m: float = 0.0
             truths.append(surface.truth)
     sigma = noise_m if noise_model == "constant" else noise_m * (distance / reference_range_m) ** 2
     measured = distance + rng.standard_normal(len(distance)) * sigma
+    if depth_step_per_m > 0:
+        z_per_range = rays[pixels, 2]
+        disparity = np.maximum(np.round(1.0 / (measured * z_per_range * depth_step_per_m)), 1.0)
+        measured = 1.0 / (disparity * depth_step_per_m) / z_per_range
     points = origin + measured[:, None] * directions[pixels]
     return Scene(points, surface_label[nearest], tuple(truths), origin.copy(), world_from_camera,
                  pixels.astype(np.int64), (camera.height, camera.width))

@@ -15,7 +15,10 @@ For each rule, over the N primitives of its shape:
   - direction perpendicular to up: test ``|c| <= sin(tol)``, degree
     ``clip(0.5 + (sin tol - |c|) / w, 0, 1)`` with ``w = sin(tol + m/2) - sin(tol - m/2)``;
 
-* the fit quality ``q = clip(1 - rms / rms_limit, 0, 1)``;
+* the fit quality ``q = clip(1 - max(rms, expected_rms) / rms_limit, 0, 1)``: a fit is judged
+  by its error, which is never less than the sensor's noise at that range (``expected_rms``,
+  0 without a noise model), so an rms below the sensor's resolution (a slab of one depth
+  step, flat to the millimetre) is not a perfect fit;
 * the confidence ``confidence = prior * min(degrees) * q``: a hypothesis is as strong as its
   weakest condition (Goedel t-norm), scaled by the rule's prior and the primitive's fit.
 
@@ -64,9 +67,21 @@ def table_from_document(document: PrimitivesDocument) -> dict[str, np.ndarray]:
              "type": np.array([p.type for p in prims], dtype=object)}
     for name in ("normal", "point", "axis", "center", "centroid", "extent"):
         table[name] = vectors(name)
-    for name in ("offset", "radius", "length", "area", "rms", "coverage"):
+    for name in ("offset", "radius", "length", "area", "rms", "expected_rms", "coverage"):
         table[name] = scalars(name)
     return table
+
+
+def expected_rms(table: Mapping[str, np.ndarray]) -> np.ndarray:
+    """The expected_rms column, 0 where it is missing (a primitive asserted before it existed, or no column)."""
+    if "expected_rms" not in table:
+        return np.zeros(len(table["rms"]))
+    return np.nan_to_num(np.asarray(table["expected_rms"], dtype=np.float64), nan=0.0)
+
+
+def fit_error(table: Mapping[str, np.ndarray]) -> np.ndarray:
+    """max(rms, expected_rms) per row: the error the fit quality is judged by."""
+    return np.fmax(np.asarray(table["rms"], dtype=np.float64), expected_rms(table))
 
 
 def _sorted(table: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -152,6 +167,7 @@ class Derivation:
 
     def _build_records(self) -> list[dict[str, Any]]:
         out = []
+        expected = expected_rms(self.table)
         for result in self.results:
             rule = result.rule
             for k, row in enumerate(result.rows):
@@ -163,9 +179,11 @@ class Derivation:
                     "explanation": {
                         "conditions": [explain_condition(c, float(result.measured[k, j]), float(result.degrees[k, j]))
                                        for j, c in enumerate(rule.conditions)],
-                        "fit_quality": {"rms_m": float(self.table["rms"][row]), "rms_limit_m": self.ruleset.rms_limit_m,
-                                        "quality": float(result.quality[k])},
-                        "formula": "confidence = prior * min(condition degrees) * fit quality"}})
+                        "fit_quality": {"rms_m": float(self.table["rms"][row]),
+                                        "expected_rms_m": float(expected[row]),
+                                        "rms_limit_m": self.ruleset.rms_limit_m, "quality": float(result.quality[k])},
+                        "formula": "confidence = prior * min(condition degrees) * fit quality, fit quality = "
+                                   "clip(1 - max(rms, expected rms) / rms limit, 0, 1)"}})
         out.sort(key=lambda r: (r["primitive"], r["rule"]))
         return out
 
@@ -190,7 +208,7 @@ def derive(ruleset: Ruleset, table: Mapping[str, np.ndarray] | PrimitivesDocumen
     table = _sorted(table)
     types = np.asarray(table["type"], dtype=object)
     rms = np.asarray(table["rms"], dtype=np.float64)
-    quality = np.clip(1.0 - rms / ruleset.rms_limit_m, 0.0, 1.0)
+    quality = np.clip(1.0 - fit_error(table) / ruleset.rms_limit_m, 0.0, 1.0)
     results = []
     for rule in ruleset.rules:
         candidates = np.flatnonzero(types == rule.shape)

@@ -30,7 +30,7 @@ __all__ = ["ruleset_iri", "hypothesis_iri", "affordance_class", "derivation_fact
            "write_hypotheses", "read_hypotheses", "FORMAT_NAME", "FORMAT_VERSION", "SCHEMA_FILE"]
 
 FORMAT_NAME = "wba-rules/hypotheses"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: fit_quality.expected_rms_m
 SCHEMA_FILE = Path(__file__).with_name("hypotheses.schema.json")
 _DOUBLE, _DATETIME = str(XSD.double), str(XSD.dateTime)
 

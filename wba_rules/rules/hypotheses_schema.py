@@ -1,4 +1,4 @@
-"""The hypotheses JSON Schema (format ``wba-rules/hypotheses``, version 1), from the engine's records.
+"""The hypotheses JSON Schema (format ``wba-rules/hypotheses``, versions 1 and 2), from the engine's records.
 
 The shipped file ``hypotheses.schema.json`` is this function's output (a test keeps them
 equal) and is what :func:`~wba_rules.rules.hypotheses.read_hypotheses` validates against;
@@ -32,6 +32,9 @@ def hypotheses_schema() -> dict[str, Any]:
     explanation = _closed({
         "conditions": {"type": "array", "items": condition},
         "fit_quality": _closed({"rms_m": {"type": "number", "minimum": 0},
+                                "expected_rms_m": {"type": "number", "minimum": 0, "description": (
+                                    "the noise model's rms at the primitive's range; the fit is judged by the "
+                                    "larger of the two (version 2)")},
                                 "rms_limit_m": {"type": "number", "exclusiveMinimum": 0}, "quality": _FRACTION},
                                ["rms_m", "rms_limit_m", "quality"]),
         "formula": {"type": "string"}}, ["conditions", "fit_quality"])
@@ -46,7 +49,7 @@ def hypotheses_schema() -> dict[str, Any]:
         "explanation": explanation}, ["iri", "primitive", "rule", "affordance", "confidence"])
     ruleset = _closed({"name": _TEXT, "version": _TEXT, "iri": _TEXT, "digest": _TEXT, "robot": {"type": "string"},
                        "files": {"type": "array", "items": {"type": "string"}}}, ["name", "version", "iri", "digest"])
-    top = _closed({"format": {"const": FORMAT_NAME}, "format_version": {"const": FORMAT_VERSION},
+    top = _closed({"format": {"const": FORMAT_NAME}, "format_version": {"enum": list(range(1, FORMAT_VERSION + 1))},
                    "generated_at": {"type": "string"}, "source": {"type": "string"},
                    "engine": {"enum": ["numpy", "sparql"]}, "ruleset": ruleset,
                    "hypotheses": {"type": "array", "items": hypothesis}},

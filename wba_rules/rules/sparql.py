@@ -96,7 +96,10 @@ def compile_rule(ruleset: Ruleset, rule: Rule, scene: str | None = None, generat
         patterns += p
         filters += f
         binds += b
-    quality = _clip01(f"({_d(1)} - (?rms / {_d(ruleset.rms_limit_m)}))")
+    # the engine's fit_error; a primitive asserted before wba:expectedRms existed has its rms alone
+    patterns.append("OPTIONAL { ?p wba:expectedRms ?expectedRms }")
+    binds.append("BIND(IF(BOUND(?expectedRms) && ?expectedRms > ?rms, ?expectedRms, ?rms) AS ?err)")
+    quality = _clip01(f"({_d(1)} - (?err / {_d(ruleset.rms_limit_m)}))")
     degrees = _min([f"?d{k}" for k in range(len(rule.conditions))])
     binds += [f"BIND({quality} AS ?q)", f"BIND((({_d(rule.prior)} * {degrees}) * ?q) AS ?conf)",
               f'BIND(IRI(CONCAT("{base}/hypothesis/{rule.name}/", STRAFTER(STR(?p), "{DATA}"))) AS ?h)']

@@ -55,6 +55,7 @@ def _table(kind: str, fields: Mapping[str, object]) -> dict[str, np.ndarray]:
         table[key] = np.array([fields.get(key, nan3)], dtype=np.float64)
     for key in ("offset", "radius", "length", "area", "rms", "coverage"):
         table[key] = np.array([fields.get(key, math.nan)], dtype=np.float64)
+    table["expected_rms"] = np.array([fields.get("expected_rms", 0.0)], dtype=np.float64)  # 0: no noise model
     return table
 
 

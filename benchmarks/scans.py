@@ -1,0 +1,76 @@
+"""What the extraction finds on every real scan of ``../shared/data``, per noise setting, in one run.
+
+For each scan (the PCL frames, the SICK time-of-flight scan in mm, the staircase, the TUM, NYU
+and SUN depth images and a slambook2 frame, read with their documented encodings and
+intrinsics) and each ``--noise`` setting: the primitives found, how many are cylinders and
+spheres, the depth step found, and the wall time of ``extract_primitives`` (defaults but the
+noise, ``--up auto``, ``rng=0``). A scan that is not there is listed as missing.
+
+Run it with ``.venv/bin/python benchmarks/scans.py [--noise none auto] [--data DIR]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import warnings
+from collections import Counter
+from pathlib import Path
+
+import wba_rules
+from wba_rules.input import load_cloud
+from wba_rules.perception.params import ExtractionParams
+
+REPO = Path(__file__).resolve().parents[1]
+# name -> (path under the data folder, load_cloud keywords); intrinsics and encodings from its README
+SCANS = {
+    "table top (mug)": ("pcl/table_scene_mug_stereo_textured.pcd", {}),
+    "milk carton": ("pcl/milk_cartoon_all_small_clorox.pcd", {}),
+    "office1": ("pcl/office1.pcd", {}),
+    "grabber frame": ("pcl/grabber_sequence/frame_20121214T142255.814212.pcd", {}),
+    "SICK (mm)": ("sick-tof/static_scene.pcd", {"units": "mm"}),
+    "staircase 0": ("stair-perception/0000_cloud.pcd", {}),
+    "staircase 1": ("stair-perception/0001_cloud.pcd", {}),
+    "TUM office": ("tum-nyu-sun/TUM_depth.png", {"intrinsics": "525,525,319.5,239.5", "depth_encoding": "tum"}),
+    "NYU basement": ("tum-nyu-sun/NYU_depth.pgm", {"intrinsics": "582.62448,582.69103,313.04476,238.44390",
+                                                   "depth_encoding": "nyu"}),
+    "SUN corridor": ("tum-nyu-sun/SUN_depth.png", {"intrinsics": "518.857901,519.469611,284.582449,208.736166",
+                                                   "depth_encoding": "sun"}),
+    "slambook2 1": ("slambook2-rgbd/depth/1.pgm", {"intrinsics": "518,519,325.5,253.5", "depth_scale": 1000}),
+}
+HEADERS = ["scan", "noise", "primitives", "cylinders", "spheres", "depth step", "time s"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--noise", nargs="+", default=["none", "auto"], metavar="SETTING",
+                        help="ExtractionParams.noise settings to compare (default none auto)")
+    parser.add_argument("--data", type=Path, default=REPO.parent / "shared" / "data",
+                        help="the shared data folder (default ../shared/data beside the repository)")
+    args = parser.parse_args(argv)
+    rows = []
+    for name, (relative, options) in SCANS.items():
+        path = args.data / relative
+        if not path.exists():
+            rows.append([name, "-", "missing", "", "", "", ""])
+            continue
+        cloud = load_cloud(path, **options)
+        for setting in args.noise:
+            print(f"  {name}, noise={setting} ...", file=sys.stderr, flush=True)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # FrameWarnings of the staircase and SICK: known, see the guide
+                start = time.perf_counter()
+                found = wba_rules.extract_primitives(cloud, ExtractionParams(noise=setting), rng=0)
+                seconds = time.perf_counter() - start
+            types = Counter(p.type for p in found.primitives)
+            rows.append([name, setting, str(len(found.primitives)), str(types["cylinder"]), str(types["sphere"]),
+                         f"{found.noise.step_per_m:.3g}", f"{seconds:.1f}"])
+    widths = [max(len(h), *(len(r[k]) for r in rows)) for k, h in enumerate(HEADERS)]
+    for line in (HEADERS, ["-" * w for w in widths], *rows):
+        print("  ".join(c.rjust(w) for c, w in zip(line, widths)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
