@@ -2,19 +2,19 @@
 
 A Kinect's depths are 1 / (k q) for integer disparities k, q about 2.85e-3 per metre, so a
 floor seen from 1.5 m up is a stack of slabs, one per depth step, each flat to the
-micrometre. The expected values are what a person sees of a bare floor: level planes at
-z = 0, and nothing curved.
+micrometre. The expected values are what a person sees of a bare floor: one level plane at
+z = 0, and nothing curved; and of the ray-cast room, its floor, walls, box faces, pipe, pole
+and ball.
 """
 
 from __future__ import annotations
-
-from collections import Counter
 
 import numpy as np
 import pytest
 
 from wba_rules import extract_primitives
 from wba_rules.input import cloud_from_array, world_frame
+from wba_rules.perception.evaluation import match_primitives
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.records import PrimitivesDocument
 from wba_rules.perception.synthetic import KINECT, make_room, points_in_camera
@@ -57,19 +57,27 @@ def test_the_depth_step_is_found(floor):
     assert floor.noise.step_per_m == pytest.approx(STEP_PER_M, rel=0.01)
 
 
-def test_a_bare_floor_seen_in_depth_steps_is_planes_only(floor):
-    # before the slab check, the slabs beyond 3 m became about 110 cylinders and 70 spheres
-    assert set(Counter(p.type for p in floor.primitives)) == {"plane"}
-
-
-def test_most_of_the_floor_is_one_level_plane_at_z_zero(floor):
-    largest = max(floor.primitives, key=lambda p: p.inlier_count)
-    assert largest.inlier_count > 0.3 * len(floor.cloud)
-    assert largest.normal[2] > np.cos(np.radians(1.0)) and abs(largest.centroid[2]) < 0.01
+def test_a_bare_floor_seen_in_depth_steps_is_one_level_plane_at_z_zero(floor):
+    # before the depths were spread over their steps and curved fits had to show their curvature,
+    # the slabs beyond 3 m became about 110 cylinders, 70 spheres and 4 planes
+    (plane,) = floor.primitives
+    assert plane.type == "plane" and plane.inlier_count > 0.9 * len(floor.cloud)
+    assert plane.normal[2] > np.cos(np.radians(1.0)) and abs(plane.centroid[2]) < 0.01
     assert floor.frame.detail.startswith("sensor-to-world pose")  # heights come from the pose, not a floor fit
 
 
-def test_a_slab_flat_to_the_millimetre_is_not_judged_a_perfect_fit(floor):
+@pytest.mark.parametrize("noise", ["none", 0.005])
+def test_without_the_depth_steps_in_the_noise_model_the_slabs_are_still_no_cylinders(noise):
+    """Without a model of the steps the slabs stay (planes facing the camera), but a curved model
+    that does not bend by more than the noise over its points is no primitive (14-17 cylinders with
+    ``none``, 66-76 with 5 mm, before that check)."""
+    points, pose = bare_floor(0)
+    cloud = cloud_from_array(points)
+    found = extract_primitives(cloud, ExtractionParams(noise=noise), frame=world_frame(cloud, pose=pose), rng=0)
+    assert found.primitives and {p.type for p in found.primitives} == {"plane"}
+
+
+def test_the_fit_is_judged_by_the_larger_of_rms_and_the_expected_noise(floor):
     """Each primitive's expected rms is the noise model's at its range; a fit is judged by the larger one."""
     ranges = {p.id: np.linalg.norm(np.asarray(p.centroid) - floor.sensor_position) for p in floor.primitives}
     for p in floor.primitives:
@@ -84,8 +92,6 @@ def test_a_slab_flat_to_the_millimetre_is_not_judged_a_perfect_fit(floor):
         p, fit = by_id[r["primitive_id"]], r["explanation"]["fit_quality"]
         assert fit["expected_rms_m"] == p.expected_rms
         assert fit["quality"] <= max(0.0, 1.0 - max(p.rms, p.expected_rms) / fit["rms_limit_m"]) + 1e-12
-        if p.rms < 0.001:  # a slab: the rms alone would have scored it near 1
-            assert fit["quality"] < 0.9
 
 
 def test_the_expected_rms_is_the_noise_given_and_zero_without_a_model():
@@ -98,8 +104,11 @@ def test_the_expected_rms_is_the_noise_given_and_zero_without_a_model():
     assert {p.expected_rms for p in none.primitives} == {0.0}
 
 
-def test_a_quantised_room_keeps_its_curved_objects_and_takes_no_face_for_a_ball():
-    scene = make_room(1, noise_m=0.002, depth_step_per_m=STEP_PER_M)
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_quantised_room_has_its_floor_walls_box_faces_pipe_pole_and_ball(seed):
+    """All truths but the mug (3.5-5 cm in radius, 2.5 m away, where a depth step is 1.8 cm; it comes
+    out as a sphere today). Before the dither the walls beyond 3.5 m came in pieces, none found."""
+    scene = make_room(seed, noise_m=0.002, depth_step_per_m=STEP_PER_M)
     cloud = cloud_from_array(points_in_camera(scene))
     frame = world_frame(cloud, pose=scene.world_from_camera)
     found = extract_primitives(cloud, ExtractionParams(noise="auto"), frame=frame, rng=0)
@@ -109,7 +118,22 @@ def test_a_quantised_room_keeps_its_curved_objects_and_takes_no_face_for_a_ball(
         labels = scene.labels[p.inlier_indices]
         if p.type == "sphere":
             assert not np.isin(labels, faces).mean() > 0.5, p  # no sphere on the floor, a wall or a box face
-    for name, kind in (("pipe", "cylinder"), ("pole", "cylinder"), ("ball", "sphere")):
-        members = np.flatnonzero(scene.labels == names.index(name))
-        best = max(found.primitives, key=lambda p: np.isin(p.inlier_indices, members).sum())
-        assert best.type == kind and np.isin(best.inlier_indices, members).mean() > 0.9, name
+    score = match_primitives(found.primitives, scene.truths, scene.labels)
+    assert set(names) - {"mug"} <= {names[m.truth] for m in score.matches if m.found}
+
+
+@pytest.mark.parametrize("seed", [1, 4])
+def test_no_cylinder_or_sphere_on_a_flat_face_in_kinect_noise(seed):
+    """Noise growing with the square of the range (1 cm at 2 m, 4 cm at 4 m) and the depth steps:
+    a box face or a pipe's flat end is never a cylinder or a sphere. Before curved fits had to bend
+    by more than the noise over their points, seed 1 had a cylinder on the box front, seed 4 one on
+    the pipe's end."""
+    scene = make_room(seed, noise_m=0.01, noise_model="quadratic", depth_step_per_m=STEP_PER_M)
+    cloud = cloud_from_array(points_in_camera(scene))
+    frame = world_frame(cloud, pose=scene.world_from_camera)
+    found = extract_primitives(cloud, ExtractionParams(noise="auto"), frame=frame, rng=0)
+    curved = {k for k, t in enumerate(scene.truths) if t.type != "plane"}
+    for p in found.primitives:
+        if p.type != "plane":
+            labels = scene.labels[p.inlier_indices]
+            assert np.isin(labels, list(curved)).mean() > 0.5, (p.type, p.inlier_count, np.unique(labels))

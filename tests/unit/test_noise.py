@@ -8,7 +8,7 @@ import pytest
 from wba_rules import ParameterError
 from wba_rules.perception import ExtractionParams
 from wba_rules.perception.segmentation import estimate_normals
-from wba_rules.perception.noise import (KINECT_QUADRATIC_PER_M, REFERENCE_SIGMA_M, NoiseModel, depth_step,
+from wba_rules.perception.noise import (KINECT_QUADRATIC_PER_M, REFERENCE_SIGMA_M, NoiseModel, depth_step, dequantise,
                                         estimate_noise, noise_model, tolerances)
 from wba_rules.perception.voxels import voxelize
 
@@ -116,3 +116,22 @@ def test_a_noise_that_is_no_model_nor_metres_in_range_is_refused(value):
     with pytest.raises(ParameterError, match="The 'noise' parameter must be one of 'none', 'auto', 'kinect' or a "
                                              r"float in \[0, 0.5\]"):
         ExtractionParams(noise=value)
+
+
+def test_dequantised_points_stay_on_their_rays_within_half_a_step():
+    q, rng = 2.85e-3, np.random.default_rng(1)
+    sensor = np.array([0.5, -1.0, 2.0])
+    directions = rng.normal(size=(20_000, 3)) * [0.3, 0.3, 0.0] + [0.0, 0.0, 1.0]
+    depth = np.full(len(directions), 3.0)  # one level, z = 3 m ahead of the sensor
+    points = sensor + directions / directions[:, 2:] * depth[:, None]
+    moved = dequantise(points, sensor, depth, q, np.random.default_rng(0))
+    rays, new_rays = points - sensor, moved - sensor
+    assert np.allclose(np.cross(rays, new_rays), 0.0, atol=1e-12) and (np.einsum("ij,ij->i", rays, new_rays) > 0).all()
+    new_depth = new_rays[:, 2]
+    step = q * 3.0**2
+    assert np.abs(new_depth - 3.0).max() <= step / 2
+    # uniform over the step: the quantisation's own error, step / sqrt(12)
+    assert np.std(new_depth) == pytest.approx(step / np.sqrt(12), rel=0.02)
+    assert abs(np.mean(new_depth) - 3.0) < step / 50
+    again = dequantise(points, sensor, depth, q, np.random.default_rng(0))
+    assert np.array_equal(moved, again)  # seeded

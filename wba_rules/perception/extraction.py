@@ -168,6 +168,30 @@ def _flat_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[Model, fl
         deviation
 
 
+def sagitta(model: Model, points: np.ndarray) -> float:
+    """How far a curved model's surface bends away from its chord over ``points``: R (1 - cos a),
+    with a the angle (this quantile of them) between a point's direction from the centre (the
+    axis, for a cylinder: across it) and the points' mean direction. R when they span a half-turn."""
+    radius = float(model.scalar("radius"))
+    if model.shape == "sphere":
+        offsets = points - model.scalar("center")
+    else:
+        axis = model.scalar("axis") / np.linalg.norm(model.scalar("axis"))
+        offsets = points - model.scalar("point")
+        offsets = offsets - np.outer(offsets @ axis, axis)
+    directions = offsets / np.maximum(np.linalg.norm(offsets, axis=1, keepdims=True), 1e-12)
+    mean = directions.mean(axis=0)
+    if np.linalg.norm(mean) < 1e-9:
+        return radius
+    cosine = np.clip(directions @ (mean / np.linalg.norm(mean)), -1.0, 1.0)
+    return radius * (1.0 - max(float(np.quantile(cosine, 1.0 - _FLAT_QUANTILE)), 0.0))
+
+
+def _shows_its_shape(model: Model, points: np.ndarray, distance: np.ndarray) -> bool:
+    """A plane always; a cylinder or sphere when it bends by more than the noise over ``points``."""
+    return model.shape == "plane" or sagitta(model, points) >= float(np.median(distance)) * _SLAB_FRACTION
+
+
 def best_shape(inlier_counts: dict[str, int]) -> str:
     """The shape with the most inliers; a tie goes to the model with fewer parameters (plane, sphere, cylinder)."""
     return max(inlier_counts, key=lambda name: (inlier_counts[name], -_SHAPE_PREFERENCE.index(name)))
@@ -224,6 +248,8 @@ def _one_round(segment: np.ndarray, alive: np.ndarray, searches: dict[str, Shape
                 return flat[0], plane_mask
             if flat[1] <= limit * _SLAB_FRACTION:
                 return None, mask  # on one plane within the noise, yet refused by it: a slab
+        if not _shows_its_shape(model, pts[mask], tol[mask]):
+            return None, mask  # it bends less than the noise over the points: any radius would do
     return model, mask
 
 
@@ -304,7 +330,8 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
             clusters = euclidean_clusters(points[inliers], params.cluster_eps_m)
             for cluster in range(int(clusters.max(initial=-1)) + 1):
                 members = inliers[clusters == cluster]
-                if len(members) >= params.min_inliers:
+                if len(members) >= params.min_inliers and _shows_its_shape(model, points[members],
+                                                                            tol.distance_m[members]):
                     pieces.append(Piece(model, members, int(segment)))
             alive[live[mask]] = False
         for name, search in searches.items():

@@ -19,7 +19,9 @@ A disparity sensor also quantises depth: its depths take discrete values whose s
 with the square of the depth, step(z) = q z^2 (Khoshelham and Elberink: about 7 cm at 5 m).
 A plane seen at such a range is a stack of parallel slabs one step apart, each flat to the
 millimetre. ``auto`` finds the step in the input's depths (z of a camera-frame cloud): few
-distinct values, whose gaps divided by z^2 agree; ``kinect`` takes q = 2.8e-3 / m.
+distinct values, whose gaps divided by z^2 agree; ``kinect`` takes q = 2.8e-3 / m. When
+the depths show such steps, :func:`dequantise` spreads each one uniformly over its step
+before anything is fitted, so that normals follow the surface, not the slab of one step.
 
 From sigma at a point's range follow, point by point:
 
@@ -45,7 +47,7 @@ import numpy as np
 from wba_rules.perception.params import ExtractionParams
 
 __all__ = ["NoiseModel", "KINECT_QUADRATIC_PER_M", "KINECT_STEP_PER_M", "REFERENCE_SIGMA_M", "noise_model",
-           "estimate_noise", "depth_step", "Tolerances", "tolerances"]
+           "estimate_noise", "depth_step", "dequantise", "Tolerances", "tolerances"]
 
 # Khoshelham and Elberink 2012: the random depth error reaches about 4 cm at 5 m, the depth
 # resolution about 7 cm.
@@ -98,18 +100,19 @@ class NoiseModel:
 
 
 def noise_model(spec: str | float, points: np.ndarray, sensor: np.ndarray,
-                depths: np.ndarray | None = None) -> NoiseModel:
+                depths: np.ndarray | None = None, *, step_per_m: float | None = None) -> NoiseModel:
     """The model ``ExtractionParams.noise`` names: none, auto, kinect, or sigma in metres.
 
     ``depths`` are the input's depths (z of a camera-frame cloud), where ``auto`` looks for
-    quantisation; ``points`` (voxel points) and ``sensor`` are where it measures the noise.
+    quantisation, unless ``step_per_m`` gives what :func:`depth_step` found in them;
+    ``points`` (voxel points) and ``sensor`` are where it measures the noise.
     """
     if spec == "none":
         return NoiseModel(0.0, 0.0, "none")
     if spec == "kinect":
         return NoiseModel(0.0, KINECT_QUADRATIC_PER_M, "kinect", KINECT_STEP_PER_M)
     if spec == "auto":
-        step = depth_step(depths) if depths is not None else 0.0
+        step = step_per_m if step_per_m is not None else depth_step(depths) if depths is not None else 0.0
         return replace(estimate_noise(points, sensor, step_per_m=step), step_per_m=step)
     return NoiseModel(float(spec), 0.0, "fixed")
 
@@ -131,6 +134,24 @@ def depth_step(depths: np.ndarray) -> float:
     ratio = np.diff(values) / middle**2
     low, q, high = np.quantile(ratio, [0.25, 0.5, 0.75])
     return float(q) if high - low <= 0.25 * q else 0.0
+
+
+def dequantise(points: np.ndarray, sensor: np.ndarray, depths: np.ndarray, step_per_m: float,
+               rng: np.random.Generator) -> np.ndarray:
+    """``points`` with each depth moved along its ray by a uniform draw within half a depth step.
+
+    A quantised depth d stands for any depth within half a step of it. Seen obliquely, a
+    surface's points then lie on slabs of constant depth, and a normal fitted over a patch of
+    one slab is the slab's, not the surface's: the surface's own points fail its normal test.
+    Spread uniformly over the step (subtractive dither), the points scatter about the surface
+    with the quantisation's own error, step / sqrt(12), which the noise model already counts,
+    and a normal over the radius that error asks for is the surface's. ``depths`` are the
+    points' depths from ``sensor`` along the optical axis (the input's z of a camera-frame cloud).
+    """
+    depths = np.asarray(depths, dtype=np.float64)
+    offset = (rng.random(len(depths)) - 0.5) * step_per_m * depths**2
+    scale = (depths + offset) / depths
+    return sensor + (np.asarray(points, dtype=np.float64) - sensor) * scale[:, None]
 
 
 def _spreads(points: np.ndarray, tree, queries: np.ndarray, radius_m: np.ndarray,

@@ -22,7 +22,7 @@ from wba_rules.files import STDOUT, check_writable, write_bytes_safely
 from wba_rules.input.cloud import Cloud
 from wba_rules.perception.clustering import euclidean_clusters
 from wba_rules.perception.lccp import LCCPParams, lccp_segments, median_spacing
-from wba_rules.perception.noise import NoiseModel, Tolerances, noise_model, tolerances
+from wba_rules.perception.noise import NoiseModel, Tolerances, depth_step, dequantise, noise_model, tolerances
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.voxels import VoxelGrid, voxelize
 
@@ -34,6 +34,8 @@ _COARSE_VOXELS_PER_RADIUS = 3.0
 _COARSE_MAX_NN = 100
 # LCCP's voxels at least this many point spacings wide, or a sparse surface's voxels do not touch.
 _LCCP_VOXELS_PER_SPACING = 1.5
+# The dither that spreads quantised depths over their steps is seeded: the same cloud, the same points.
+_DITHER_SEED = 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,11 +59,18 @@ def working_cloud(points: np.ndarray, sensor: np.ndarray, params: ExtractionPara
 
     ``depths`` (the input's z, for a camera-frame cloud) is where ``noise = auto`` looks for
     depth quantisation; ``clock`` gets the times after the voxels and after the normals.
+    With a noise model that knows depth steps (``auto``, ``kinect``) and depths that show
+    them, each point first moves along its ray by a seeded uniform draw within half its step
+    (:func:`~wba_rules.perception.noise.dequantise`), so that normals follow the surface
+    rather than the slab of one step.
     """
     clock = {} if clock is None else clock
+    step = depth_step(depths) if depths is not None and params.noise in ("auto", "kinect") else 0.0
+    if step > 0:
+        points = dequantise(points, sensor, depths, step, np.random.default_rng(_DITHER_SEED))
     grid = voxelize(points, params.voxel_size_m)
     clock["voxels"] = time.perf_counter()
-    noise = noise_model(params.noise, grid.centers, sensor, depths=depths)
+    noise = noise_model(params.noise, grid.centers, sensor, depths=depths, step_per_m=step)
     tol = tolerances(noise, grid.centers, sensor, params)
     normals = estimate_normals(grid.centers, tol, params, sensor)
     clock["normals"] = time.perf_counter()
