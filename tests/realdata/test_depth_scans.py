@@ -51,9 +51,16 @@ def tum(data_dir):
 
 
 @pytest.fixture(scope="module")
-def nyu(data_dir):
+def nyu_runs(data_dir):
+    """The NYU frame with the default thresholds, and with the noise measured (its depth steps dithered)."""
     path = data_dir / "tum-nyu-sun" / "NYU_depth.pgm"
-    return extract_primitives(load_cloud(path, intrinsics=NYU_INTRINSICS, depth_encoding="nyu"), rng=0)
+    cloud = load_cloud(path, intrinsics=NYU_INTRINSICS, depth_encoding="nyu")
+    return {noise: extract_primitives(cloud, ExtractionParams(noise=noise), rng=0) for noise in ("none", "auto")}
+
+
+@pytest.fixture(scope="module", params=["none", "auto"])
+def nyu(nyu_runs, request):
+    return nyu_runs[request.param]
 
 
 def test_the_tum_globe_is_a_sphere_of_globe_size_where_the_globe_is(tum):
@@ -114,6 +121,24 @@ def test_the_nyu_pole_is_a_thin_vertical_cylinder_at_the_left_edge(nyu):
     assert on_the_left, [(p.id, round(p.radius, 3), round(p.length, 2)) for p in upright]
     pole = max(on_the_left, key=lambda p: p.inlier_count)
     assert 0.015 <= pole.radius <= 0.08  # a steel post a few centimetres thick
+
+
+def test_with_the_noise_measured_the_nyu_box_front_is_a_vertical_plane_on_the_floor(nyu_runs):
+    """The cardboard box on the floor, columns 300-440 and rows 340-420 of the depth image: its front is
+    a vertical face a few centimetres above the floor. With the default thresholds the box comes as
+    slabs of constant depth, planes facing the camera 14 degrees off vertical, not its face."""
+    found = nyu_runs["auto"]
+    floor = max((p for p in found.primitives if _upward(p)), key=lambda p: p.area)
+
+    def in_box_region(p):
+        u, v = _pixels(p)
+        return 300 <= np.median(u) <= 440 and 340 <= np.median(v) <= 420
+
+    fronts = [p for p in found.primitives if p.type == "plane" and abs(p.normal[2]) < np.sin(np.deg2rad(10))
+              and in_box_region(p) and 0.02 <= p.centroid[2] - floor.centroid[2] <= 0.3]
+    assert fronts, [(p.id, p.type, np.round(p.normal or (0, 0, 0), 2), round(p.centroid[2], 2))
+                    for p in found.primitives if in_box_region(p)]
+    assert max(p.area for p in fronts) >= 0.01  # a face some 40 x 12 cm, partly hidden by what is in the box
 
 
 def test_the_pcl_grabber_tiff_gives_the_cloud_pcl_made_of_it(data_dir):

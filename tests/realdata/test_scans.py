@@ -229,4 +229,5 @@ def test_the_far_wall_of_the_office_is_one_plane_across_its_depth_steps(data_dir
     result = extract_primitives(cloud, ExtractionParams(noise="auto"), rng=0)
     far = cloud.source_indices[cloud.points[:, 2] > 5.0]
     wall = max(result.primitives, key=lambda p: np.isin(p.inlier_indices, far).sum())
-    assert _vertical_plane(wall) and np.isin(far, wall.inlier_indices).mean() > 0.7
+    # most of them in one plane: a stack of slabs gives each plane a few percent (clutter stands before the wall)
+    assert _vertical_plane(wall) and np.isin(far, wall.inlier_indices).mean() > 0.5

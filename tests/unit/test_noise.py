@@ -135,3 +135,36 @@ def test_dequantised_points_stay_on_their_rays_within_half_a_step():
     assert abs(np.mean(new_depth) - 3.0) < step / 50
     again = dequantise(points, sensor, depth, q, np.random.default_rng(0))
     assert np.array_equal(moved, again)  # seeded
+
+
+def test_clutter_over_half_the_scene_does_not_raise_the_noise_found():
+    """The flat patches' spread is the noise: the lower quartile of a band is theirs as long as a
+    quarter of the scene is flat, where the median of a scene half clutter is the clutter's."""
+    rng = np.random.default_rng(4)
+    sigma, g = 0.004, np.arange(-0.3, 0.3, 0.004)
+    x, y = (a.ravel() for a in np.meshgrid(g, g))
+    parts = []
+    for depth in (1.5, 2.5, 3.5):
+        # a flat patch left of the axis and, mirrored right of it (the same ranges), clutter: as many
+        # points spread 4 cm about the same plane (bins, cables, a heap of things): 53% of the voxels,
+        # so of the patches, are the clutter's
+        parts.append(np.column_stack([x - 0.7, y, depth + rng.normal(0.0, sigma, x.size)]))
+        xc, yc = rng.uniform(-0.3, 0.3, (2, x.size))
+        parts.append(np.column_stack([0.7 - xc, yc, depth + rng.normal(0.0, 0.04, xc.size)]))
+    points = voxelize(np.concatenate(parts), 0.005).centers
+    model = estimate_noise(points, SENSOR)
+    for depth in (1.5, 2.5, 3.5):
+        assert 0.75 * sigma <= model.sigma(np.array([depth]))[0] <= 1.3 * sigma, (depth, model)
+
+
+def test_dithered_steps_count_twice_the_variance_of_steps():
+    steps = NoiseModel(0.0, 0.0, "auto", 2.85e-3)
+    r = np.array([1.0, 3.0, 5.0])
+    step = 2.85e-3 * r**2
+    assert np.allclose(steps.quantisation_variance(r), step**2 / 12)
+    assert np.allclose(NoiseModel(0.0, 0.0, "auto", 2.85e-3, dithered=True).quantisation_variance(r), step**2 / 6)
+    params = ExtractionParams(noise="auto")
+    points = np.column_stack([np.zeros(3), np.zeros(3), r])
+    plain = tolerances(steps, points, SENSOR, params)
+    dithered = tolerances(NoiseModel(0.0, 0.0, "auto", 2.85e-3, dithered=True), points, SENSOR, params)
+    assert np.allclose(plain.sigma_m, step / np.sqrt(12)) and np.allclose(dithered.sigma_m, step / np.sqrt(6))

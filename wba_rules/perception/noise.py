@@ -12,7 +12,7 @@ for the points after voxel averaging, with ``sigma0`` the range-independent part
 time-of-flight or laser scanner, or a synthetic cloud with constant noise) and ``k`` the
 quadratic coefficient. It is given (``--noise METRES``: sigma0 alone; ``--noise kinect``:
 k = 1.6e-3 / m, the figure above), or estimated from the cloud (``--noise auto``): the spread
-of the points about a plane fitted to a 5 cm patch, the median of each range band, fitted by
+of the points about a plane fitted to a 5 cm patch, the lower quartile of each range band, fitted by
 least squares.
 
 A disparity sensor also quantises depth: its depths take discrete values whose step grows
@@ -32,7 +32,8 @@ From sigma at a point's range follow, point by point:
   sigma / R^2 at a given point density, so R grows as sqrt(sigma), from ``normal_radius_m``
   at :data:`REFERENCE_SIGMA_M`, the noise the default parameters suit. The neighbour count
   grows with the patch's area and with the depth of the slab the noise spreads the voxels
-  over. Quantisation counts as noise of step / sqrt(12) (a uniform error over one step).
+  over. Quantisation counts as noise of step / sqrt(12) (a uniform error over one step), and
+  step / sqrt(6) once :func:`dequantise` has added its own uniform draw over the step.
 
 With ``noise = "none"`` sigma is 0 and every threshold is the fixed parameter, as before a
 noise model existed.
@@ -66,6 +67,7 @@ _MAX_PATCH_M = 0.5
 _PATCHES = 1200
 _MIN_PATCH_POINTS = 20
 _RANGE_BANDS = 8
+_FLAT_QUANTILE = 0.25
 _MAX_NEIGHBOURS = 200
 # Quantised depths: at least this many distinct values, and at most one per this many points.
 _MIN_LEVELS = 8
@@ -86,6 +88,7 @@ class NoiseModel:
     quadratic_per_m: float
     source: str
     step_per_m: float = 0.0
+    dithered: bool = False
 
     def sigma(self, range_m: np.ndarray) -> np.ndarray:
         return np.sqrt(self.sigma0_m**2 + (self.quadratic_per_m * np.asarray(range_m, dtype=np.float64) ** 2) ** 2)
@@ -93,27 +96,35 @@ class NoiseModel:
     def step(self, range_m: np.ndarray) -> np.ndarray:
         return self.step_per_m * np.asarray(range_m, dtype=np.float64) ** 2
 
-    def as_parameters(self) -> dict[str, float | str]:
+    def quantisation_variance(self, range_m: np.ndarray) -> np.ndarray:
+        """The variance the depth steps add at ``range_m``: step^2 / 12 (a uniform error over one
+        step), twice that once :func:`dequantise` has added its own uniform draw over the step."""
+        return self.step(range_m) ** 2 / 12.0 * (2.0 if self.dithered else 1.0)
+
+    def as_parameters(self) -> dict[str, float | str | bool]:
         """The values used, as the output's parameters record them."""
         return {"noise_sigma0_m": self.sigma0_m, "noise_quadratic_per_m": self.quadratic_per_m,
-                "noise_step_per_m": self.step_per_m, "noise_source": self.source}
+                "noise_step_per_m": self.step_per_m, "noise_source": self.source, "noise_dithered": self.dithered}
 
 
 def noise_model(spec: str | float, points: np.ndarray, sensor: np.ndarray,
-                depths: np.ndarray | None = None, *, step_per_m: float | None = None) -> NoiseModel:
+                depths: np.ndarray | None = None, *, step_per_m: float | None = None,
+                dithered: bool = False) -> NoiseModel:
     """The model ``ExtractionParams.noise`` names: none, auto, kinect, or sigma in metres.
 
     ``depths`` are the input's depths (z of a camera-frame cloud), where ``auto`` looks for
     quantisation, unless ``step_per_m`` gives what :func:`depth_step` found in them;
-    ``points`` (voxel points) and ``sensor`` are where it measures the noise.
+    ``points`` (voxel points) and ``sensor`` are where it measures the noise; ``dithered``
+    says :func:`dequantise` has spread ``points`` over their steps.
     """
     if spec == "none":
         return NoiseModel(0.0, 0.0, "none")
     if spec == "kinect":
-        return NoiseModel(0.0, KINECT_QUADRATIC_PER_M, "kinect", KINECT_STEP_PER_M)
+        return NoiseModel(0.0, KINECT_QUADRATIC_PER_M, "kinect", KINECT_STEP_PER_M, dithered)
     if spec == "auto":
         step = step_per_m if step_per_m is not None else depth_step(depths) if depths is not None else 0.0
-        return replace(estimate_noise(points, sensor, step_per_m=step), step_per_m=step)
+        return replace(estimate_noise(points, sensor, step_per_m=step, dithered=dithered), step_per_m=step,
+                       dithered=dithered)
     return NoiseModel(float(spec), 0.0, "fixed")
 
 
@@ -143,9 +154,10 @@ def dequantise(points: np.ndarray, sensor: np.ndarray, depths: np.ndarray, step_
     A quantised depth d stands for any depth within half a step of it. Seen obliquely, a
     surface's points then lie on slabs of constant depth, and a normal fitted over a patch of
     one slab is the slab's, not the surface's: the surface's own points fail its normal test.
-    Spread uniformly over the step (subtractive dither), the points scatter about the surface
-    with the quantisation's own error, step / sqrt(12), which the noise model already counts,
-    and a normal over the radius that error asks for is the surface's. ``depths`` are the
+    Spread uniformly over the step (a dither), the points scatter about the surface: the
+    quantisation's error and the draw's, each uniform over one step, step / sqrt(6) together
+    on a surface seen obliquely (:meth:`NoiseModel.quantisation_variance` with ``dithered``),
+    and a normal over the radius that noise asks for is the surface's. ``depths`` are the
     points' depths from ``sensor`` along the optical axis (the input's z of a camera-frame cloud).
     """
     depths = np.asarray(depths, dtype=np.float64)
@@ -179,16 +191,18 @@ def _spreads(points: np.ndarray, tree, queries: np.ndarray, radius_m: np.ndarray
 
 
 def estimate_noise(points: np.ndarray, sensor: np.ndarray, rng: np.random.Generator | None = None, *,
-                   step_per_m: float = 0.0) -> NoiseModel:
+                   step_per_m: float = 0.0, dithered: bool = False) -> NoiseModel:
     """sigma0 and k fitted to the spread of ``points`` about local planes, band by range band.
 
     The spread of a patch is the root of the smallest eigenvalue of its covariance. A patch
     must be wide against the noise (else its plane tilts into the noise): one whose spread is
     more than a tenth of its radius is measured again ten spreads wide. Edges and curved
-    parts spread more than the noise does; the median of a band is that of its flat patches
-    as long as most of a scene is locally flat (floors, walls, table tops). With a depth step
-    q r^2, a patch's spread is that of the noise and of the quantisation, step^2 / 12 in
-    variance; the latter is taken out.
+    parts spread more than the noise does; the lower quartile of a band is that of its flat
+    patches as long as a quarter of a scene is locally flat (floors, walls, table tops): a
+    cluttered basement's median patch is not flat (its median spread at 3.4 m was 2.6 times its
+    lower quartile), while on clean surfaces the quartile is within a few percent of the
+    median. With a depth step q r^2, a patch's spread is that of the noise and of the
+    quantisation (step^2 / 12 in variance, twice that when ``dithered``); the latter is taken out.
     """
     from scipy.spatial import cKDTree
 
@@ -211,10 +225,11 @@ def estimate_noise(points: np.ndarray, sensor: np.ndarray, rng: np.random.Genera
     edges = np.quantile(ranges, np.linspace(0.0, 1.0, _RANGE_BANDS + 1))
     band = np.clip(np.searchsorted(edges, ranges, side="right") - 1, 0, _RANGE_BANDS - 1)
     r = np.array([np.median(ranges[band == b]) for b in range(_RANGE_BANDS) if (band == b).any()])
-    s = np.array([np.median(spread[band == b]) for b in range(_RANGE_BANDS) if (band == b).any()])
+    s = np.array([np.quantile(spread[band == b], _FLAT_QUANTILE) for b in range(_RANGE_BANDS) if (band == b).any()])
     # sigma^2 = a + b r^4, both terms non-negative: least squares, then the better of the
     # one-term fits when a coefficient comes out negative
-    variance = np.maximum(s**2 - (step_per_m * r**2) ** 2 / 12.0, 0.0)
+    steps = NoiseModel(0.0, 0.0, "auto", step_per_m, dithered)
+    variance = np.maximum(s**2 - steps.quantisation_variance(r), 0.0)
     s = np.sqrt(variance)
     design = np.column_stack([np.ones_like(r), r**4])
     (a, b), *_ = np.linalg.lstsq(design, s**2, rcond=None)
@@ -240,7 +255,7 @@ def tolerances(model: NoiseModel, points: np.ndarray, sensor: np.ndarray, params
     step = model.step(ranges)
     distance = np.maximum(params.distance_threshold_m, np.maximum(_INLIER_SIGMAS * model.sigma(ranges),
                                                                   _INLIER_STEPS * step))
-    sigma = np.sqrt(model.sigma(ranges) ** 2 + step**2 / 12.0)
+    sigma = np.sqrt(model.sigma(ranges) ** 2 + model.quantisation_variance(ranges))
     growth = np.sqrt(np.maximum(1.0, sigma / REFERENCE_SIGMA_M))
     radius = params.normal_radius_m * growth
     # the voxels of a noisy surface fill a slab about 4 sigma deep, voxel_size_m per layer

@@ -70,7 +70,7 @@ def working_cloud(points: np.ndarray, sensor: np.ndarray, params: ExtractionPara
         points = dequantise(points, sensor, depths, step, np.random.default_rng(_DITHER_SEED))
     grid = voxelize(points, params.voxel_size_m)
     clock["voxels"] = time.perf_counter()
-    noise = noise_model(params.noise, grid.centers, sensor, depths=depths, step_per_m=step)
+    noise = noise_model(params.noise, grid.centers, sensor, depths=depths, step_per_m=step, dithered=step > 0)
     tol = tolerances(noise, grid.centers, sensor, params)
     normals = estimate_normals(grid.centers, tol, params, sensor)
     clock["normals"] = time.perf_counter()
