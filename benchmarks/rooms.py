@@ -29,10 +29,24 @@ import wba_rules
 from wba_rules.input import cloud_from_array, world_frame
 from wba_rules.perception.evaluation import Score, match_primitives
 from wba_rules.perception.params import ExtractionParams
-from wba_rules.perception.synthetic import NOISE_MODELS, make_room, points_in_camera
+from wba_rules.perception.synthetic import KINECT, NOISE_MODELS, PinholeCamera, make_room, points_in_camera
 
-HEADERS = ["noise", "segments", "seed", "noise mm", "points", "truths", "primitives", "found", "recall", "precision", "on no truth",
-           "time s"]
+HEADERS = ["noise", "segments", "seed", "noise mm", "points", "truths", "primitives", "found", "recall", "precision",
+           "on no truth", "radius err %", "time s"]
+
+
+def camera_of(size: str) -> PinholeCamera:
+    """A WxH camera with the Kinect's field of view (focal lengths and centre scaled with the width)."""
+    width, height = (int(v) for v in size.lower().split("x"))
+    scale = width / KINECT.width
+    return PinholeCamera(width, height, KINECT.fx * scale, KINECT.fy * scale, (width - 1) / 2, (height - 1) / 2)
+
+
+def radius_error_percent(score: Score, scene) -> str:
+    """The median relative radius error of the cylinders and spheres found, in percent."""
+    errors = [m.radius_error_m / scene.truths[m.truth].model["radius"] for m in score.matches
+              if m.found and m.radius_error_m is not None]
+    return f"{100 * statistics.median(errors):.1f}" if errors else "-"
 
 
 def machine_lines() -> list[str]:
@@ -44,10 +58,11 @@ def machine_lines() -> list[str]:
             f"Python {platform.python_version()}, numpy {np.__version__}, wba_rules {wba_rules.__version__}"]
 
 
-def room_cloud(seed: int, noise_m: float, noise_model: str, depth_step_per_m: float):
+def room_cloud(seed: int, noise_m: float, noise_model: str, depth_step_per_m: float, camera: PinholeCamera = KINECT):
     """The room, and its cloud with the known frame: in the camera's frame (with its pose) when the depths are
     quantised, since quantisation is along the camera's z; else in the world frame (the identity)."""
-    scene = make_room(seed, noise_m=noise_m, noise_model=noise_model, depth_step_per_m=depth_step_per_m)
+    scene = make_room(seed, noise_m=noise_m, noise_model=noise_model, depth_step_per_m=depth_step_per_m,
+                      camera=camera, min_truth_points=max(1, round(100 * camera.width * camera.height / 307_200)))
     if depth_step_per_m:
         cloud = cloud_from_array(points_in_camera(scene))
         return scene, cloud, world_frame(cloud, pose=scene.world_from_camera)
@@ -55,18 +70,19 @@ def room_cloud(seed: int, noise_m: float, noise_model: str, depth_step_per_m: fl
     return scene, cloud, world_frame(cloud, up=[0, 0, 1])
 
 
-def run_scene(seed: int, noise_m: float, noise_model: str, setting: str,
-              segmentation: str, depth_step_per_m: float = 0.0) -> tuple[list[str], Score]:
-    scene, cloud, frame = room_cloud(seed, noise_m, noise_model, depth_step_per_m)
+def run_scene(seed: int, noise_m: float, noise_model: str, setting: str, segmentation: str,
+              depth_step_per_m: float = 0.0, camera: PinholeCamera = KINECT) -> tuple[list[str], Score]:
+    scene, cloud, frame = room_cloud(seed, noise_m, noise_model, depth_step_per_m, camera)
     start = time.perf_counter()
-    extraction = wba_rules.extract_primitives(cloud, ExtractionParams(noise=setting, segmentation=segmentation), frame=frame, rng=0)
+    params = ExtractionParams(noise=setting, segmentation=segmentation)
+    extraction = wba_rules.extract_primitives(cloud, params, frame=frame, rng=0)
     seconds = time.perf_counter() - start
     score = match_primitives(extraction.primitives, scene.truths, scene.labels)
     # primitives whose inliers are mostly points of no truth (cylinder ends, the mug's top)
     stray = sum(np.mean(scene.labels[p.inlier_indices] < 0) > 0.5 for p in extraction.primitives)
     row = [setting, segmentation, str(seed), f"{noise_m * 1e3:g}", f"{len(scene.points):,}", str(len(scene.truths)),
            str(len(extraction.primitives)), str(score.truths_found), f"{score.recall:.2f}", f"{score.precision:.2f}",
-           str(stray), f"{seconds:.1f}"]
+           str(stray), radius_error_percent(score, scene), f"{seconds:.1f}"]
     return row, score
 
 
@@ -90,6 +106,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="ExtractionParams.segmentation methods to compare in the same run (default euclidean)")
     parser.add_argument("--depth-step-per-m", type=float, default=0.0, metavar="Q",
                         help="quantise depths in disparity steps of Q z^2 (a Kinect: 2.85e-3); default 0, none")
+    parser.add_argument("--pixels", default="640x480", metavar="WxH",
+                        help="the camera's image size, the Kinect's field of view (default 640x480: about 3e5 points; "
+                             "366x274: 1e5; 1280x800: 1e6); min_truth_points scales with it")
     parser.add_argument("--cgal", action="store_true", help="also run CGAL's efficient_RANSAC (benchmarks/"
                         "extraction.py's baseline, the 'bench' extra) on each scene, side by side")
     args = parser.parse_args(argv)
@@ -97,6 +116,12 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--seeds must be non-negative integers")
     if any(not np.isfinite(n) or n < 0 for n in args.noise_mm):
         parser.error("--noise-mm must be finite and >= 0")
+    try:
+        camera = camera_of(args.pixels)
+    except ValueError:
+        parser.error(f"--pixels must be WxH, two positive integers; got {args.pixels!r}")
+    if camera.width < 1 or camera.height < 1:
+        parser.error(f"--pixels must be WxH, two positive integers; got {args.pixels!r}")
     print("\n".join(machine_lines()))
     print(f"scene noise: {args.noise_model}, depth step {args.depth_step_per_m:g} z^2; extract_primitives defaults "
           "but noise, frame given (identity, or the camera's pose when quantised), rng = 0\n", flush=True)
@@ -108,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"  noise={setting}, {segmentation}, seed {seed}, {noise_mm:g} mm ...", file=sys.stderr,
                       flush=True)
                 row, score = run_scene(seed, noise_mm / 1e3, args.noise_model, setting, segmentation,
-                                       args.depth_step_per_m)
+                                       args.depth_step_per_m, camera)
                 rows.append(row)
                 scores.setdefault(f"noise={setting}, segmentation={segmentation}", []).append(score)
     if args.cgal:
@@ -119,18 +144,21 @@ def main(argv: list[str] | None = None) -> int:
         for noise_mm in args.noise_mm:
             for seed in args.seeds:
                 print(f"  CGAL, seed {seed}, {noise_mm:g} mm ...", file=sys.stderr, flush=True)
-                scene, cloud, frame = room_cloud(seed, noise_mm / 1e3, args.noise_model, args.depth_step_per_m)
+                scene, cloud, frame = room_cloud(seed, noise_mm / 1e3, args.noise_model, args.depth_step_per_m,
+                                                 camera)
                 work = baseline.working_cloud(cloud, frame, 1)
                 run = baseline.run_cgal(work, 1, truth=scene)
                 rows.append(["CGAL", "-", str(seed), f"{noise_mm:g}", f"{len(scene.points):,}", str(len(scene.truths)),
                              str(run.found), str(run.score.truths_found), f"{run.score.recall:.2f}",
-                             f"{run.score.precision:.2f}", "-", f"{run.seconds:.1f}"])
+                             f"{run.score.precision:.2f}", "-", radius_error_percent(run.score, scene),
+                             f"{run.seconds:.1f}"])
                 scores.setdefault("CGAL efficient_RANSAC", []).append(run.score)
     print(text_table(rows))
     print()
     for setting, found in scores.items():
         print(f"{setting}: mean recall {statistics.mean(s.recall for s in found):.2f}, mean precision "
               f"{statistics.mean(s.precision for s in found):.2f} over {len(found)} scenes")
+    print("radius err %: the median relative radius error of the cylinders and spheres found in a scene")
     print("'on no truth': primitives whose inliers are mostly unlabelled points")
     print(f"total time {time.perf_counter() - started:.0f} s (scene generation included)")
     return 0
