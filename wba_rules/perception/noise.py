@@ -67,7 +67,7 @@ _MAX_PATCH_M = 0.5
 _PATCHES = 1200
 _MIN_PATCH_POINTS = 20
 _RANGE_BANDS = 8
-_FLAT_QUANTILE = 0.25
+_BAND_QUANTILE = 0.25  # the lower quartile of a band's patch spreads: its flat patches'
 _MAX_NEIGHBOURS = 200
 # Quantised depths: at least this many distinct values, and at most one per this many points.
 _MIN_LEVELS = 8
@@ -99,12 +99,17 @@ class NoiseModel:
     def quantisation_variance(self, range_m: np.ndarray) -> np.ndarray:
         """The variance the depth steps add at ``range_m``: step^2 / 12 (a uniform error over one
         step), twice that once :func:`dequantise` has added its own uniform draw over the step."""
-        return self.step(range_m) ** 2 / 12.0 * (2.0 if self.dithered else 1.0)
+        return _quantisation_variance(self.step_per_m, self.dithered, range_m)
 
     def as_parameters(self) -> dict[str, float | str | bool]:
         """The values used, as the output's parameters record them."""
         return {"noise_sigma0_m": self.sigma0_m, "noise_quadratic_per_m": self.quadratic_per_m,
                 "noise_step_per_m": self.step_per_m, "noise_source": self.source, "noise_dithered": self.dithered}
+
+
+def _quantisation_variance(step_per_m: float, dithered: bool, range_m: np.ndarray) -> np.ndarray:
+    step = step_per_m * np.asarray(range_m, dtype=np.float64) ** 2
+    return step**2 / 12.0 * (2.0 if dithered else 1.0)
 
 
 def noise_model(spec: str | float, points: np.ndarray, sensor: np.ndarray,
@@ -225,11 +230,10 @@ def estimate_noise(points: np.ndarray, sensor: np.ndarray, rng: np.random.Genera
     edges = np.quantile(ranges, np.linspace(0.0, 1.0, _RANGE_BANDS + 1))
     band = np.clip(np.searchsorted(edges, ranges, side="right") - 1, 0, _RANGE_BANDS - 1)
     r = np.array([np.median(ranges[band == b]) for b in range(_RANGE_BANDS) if (band == b).any()])
-    s = np.array([np.quantile(spread[band == b], _FLAT_QUANTILE) for b in range(_RANGE_BANDS) if (band == b).any()])
+    s = np.array([np.quantile(spread[band == b], _BAND_QUANTILE) for b in range(_RANGE_BANDS) if (band == b).any()])
     # sigma^2 = a + b r^4, both terms non-negative: least squares, then the better of the
     # one-term fits when a coefficient comes out negative
-    steps = NoiseModel(0.0, 0.0, "auto", step_per_m, dithered)
-    variance = np.maximum(s**2 - steps.quantisation_variance(r), 0.0)
+    variance = np.maximum(s**2 - _quantisation_variance(step_per_m, dithered, r), 0.0)
     s = np.sqrt(variance)
     design = np.column_stack([np.ones_like(r), r**4])
     (a, b), *_ = np.linalg.lstsq(design, s**2, rcond=None)
