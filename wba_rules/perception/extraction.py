@@ -197,13 +197,14 @@ def best_shape(inlier_counts: dict[str, int]) -> str:
     return max(inlier_counts, key=lambda name: (inlier_counts[name], -_SHAPE_PREFERENCE.index(name)))
 
 
-def _one_round(segment: np.ndarray, alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.ndarray,
-               normals: np.ndarray, tolerance: np.ndarray, params: ExtractionParams,
+def _one_round(alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.ndarray, normals: np.ndarray,
+               tolerance: np.ndarray, params: ExtractionParams,
                rng: np.random.Generator) -> tuple[Model | None, np.ndarray] | None:
     """Best-of-three on the live points of a segment: the shape whose best hypothesis has the most inliers, refitted.
 
-    Returns the model and the mask of its inliers among the live points. The model is None
-    when the winner is curved but its inliers show no curvature: they lie on one plane within
+    ``points``, ``normals`` and ``tolerance`` are the segment's; ``alive`` marks the points no
+    earlier round took. Returns the model and the mask of its inliers among the live points.
+    The model is None when the winner is curved but its inliers show no curvature: they lie on one plane within
     the noise (a third of the distance threshold), while that plane is refused by the normal
     test. On a quantised depth image that is one depth step's slab across a surface seen
     obliquely: the points lie on the slab, the normals, estimated across several slabs,
@@ -211,7 +212,7 @@ def _one_round(segment: np.ndarray, alive: np.ndarray, searches: dict[str, Shape
     told from such points, so they are set aside rather than given a sphere or a cylinder of
     any radius.
     """
-    pts, nrm, tol = points[segment][alive], normals[segment][alive], tolerance[segment][alive]
+    pts, nrm, tol = points[alive], normals[alive], tolerance[alive]
     found = {}
     for name, search in searches.items():
         result = search.best(alive, rng)
@@ -313,12 +314,12 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
         if len(in_segment) <= params.tau_min:
             continue  # too small to decompose: no round would run
         alive = np.ones(len(in_segment), dtype=bool)
-        searches = _searches(points[in_segment], normals[in_segment], tol.distance_m[in_segment], params) \
-            if params.tau_min < len(in_segment) < params.tau_max else {}
+        own = points[in_segment], normals[in_segment], tol.distance_m[in_segment]
+        searches = _searches(*own, params) if params.tau_min < len(in_segment) < params.tau_max else {}
         rounds = 0
         while params.tau_min < alive.sum() < params.tau_max and rounds < params.max_rounds:
             rounds += 1
-            result = _one_round(in_segment, alive, searches, points, normals, tol.distance_m, params, rng)
+            result = _one_round(alive, searches, *own, params, rng)
             if result is None:
                 break
             model, mask = result

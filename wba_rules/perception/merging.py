@@ -141,7 +141,7 @@ def _hidden(start: np.ndarray, stop: np.ndarray, sensor: np.ndarray, surface: Mo
 
 def _touch(a: Piece, b: Piece, points: np.ndarray, tree_a: cKDTree, sensor: np.ndarray | None,
            occupancy: _Occupancy | None, params: ExtractionParams, tolerance: np.ndarray | None = None) -> bool:
-    distance, nearest = tree_a.query(points[b.members])
+    distance, nearest = tree_a.query(points[b.members], workers=-1)
     k = int(np.argmin(distance))
     # a gap narrower than the inlier distance there is noise or a depth step, not space
     if distance[k] <= max(params.cluster_eps_m, float(_limit(tolerance, b.members[k], params))):
@@ -240,11 +240,17 @@ def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionPara
     held = np.flatnonzero(owner >= 0)
     tree = cKDTree(points[held])
     absorbed: set[int] = set()
-    for k in order[:-1]:
+    # the neighbours of every point of the smaller pieces in one query: the tree does not change,
+    # only who owns its points does
+    smaller = order[:-1]
+    queried = np.concatenate([members[k] for k in smaller]) if smaller else np.zeros(0, dtype=np.int64)
+    gap, nearest = tree.query(points[queried], k=8, distance_upper_bound=params.cluster_eps_m, workers=-1)
+    start = np.cumsum([0] + [len(members[k]) for k in smaller])
+    for position, k in enumerate(smaller):
+        rows = slice(start[position], start[position + 1])
         own = points[members[k]]
-        distance, nearest = tree.query(own, k=8, distance_upper_bound=params.cluster_eps_m)
-        near = owner[held[nearest[np.isfinite(distance)]]]
-        touching = sorted({int(j) for j in near if j != k and j not in absorbed and rank[int(j)] > rank[k]})
+        near = np.unique(owner[held[nearest[rows][np.isfinite(gap[rows])]]])
+        touching = [int(j) for j in near if j != k and j not in absorbed and rank[int(j)] > rank[k]]
         if not touching:
             continue
         distance = np.stack([residuals_of(pieces[j].model, own, np.zeros_like(own))[0][0] for j in touching])

@@ -178,7 +178,7 @@ def _spreads(points: np.ndarray, tree, queries: np.ndarray, radius_m: np.ndarray
     Up to ``_MAX_NEIGHBOURS`` points are drawn at random from the ball, not the nearest ones,
     whose ball would shrink into the slab of a noisy surface and see less than its depth.
     """
-    balls = tree.query_ball_point(points[queries], radius_m)
+    balls = tree.query_ball_point(points[queries], radius_m, workers=-1)
     chosen = np.zeros((len(queries), _MAX_NEIGHBOURS), dtype=np.int64)
     found = np.zeros((len(queries), _MAX_NEIGHBOURS), dtype=bool)
     for k, ball in enumerate(balls):
