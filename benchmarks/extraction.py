@@ -258,7 +258,8 @@ def run_ours(cloud: wba_rules.Cloud, frame: wba_rules.WorldFrame | None, repeat:
              truth=None) -> tuple[Run, wba_rules.Extraction]:
     seconds, extraction = timed(lambda: wba_rules.extract_primitives(cloud, params=PARAMS, frame=frame, rng=0),
                                 repeat)
-    score = match_primitives(extraction.primitives, truth.truths, truth.labels) if truth is not None else None
+    score = match_primitives(extraction.primitives, truth.truths, truth.labels, truth.parts, truth.part_labels) \
+        if truth is not None else None
     types = [p.type for p in extraction.primitives]
     return Run(seconds, seconds, len(types), type_counts(types), score), extraction
 
@@ -380,7 +381,8 @@ def run_cgal(work: WorkingCloud, repeat: int, truth=None) -> Run:
     seconds, infos = timed(lambda: list(CGAL.efficient_RANSAC(point_set, shape_map, **CGAL_SETTINGS)), repeat)
     voxel_labels = cgal_labels(point_set, shape_map)
     shapes = cgal_shapes(work, voxel_labels, infos)
-    score = match_primitives(shapes, truth.truths, truth.labels) if truth is not None else None
+    score = match_primitives(shapes, truth.truths, truth.labels, truth.parts, truth.part_labels) \
+        if truth is not None else None
     total = work.voxel_s + work.normals_s + seconds
     return Run(total, seconds, len(shapes), type_counts([s.type for s in shapes]), score)
 

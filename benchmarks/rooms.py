@@ -6,7 +6,9 @@ pipe, a pole, a ball and a mug on the box, seen by one Kinect-like 640x480 camer
 the transform is the identity), default parameters and ``rng=0``; the time is that call's
 wall time. Scores are from ``wba_rules.perception.evaluation.match_primitives``: a truth is
 found when its best match by inlier IoU has its type and IoU >= 0.5; recall = found truths /
-truths, precision = primitives that are some truth's found match / primitives.
+truths, precision = primitives that are some truth's found match / primitives, leaving out the
+fits to the scene's parts (a pipe's end disks, the mug's top: surfaces that are there but are no
+truths); the "strict" column counts those as errors.
 
 Run it with ``.venv/bin/python benchmarks/rooms.py [--seeds 0 1 2 3] [--noise-mm 2 5]``.
 """
@@ -32,7 +34,7 @@ from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.synthetic import KINECT, NOISE_MODELS, PinholeCamera, make_room, points_in_camera
 
 HEADERS = ["noise", "segments", "seed", "noise mm", "points", "truths", "primitives", "found", "recall", "precision",
-           "on no truth", "radius err %", "time s"]
+           "strict", "on parts", "radius err %", "time s"]
 
 
 def camera_of(size: str) -> PinholeCamera:
@@ -47,6 +49,11 @@ def radius_error_percent(score: Score, scene) -> str:
     errors = [m.radius_error_m / scene.truths[m.truth].model["radius"] for m in score.matches
               if m.found and m.radius_error_m is not None]
     return f"{100 * statistics.median(errors):.1f}" if errors else "-"
+
+
+def strict_precision(score: Score) -> float:
+    """Precision with the fits to parts counted as errors (this benchmark's precision before parts were left out)."""
+    return len({m.primitive for m in score.matches if m.found}) / score.primitives if score.primitives else 1.0
 
 
 def machine_lines() -> list[str]:
@@ -77,12 +84,10 @@ def run_scene(seed: int, noise_m: float, noise_model: str, setting: str, segment
     params = ExtractionParams(noise=setting, segmentation=segmentation)
     extraction = wba_rules.extract_primitives(cloud, params, frame=frame, rng=0)
     seconds = time.perf_counter() - start
-    score = match_primitives(extraction.primitives, scene.truths, scene.labels)
-    # primitives whose inliers are mostly points of no truth (cylinder ends, the mug's top)
-    stray = sum(np.mean(scene.labels[p.inlier_indices] < 0) > 0.5 for p in extraction.primitives)
+    score = match_primitives(extraction.primitives, scene.truths, scene.labels, scene.parts, scene.part_labels)
     row = [setting, segmentation, str(seed), f"{noise_m * 1e3:g}", f"{len(scene.points):,}", str(len(scene.truths)),
            str(len(extraction.primitives)), str(score.truths_found), f"{score.recall:.2f}", f"{score.precision:.2f}",
-           str(stray), radius_error_percent(score, scene), f"{seconds:.1f}"]
+           f"{strict_precision(score):.2f}", str(score.on_parts), radius_error_percent(score, scene), f"{seconds:.1f}"]
     return row, score
 
 
@@ -150,7 +155,8 @@ def main(argv: list[str] | None = None) -> int:
                 run = baseline.run_cgal(work, 1, truth=scene)
                 rows.append(["CGAL", "-", str(seed), f"{noise_mm:g}", f"{len(scene.points):,}", str(len(scene.truths)),
                              str(run.found), str(run.score.truths_found), f"{run.score.recall:.2f}",
-                             f"{run.score.precision:.2f}", "-", radius_error_percent(run.score, scene),
+                             f"{run.score.precision:.2f}", f"{strict_precision(run.score):.2f}",
+                             str(run.score.on_parts), radius_error_percent(run.score, scene),
                              f"{run.seconds:.1f}"])
                 scores.setdefault("CGAL efficient_RANSAC", []).append(run.score)
     print(text_table(rows))
@@ -159,7 +165,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{setting}: mean recall {statistics.mean(s.recall for s in found):.2f}, mean precision "
               f"{statistics.mean(s.precision for s in found):.2f} over {len(found)} scenes")
     print("radius err %: the median relative radius error of the cylinders and spheres found in a scene")
-    print("'on no truth': primitives whose inliers are mostly unlabelled points")
+    print("'on parts': primitives fitted to a part of the scene (a pipe's end, the mug's top), not scored; 'strict': "
+          "the precision with them counted as errors")
     print(f"total time {time.perf_counter() - started:.0f} s (scene generation included)")
     return 0
 

@@ -4,14 +4,16 @@ For each scan (the PCL frames, the SICK time-of-flight scan in mm, the staircase
 and SUN depth images and a slambook2 frame, read with their documented encodings and
 intrinsics) and each ``--noise`` setting: the primitives found, how many are cylinders and
 spheres, the depth step found, and the wall time of ``extract_primitives`` (defaults but the
-noise, ``--up auto``, ``rng=0``). A scan that is not there is listed as missing.
+noise and the segmentation, ``--up auto``, ``rng=0``). A scan that is not there is listed as missing.
 
-Run it with ``.venv/bin/python benchmarks/scans.py [--noise none auto] [--data DIR]``.
+Run it with ``.venv/bin/python benchmarks/scans.py [--noise none auto] [--segmentation lccp euclidean]
+[--data DIR]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import sys
 import time
 import warnings
@@ -39,13 +41,15 @@ SCANS = {
                                                    "depth_encoding": "sun"}),
     "slambook2 1": ("slambook2-rgbd/depth/1.pgm", {"intrinsics": "518,519,325.5,253.5", "depth_scale": 1000}),
 }
-HEADERS = ["scan", "noise", "primitives", "cylinders", "spheres", "depth step", "time s"]
+HEADERS = ["scan", "noise", "segments", "primitives", "cylinders", "spheres", "depth step", "time s"]
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--noise", nargs="+", default=["none", "auto"], metavar="SETTING",
                         help="ExtractionParams.noise settings to compare (default none auto)")
+    parser.add_argument("--segmentation", nargs="+", default=[ExtractionParams().segmentation], metavar="METHOD",
+                        help="ExtractionParams.segmentation methods to compare (default: the default)")
     parser.add_argument("--data", type=Path, default=REPO.parent / "shared" / "data",
                         help="the shared data folder (default ../shared/data beside the repository)")
     args = parser.parse_args(argv)
@@ -53,18 +57,19 @@ def main(argv: list[str] | None = None) -> int:
     for name, (relative, options) in SCANS.items():
         path = args.data / relative
         if not path.exists():
-            rows.append([name, "-", "missing", "", "", "", ""])
+            rows.append([name, "-", "-", "missing", "", "", "", ""])
             continue
         cloud = load_cloud(path, **options)
-        for setting in args.noise:
-            print(f"  {name}, noise={setting} ...", file=sys.stderr, flush=True)
+        for setting, segmentation in itertools.product(args.noise, args.segmentation):
+            print(f"  {name}, noise={setting}, {segmentation} ...", file=sys.stderr, flush=True)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # FrameWarnings of the staircase and SICK: known, see the guide
                 start = time.perf_counter()
-                found = wba_rules.extract_primitives(cloud, ExtractionParams(noise=setting), rng=0)
+                params = ExtractionParams(noise=setting, segmentation=segmentation)
+                found = wba_rules.extract_primitives(cloud, params, rng=0)
                 seconds = time.perf_counter() - start
             types = Counter(p.type for p in found.primitives)
-            rows.append([name, setting, str(len(found.primitives)), str(types["cylinder"]), str(types["sphere"]),
+            rows.append([name, setting, segmentation, str(len(found.primitives)), str(types["cylinder"]), str(types["sphere"]),
                          f"{found.noise.step_per_m:.3g}", f"{seconds:.1f}"])
     widths = [max(len(h), *(len(r[k]) for r in rows)) for k, h in enumerate(HEADERS)]
     for line in (HEADERS, ["-" * w for w in widths], *rows):

@@ -305,6 +305,29 @@ def test_a_surface_with_too_few_points_is_no_truth():
         len(members(full, t.name)) for t in full.truths if t.name not in {u.name for u in scene.truths})
 
 
+@pytest.mark.parametrize("seed", SEEDS)
+def test_every_point_of_no_truth_is_on_a_part_and_the_parts_are_the_cylinders_ends(seed):
+    scene = room(seed)
+    assert ((scene.labels >= 0) ^ (scene.part_labels >= 0)).all()  # no clutter in the room: each point is one or other
+    names = {part.name for part in scene.parts}
+    assert names <= {"pipe end +1", "pipe end -1", "mug end +1", "pole end +1"} and "mug end +1" in names
+    for k, part in enumerate(scene.parts):
+        points = scene.points[scene.part_labels == k]
+        cylinder = truth_named(scene, part.name.split()[0]).model
+        # a disk across the cylinder's axis, at one of its ends, within its radius
+        assert np.allclose(np.abs(part.model["normal"]), np.abs(cylinder["axis"]))
+        assert np.abs(points @ part.model["normal"] + part.model["offset"]).max() < ON_SURFACE_M, part.name
+        assert abs(abs((part.model["center"] - cylinder["point"]) @ cylinder["axis"]) - cylinder["length"] / 2) < 1e-12
+        assert np.linalg.norm(points - part.model["center"], axis=1).max() <= cylinder["radius"] + ON_SURFACE_M
+
+
+def test_a_truth_with_too_few_points_becomes_a_part():
+    scene = make_room(0, noise_m=0.0, min_truth_points=3000)
+    assert {"mug", "ball"} <= {part.name for part in scene.parts}
+    ball = next(k for k, part in enumerate(scene.parts) if part.name == "ball")
+    assert (scene.part_labels == ball).sum() == len(members(room(0), "ball"))
+
+
 @pytest.mark.parametrize("kwargs, name", [({"noise_m": -0.001}, "noise_m"), ({"noise_model": "linear"}, "noise_model"),
                                           ({"reference_range_m": 0.0}, "reference_range_m"),
                                           ({"max_depth_m": float("nan")}, "max_depth_m"),
@@ -425,3 +448,35 @@ def test_no_primitives_and_no_truths():
 def test_repeated_primitive_ids_are_refused():
     with pytest.raises(ValueError, match=r"repeated: \['P0'\]"):
         score((PERFECT[0], primitive("P0", "cylinder", range(100, 150))))
+
+
+# A part of the scene on points 180-189 (a disk, a plane): fits to it are neither truths nor errors.
+PARTS = (GroundTruth("plane", {"normal": np.array([1.0, 0.0, 0.0]), "offset": 0.0}, "pipe end"),)
+PART_LABELS = np.concatenate([np.full(180, -1), np.full(10, 0), np.full(10, -1)])
+
+
+def test_a_fit_to_a_part_is_left_out_of_precision():
+    s = match_primitives((*PERFECT, primitive("P3", "plane", range(180, 190))), TRUTHS, LABELS, PARTS, PART_LABELS)
+    assert (s.recall, s.precision, s.on_parts, s.primitives) == (1.0, 1.0, 1, 4)
+    assert score((*PERFECT, primitive("P3", "plane", range(180, 190)))).precision == 3 / 4  # without the parts
+
+
+def test_a_fit_to_a_part_of_the_wrong_type_or_mostly_off_it_is_an_error():
+    wrong_type = primitive("P3", "sphere", range(180, 190))
+    half_off = primitive("P3", "plane", range(180, 200))  # 10 of its 20 inliers on the part: not more than half
+    for extra in (wrong_type, half_off):
+        s = match_primitives((*PERFECT, extra), TRUTHS, LABELS, PARTS, PART_LABELS)
+        assert (s.on_parts, s.precision) == (0, 3 / 4)
+
+
+def test_only_a_primitive_that_is_no_truths_found_match_is_a_fit_to_a_part():
+    # the plane truth's match also covers the part's points, more of them than its own
+    labels = np.concatenate([np.full(10, 0), np.full(30, -1)])
+    part_labels = np.concatenate([np.full(10, -1), np.full(30, 0)])
+    s = match_primitives((primitive("P0", "plane", range(40)),), TRUTHS[:1], labels, PARTS, part_labels)
+    assert s.matches[0].iou == 0.25 and not s.matches[0].found
+    assert (s.on_parts, s.precision) == (1, 1.0)  # not found, so it is the part's fit
+    labels = np.concatenate([np.full(30, 0), np.full(10, -1)])
+    part_labels = np.concatenate([np.full(30, -1), np.full(10, 0)])
+    s = match_primitives((primitive("P0", "plane", range(40)),), TRUTHS[:1], labels, PARTS, part_labels)
+    assert s.matches[0].found and (s.on_parts, s.precision) == (0, 1.0)

@@ -5,11 +5,14 @@ type). A truth is *found* when that best match has the truth's type and an IoU o
 ``FOUND_IOU`` (0.5). Then
 
 * recall = found truths / truths, and
-* precision = primitives that are the found match of some truth / primitives,
+* precision = primitives that are the found match of some truth / primitives scored,
 
-each primitive counted once. Fragments of a truth beyond its best match, and fits to
-clutter or to surfaces that are no truth, lower precision; a truth missed, split so finely
-that no piece reaches the IoU, or found as the wrong type lowers recall.
+each primitive counted once. A scene's *parts* (surfaces that are there but are not truths:
+a pipe's end disks, a box face seen edge-on) are not scored: a primitive of a part's type
+with most of its inliers on that part, and no truth's found match, is left out of precision
+(``Score.on_parts``). Fragments of a truth beyond its best match, fits to clutter, and fits
+to a part of the wrong type lower precision; a truth missed, split so finely that no piece
+reaches the IoU, or found as the wrong type lowers recall.
 """
 
 from __future__ import annotations
@@ -45,11 +48,12 @@ class Match:
 @dataclass(frozen=True)
 class Score:
     matches: tuple[Match, ...]
-    primitives: int = 0  # how many primitives were scored
+    primitives: int = 0  # how many primitives there were
+    on_parts: int = 0  # of those, fits to a part of the scene, not scored
 
     @property
     def extra_primitives(self) -> int:
-        """Primitives that are no truth's best match: fragments, and fits to clutter."""
+        """Primitives that are no truth's best match: fragments, fits to clutter and to parts."""
         return self.primitives - len({m.primitive for m in self.matches if m.primitive is not None})
 
     @property
@@ -64,10 +68,11 @@ class Score:
 
     @property
     def precision(self) -> float:
-        """Primitives that are the found match of some truth / primitives, each counted once;
-        1.0 when there are no primitives (none is wrong)."""
+        """Primitives that are the found match of some truth / primitives scored (all but the fits
+        to parts), each counted once; 1.0 when no primitive is scored (none is wrong)."""
         matched = {m.primitive for m in self.matches if m.found}
-        return len(matched) / self.primitives if self.primitives else 1.0
+        scored = self.primitives - self.on_parts
+        return len(matched) / scored if scored else 1.0
 
     @property
     def type_accuracy(self) -> float:
@@ -95,13 +100,15 @@ def _angle_deg(a, b) -> float:
     return float(np.degrees(np.arccos(min(1.0, cosine))))
 
 
-def match_primitives(primitives: tuple[Primitive, ...], truths: tuple[GroundTruth, ...],
-                     labels: np.ndarray) -> Score:
+def match_primitives(primitives: tuple[Primitive, ...], truths: tuple[GroundTruth, ...], labels: np.ndarray,
+                     parts: tuple[GroundTruth, ...] = (), part_labels: np.ndarray | None = None) -> Score:
     """Match each truth to the primitive whose inliers overlap its points most (by IoU).
 
     ``labels`` gives the truth index of each input point (-1 for none); primitive inlier
-    indices refer to the same points. Primitive ids must be unique: precision counts the
-    primitives matched by their id.
+    indices refer to the same points. ``parts`` and ``part_labels``, a
+    :class:`~wba_rules.perception.synthetic.Scene`'s, give the surfaces that are not scored
+    and the part of each point (-1 for none).
+    Primitive ids must be unique: precision counts the primitives matched by their id.
 
     Raises
     ------
@@ -133,5 +140,19 @@ def match_primitives(primitives: tuple[Primitive, ...], truths: tuple[GroundTrut
         if same and truth.type in ("cylinder", "sphere"):
             radius = abs(best.radius - truth.model["radius"])
         matches.append(Match(k, best.id, best_iou, same, angle, radius))
-    return Score(tuple(matches), len(primitives))
+    found = {m.primitive for m in matches if m.found}
+    on_parts = 0 if part_labels is None else sum(
+        p.id not in found and _on_part(p, parts, part_labels) for p in primitives)
+    return Score(tuple(matches), len(primitives), on_parts)
+
+
+def _on_part(primitive: Primitive, parts: tuple[GroundTruth, ...], part_labels: np.ndarray) -> bool:
+    """More than half the primitive's inliers lie on one part, of the primitive's type."""
+    on = part_labels[primitive.inlier_indices]
+    on = on[on >= 0]
+    if 2 * len(on) <= primitive.inlier_count:
+        return False
+    values, counts = np.unique(on, return_counts=True)
+    k = int(values[np.argmax(counts)])
+    return 2 * int(counts.max()) > primitive.inlier_count and parts[k].type == primitive.type
 

@@ -58,6 +58,13 @@ class Scene:
     pixels : (N,) int64 array or None
         The pixel ``row * width + col`` each point was seen in (:func:`make_room`), else None.
     image_shape : (height, width) or None
+    parts : tuple of GroundTruth
+        Surfaces that are there but are not truths (:func:`make_room`): the cylinders' ends,
+        and the faces hit by too few rays to be a truth. A primitive fitted to one is neither
+        a found truth nor an error (see :func:`~wba_rules.perception.evaluation.match_primitives`).
+    part_labels : (N,) int array or None
+        Index into ``parts`` of each point, -1 for the points of truths (and of clutter and
+        outliers); None when the scene has no parts.
     """
 
     points: np.ndarray
@@ -67,6 +74,8 @@ class Scene:
     world_from_camera: np.ndarray | None = None
     pixels: np.ndarray | None = None
     image_shape: tuple[int, int] | None = None
+    parts: tuple[GroundTruth, ...] = ()
+    part_labels: np.ndarray | None = None
 
 
 def _facing(points: np.ndarray, normals: np.ndarray, sensor: np.ndarray) -> np.ndarray:
@@ -203,6 +212,7 @@ class _Surface:
     name: str
     hit: _Hit            # (origin (3,), unit directions (P, 3)) -> (P,) range to the hit, inf where missed
     truth: GroundTruth | None  # None for an occluder that is never a truth
+    part: GroundTruth | None = None  # an occluder's own shape: a part of an object, not scored
 
 
 def _in_front(t: np.ndarray, keep: np.ndarray) -> np.ndarray:
@@ -268,8 +278,11 @@ def _cylinder(name: str, middle, axis, radius: float, length: float, caps: tuple
     surfaces = [_Surface(name, partial(_hit_cylinder, middle=middle, axis=axis, radius=radius, length=length),
                          GroundTruth("cylinder", model, name))]
     for end in caps:
-        cap = partial(_hit_disk, center=middle + end * axis * length / 2, normal=axis, radius=radius)
-        surfaces.append(_Surface(f"{name} end {end:+d}", cap, None))
+        center = middle + end * axis * length / 2
+        cap = partial(_hit_disk, center=center, normal=axis, radius=radius)
+        disk = GroundTruth("plane", {"normal": axis, "offset": -float(axis @ center), "center": center,
+                                     "radius": radius}, f"{name} end {end:+d}")
+        surfaces.append(_Surface(f"{name} end {end:+d}", cap, None, disk))
     return surfaces
 
 
@@ -422,8 +435,9 @@ def make_room(rng: np.random.Generator | int | None = 0, *, noise_m: float = 0.0
     scene is about: a pipe is one cylinder to grasp, not a cylinder and two disks, and a
     mug's rim is not a surface to put things on. They are also small: from the default
     viewpoints the pipe's near end gets 150-600 points and the mug's top 50-130, against
-    thousands for every truth but the mug (250-500). A primitive fitted to one counts
-    against precision like a fit to clutter. Cylinder ends that rest on a surface (the
+    thousands for every truth but the mug (250-500). They are the scene's ``parts``, with
+    the faces hit by too few rays: a primitive fitted to one is neither a found truth nor an
+    error. Cylinder ends that rest on a surface (the
     pole's and the mug's bottoms) can never be seen and are left out, as is the box's bottom.
 
     Noise moves each point along its ray (the range is measured, the direction is the
@@ -443,11 +457,15 @@ def make_room(rng: np.random.Generator | int | None = 0, *, noise_m: float = 0.0
     nearest, distance = nearest[pixels], ranges[nearest[pixels], pixels]
     counts = np.bincount(nearest, minlength=len(surfaces))
     truths: list[GroundTruth] = []
-    surface_label = np.full(len(surfaces), -1)
+    parts: list[GroundTruth] = []
+    surface_label, surface_part = np.full(len(surfaces), -1), np.full(len(surfaces), -1)
     for k, surface in enumerate(surfaces):
         if surface.truth is not None and counts[k] >= min_truth_points:
             surface_label[k] = len(truths)
             truths.append(surface.truth)
+        elif counts[k] and (surface.truth or surface.part) is not None:
+            surface_part[k] = len(parts)
+            parts.append(surface.truth or surface.part)
     sigma = noise_m if noise_model == "constant" else noise_m * (distance / reference_range_m) ** 2
     measured = distance + rng.standard_normal(len(distance)) * sigma
     if depth_step_per_m > 0:
@@ -456,7 +474,7 @@ def make_room(rng: np.random.Generator | int | None = 0, *, noise_m: float = 0.0
         measured = 1.0 / (disparity * depth_step_per_m) / z_per_range
     points = origin + measured[:, None] * directions[pixels]
     return Scene(points, surface_label[nearest], tuple(truths), origin.copy(), world_from_camera,
-                 pixels.astype(np.int64), (camera.height, camera.width))
+                 pixels.astype(np.int64), (camera.height, camera.width), tuple(parts), surface_part[nearest])
 
 
 def points_in_camera(scene: Scene) -> np.ndarray:
