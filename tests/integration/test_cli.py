@@ -44,6 +44,20 @@ def test_extract_writes_the_documented_json(scene_file, tmp_path, capsys):
     assert read_primitives(out).primitives
 
 
+def test_the_command_line_and_the_library_find_the_same_primitives_for_a_seed(scene_file, tmp_path):
+    # with --up auto the frame draws from the seed too: each must draw from the seed the same way
+    import wba_rules
+    from wba_rules.input import load_cloud
+
+    out = tmp_path / "p.json"
+    assert main(["extract", str(scene_file), "--seed", "3", "-o", str(out)]) == 0
+    library = wba_rules.extract_primitives(load_cloud(scene_file), rng=3)
+    cli = read_primitives(out)
+    assert [(p.type, p.inlier_count) for p in cli.primitives] == \
+        [(p.type, p.inlier_count) for p in library.primitives]
+    assert np.allclose(cli.world_from_input, library.frame.world_from_input)
+
+
 def test_extract_prints_a_table_without_output(scene_file, capsys):
     assert main(["extract", str(scene_file), "--up", "0,0,1", "--shapes", "plane"]) == 0
     table = capsys.readouterr().out

@@ -20,16 +20,17 @@ def _extract(scene, params=None, seed=0):
 
 
 # Accuracy over seeds 0-3, as means (one seed's luck neither passes nor fails a change). Measured
-# on 2026-12-15 with LCCP segments (the default), small parts pooled, local optimisation until the
+# on 2026-12-15 with the defaults (--noise auto, euclidean segments), local optimisation until the
 # inliers stop growing, and fragments merged (noise: type accuracy, max normal/axis error deg, max
 # radius error m, mean inlier IoU, primitives beyond the 8 true ones):
-#   1 mm: 1.00, 0.060, 0.0001, 0.992, 0.0    3 mm: 1.00, 0.152, 0.0004, 0.982, 0.0
-#   5 mm: 1.00, 0.365, 0.0013, 0.879, 0.5 (euclidean segments: 0.264, 0.0012, 0.888, 0.75)
+#   1 mm: 1.00, 0.053, 0.0001, 0.992, 0.0    3 mm: 1.00, 0.151, 0.0004, 0.976, 0.0
+#   5 mm: 1.00, 0.286, 0.0007, 0.962, 0.5
+# (With --noise none and LCCP segments, the defaults before: 5 mm 1.00, 0.365, 0.0013, 0.879, 0.5.)
 # Each bound allows about 1.5 times today's error (1 - IoU for the IoU; a whole primitive more
 # where 1.5 times is less than one), so a change that doubles an error fails.
 SEEDS = range(4)
-BOUNDS = [(0.001, 0.95, 0.09, 0.00015, 0.987, 0.5), (0.003, 0.95, 0.23, 0.0006, 0.972, 0.5),
-          (0.005, 0.95, 0.55, 0.002, 0.818, 1.5)]
+BOUNDS = [(0.001, 0.95, 0.08, 0.00015, 0.988, 0.5), (0.003, 0.95, 0.23, 0.0006, 0.964, 0.5),
+          (0.005, 0.95, 0.43, 0.0011, 0.943, 1.5)]
 
 
 @pytest.mark.parametrize("noise, accuracy, angle, radius, iou, extra", BOUNDS)
@@ -45,6 +46,16 @@ def test_ground_truth_is_recovered(noise, accuracy, angle, radius, iou, extra):
     assert mean["max_radius_error_m"] <= radius, mean
     assert mean["mean_iou"] >= iou, mean
     assert mean["extra_primitives"] <= extra, mean
+
+
+@pytest.mark.parametrize("seed", [2, 3])
+def test_a_thin_rail_in_noise_as_large_as_its_radius_is_a_cylinder(seed):
+    # Flat within the 15 mm inlier distance of 5 mm noise, and its normals, estimated over more
+    # than its radius, look flat too; but a plane leaves it more than the noise.
+    scene = make_scene(seed, noise_m=0.005, spacing_m=SPACING_M)
+    rail = next(k for k, t in enumerate(scene.truths) if t.type == "cylinder" and t.model["radius"] < 0.025)
+    match = match_primitives(_extract(scene).primitives, scene.truths, scene.labels).matches[rail]
+    assert match.found and match.type_correct, match
 
 
 def test_four_point_sphere_sampler_also_finds_the_balls():

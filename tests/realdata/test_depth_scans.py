@@ -52,10 +52,13 @@ def tum(data_dir):
 
 @pytest.fixture(scope="module")
 def nyu_runs(data_dir):
-    """The NYU frame with the default thresholds, and with the noise measured (its depth steps dithered)."""
+    """The NYU frame with the fixed thresholds, with the noise measured (its depth steps dithered: the default),
+    and with the noise measured and LCCP segments."""
     path = data_dir / "tum-nyu-sun" / "NYU_depth.pgm"
     cloud = load_cloud(path, intrinsics=NYU_INTRINSICS, depth_encoding="nyu")
-    return {noise: extract_primitives(cloud, ExtractionParams(noise=noise), rng=0) for noise in ("none", "auto")}
+    runs = {noise: extract_primitives(cloud, ExtractionParams(noise=noise), rng=0) for noise in ("none", "auto")}
+    runs["auto, lccp"] = extract_primitives(cloud, ExtractionParams(noise="auto", segmentation="lccp"), rng=0)
+    return runs
 
 
 @pytest.fixture(scope="module", params=["none", "auto"])
@@ -125,9 +128,11 @@ def test_the_nyu_pole_is_a_thin_vertical_cylinder_at_the_left_edge(nyu):
 
 def test_with_the_noise_measured_the_nyu_box_front_is_a_vertical_plane_on_the_floor(nyu_runs):
     """The cardboard box on the floor, columns 300-440 and rows 340-420 of the depth image: its front is
-    a vertical face a few centimetres above the floor. With the default thresholds the box comes as
-    slabs of constant depth, planes facing the camera 14 degrees off vertical, not its face."""
-    found = nyu_runs["auto"]
+    a vertical face a few centimetres above the floor. With ``--noise none`` the box comes as slabs of
+    constant depth, planes facing the camera 14 degrees off vertical, not its face. The box stands on
+    the floor with clutter in it: LCCP's segments, cut at the concave edges, find its front with every
+    seed of 0-3; the default euclidean segments, which join it to the floor, with seeds 1 and 2 only."""
+    found = nyu_runs["auto, lccp"]
     floor = max((p for p in found.primitives if _upward(p)), key=lambda p: p.area)
 
     def in_box_region(p):

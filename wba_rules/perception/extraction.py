@@ -41,12 +41,18 @@ _SHAPE_PREFERENCE = ("plane", "sphere", "cylinder")
 _LOCAL_REFIT_POINTS = 1500
 _LOCAL_STEPS = 5
 # Curved inliers that all lie this close to one plane (a fraction of the distance threshold,
-# for this quantile of them) are taken to be a plane.
+# for this quantile of them), and that the plane fits about as well as the curved model (its
+# rms at most this ratio of the model's), are taken to be a plane.
 _FLAT_QUANTILE = 0.95
 _FLAT_FRACTION = 1.0
+_FLAT_RMS_RATIO = 1.1
+# Normals that spread less than this fraction of the normal threshold (by their mean
+# resultant) do not bend: the surface under them is flat whatever the points say.
+_BEND_FRACTION = 0.5
 # Curved inliers this close to one plane (a fraction of the distance threshold, 3 sigma: so
 # within the noise) show no curvature at all: a curved fit to them is decided by normals alone.
 _SLAB_FRACTION = 1.0 / 3.0
+_EXACT_M = 1e-9  # fits of exact points differ by rounding alone
 
 
 @dataclass(frozen=True)
@@ -168,6 +174,31 @@ def _flat_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[Model, fl
         deviation
 
 
+def _fits_as_well(plane: Model, curved: Model, points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
+                  rng: np.random.Generator) -> bool:
+    """The plane explains ``points`` as well as the curved model: its normals do not bend, or
+    the plane's rms is at most ``_FLAT_RMS_RATIO`` times the curved model's, refitted to them
+    by distance alone.
+
+    A thin rail seen through noise as large as its radius lies within the distance threshold
+    of a plane, but the plane leaves it more than the noise (rms 6.6 mm against the cylinder's
+    4.6 mm, for a 2 cm rail at 5 mm noise), and its normals, though estimated over more than
+    its radius and so flatter than it, still turn about its axis (a median 20-25 degrees from
+    the plane's). A large radius fitted to a flat face leaves the same rms as the plane. The
+    edge between two depth steps of a flat floor is fitted closer by a thin cylinder than by
+    one plane, but the floor's normals there are all alike.
+    """
+    resultant = float(np.linalg.norm(normals.mean(axis=0))) if len(normals) else 1.0
+    if np.degrees(np.arccos(min(resultant, 1.0))) < params.normal_threshold_deg * _BEND_FRACTION:
+        return True
+    if len(points) > _LOCAL_REFIT_POINTS:
+        points = points[rng.choice(len(points), _LOCAL_REFIT_POINTS, replace=False)]
+    no_normals = np.zeros_like(points)
+    curved = refit(curved, points, no_normals, rng) or curved
+    rms = [float(np.sqrt(np.mean(residuals_of(m, points, no_normals)[0][0] ** 2))) for m in (plane, curved)]
+    return rms[0] <= _FLAT_RMS_RATIO * rms[1] + _EXACT_M
+
+
 def sagitta(model: Model, points: np.ndarray) -> float:
     """How far a curved model's surface bends away from its chord over ``points``: R (1 - cos a),
     with a the angle (this quantile of them) between a point's direction from the centre (the
@@ -241,10 +272,14 @@ def _one_round(alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.n
     if model.shape != "plane":
         # A cylinder or sphere of large radius seen over a small patch (a stair riser, a box
         # face) explains the points as well as a plane; the simpler model is the truer one.
+        # Not so a thin rail in noise as large as its radius: flat within the threshold, but
+        # the plane leaves more than the noise.
         limit = float(np.median(tol[mask]))
         flat = _flat_plane(pts[mask], rng)
         if flat is not None and flat[1] <= limit * _FLAT_FRACTION:
-            plane_mask = inlier_mask(flat[0], pts, nrm, params, tol)[0] if "plane" in params.shape_list else None
+            plane_mask = inlier_mask(flat[0], pts, nrm, params, tol)[0] \
+                if "plane" in params.shape_list and _fits_as_well(flat[0], model, pts[mask], nrm[mask], params, rng) \
+                else None
             if plane_mask is not None and plane_mask.sum() >= params.min_inliers:
                 return flat[0], plane_mask
             if flat[1] <= limit * _SLAB_FRACTION:
@@ -294,7 +329,9 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
         raise CloudError(f"only {len(cloud)} valid points, fewer than tau_min = {params.tau_min}", source=cloud.source)
     _check_not_degenerate(cloud.points, cloud.source)
     clock = {"start": time.perf_counter()}
-    frame = frame or world_frame(cloud, up="auto", rng=rng)
+    # an int seed gives the frame its own stream, as `wba extract --seed` does, so that the
+    # library and the command line find the same primitives
+    frame = frame or world_frame(cloud, up="auto", rng=seed if seed is not None else rng)
     world = frame.apply(cloud.points)
     sensor = frame.apply(cloud.sensor_origin_m[None])[0]
     work = working_cloud(world, sensor, params, depths=cloud.points[:, 2], clock=clock)

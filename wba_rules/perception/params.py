@@ -33,13 +33,13 @@ class ExtractionParams:
                                  "estimation; a point with fewer than 3 neighbours in it uses up to 10 within "
                                  "3x the radius, and with fewer still gets no normal and fits nothing", "m")
     normal_max_nn: int = param(30, Interval(int, 3, 1000), "most neighbours used for one normal", "points")
-    noise: str = param("none", OptionOrNumber(("none", "auto", "kinect"), Interval(float, 0.0, 0.5)),
+    noise: str = param("auto", OptionOrNumber(("none", "auto", "kinect"), Interval(float, 0.0, 0.5)),
                        "depth noise the thresholds follow (see wba_rules.perception.noise): 'none' keeps the fixed "
                        "thresholds, 'auto' estimates sigma(range) from the cloud, 'kinect' is the published quadratic "
                        "model, a number is a constant sigma in metres; the values used are recorded", "")
     segment_eps_m: float = param(0.02, _LENGTH_M, "neighbour distance of the euclidean clustering that "
                                  "splits the cloud into segments", "m")
-    segmentation: str = param("lccp", Options(("lccp", "euclidean", "none")), "how the cloud is cut into "
+    segmentation: str = param("euclidean", Options(("lccp", "euclidean", "none")), "how the cloud is cut into "
                               "the segments Algorithm 1 decomposes one by one: LCCP's locally convex parts (Stein "
                               "et al. 2014, the paper's), euclidean clusters (segment_eps_m), or one segment")
     lccp_voxel_m: float = param(0.0075, _LENGTH_M, "LCCP: edge of the voxels supervoxels are built on (PCL's "

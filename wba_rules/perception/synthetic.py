@@ -404,8 +404,9 @@ def make_room(rng: np.random.Generator | int | None = 0, *, noise_m: float = 0.0
     camera : PinholeCamera, default KINECT
         640x480 pixels, fx = fy = 525, cx = 319.5, cy = 239.5.
     min_truth_points : int, default 100
-        A surface hit by fewer rays is not a truth (its points are labelled -1): a box face
-        seen edge-on, or one that is hidden, is not something an extractor could find.
+        A surface hit by fewer rays is not a truth (its points are labelled -1, and it is one
+        of the scene's ``parts``): a box face seen edge-on, or one that is hidden, is not
+        something an extractor could find.
     depth_step_per_m : float, default 0.0
         Quantise the measured depth as a disparity sensor does: depth is ``1 / (k q)`` for
         integers k (disparity in steps of q), so consecutive depths lie ``q z^2`` apart (the
@@ -431,7 +432,8 @@ def make_room(rng: np.random.Generator | int | None = 0, *, noise_m: float = 0.0
 
     The cylinders are closed solids: the pipe's two ends, the pole's top and the mug's top
     disk (standing for its rim and contents) are there and occlude, but their points are
-    labelled -1 and they are not truths. They are parts of the objects, not primitives the
+    labelled -1 and they are not truths (each is a plane of ``parts``, its disk's ``center``
+    and ``radius`` in its model). They are parts of the objects, not primitives the
     scene is about: a pipe is one cylinder to grasp, not a cylinder and two disks, and a
     mug's rim is not a surface to put things on. They are also small: from the default
     viewpoints the pipe's near end gets 150-600 points and the mug's top 50-130, against
