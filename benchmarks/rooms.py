@@ -78,10 +78,11 @@ def room_cloud(seed: int, noise_m: float, noise_model: str, depth_step_per_m: fl
 
 
 def run_scene(seed: int, noise_m: float, noise_model: str, setting: str, segmentation: str,
-              depth_step_per_m: float = 0.0, camera: PinholeCamera = KINECT) -> tuple[list[str], Score]:
+              depth_step_per_m: float = 0.0, camera: PinholeCamera = KINECT,
+              curved_fit: str = "orthogonal") -> tuple[list[str], Score]:
     scene, cloud, frame = room_cloud(seed, noise_m, noise_model, depth_step_per_m, camera)
     start = time.perf_counter()
-    params = ExtractionParams(noise=setting, segmentation=segmentation)
+    params = ExtractionParams(noise=setting, segmentation=segmentation, curved_fit=curved_fit)
     extraction = wba_rules.extract_primitives(cloud, params, frame=frame, rng=0)
     seconds = time.perf_counter() - start
     score = match_primitives(extraction.primitives, scene.truths, scene.labels, scene.parts, scene.part_labels)
@@ -114,6 +115,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--pixels", default="640x480", metavar="WxH",
                         help="the camera's image size, the Kinect's field of view (default 640x480: about 3e5 points; "
                              "366x274: 1e5; 1280x800: 1e6); min_truth_points scales with it")
+    parser.add_argument("--curved-fit", choices=["orthogonal", "rays"], default="orthogonal",
+                        help="ExtractionParams.curved_fit of our runs (default orthogonal)")
     parser.add_argument("--cgal", action="store_true", help="also run CGAL's efficient_RANSAC (benchmarks/"
                         "extraction.py's baseline, the 'bench' extra) on each scene, side by side")
     args = parser.parse_args(argv)
@@ -128,8 +131,9 @@ def main(argv: list[str] | None = None) -> int:
     if camera.width < 1 or camera.height < 1:
         parser.error(f"--pixels must be WxH, two positive integers; got {args.pixels!r}")
     print("\n".join(machine_lines()))
-    print(f"scene noise: {args.noise_model}, depth step {args.depth_step_per_m:g} z^2; extract_primitives defaults "
-          "but noise, frame given (identity, or the camera's pose when quantised), rng = 0\n", flush=True)
+    print(f"scene noise: {args.noise_model}, depth step {args.depth_step_per_m:g} z^2; curved fit "
+          f"{args.curved_fit}; extract_primitives defaults but noise, frame given (identity, or the camera's "
+          "pose when quantised), rng = 0\n", flush=True)
     rows, scores = [], {}
     started = time.perf_counter()
     for setting, segmentation in itertools.product(args.noise, args.segmentation):
@@ -138,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"  noise={setting}, {segmentation}, seed {seed}, {noise_mm:g} mm ...", file=sys.stderr,
                       flush=True)
                 row, score = run_scene(seed, noise_mm / 1e3, args.noise_model, setting, segmentation,
-                                       args.depth_step_per_m, camera)
+                                       args.depth_step_per_m, camera, args.curved_fit)
                 rows.append(row)
                 scores.setdefault(f"noise={setting}, segmentation={segmentation}", []).append(score)
     if args.cgal:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -9,18 +11,22 @@ from wba_rules import CloudError, DegenerateGeometryError, ExtractionParams, ext
 from wba_rules.input import cloud_from_array, world_frame
 from wba_rules.perception.evaluation import match_primitives
 from wba_rules.perception.records import PrimitivesDocument
-from wba_rules.perception.synthetic import make_scene
+from wba_rules.perception.synthetic import make_room, make_scene
 
 SPACING_M = 0.006  # about 150k points a scene: dense enough, quick enough
 
 
 def _extract(scene, params=None, seed=0):
+    # make_scene's noise is along each surface's normal, not along the sensor's rays as a depth
+    # sensor's is (make_room's): its measurement model is the orthogonal fit's, whatever the default.
+    params = replace(params or ExtractionParams(), curved_fit="orthogonal")
     cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
     return extract_primitives(cloud, params, frame=world_frame(cloud, up=[0, 0, 1]), rng=seed)
 
 
 # Accuracy over seeds 0-3, as means (one seed's luck neither passes nor fails a change). Measured
-# on 2026-12-15 with the defaults (--noise auto, euclidean segments), local optimisation until the
+# on 2026-12-15 with the defaults (--noise auto, euclidean segments, --curved-fit orthogonal; along
+# the rays 5 mm gives a worst angle of 0.67 deg and radius error of 3.6 mm), local optimisation until the
 # inliers stop growing, and fragments merged (noise: type accuracy, max normal/axis error deg, max
 # radius error m, mean inlier IoU, primitives beyond the 8 true ones):
 #   1 mm: 1.00, 0.053, 0.0001, 0.992, 0.0    3 mm: 1.00, 0.151, 0.0004, 0.976, 0.0
@@ -56,6 +62,23 @@ def test_a_thin_rail_in_noise_as_large_as_its_radius_is_a_cylinder(seed):
     rail = next(k for k, t in enumerate(scene.truths) if t.type == "cylinder" and t.model["radius"] < 0.025)
     match = match_primitives(_extract(scene).primitives, scene.truths, scene.labels).matches[rail]
     assert match.found and match.type_correct, match
+
+
+def test_along_the_rays_the_pole_in_10_mm_of_noise_keeps_its_radius():
+    # The room's noise is along each ray, as a depth sensor's; the orthogonal fit takes it for
+    # noise across the surface, and the 3.9 cm pole comes out about 12% too thin.
+    scene = make_room(0, noise_m=0.010)
+    cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
+    pole = next(k for k, t in enumerate(scene.truths) if t.name == "pole")
+    truth = scene.truths[pole].model["radius"]
+    errors = {}
+    for fit in ("rays", "orthogonal"):
+        found = extract_primitives(cloud, ExtractionParams(curved_fit=fit), frame=world_frame(cloud, up=[0, 0, 1]),
+                                   rng=0)
+        match = match_primitives(found.primitives, scene.truths, scene.labels).matches[pole]
+        assert match.found, (fit, match)
+        errors[fit] = match.radius_error_m / truth
+    assert errors["rays"] <= 0.03 < 0.06 <= errors["orthogonal"], errors
 
 
 def test_four_point_sphere_sampler_also_finds_the_balls():

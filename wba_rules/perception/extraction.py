@@ -19,7 +19,7 @@ from wba_rules.errors import CloudError, DegenerateGeometryError, SearchCapWarni
 from wba_rules.input.cloud import Cloud
 from wba_rules.input.frames import WorldFrame, world_frame
 from wba_rules.perception.clustering import euclidean_clusters
-from wba_rules.perception.fitting import check_points, fit_plane
+from wba_rules.perception.fitting import CylinderFit, SphereFit, check_points, fit_plane
 from wba_rules.perception.floor import find_floor, plane_height, translated
 from wba_rules.perception.merging import Piece, absorb_edges, merge_pieces
 from wba_rules.perception.measures import (axis_span, canonical_axis, occupied_area, oriented_extent,
@@ -27,6 +27,7 @@ from wba_rules.perception.measures import (axis_span, canonical_axis, occupied_a
 from wba_rules.perception.noise import NoiseModel
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.primitive import Primitive
+from wba_rules.perception.range_fitting import cylinder_along_rays, sphere_along_rays
 from wba_rules.perception.ransac import SHAPE_REGISTRY, Model, inlier_mask, refit, residuals_of
 from wba_rules.perception.sampling import CellIndex
 from wba_rules.perception.segmentation import segment_labels, working_cloud
@@ -53,6 +54,7 @@ _BEND_FRACTION = 0.5
 # within the noise) show no curvature at all: a curved fit to them is decided by normals alone.
 _SLAB_FRACTION = 1.0 / 3.0
 _EXACT_M = 1e-9  # fits of exact points differ by rounding alone
+_RAY_FIT_POINTS = 2000  # the fit along rays has numerical derivatives: a sample is enough for a radius
 
 
 @dataclass(frozen=True)
@@ -127,6 +129,9 @@ def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, norm
     fitted = refit(model, member_points, normals[members], rng)
     if fitted is not None and shape.radius_ok(fitted, params):
         model = fitted
+        if model.shape != "plane" and params.curved_fit == "rays":
+            along = _along_rays(model, member_points, sensor, rng)
+            model = along if shape.radius_ok(along, params) else model
     arrays = {k: v[0] for k, v in model.arrays.items()}
     distance, _ = residuals_of(model, member_points, normals[members])
     rms = float(np.sqrt(np.mean(distance[0] ** 2)))
@@ -158,6 +163,24 @@ def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, norm
                      extent=tuple(lengths.tolist()), extent_axes=tuple(tuple(a) for a in axes.tolist()),
                      inlier_count=int(len(source_indices)), inlier_indices=source_indices, rms=rms,
                      coverage=coverage, segment=segment, expected_rms=expected_rms, **record)
+
+
+def _along_rays(model: Model, points: np.ndarray, sensor: np.ndarray, rng: np.random.Generator) -> Model:
+    """A cylinder or sphere refitted to (a random ``_RAY_FIT_POINTS`` of) ``points`` by their range
+    errors along the rays from ``sensor`` (:mod:`wba_rules.perception.range_fitting`)."""
+    if len(points) > _RAY_FIT_POINTS:
+        points = points[rng.choice(len(points), _RAY_FIT_POINTS, replace=False)]
+    try:
+        if model.shape == "sphere":
+            start = SphereFit(model.scalar("center"), float(model.scalar("radius")), 0.0)
+            fit = sphere_along_rays(points, sensor, start)
+            return Model("sphere", {"center": fit.center[None], "radius": np.array([fit.radius_m])}, np.array([True]))
+        start = CylinderFit(model.scalar("point"), model.scalar("axis"), float(model.scalar("radius")), 0.0)
+        fit = cylinder_along_rays(points, sensor, start)
+    except DegenerateGeometryError:
+        return model
+    return Model("cylinder", {"point": fit.point[None], "axis": fit.axis[None], "radius": np.array([fit.radius_m])},
+                 np.array([True]))
 
 
 def _flat_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[Model, float] | None:

@@ -126,7 +126,10 @@ def make_scene(rng: np.random.Generator | int | None = 0, *, noise_m: float = 0.
     """A room corner seen from a head camera: floor, wall, a table top, two upright
     cylinders (a bin, a bottle), a horizontal rail, and two balls; with clutter and outliers.
 
-    Sizes and poses are jittered by ``rng``; objects do not overlap.
+    Sizes and poses are jittered by ``rng``; objects do not overlap. The noise (``noise_m``)
+    moves each point along its surface's normal, not along the ray to the sensor as a depth
+    sensor's does (:func:`make_room`): extract its primitives with ``curved_fit="orthogonal"``,
+    the fit whose measurement model that is.
     """
     rng = np.random.default_rng(rng)
     sensor = np.array([0.0, 0.0, 1.4])

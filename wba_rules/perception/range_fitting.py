@@ -1,0 +1,141 @@
+"""Sphere and cylinder fits that minimise the range error along each point's ray.
+
+A depth sensor measures range along the pixel's ray: its noise moves a point along the ray,
+not along the surface normal. Where a ray meets a curved surface obliquely (toward a
+cylinder's silhouette), that noise is mostly tangential, and the orthogonal least-squares
+fit, which treats it as normal, shrinks the radius. On the ray-cast rooms of
+:func:`~wba_rules.perception.synthetic.make_room`, fitted to all the true points of each
+truth, the orthogonal fit's radius is 1-4% small at 5 mm of noise and 3-14% at 10 mm.
+
+These fits minimise instead, for each point, the distance along its ray from the measured
+point to the model's near surface: the measurement model of a depth sensor. A ray that
+misses the model (beyond its silhouette) is measured to where it passes closest to the
+centre (the axis): the root's discriminant is clipped at zero, so the error is continuous
+there, and a smaller radius gains nothing from the rays it loses. (Taking a missed ray's
+orthogonal distance instead shrank the radius again: a 3.5-3.9 cm pole in 10 mm of noise
+came 10-13% small, against 1% this way.)
+
+They start from an orthogonal fit and refine it (numerical derivatives, with a soft-L1 loss
+whose scale is twice the start's orthogonal rms, so that the few rays grazing the surface,
+whose range errors are largest, do not decide the fit); a refinement that does not converge
+to a radius within a factor of two of the start is refused and the start kept. Both are
+equivariant like the orthogonal fits: moving the points and the sensor rigidly moves the
+fitted model the same way.
+
+On the rooms they remove the radius bias (the pole: 0.1-0.7% small at 5 and 10 mm). On the
+bundled stereo table-top scan they make the mug 3.54 cm where the orthogonal fit gives 3.92
+and PCL's example 3.96: a real sensor's errors are not only along the ray (a stereo scan's
+silhouettes are smeared sideways), and the grazing rays this fit trusts are where they are
+worst. So ``curved_fit="rays"`` is an option, for simulated depth, not the default.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from wba_rules.perception.fitting import CylinderFit, SphereFit, check_points, orthonormal_basis
+
+__all__ = ["sphere_along_rays", "cylinder_along_rays"]
+
+_TOLERANCES = {"xtol": 1e-8, "ftol": 1e-8, "gtol": 1e-8, "max_nfev": 200}
+_MAX_RADIUS_CHANGE = 2.0
+
+
+def _rays(points: np.ndarray, sensor: np.ndarray, origin: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit ray of each point, its measured range, and the sensor, all relative to ``origin``."""
+    offset = points - sensor
+    ranges = np.linalg.norm(offset, axis=1)
+    if not (ranges > 0).all():
+        return offset, ranges, sensor - origin
+    return offset / ranges[:, None], ranges, sensor - origin
+
+
+def _near_root(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """The smaller root t of a t^2 + b t + c = 0, its discriminant clipped at zero (a ray that
+    misses: the t of its closest approach)."""
+    return (-b - np.sqrt(np.maximum(b * b - 4.0 * a * c, 0.0))) / (2.0 * np.maximum(a, 1e-300))
+
+
+def _noise_scale(orthogonal: np.ndarray) -> float:
+    """The robust loss's scale: twice the start's orthogonal rms. A range error beyond it, at a
+    ray that grazes the surface, counts less than its square."""
+    return max(2.0 * float(np.sqrt(np.mean(orthogonal**2))), 1e-6)
+
+
+def _accept(radius: float, start: float) -> bool:
+    return bool(np.isfinite(radius) and start / _MAX_RADIUS_CHANGE <= radius <= start * _MAX_RADIUS_CHANGE)
+
+
+def sphere_along_rays(points: np.ndarray, sensor: np.ndarray, start: SphereFit) -> SphereFit:
+    """The sphere whose near surface each ray from ``sensor`` meets closest to its point.
+
+    ``start`` is an orthogonal fit of the same points (:func:`~wba_rules.perception.fitting.fit_sphere`);
+    it is returned unchanged when the refinement fails. ``rms_m`` is the orthogonal rms of the result.
+    """
+    points = check_points(points, 4, "sphere fit")
+    origin = points.mean(axis=0)
+    rays, ranges, eye = _rays(points, np.asarray(sensor, dtype=np.float64), origin)
+    if not (ranges > 0).all():
+        return start
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        center, radius = x[:3], x[3]
+        w = eye - center
+        return ranges - _near_root(np.ones(len(rays)), 2.0 * rays @ w, w @ w - radius * radius)
+
+    x0 = np.append(start.center - origin, start.radius_m)
+    scale = _noise_scale(np.linalg.norm(points - start.center, axis=1) - start.radius_m)
+    result = least_squares(residual, x0, x_scale=np.full(4, max(start.radius_m, 1e-6)), loss="soft_l1",
+                           f_scale=scale, **_TOLERANCES)
+    radius = abs(float(result.x[3]))
+    if not result.success or not _accept(radius, start.radius_m):
+        return start
+    center = result.x[:3] + origin
+    rms = float(np.sqrt(np.mean((np.linalg.norm(points - center, axis=1) - radius) ** 2)))
+    return SphereFit(center, radius, rms)
+
+
+def cylinder_along_rays(points: np.ndarray, sensor: np.ndarray, start: CylinderFit) -> CylinderFit:
+    """The cylinder whose near surface each ray from ``sensor`` meets closest to its point.
+
+    ``start`` is an orthogonal fit of the same points (:func:`~wba_rules.perception.fitting.fit_cylinder`);
+    it is returned unchanged when the refinement fails. ``rms_m`` is the orthogonal rms of the result.
+    """
+    points = check_points(points, 5, "cylinder fit")
+    origin = points.mean(axis=0)
+    rays, ranges, eye = _rays(points, np.asarray(sensor, dtype=np.float64), origin)
+    if not (ranges > 0).all():
+        return start
+    axis0 = start.axis / np.linalg.norm(start.axis)
+    e1, e2 = orthonormal_basis(axis0)
+    point0 = start.point - origin
+    point0 = point0 - (point0 @ axis0) * axis0
+
+    def model(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        axis = axis0 + x[0] * e1 + x[1] * e2
+        return point0 + x[2] * e1 + x[3] * e2, axis / np.linalg.norm(axis)
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        point, axis = model(x)
+        radius = x[4]
+        across = rays - np.outer(rays @ axis, axis)
+        w = eye - point
+        w = w - (w @ axis) * axis
+        return ranges - _near_root(np.einsum("ij,ij->i", across, across), 2.0 * across @ w, w @ w - radius * radius)
+
+    size = max(start.radius_m, 1e-6)
+    x0 = np.array([0.0, 0.0, 0.0, 0.0, start.radius_m])
+    diff = points - start.point
+    across_start = np.sqrt(np.maximum(np.einsum("ij,ij->i", diff, diff) - (diff @ axis0) ** 2, 0.0)) - start.radius_m
+    result = least_squares(residual, x0, x_scale=np.array([0.1, 0.1, size, size, size]), loss="soft_l1",
+                           f_scale=_noise_scale(across_start), **_TOLERANCES)
+    radius = abs(float(result.x[4]))
+    if not result.success or not _accept(radius, start.radius_m):
+        return start
+    point, axis = model(result.x)
+    diff = points - (point + origin)
+    along = diff @ axis
+    rms = float(np.sqrt(np.mean((np.sqrt(np.maximum(np.einsum("ij,ij->i", diff, diff) - along**2, 0.0)) - radius)
+                                ** 2)))
+    return CylinderFit(point + origin, axis, radius, rms)
