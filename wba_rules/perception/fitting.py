@@ -141,6 +141,28 @@ def _circle_algebraic(uv: np.ndarray) -> tuple[np.ndarray, float]:
     return solution[:2], float(np.sqrt(radius_sq))
 
 
+def axis_distances(points: np.ndarray, point: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """Each point's distance from the line through ``point`` along unit ``axis``; ``(N,)``."""
+    diff = points - point
+    along = diff @ axis
+    return np.sqrt(np.maximum(np.einsum("ij,ij->i", diff, diff) - along**2, 0.0))
+
+
+def cylinder_pose(axis0: np.ndarray, point0: np.ndarray):
+    """The (point, unit axis) that four parameters x[0:4] make of a start: the axis tilted by x[0]
+    and x[1] along e1 and e2, the point moved by x[2] and x[3] across it. Neither a shift along
+    the axis nor a turn about it changes a cylinder, so these four are all it has besides its
+    radius. Returns that function of x, and e1, e2."""
+    e1, e2 = orthonormal_basis(axis0)
+    point0 = point0 - (point0 @ axis0) * axis0
+
+    def model(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        axis = axis0 + x[0] * e1 + x[1] * e2
+        return point0 + x[2] * e1 + x[3] * e2, axis / np.linalg.norm(axis)
+
+    return model, e1, e2
+
+
 def fit_cylinder(points: np.ndarray, normals: np.ndarray | None = None,
                  init: tuple[np.ndarray, np.ndarray, float] | None = None) -> CylinderFit:
     """Geometric least-squares cylinder.
@@ -174,18 +196,11 @@ def fit_cylinder(points: np.ndarray, normals: np.ndarray | None = None,
         e1, e2 = orthonormal_basis(axis0)
         center_uv, radius0 = _circle_algebraic(np.column_stack([local @ e1, local @ e2]))
         point0 = center_uv[0] * e1 + center_uv[1] * e2
-    e1, e2 = orthonormal_basis(axis0)
-    point0 = point0 - (point0 @ axis0) * axis0
-
-    def model(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        axis = axis0 + x[0] * e1 + x[1] * e2
-        return point0 + x[2] * e1 + x[3] * e2, axis / np.linalg.norm(axis)
+    model, e1, e2 = cylinder_pose(axis0, point0)
 
     def residual(x: np.ndarray) -> np.ndarray:
         point, axis = model(x)
-        diff = local - point
-        along = diff @ axis
-        return np.sqrt(np.maximum(np.einsum("ij,ij->i", diff, diff) - along**2, 0.0)) - x[4]
+        return axis_distances(local, point, axis) - x[4]
 
     def jacobian(x: np.ndarray) -> np.ndarray:
         point, axis = model(x)

@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import least_squares
 
-from wba_rules.perception.fitting import CylinderFit, SphereFit, check_points, orthonormal_basis
+from wba_rules.perception.fitting import CylinderFit, SphereFit, axis_distances, check_points, cylinder_pose
 
 __all__ = ["sphere_along_rays", "cylinder_along_rays"]
 
@@ -63,8 +63,25 @@ def _noise_scale(orthogonal: np.ndarray) -> float:
     return max(2.0 * float(np.sqrt(np.mean(orthogonal**2))), 1e-6)
 
 
-def _accept(radius: float, start: float) -> bool:
-    return bool(np.isfinite(radius) and start / _MAX_RADIUS_CHANGE <= radius <= start * _MAX_RADIUS_CHANGE)
+def _refine(residual, x0: np.ndarray, scale: np.ndarray, orthogonal: np.ndarray) -> np.ndarray | None:
+    """The parameters (the radius last) that minimise ``residual`` from ``x0``, or None when the
+    solver fails or the radius moves by more than ``_MAX_RADIUS_CHANGE`` times.
+
+    ``scale`` is each parameter's typical size (the solver's ``x_scale``); ``orthogonal`` the
+    start's orthogonal residuals, which set the robust loss's scale.
+    """
+    start = float(x0[-1])
+    result = least_squares(residual, x0, x_scale=scale, loss="soft_l1",
+                           f_scale=_noise_scale(orthogonal), **_TOLERANCES)
+    radius = abs(float(result.x[-1]))
+    if not result.success or not np.isfinite(radius) or not start / _MAX_RADIUS_CHANGE <= radius <= \
+            start * _MAX_RADIUS_CHANGE:
+        return None
+    return result.x
+
+
+def _rms(residuals: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(residuals**2)))
 
 
 def sphere_along_rays(points: np.ndarray, sensor: np.ndarray, start: SphereFit) -> SphereFit:
@@ -84,16 +101,12 @@ def sphere_along_rays(points: np.ndarray, sensor: np.ndarray, start: SphereFit) 
         w = eye - center
         return ranges - _near_root(np.ones(len(rays)), 2.0 * rays @ w, w @ w - radius * radius)
 
-    x0 = np.append(start.center - origin, start.radius_m)
-    scale = _noise_scale(np.linalg.norm(points - start.center, axis=1) - start.radius_m)
-    result = least_squares(residual, x0, x_scale=np.full(4, max(start.radius_m, 1e-6)), loss="soft_l1",
-                           f_scale=scale, **_TOLERANCES)
-    radius = abs(float(result.x[3]))
-    if not result.success or not _accept(radius, start.radius_m):
+    x = _refine(residual, np.append(start.center - origin, start.radius_m), np.full(4, max(start.radius_m, 1e-6)),
+                np.linalg.norm(points - start.center, axis=1) - start.radius_m)
+    if x is None:
         return start
-    center = result.x[:3] + origin
-    rms = float(np.sqrt(np.mean((np.linalg.norm(points - center, axis=1) - radius) ** 2)))
-    return SphereFit(center, radius, rms)
+    center, radius = x[:3] + origin, abs(float(x[3]))
+    return SphereFit(center, radius, _rms(np.linalg.norm(points - center, axis=1) - radius))
 
 
 def cylinder_along_rays(points: np.ndarray, sensor: np.ndarray, start: CylinderFit) -> CylinderFit:
@@ -108,13 +121,7 @@ def cylinder_along_rays(points: np.ndarray, sensor: np.ndarray, start: CylinderF
     if not (ranges > 0).all():
         return start
     axis0 = start.axis / np.linalg.norm(start.axis)
-    e1, e2 = orthonormal_basis(axis0)
-    point0 = start.point - origin
-    point0 = point0 - (point0 @ axis0) * axis0
-
-    def model(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        axis = axis0 + x[0] * e1 + x[1] * e2
-        return point0 + x[2] * e1 + x[3] * e2, axis / np.linalg.norm(axis)
+    model, _, _ = cylinder_pose(axis0, start.point - origin)
 
     def residual(x: np.ndarray) -> np.ndarray:
         point, axis = model(x)
@@ -125,17 +132,9 @@ def cylinder_along_rays(points: np.ndarray, sensor: np.ndarray, start: CylinderF
         return ranges - _near_root(np.einsum("ij,ij->i", across, across), 2.0 * across @ w, w @ w - radius * radius)
 
     size = max(start.radius_m, 1e-6)
-    x0 = np.array([0.0, 0.0, 0.0, 0.0, start.radius_m])
-    diff = points - start.point
-    across_start = np.sqrt(np.maximum(np.einsum("ij,ij->i", diff, diff) - (diff @ axis0) ** 2, 0.0)) - start.radius_m
-    result = least_squares(residual, x0, x_scale=np.array([0.1, 0.1, size, size, size]), loss="soft_l1",
-                           f_scale=_noise_scale(across_start), **_TOLERANCES)
-    radius = abs(float(result.x[4]))
-    if not result.success or not _accept(radius, start.radius_m):
+    x = _refine(residual, np.array([0.0, 0.0, 0.0, 0.0, start.radius_m]), np.array([0.1, 0.1, size, size, size]),
+                axis_distances(points, start.point, axis0) - start.radius_m)
+    if x is None:
         return start
-    point, axis = model(result.x)
-    diff = points - (point + origin)
-    along = diff @ axis
-    rms = float(np.sqrt(np.mean((np.sqrt(np.maximum(np.einsum("ij,ij->i", diff, diff) - along**2, 0.0)) - radius)
-                                ** 2)))
-    return CylinderFit(point + origin, axis, radius, rms)
+    (point, axis), radius = model(x), abs(float(x[4]))
+    return CylinderFit(point + origin, axis, radius, _rms(axis_distances(points, point + origin, axis) - radius))
