@@ -42,6 +42,24 @@ def test_coplanar_pieces_that_touch_are_one_surface_and_a_parallel_one_is_not():
     assert groups == [[0, 1], [2]]
 
 
+def test_pairs_that_chain_into_no_one_surface_are_not_all_merged():
+    # A 2 x 2 checkerboard of squares at heights 0 and 15 mm, touching at their edges: each square
+    # lies within twice the 1 cm threshold of its neighbours' planes, so every pair passes the
+    # pairwise test, but no plane fits all four (the best, z = 7.5 mm, leaves 7.5 mm rms, more than
+    # the 5 mm one surface seen through noise of a third of the threshold leaves).
+    heights = {(0, 0): 0.0, (1, 0): 0.015, (0, 1): 0.015, (1, 1): 0.0}
+    parts = [_grid(0.505 * i, 0.505 * i + 0.5, 0.505 * j, 0.505 * j + 0.5, z) for (i, j), z in heights.items()]
+    points, members = _cloud(*parts)
+    pieces = [Piece(_plane([0, 0, 1], -z), m) for z, m in zip(heights.values(), members)]
+    groups = _groups(pieces, points)
+    assert len(groups) > 1, groups
+    for group in groups:  # each group is one plane, by least squares independent of the code under test
+        p = points[np.concatenate([members[k] for k in group])]
+        design = np.column_stack([p[:, 0], p[:, 1], np.ones(len(p))])
+        residual = p[:, 2] - design @ np.linalg.lstsq(design, p[:, 2], rcond=None)[0]
+        assert np.sqrt(np.mean(residual**2)) <= 0.005, (group, np.sqrt(np.mean(residual**2)))
+
+
 def test_a_gap_behind_a_nearer_object_is_bridged_and_a_gap_the_sensor_sees_through_is_not():
     # two table tops 30 cm apart along y, at one height; the sensor looks along +y from y = -2 m
     near, far = _grid(-0.5, 0.5, 0, 0.5), _grid(-0.5, 0.5, 0.8, 1.3)

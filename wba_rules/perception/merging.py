@@ -15,8 +15,12 @@ pole. Two pieces of the same shape are one surface when
   data). A gap the sensor sees through is empty space: two tables at one height with a
   passage between them stay two.
 
-Merging is transitive (a union over the pairs) and the merged pieces are refitted as one
-primitive by the caller.
+Merging is transitive (a union over the pairs), but a union must still be one surface: the
+model refitted to both groups' points must hold most of them within twice the distance
+threshold. Without that check, pieces a few centimetres apart chain into one group when the
+noise model widens the thresholds at range: on the NYU frame a wardrobe's front, the wall
+beside it and the wall behind it, 3 to 5 m away, became one plane with an rms of 25 cm. The
+merged pieces are refitted as one primitive by the caller.
 """
 
 from __future__ import annotations
@@ -27,12 +31,14 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from wba_rules.perception.params import ExtractionParams
-from wba_rules.perception.ransac import Model, inlier_distance, residuals_of
+from wba_rules.perception.ransac import Model, inlier_distance, refit, residuals_of
 
 __all__ = ["Piece", "absorb_edges", "merge_pieces"]
 
 # A piece shares the other's model when this fraction of its points are the other model's inliers.
 _SHARED = 0.8
+# A group's refitted model leaves at most this fraction of its inlier distance as rms.
+_GROUP_RMS = 0.5
 # Points along a gap tested for occlusion, and the fraction that must be hidden.
 _GAP_SAMPLES = 12
 _HIDDEN = 0.9
@@ -74,6 +80,21 @@ def _shares_model(a: Piece, b: Piece, points: np.ndarray, params: ExtractionPara
     idx = _subset(small.members, rng)
     distance = residuals_of(large.model, points[idx], np.zeros_like(points[idx]))[0][0]
     return bool((distance <= 2 * _limit(tolerance, idx, params)).mean() >= _SHARED)
+
+
+def _one_surface(members: list[Piece], points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
+                 rng: np.random.Generator, tolerance: np.ndarray | None = None) -> bool:
+    """Whether the largest piece's model, refitted to all the pieces' points, holds ``_SHARED`` of
+    them within twice the distance threshold (the pairwise test, applied to a whole group), and
+    leaves an rms of at most ``_GROUP_RMS`` times the threshold's: half of 3 sigma, where one
+    surface's points leave about sigma."""
+    largest = max(members, key=lambda p: len(p.members))
+    idx = _subset(np.concatenate([p.members for p in members]), rng)
+    model = refit(largest.model, points[idx], normals[idx], rng) or largest.model
+    distance = residuals_of(model, points[idx], np.zeros_like(points[idx]))[0][0]
+    limit = np.broadcast_to(_limit(tolerance, idx, params), distance.shape)
+    return bool((distance <= 2 * limit).mean() >= _SHARED
+                and np.sqrt(np.mean(distance**2)) <= _GROUP_RMS * np.sqrt(np.mean(limit**2)))
 
 
 class _Occupancy:
@@ -203,6 +224,7 @@ def merge_pieces(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, p
 
     trees: dict[int, cKDTree] = {}
     occupancy = None
+    group = {k: [k] for k in range(len(pieces))}  # the pieces of each root
     for i, j in _candidate_pairs(pieces, points, params, tolerance):
         a, b = pieces[i], pieces[j]
         if root(i) == root(j) or not _shares_model(a, b, points, params, rng, tolerance):
@@ -211,8 +233,14 @@ def merge_pieces(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, p
             trees[i] = cKDTree(points[a.members])
         if occupancy is None and sensor is not None:
             occupancy = _Occupancy(points, 2 * params.voxel_size_m)  # a ray stepping one voxel crosses no wall unseen
-        if _touch(a, b, points, trees[i], sensor, occupancy, params, tolerance):
-            parent[root(j)] = root(i)
+        if not _touch(a, b, points, trees[i], sensor, occupancy, params, tolerance):
+            continue
+        joined = group[root(i)] + group[root(j)]
+        if not _one_surface([pieces[k] for k in joined], points, normals, params, rng, tolerance):
+            continue
+        group[root(i)], keep = joined, root(i)
+        del group[root(j)]
+        parent[root(j)] = keep
     groups: dict[int, list[int]] = {}
     for i in range(len(pieces)):
         groups.setdefault(root(i), []).append(i)
