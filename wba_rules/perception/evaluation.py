@@ -150,9 +150,9 @@ def _on_part(primitive: Primitive, parts: tuple[GroundTruth, ...], part_labels: 
     """More than half the primitive's inliers lie on one part, of the primitive's type."""
     on = part_labels[primitive.inlier_indices]
     on = on[on >= 0]
-    if 2 * len(on) <= primitive.inlier_count:
+    if not len(on):
         return False
     values, counts = np.unique(on, return_counts=True)
-    k = int(values[np.argmax(counts)])
-    return 2 * int(counts.max()) > primitive.inlier_count and parts[k].type == primitive.type
+    k = int(np.argmax(counts))
+    return 2 * int(counts[k]) > primitive.inlier_count and parts[int(values[k])].type == primitive.type
 

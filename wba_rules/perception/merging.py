@@ -235,16 +235,14 @@ def merge_pieces(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, p
             occupancy = _Occupancy(points, 2 * params.voxel_size_m)  # a ray stepping one voxel crosses no wall unseen
         if not _touch(a, b, points, trees[i], sensor, occupancy, params, tolerance):
             continue
-        joined = group[root(i)] + group[root(j)]
+        keep, gone = root(i), root(j)
+        joined = group[keep] + group[gone]
         if not _one_surface([pieces[k] for k in joined], points, normals, params, rng, tolerance):
             continue
-        group[root(i)], keep = joined, root(i)
-        del group[root(j)]
-        parent[root(j)] = keep
-    groups: dict[int, list[int]] = {}
-    for i in range(len(pieces)):
-        groups.setdefault(root(i), []).append(i)
-    return sorted(groups.values())
+        group[keep] = joined
+        del group[gone]
+        parent[gone] = keep
+    return sorted(sorted(members) for members in group.values())
 
 
 def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionParams,

@@ -42,13 +42,17 @@ _TOLERANCES = {"xtol": 1e-8, "ftol": 1e-8, "gtol": 1e-8, "max_nfev": 200}
 _MAX_RADIUS_CHANGE = 2.0
 
 
-def _rays(points: np.ndarray, sensor: np.ndarray, origin: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Unit ray of each point, its measured range, and the sensor, all relative to ``origin``."""
-    offset = points - sensor
+def _rays(points: np.ndarray, sensor: np.ndarray, minimum: int, what: str):
+    """The checked points, their centroid, each point's unit ray from ``sensor`` and measured
+    range, and the sensor relative to the centroid; None when a point lies at the sensor (it has
+    no ray)."""
+    points = check_points(points, minimum, what)
+    offset = points - np.asarray(sensor, dtype=np.float64)
     ranges = np.linalg.norm(offset, axis=1)
     if not (ranges > 0).all():
-        return offset, ranges, sensor - origin
-    return offset / ranges[:, None], ranges, sensor - origin
+        return None
+    origin = points.mean(axis=0)
+    return points, origin, offset / ranges[:, None], ranges, np.asarray(sensor, dtype=np.float64) - origin
 
 
 def _near_root(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -90,11 +94,10 @@ def sphere_along_rays(points: np.ndarray, sensor: np.ndarray, start: SphereFit) 
     ``start`` is an orthogonal fit of the same points (:func:`~wba_rules.perception.fitting.fit_sphere`);
     it is returned unchanged when the refinement fails. ``rms_m`` is the orthogonal rms of the result.
     """
-    points = check_points(points, 4, "sphere fit")
-    origin = points.mean(axis=0)
-    rays, ranges, eye = _rays(points, np.asarray(sensor, dtype=np.float64), origin)
-    if not (ranges > 0).all():
+    prepared = _rays(points, sensor, 4, "sphere fit")
+    if prepared is None:
         return start
+    points, origin, rays, ranges, eye = prepared
 
     def residual(x: np.ndarray) -> np.ndarray:
         center, radius = x[:3], x[3]
@@ -115,11 +118,10 @@ def cylinder_along_rays(points: np.ndarray, sensor: np.ndarray, start: CylinderF
     ``start`` is an orthogonal fit of the same points (:func:`~wba_rules.perception.fitting.fit_cylinder`);
     it is returned unchanged when the refinement fails. ``rms_m`` is the orthogonal rms of the result.
     """
-    points = check_points(points, 5, "cylinder fit")
-    origin = points.mean(axis=0)
-    rays, ranges, eye = _rays(points, np.asarray(sensor, dtype=np.float64), origin)
-    if not (ranges > 0).all():
+    prepared = _rays(points, sensor, 5, "cylinder fit")
+    if prepared is None:
         return start
+    points, origin, rays, ranges, eye = prepared
     axis0 = start.axis / np.linalg.norm(start.axis)
     model, _, _ = cylinder_pose(axis0, start.point - origin)
 
