@@ -81,3 +81,19 @@ def test_duplicate_primitive_ids_are_refused(tmp_path):
     data["primitives"][2]["id"] = data["primitives"][0]["id"]
     with pytest.raises(FormatError, match=r"p\.json: primitives\[2\]: duplicate id 'P000000'"):
         read_primitives(_write(tmp_path / "p.json", data))
+
+
+def test_voxels_are_numbered_by_cell_and_hold_the_points_of_their_cell(rng):
+    # a reference grouping by a dictionary of integer cells, independent of the sort voxelize uses
+    points = np.round(rng.uniform(-0.3, 0.5, (5000, 3)), 3)  # rounded: many points share a cell, some its boundary
+    grid = voxelize(points, 0.05)
+    cells = np.floor((points - points.min(axis=0)) / 0.05).astype(np.int64)
+    groups: dict[tuple, list[int]] = {}
+    for k, cell in enumerate(map(tuple, cells)):
+        groups.setdefault(cell, []).append(k)
+    assert len(grid.centers) == len(groups)
+    for voxel, cell in enumerate(sorted(groups)):  # numbered in the order of the cells
+        members = grid.points_of(np.array([voxel]))
+        np.testing.assert_array_equal(members, groups[cell])
+        np.testing.assert_allclose(grid.centers[voxel], points[groups[cell]].mean(axis=0))
+    np.testing.assert_array_equal(grid.sizes, [len(groups[c]) for c in sorted(groups)])

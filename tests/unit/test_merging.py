@@ -113,3 +113,41 @@ def test_in_a_room_each_wall_and_the_floor_is_one_primitive_though_the_pole_shad
         holders = [p for p in extraction.primitives if np.isin(p.inlier_indices, points).mean() > 0.5]
         assert len(holders) == 1, (name, [(p.id, p.inlier_count) for p in holders])
         assert np.isin(points, holders[0].inlier_indices).mean() > 0.95, name
+
+
+def test_the_occupancy_finds_a_point_in_each_occupied_cell_and_none_elsewhere(rng):
+    from wba_rules.perception.merging import _Occupancy
+
+    points = rng.uniform(-1.0, 2.0, (3000, 3)) * [1.0, 1.0, 0.1]
+    occupancy = _Occupancy(points, 0.01)
+    cell = lambda q: tuple(np.floor((q - occupancy.origin) / occupancy.cell).astype(np.int64))  # noqa: E731
+    occupied = {cell(p) for p in points}
+    queries = np.vstack([points + rng.uniform(-0.004, 0.004, points.shape), rng.uniform(-1.5, 2.5, (3000, 3))])
+    found = occupancy.lookup(queries)
+    for q, k in zip(queries, found):
+        assert (k >= 0) == (cell(q) in occupied)
+        if k >= 0:
+            assert cell(points[k]) == cell(q)
+
+
+def test_a_gap_is_hidden_when_at_least_nine_tenths_of_its_lines_of_sight_are(rng):
+    # the early exit (a few lines of sight first) decides as all twelve would
+    from wba_rules.perception.merging import _GAP_SAMPLES, _HIDDEN, _hidden, _lines_hidden, _Occupancy
+
+    floor = _plane([0, 0, 1], 0.0)
+    decided = set()
+    for _ in range(40):
+        width = rng.uniform(0.0, 1.2)  # how much of the gap the box in front shadows
+        box = _grid(-0.6, -0.6 + width, 0.0, 0.3)
+        box = np.column_stack([box[:, 0], np.full(len(box), 0.45), box[:, 1]])
+        below = _grid(-1.5, 1.5, 0.0, 3.0, -0.7, step=0.01)  # what the lines of sight through the passage meet
+        points = np.vstack([_grid(-0.5, 0.5, 0, 0.5), _grid(-0.5, 0.5, 0.8, 1.3), box, below])
+        occupancy = _Occupancy(points, 2 * PARAMS.voxel_size_m)
+        start, stop = np.array([-0.5, 0.5, 0.0]), np.array([0.5, 0.8, 0.0])  # across the passage, left to right
+        t = (np.arange(_GAP_SAMPLES) + 0.5) / _GAP_SAMPLES
+        every = _lines_hidden(start + t[:, None] * (stop - start), SENSOR, floor, points, occupancy, PARAMS)
+        expected = every.mean() >= _HIDDEN
+        assert _hidden(start, stop, SENSOR, floor, points, occupancy, PARAMS) == expected
+        decided.add((int(every.sum()), bool(expected)))
+    counts = {hidden for hidden, _ in decided}
+    assert {10, 11} <= counts  # both sides of the threshold were tested

@@ -347,7 +347,7 @@ def median_spacing(points: np.ndarray, samples: int = 2000) -> float:
     if len(points) < 2:
         raise CloudError(f"needs at least 2 points to measure their spacing, got {len(points)}", source="points")
     queries = points[::max(1, len(points) // samples)]
-    distance, _ = cKDTree(points).query(queries, k=2)
+    distance, _ = cKDTree(points, balanced_tree=False).query(queries, k=2)
     return float(np.median(distance[:, 1]))
 
 

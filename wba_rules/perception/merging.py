@@ -42,10 +42,16 @@ _GROUP_RMS = 0.5
 # Points along a gap tested for occlusion, and the fraction that must be hidden.
 _GAP_SAMPLES = 12
 _HIDDEN = 0.9
+# The lines of sight marched first (every fourth): enough to turn most gaps down.
+_FIRST_STRIDE = 4
 # How far behind a gap a line of sight is followed to see whether the gap is free space.
 _BEYOND_M = 3.0
 # Points compared per piece: enough for the fractions, bounded for large pieces.
 _MAX_COMPARED = 2000
+_THREADED_QUERIES = 20_000
+# The occupancy's coarse grid: cells this many fine cells wide (doubled until it has at most _MAX_COARSE_CELLS).
+_COARSE_FACTOR = 8
+_MAX_COARSE_CELLS = 2**24
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,7 +104,12 @@ def _one_surface(members: list[Piece], points: np.ndarray, normals: np.ndarray, 
 
 
 class _Occupancy:
-    """Which cells of a grid hold a point of the working cloud: a sorted hash, looked up in bulk."""
+    """Which cells of a grid hold a point of the working cloud: a sorted hash, looked up in bulk.
+
+    Lines of sight cross mostly empty space; a dense boolean grid of coarse cells (bounded in
+    size) answers those lookups by indexing, and only the samples in occupied coarse cells
+    are looked up in the hash. The answers are the same.
+    """
 
     def __init__(self, points: np.ndarray, cell_m: float) -> None:
         self.origin, self.cell = points.min(axis=0) - cell_m, cell_m
@@ -107,6 +118,11 @@ class _Occupancy:
         keys = self._keys(cells)
         self.order = np.argsort(keys, kind="stable")
         self.keys = keys[self.order]
+        self.factor = _COARSE_FACTOR
+        while np.prod(-(-self.dims // self.factor).astype(np.float64)) > _MAX_COARSE_CELLS:
+            self.factor *= 2
+        self.coarse = np.zeros(tuple(-(-self.dims // self.factor)), dtype=bool)
+        self.coarse[tuple((cells // self.factor).T)] = True
 
     def _cells(self, q: np.ndarray) -> np.ndarray:
         return np.floor((q - self.origin) / self.cell).astype(np.int64)
@@ -118,9 +134,13 @@ class _Occupancy:
         """The index of a point in the cell of each of ``q``, or -1."""
         cells = self._cells(q)
         inside = ((cells >= 0) & (cells < self.dims)).all(axis=1)
-        keys = np.where(inside, self._keys(np.clip(cells, 0, self.dims - 1)), -1)
+        result = np.full(len(q), -1, dtype=np.int64)
+        near = np.flatnonzero(inside)
+        near = near[self.coarse[tuple((cells[near] // self.factor).T)]]
+        keys = self._keys(cells[near])
         at = np.clip(np.searchsorted(self.keys, keys), 0, len(self.keys) - 1)
-        return np.where(inside & (self.keys[at] == keys), self.order[at], -1)
+        result[near] = np.where(self.keys[at] == keys, self.order[at], -1)
+        return result
 
 
 def _hidden(start: np.ndarray, stop: np.ndarray, sensor: np.ndarray, surface: Model, points: np.ndarray,
@@ -137,39 +157,54 @@ def _hidden(start: np.ndarray, stop: np.ndarray, sensor: np.ndarray, surface: Mo
     """
     t = (np.arange(_GAP_SAMPLES) + 0.5) / _GAP_SAMPLES
     gap = start + t[:, None] * (stop - start)
+    if float(np.linalg.norm(gap - sensor, axis=1).max()) - params.cluster_eps_m <= params.voxel_size_m:
+        return False  # at the sensor: nothing can be in front
+    # most gaps are seen through: a few lines of sight spread over the gap usually show that
+    # too many are not hidden, and the rest need not be marched
+    allowed = _GAP_SAMPLES - int(np.ceil(_HIDDEN * _GAP_SAMPLES - 1e-9))  # lines of sight that may be seen through
+    first = np.arange(_GAP_SAMPLES) % _FIRST_STRIDE == 0
+    seen = int((~_lines_hidden(gap[first], sensor, surface, points, occupancy, params, tolerance)).sum())
+    if seen > allowed:
+        return False
+    seen += int((~_lines_hidden(gap[~first], sensor, surface, points, occupancy, params, tolerance)).sum())
+    return seen <= allowed
+
+
+def _lines_hidden(gap: np.ndarray, sensor: np.ndarray, surface: Model, points: np.ndarray, occupancy: _Occupancy,
+                  params: ExtractionParams, tolerance: np.ndarray | None = None) -> np.ndarray:
+    """For each point of ``gap``, whether its line of sight is hidden (see :func:`_hidden`)."""
     step = params.voxel_size_m
     ranges = np.linalg.norm(gap - sensor, axis=1)
+    hidden = np.zeros(len(gap), dtype=bool)
     # every line of sight at once: ray k has the samples of s below its own range
     s = np.arange(step, float(ranges.max()) - params.cluster_eps_m, step)
-    if len(s) == 0:
-        return False
-    ray, depth = np.nonzero(s[None, :] < (ranges - params.cluster_eps_m)[:, None])
     directions = (gap - sensor) / ranges[:, None]
-    nearest = occupancy.lookup(sensor + s[depth, None] * directions[ray])
-    found = nearest >= 0
-    ray, nearest = ray[found], nearest[found]
-    hidden = np.zeros(len(gap), dtype=bool)
-    if len(ray):
-        off_surface = residuals_of(surface, points[nearest], np.zeros_like(points[nearest]))[0][0] \
-            > _limit(tolerance, nearest, params)
-        hidden[ray[off_surface]] = True
+    if len(s):
+        ray, depth = np.nonzero(s[None, :] < (ranges - params.cluster_eps_m)[:, None])
+        nearest = occupancy.lookup(sensor + s[depth, None] * directions[ray])
+        found = nearest >= 0
+        ray, nearest = ray[found], nearest[found]
+        if len(ray):
+            off_surface = residuals_of(surface, points[nearest], np.zeros_like(points[nearest]))[0][0] \
+                > _limit(tolerance, nearest, params)
+            hidden[ray[off_surface]] = True
     beyond = np.arange(params.cluster_eps_m, _BEYOND_M, step)
     behind = occupancy.lookup((gap[:, None, :] + beyond[None, :, None] * directions[:, None, :]).reshape(-1, 3))
     seen_through = (behind.reshape(len(gap), len(beyond)) >= 0).any(axis=1)
-    hidden |= ~seen_through
-    return bool(hidden.mean() >= _HIDDEN)
+    return hidden | ~seen_through
 
 
 def _touch(a: Piece, b: Piece, points: np.ndarray, tree_a: cKDTree, sensor: np.ndarray | None,
            occupancy: _Occupancy | None, params: ExtractionParams, tolerance: np.ndarray | None = None) -> bool:
-    distance, nearest = tree_a.query(points[b.members], workers=-1)
+    # threads cost more than they save on a few hundred queries
+    distance, nearest = tree_a.query(points[b.members], workers=-1 if len(b.members) > _THREADED_QUERIES else 1)
     k = int(np.argmin(distance))
     # a gap narrower than the inlier distance there is noise or a depth step, not space
     if distance[k] <= max(params.cluster_eps_m, float(_limit(tolerance, b.members[k], params))):
         return True
     if sensor is None or occupancy is None:
         return False
-    return _hidden(points[a.members][nearest[k]], points[b.members][k], sensor, a.model, points, occupancy, params,
+    return _hidden(points[a.members[nearest[k]]], points[b.members[k]], sensor, a.model, points, occupancy, params,
                    tolerance)
 
 
@@ -230,7 +265,7 @@ def merge_pieces(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, p
         if root(i) == root(j) or not _shares_model(a, b, points, params, rng, tolerance):
             continue
         if i not in trees:
-            trees[i] = cKDTree(points[a.members])
+            trees[i] = cKDTree(points[a.members], balanced_tree=False)
         if occupancy is None and sensor is not None:
             occupancy = _Occupancy(points, 2 * params.voxel_size_m)  # a ray stepping one voxel crosses no wall unseen
         if not _touch(a, b, points, trees[i], sensor, occupancy, params, tolerance):
@@ -264,7 +299,7 @@ def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionPara
     for k in order[::-1]:
         owner[members[k]] = k
     held = np.flatnonzero(owner >= 0)
-    tree = cKDTree(points[held])
+    tree = cKDTree(points[held], balanced_tree=False)
     absorbed: set[int] = set()
     # the neighbours of every point of the smaller pieces in one query: the tree does not change,
     # only who owns its points does

@@ -213,7 +213,7 @@ def estimate_noise(points: np.ndarray, sensor: np.ndarray, rng: np.random.Genera
 
     rng = rng or np.random.default_rng(0)
     queries = rng.choice(len(points), min(_PATCHES, len(points)), replace=False)
-    tree = cKDTree(points)
+    tree = cKDTree(points, balanced_tree=False)  # half the build time of a balanced tree, the same answers
     radius = np.full(len(queries), _PATCH_M)
     spread = _spreads(points, tree, queries, radius, rng)
     for _ in range(2):
