@@ -58,6 +58,7 @@ nav:
       - Extraction: guide/extraction.md
       - Knowledge base and SPARQL: guide/knowledge-base.md
       - Rulesets and hypotheses: guide/rulesets.md
+      - Validation and beliefs: guide/validation.md
       - Command line: guide/cli.md
       - Library: guide/library.md
       - Development and tests: guide/development.md
@@ -96,5 +97,8 @@ nav:
       - wba_rules.rules: api/rules.md
       - wba_rules.rules.sparql: api/rules-sparql.md
       - wba_rules.rules.testing: api/rules-testing.md
+      - wba_rules.validation: api/validation.md
+      - wba_rules.validation.beliefs: api/validation-beliefs.md
+      - wba_rules.validation.ledger: api/validation-ledger.md
       - wba_rules.errors: api/errors.md
       - wba_rules.files: api/files.md

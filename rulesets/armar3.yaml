@@ -6,7 +6,7 @@ format: wba-rules/ruleset
 format_version: 1
 extends: base.yaml
 name: armar3
-version: 1.0.0
+version: 1.1.0
 robot: ARMAR-III-sized humanoid (approximate dimensions)
 
 body:

@@ -6,7 +6,7 @@
 format: wba-rules/ruleset
 format_version: 1
 name: base
-version: 1.0.0
+version: 1.1.0
 robot: adult-human-sized humanoid (reference body)
 description: >
   Whole-body affordances of planes, cylinders and spheres (Table I of the seed paper):
@@ -55,6 +55,24 @@ constants:
     unit: m
     reason: a liftable primitive spans at most the reach of one arm (carried between both hands)
 
+  # The validation thresholds of the seed paper's strategies (Sec. III), body-scaled like the lambdas.
+  theta_1:
+    value: body_mass * gravity
+    unit: N
+    reason: "strategy 1a (touch, it must resist): a support carries the robot's whole weight"
+  theta_2:
+    value: max_push_force
+    unit: N
+    reason: "strategy 1b (touch, it must give way): a pushable object moves before the robot's largest push"
+  theta_3:
+    value: 0.5 * body_mass * gravity
+    unit: N
+    reason: "strategy 2a (grasp, it must resist): a handrail takes half the weight of a robot steadying itself"
+  theta_4:
+    value: max_lift_mass * gravity
+    unit: N
+    reason: "strategy 2b (grasp, it must give way): a liftable object weighs less than the arms lift"
+
 fit_quality:
   rms_limit: 0.02          # m: a fit with this rms or worse has quality 0
 
@@ -67,7 +85,7 @@ rules:
     conditions:
       - {direction: normal, parallel_to: up, tolerance_deg: 15, margin_deg: 10}
       - {measure: area, min: lambda_1, margin: 0.5 * lambda_1}
-    validation: {strategy: 2a, force_threshold: body_mass * gravity}
+    validation: {strategy: 1a, force_threshold: theta_1}
 
   lean_plane:
     description: a large vertical plane to lean on
@@ -77,7 +95,7 @@ rules:
     conditions:
       - {direction: normal, perpendicular_to: up, tolerance_deg: 15, margin_deg: 10}
       - {measure: area, min: lambda_2, margin: 0.5 * lambda_2}
-    validation: {strategy: 2b, force_threshold: 0.3 * body_mass * gravity}
+    validation: {strategy: 1a, force_threshold: 0.3 * theta_1}  # ours: leaning loads a wall with a third of the weight
 
   grasp_plane:
     description: a small plane, narrow enough to be grasped across
@@ -87,7 +105,7 @@ rules:
     conditions:
       - {measure: extent_middle, max: lambda_5, margin: 0.2 * lambda_5}
       - {measure: area, max: lambda_2, margin: 0.5 * lambda_2}
-    validation: {strategy: 1b, force_threshold: max_lift_mass * gravity}
+    validation: {strategy: "3", force_threshold: 0.1 * theta_4}  # ours: see the README, Validation
 
   grasp_cylinder:
     description: a thin short cylinder
@@ -97,7 +115,7 @@ rules:
     conditions:
       - {measure: radius, max: lambda_3, margin: 0.2 * lambda_3}
       - {measure: length, max: lambda_4, margin: 0.2 * lambda_4}
-    validation: {strategy: 1b, force_threshold: max_lift_mass * gravity}
+    validation: {strategy: "3", force_threshold: 0.1 * theta_4}
 
   grasp_sphere:
     description: a small sphere
@@ -106,7 +124,7 @@ rules:
     confidence: 0.7
     conditions:
       - {measure: radius, max: lambda_3, margin: 0.2 * lambda_3}
-    validation: {strategy: 1b, force_threshold: max_lift_mass * gravity}
+    validation: {strategy: "3", force_threshold: 0.1 * theta_4}
 
   hold_cylinder:
     description: a thin long cylinder, such as a handrail
@@ -116,7 +134,7 @@ rules:
     conditions:
       - {measure: radius, max: lambda_3, margin: 0.2 * lambda_3}
       - {measure: length, min: lambda_4, margin: 0.2 * lambda_4}
-    validation: {strategy: "3", force_threshold: 0.5 * body_mass * gravity}
+    validation: {strategy: 2a, force_threshold: theta_3}
 
   push_plane:
     description: a small vertical plane of an object that can be pushed away
@@ -126,7 +144,7 @@ rules:
     conditions:
       - {direction: normal, perpendicular_to: up, tolerance_deg: 20, margin_deg: 10}
       - {measure: area, max: lambda_6, margin: 0.5 * lambda_6}
-    validation: {strategy: 1a, force_threshold: max_push_force}
+    validation: {strategy: 1b, force_threshold: theta_2}
 
   lift_plane:
     affordance: Lift
@@ -134,7 +152,7 @@ rules:
     confidence: 0.5
     conditions:
       - {measure: extent_major, max: lambda_7, margin: 0.2 * lambda_7}
-    validation: {strategy: 1b, force_threshold: max_lift_mass * gravity}
+    validation: {strategy: 2b, force_threshold: theta_4}
 
   lift_cylinder:
     affordance: Lift
@@ -143,7 +161,7 @@ rules:
     conditions:
       - {measure: length, max: lambda_7, margin: 0.2 * lambda_7}
       - {measure: radius, max: 0.5 * lambda_7, margin: 0.1 * lambda_7}
-    validation: {strategy: 1b, force_threshold: max_lift_mass * gravity}
+    validation: {strategy: 2b, force_threshold: theta_4}
 
   lift_sphere:
     affordance: Lift
@@ -151,4 +169,4 @@ rules:
     confidence: 0.5
     conditions:
       - {measure: radius, max: 0.5 * lambda_7, margin: 0.1 * lambda_7}
-    validation: {strategy: 1b, force_threshold: max_lift_mass * gravity}
+    validation: {strategy: 2b, force_threshold: theta_4}

@@ -6,7 +6,7 @@ format: wba-rules/ruleset
 format_version: 1
 extends: base.yaml
 name: small-humanoid
-version: 1.0.0
+version: 1.1.0
 robot: knee-high humanoid (about 0.6 m, 5 kg)
 
 body:

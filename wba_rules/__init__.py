@@ -2,11 +2,13 @@
 
 The data flow, one subpackage each: :mod:`wba_rules.input` (files to clouds in a z-up world
 frame) -> :mod:`wba_rules.perception` (planes, cylinders, spheres) -> :mod:`wba_rules.kb`
-(OWL facts, SPARQL) -> :mod:`wba_rules.rules` (rulesets, hypotheses) -> validation -> OACs. The command line ``wba`` is a thin layer over these.
+(OWL facts, SPARQL) -> :mod:`wba_rules.rules` (rulesets, hypotheses) -> :mod:`wba_rules.validation`
+(observations, beliefs) -> OACs. The command line ``wba`` is a thin layer over these.
 """
 
 from wba_rules.errors import (CloudError, CloudNotFoundError, DegenerateGeometryError, FormatError, FrameError,
-                              FrameWarning, KnowledgeBaseError, OutputError, ParameterError, PlausibilityWarning,
+                              FrameWarning, KnowledgeBaseError, ObservationError, OutputError, ParameterError,
+                              PlausibilityWarning,
                               QueryError, QuerySyntaxError, RulesetError, SearchCapWarning, UnitsWarning,
                               UnsupportedQueryError, WbaError, WbaWarning)
 from wba_rules.input import Cloud, WorldFrame, load_cloud, load_pose, world_frame
@@ -20,4 +22,4 @@ __all__ = ["__version__", "Cloud", "WorldFrame", "load_cloud", "load_pose", "wor
            "WbaError", "WbaWarning", "UnitsWarning", "CloudError", "CloudNotFoundError", "ParameterError",
            "FrameError", "DegenerateGeometryError", "FormatError", "KnowledgeBaseError", "QueryError", "RulesetError",
            "OutputError", "PlausibilityWarning", "SearchCapWarning", "FrameWarning", "QuerySyntaxError",
-           "UnsupportedQueryError"]
+           "UnsupportedQueryError", "ObservationError"]

@@ -26,6 +26,7 @@ __all__ = [
     "QuerySyntaxError",
     "UnsupportedQueryError",
     "RulesetError",
+    "ObservationError",
 ]
 
 
@@ -120,3 +121,8 @@ class RulesetError(WbaError, ValueError):
         self.problems = list(problems)
         extra = f" (and {len(problems) - 1} more problems)" if len(problems) > 1 else ""
         super().__init__(problems[0] + extra)
+
+
+class ObservationError(WbaError, ValueError):
+    """A validation observation that cannot be recorded: an unknown hypothesis, a reading that is not a
+    finite number, a negative duration, or a strategy that does not test the hypothesis' affordance."""

@@ -79,10 +79,10 @@ def test_each_hypothesis_iri_is_the_documented_one_and_both_engines_agree(writte
     # wbad:ruleset/NAME/VERSION/hypothesis/RULE/<the primitive's IRI after wbad:> (docs/guide/rulesets.md)
     data = "https://w3id.org/wba-rules/data/"
     numpy, sparql = (json.loads((written / name).read_text()) for name in ("numpy.json", "sparql.json"))
-    assert numpy["ruleset"]["iri"] == f"{data}ruleset/armar3/1.0.0"
+    assert numpy["ruleset"]["iri"] == f"{data}ruleset/armar3/1.1.0"
     for record in numpy["hypotheses"]:
         assert record["primitive"].startswith(f"{data}scene/")
-        assert record["iri"] == (f"{data}ruleset/armar3/1.0.0/hypothesis/{record['rule']}/"
+        assert record["iri"] == (f"{data}ruleset/armar3/1.1.0/hypothesis/{record['rule']}/"
                                  f"{record['primitive'][len(data):]}")
     assert {(r["primitive"], r["rule"], r["iri"]) for r in sparql["hypotheses"]} == \
         {(r["primitive"], r["rule"], r["iri"]) for r in numpy["hypotheses"]}
@@ -113,7 +113,7 @@ def test_the_document_names_its_source_time_and_ruleset(written):
     data = json.loads((written / "numpy.json").read_text())
     assert data["source"] == str(written / "p.json")
     assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\+00:00", data["generated_at"]), data["generated_at"]
-    assert data["ruleset"] == {"name": "armar3", "version": "1.0.0", "iri": ruleset_iri(ruleset),
+    assert data["ruleset"] == {"name": "armar3", "version": "1.1.0", "iri": ruleset_iri(ruleset),
                                "digest": ruleset.digest, "robot": ruleset.robot, "files": list(ruleset.files)}
     derivation = derive(ruleset, read_primitives(written / "p.json"))
     document = hypotheses_document(derivation, "here", generated_at="2024-01-01T00:00:00+00:00")

@@ -140,7 +140,7 @@ def test_explain_with_a_ruleset_evaluates_that_ruleset(derived_kb, capsys):
                          str(REPO / "rulesets" / f"{name}.yaml"), "--format", "json"]) == 0
             document = json.loads(capsys.readouterr().out)
             entries = document["hypotheses"]
-            assert {e["ruleset"] for e in entries} == {f"{name} 1.0.0"}
+            assert {e["ruleset"] for e in entries} == {f"{name} {ruleset.version}"}
             assert [e["rule"] for e in entries] == [r.name for r in ruleset.rules if r.shape == document["type"]]
             outcome[name] = [(e["rule"], e["fired"], round(e["confidence"], 9)) for e in entries]
         differ.append(outcome["armar3"] != outcome["small-humanoid"])

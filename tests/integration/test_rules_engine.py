@@ -475,7 +475,7 @@ def test_add_swrl_declares_a_labelled_class_per_rule_and_the_length_alias():
     with KnowledgeBase.open() as kb:
         onto = add_swrl(kb._world, ruleset)
         namespace = swrl_namespace(ruleset)
-        assert namespace == "https://w3id.org/wba-rules/data/ruleset/armar3/1.0.0/swrl#"
+        assert namespace == "https://w3id.org/wba-rules/data/ruleset/armar3/1.1.0/swrl#"
         labels = {c.iri: list(c.label) for c in onto.classes()}
         assert labels == {f"{namespace}{r.name}": [f"primitives matched by the crisp part of rule {r.name} of armar3"]
                           for r in ruleset.rules}
@@ -551,9 +551,18 @@ def test_shipped_rulesets_lint_and_follow_the_schema():
 def test_the_example_queries_answer_on_derived_hypotheses(kb):
     from rdflib import URIRef
 
+    from wba_rules.validation import STRATEGIES, Observation, belief_rows, hypothesis_record, observe
+
     derive_into(kb, load_ruleset(RULESETS / "armar3.yaml"))
     derive_into(kb, load_ruleset(RULESETS / "small-humanoid.yaml"))
     some = kb.query("SELECT ?p WHERE { ?h wba:onPrimitive ?p } LIMIT 1").rows[0][0]
+    # the validation queries need an observation: two clear readings for the most confident hypothesis
+    best = hypothesis_record(kb, max(belief_rows(kb), key=lambda r: r["confidence"])["hypothesis"])
+    expects = STRATEGIES[best.strategy].expects
+    reading = Observation("3", displacement_m=0.05) if expects == "move" else \
+        Observation(best.strategy, force_n=0.0 if expects == "yield" else 10 * best.threshold_n)
+    for _ in range(2):
+        observe(kb, best.iri, reading)
     for path in sorted((REPO / "examples" / "queries").glob("*.rq")):
         bindings = {"min_area": 0.001} if "support" in path.name else \
             {"primitive": URIRef(some)} if "of-primitive" in path.name else None

@@ -140,8 +140,8 @@ def test_names_that_go_into_iris_are_checked_where_written(tmp_path, section, ex
 @pytest.mark.parametrize("key, value", [("name", "my robot"), ("version", "1.0 <beta>")])
 def test_the_ruleset_name_and_version_are_iri_safe(tmp_path, key, value):
     path = tmp_path / "r.yaml"
-    path.write_text(BASE.read_text().replace("name: base", "name: base" if key != "name" else f"name: {value}")
-                    .replace("version: 1.0.0", f"version: {value}" if key == "version" else "version: 1.0.0"))
+    text = BASE.read_text().replace("name: base", "name: base" if key != "name" else f"name: {value}")
+    path.write_text(re.sub(r"^version: .*$", f"version: {value}", text, flags=re.M) if key == "version" else text)
     problems = _problems(path)
     assert len(problems) == 1 and f"{key}: {value!r} must be letters, digits and _ . - only" in problems[0], problems
 
@@ -236,7 +236,7 @@ def test_the_key_makes_any_name_and_version_iri_safe_and_the_digest_hashes_the_c
     import hashlib
 
     ruleset = load_ruleset(BASE)
-    assert ruleset.key == "base/1.0.0"
+    assert ruleset.key == "base/1.1.0"
     assert dataclasses.replace(ruleset, name="my robot", version="1.0 <beta>").key == "my_robot/1.0__beta_"
     content = {k: v for k, v in ruleset.to_json().items() if k != "files"}
     assert ruleset.digest == hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16]

@@ -74,10 +74,11 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("-o", "--output", default=None, metavar="FILE", help="also write the primitives JSON")
     demo.set_defaults(handler=_demo)
 
-    from wba_rules.cli import kb, rules
+    from wba_rules.cli import kb, rules, validation
 
     kb.register(commands)
     rules.register(commands)
+    validation.register(commands)
     return parser
 
 

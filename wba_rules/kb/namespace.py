@@ -11,7 +11,7 @@ from rdflib.namespace import DefinedNamespace, Namespace
 __all__ = ["WBA", "ONTOLOGY_IRI", "ONTOLOGY_VERSION_IRI", "ONTOLOGY_VERSION", "DATA", "PREFIXES", "ALIGNMENTS"]
 
 ONTOLOGY_IRI = "https://w3id.org/wba-rules/ontology"
-ONTOLOGY_VERSION = "0.1.0"
+ONTOLOGY_VERSION = "0.2.0"
 ONTOLOGY_VERSION_IRI = f"{ONTOLOGY_IRI}/{ONTOLOGY_VERSION}"
 # Alignment modules shipped in ontology/: name -> (ontology IRI, file name).
 ALIGNMENTS = {"soma": (f"{ONTOLOGY_IRI}/soma-alignment", "wba-soma.ttl")}
@@ -46,11 +46,15 @@ class WBA(DefinedNamespace):
     Support: URIRef
     ValidationObservation: URIRef
     ValidationStrategy: URIRef
+    appliedForceN: URIRef
     area: URIRef
     axisX: URIRef
     axisY: URIRef
     axisZ: URIRef
     belief: URIRef
+    beliefAfter: URIRef
+    beliefBefore: URIRef
+    beliefModel: URIRef
     byRobot: URIRef
     centerX: URIRef
     centerY: URIRef
@@ -60,10 +64,15 @@ class WBA(DefinedNamespace):
     centroidZ: URIRef
     confidence: URIRef
     confirms: URIRef
+    conflict: URIRef
+    contactPoint: URIRef
     coverage: URIRef
     derivedByRule: URIRef
     derivedWithRuleset: URIRef
     displacementM: URIRef
+    durationS: URIRef
+    expectedRms: URIRef
+    explanation: URIRef
     extentAxes: URIRef
     extentMajor: URIRef
     extentMiddle: URIRef
@@ -71,14 +80,15 @@ class WBA(DefinedNamespace):
     extractionParameters: URIRef
     extractionSeed: URIRef
     forRobot: URIRef
+    forceDirection: URIRef
     frameDetail: URIRef
     generator: URIRef
     hasStatus: URIRef
     hypothesized: URIRef
-    inlierRanges: URIRef
     inRuleset: URIRef
     inScene: URIRef
     inlierCount: URIRef
+    inlierRanges: URIRef
     instantiates: URIRef
     length: URIRef
     measuredForceN: URIRef
@@ -89,6 +99,7 @@ class WBA(DefinedNamespace):
     offset: URIRef
     omittedKeys: URIRef
     onPrimitive: URIRef
+    plausibility: URIRef
     pointX: URIRef
     pointY: URIRef
     pointZ: URIRef
@@ -96,13 +107,12 @@ class WBA(DefinedNamespace):
     primitiveIndex: URIRef
     radius: URIRef
     rejected: URIRef
+    reliability: URIRef
     rms: URIRef
-    expectedRms: URIRef
-    ruleName: URIRef
-    rulesetVersion: URIRef
-    rulesetDigest: URIRef
     ruleForceThresholdN: URIRef
-    explanation: URIRef
+    ruleName: URIRef
+    rulesetDigest: URIRef
+    rulesetVersion: URIRef
     segment: URIRef
     sensorX: URIRef
     sensorY: URIRef
@@ -119,6 +129,8 @@ class WBA(DefinedNamespace):
     strategy2a: URIRef
     strategy2b: URIRef
     strategy3: URIRef
+    supportProbability: URIRef
+    thresholdDisplacementM: URIRef
     thresholdForceN: URIRef
     upInInput: URIRef
     upMethod: URIRef

@@ -53,12 +53,17 @@ def now() -> str:
     return dt.datetime.now(dt.timezone.utc).replace(microsecond=0).isoformat()
 
 
-def derivation_facts(derivation: Derivation, generated_at: str | None = None) -> tuple[SceneFacts, list[str]]:
+def derivation_facts(derivation: Derivation, generated_at: str | None = None,
+                     beliefs: dict[str, dict[str, Any]] | None = None) -> tuple[SceneFacts, list[str]]:
     """The facts of a derivation, and the subjects that describe the ruleset itself.
 
     Subjects: the ruleset first, then its rules, the derivation, declared affordance types,
-    then one subject per hypothesis.
+    then one subject per hypothesis. A hypothesis starts with its confidence as its belief and
+    the status ``hypothesized``, unless ``beliefs`` (hypothesis IRI -> ``belief``,
+    ``plausibility``, ``conflict``, ``model``, ``status``; see
+    :func:`wba_rules.validation.rederived_beliefs`) gives what its observations make of it.
     """
+    beliefs = beliefs or {}
     ruleset = derivation.ruleset
     base = ruleset_iri(ruleset)
     generated_at = generated_at or now()
@@ -98,6 +103,9 @@ def derivation_facts(derivation: Derivation, generated_at: str | None = None) ->
         per_rule.append((result, rows))
     n = len(hyp_rows)
     primitives = [str(table["iri"][row]) for result, _ in per_rule for row in result.rows]
+    hyp_iris = [subjects[row] for row in hyp_rows]
+    confidences = [float(c) for result, _ in per_rule for c in result.confidence]
+    observed = [(row, beliefs[iri]) for row, iri in zip(hyp_rows, hyp_iris) if iri in beliefs]
     records = {(r["rule"], r["primitive"]): r for r in derivation.records()}
     columns += [
         Column(str(RDF.type), None, hyp_rows, [str(WBA.AffordanceHypothesis)] * n),
@@ -105,9 +113,15 @@ def derivation_facts(derivation: Derivation, generated_at: str | None = None) ->
                                                for result, rows in per_rule for _ in rows]),
         Column(str(WBA.onPrimitive), None, hyp_rows, primitives),
         Column(str(PROV.wasDerivedFrom), None, hyp_rows, primitives),
-        Column(str(WBA.confidence), _DOUBLE, hyp_rows, [float(c) for result, _ in per_rule for c in result.confidence]),
-        Column(str(WBA.belief), _DOUBLE, hyp_rows, [float(c) for result, _ in per_rule for c in result.confidence]),
-        Column(str(WBA.hasStatus), None, hyp_rows, [str(WBA.hypothesized)] * n),
+        Column(str(WBA.confidence), _DOUBLE, hyp_rows, confidences),
+        Column(str(WBA.belief), _DOUBLE, hyp_rows, [float(beliefs[iri]["belief"]) if iri in beliefs else c
+                                                    for iri, c in zip(hyp_iris, confidences)]),
+        Column(str(WBA.hasStatus), None, hyp_rows, [str(WBA[beliefs[iri]["status"]]) if iri in beliefs
+                                                    else str(WBA.hypothesized) for iri in hyp_iris]),
+        Column(str(WBA.plausibility), _DOUBLE, [r for r, _ in observed],
+               [float(b["plausibility"]) for _, b in observed]),
+        Column(str(WBA.conflict), _DOUBLE, [r for r, _ in observed], [float(b["conflict"]) for _, b in observed]),
+        Column(str(WBA.beliefModel), "", [r for r, _ in observed], [str(b["model"]) for _, b in observed]),
         Column(str(WBA.derivedByRule), None, hyp_rows, [f"{base}/rule/{result.rule.name}"
                                                         for result, rows in per_rule for _ in rows]),
         Column(str(WBA.derivedWithRuleset), None, hyp_rows, [base] * n),

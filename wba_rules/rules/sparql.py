@@ -135,9 +135,15 @@ def derive_in_store(kb, ruleset: Ruleset, scene: str | None = None, *,
     empty = Derivation(ruleset, {"iri": [], "id": [], "type": [], "rms": []}, ())
     facts, described = derivation_facts(empty, generated_at)
     kb.replace_derived(ruleset_iri(ruleset), scenes, facts, described)
+    from wba_rules.validation.ledger import observed_hypotheses, rederived_beliefs, write_beliefs
+
     for text in compile_ruleset(ruleset, scene, generated_at):
         kb.update(text, source=f"{ruleset.name}: compiled rule")
-    return stored_hypotheses(kb, ruleset)
+    stored = stored_hypotheses(kb, ruleset)
+    # observations outlive a re-derivation, as on the NumPy path
+    observed = observed_hypotheses(kb)
+    write_beliefs(kb, rederived_beliefs(kb, {r["iri"]: r["confidence"] for r in stored if r["iri"] in observed}))
+    return stored
 
 
 def stored_hypotheses(kb, ruleset: Ruleset) -> list[dict[str, Any]]:

@@ -1,0 +1,123 @@
+"""``wba observe`` and ``wba beliefs``: validation observations into a KB, and the beliefs they leave."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from wba_rules.cli.output import info, print_rows
+
+__all__ = ["register"]
+
+BELIEF_FORMATS = ("table", "csv", "json")
+# Observation fields -> the options that set them, for the messages.
+_OPTIONS = {"force_n": "--force-n", "applied_force_n": "--applied-force-n", "displacement_m": "--displacement-m",
+            "duration_s": "--duration-s", "time": "--time", "source": "--source"}
+
+
+def register(commands) -> None:
+    from wba_rules.validation import BELIEF_MODELS, SOURCE_KINDS, STATUSES, STRATEGIES
+
+    observe = commands.add_parser(
+        "observe", help="record a validation observation and update the hypothesis' belief",
+        description="Record what a validation strategy measured on a hypothesis (its IRI, as wba beliefs lists "
+        "them), update its belief and status, and print them before and after. Nothing is written when the "
+        "hypothesis, a reading or the strategy is refused (exit 2).")
+    observe.add_argument("hypothesis", help="the hypothesis' IRI")
+    observe.add_argument("--kb", required=True)
+    observe.add_argument("--strategy", required=True, choices=list(STRATEGIES),
+                         help="the seed paper's strategy: 1a/2a must resist, 1b/2b must give way, 3 must move")
+    observe.add_argument("--force-n", type=float, default=None, metavar="F",
+                         help="the resistance measured along the tested direction, in newtons (1a-2b)")
+    observe.add_argument("--displacement-m", type=float, default=None, metavar="D",
+                         help="how far the primitive moved, perceived before and after (strategy 3)")
+    observe.add_argument("--direction", default=None, metavar="X,Y,Z", help="the tested direction, world frame")
+    observe.add_argument("--applied-force-n", type=float, default=None, metavar="A",
+                         help="the magnitude of the force applied along the direction")
+    observe.add_argument("--contact", default=None, metavar="X,Y,Z", help="the contact point, world frame, metres")
+    observe.add_argument("--duration-s", type=float, default=None, metavar="T")
+    observe.add_argument("--time", default=None, metavar="ISO", help="when it started, ISO 8601 with a time zone "
+                         "(default: now)")
+    observe.add_argument("--source", default="person", metavar="KIND[:NAME]",
+                         help=f"who ran it: {', '.join(SOURCE_KINDS)}, optionally with a name (default person)")
+    observe.add_argument("--model", default=None, choices=list(BELIEF_MODELS),
+                         help="belief model (default: the hypothesis' own, else bayes)")
+    observe.add_argument("--format", dest="result_format", default="table", choices=("table", "json"))
+    observe.set_defaults(handler=_observe)
+
+    beliefs = commands.add_parser("beliefs", help="the hypotheses with their beliefs and statuses",
+                                  description="List the KB's hypotheses with confidence, belief, status and the "
+                                  "number of observations.")
+    beliefs.add_argument("--kb", required=True)
+    beliefs.add_argument("--status", default=None, choices=list(STATUSES))
+    beliefs.add_argument("--format", dest="result_format", default="table", choices=BELIEF_FORMATS)
+    beliefs.set_defaults(handler=_beliefs)
+
+
+def _vector(text: str | None, option: str):
+    from wba_rules.cli.common import parse_sensor
+    from wba_rules.errors import ParameterError
+
+    if text is None:
+        return None
+    try:
+        return tuple(parse_sensor(text))
+    except ParameterError as exc:
+        raise ParameterError(exc.message, source=option) from None
+
+
+def _observe(args: argparse.Namespace) -> int:
+    from wba_rules.cli.kb import _open_store
+    from wba_rules.validation import Observation, observe
+
+    from wba_rules.errors import ObservationError
+
+    try:  # checked before the KB is opened
+        observation = Observation(args.strategy, force_n=args.force_n,
+                                  direction=_vector(args.direction, "--direction"),
+                                  applied_force_n=args.applied_force_n, displacement_m=args.displacement_m,
+                                  contact_point=_vector(args.contact, "--contact"), duration_s=args.duration_s,
+                                  time=args.time, source=args.source).checked("observe")
+    except ObservationError as exc:
+        message = exc.message
+        for field, option in _OPTIONS.items():
+            message = message.replace(f"({field})", f"({option})").replace(f"{field} must", f"{option} must")
+        raise ObservationError(message, source="observe") from None
+    with _open_store(args) as kb:
+        update = observe(kb, args.hypothesis, observation, model=args.model)
+    if args.result_format == "json":
+        print(json.dumps({"hypothesis": update.hypothesis, "observation": update.observation,
+                          "model": update.model, "support": update.evidence.support,
+                          "reliability": update.evidence.reliability, "belief_before": update.before,
+                          "belief_after": update.after.belief, "plausibility": update.after.plausibility,
+                          "conflict": update.after.conflict, "status_before": update.status_before,
+                          "status": update.status}, indent=1))
+        return 0
+    print(f"{update.hypothesis}\n  strategy {args.strategy}: support {update.evidence.support:.3f} "
+          f"(reliability {update.evidence.reliability:g}), {update.model}")
+    print(f"  belief {update.before:.4f} -> {update.after.belief:.4f}"
+          + (f" (plausibility {update.after.plausibility:.4f}, conflict {update.after.conflict:.4f})"
+             if update.model != "bayes" else ""))
+    print(f"  status {update.status_before} -> {update.status}")
+    info(f"recorded {update.observation}")
+    return 0
+
+
+def _beliefs(args: argparse.Namespace) -> int:
+    from wba_rules.cli.kb import _open_store
+    from wba_rules.validation import belief_rows
+
+    with _open_store(args) as kb:
+        rows = belief_rows(kb, args.status)
+    if args.result_format == "json":
+        print(json.dumps(rows, indent=1))
+        return 0
+    columns = ["hypothesis", "primitive", "affordance", "rule", "confidence", "belief", "status", "observations"]
+    if args.result_format == "table":
+        table = [[r["primitive"], r["affordance"], r["rule"], f"{r['confidence']:.3f}", f"{r['belief']:.3f}",
+                  r["status"], r["observations"]] for r in rows]
+        print_rows(columns[1:], table, "table")
+        info(f"{len(rows)} hypotheses; full IRIs with --format csv or json")
+    else:
+        print_rows(columns, [[r[c] for c in columns] for r in rows], "csv")
+    return 0

@@ -1,0 +1,306 @@
+"""Observations and beliefs in the knowledge base: the record that validation keeps.
+
+An observation is a ``wba:ValidationObservation`` (a PROV activity) at
+``<hypothesis>/observation/<n>``, numbered from 1 in the order recorded:
+
+* ``wba:observes`` the hypothesis, ``wba:usedStrategy`` the strategy,
+  ``prov:wasAssociatedWith`` the agent that ran it (a ``wba:Robot``, a ``prov:SoftwareAgent``
+  for a simulator, or a ``prov:Person``; also ``wba:byRobot`` for a robot),
+  ``prov:startedAtTime`` and, with a duration, ``prov:endedAtTime``;
+* the readings: ``wba:measuredForceN`` (the resistance along the tested direction),
+  ``wba:appliedForceN``, ``wba:forceDirection``, ``wba:contactPoint``, ``wba:durationS``,
+  ``wba:displacementM``, and the threshold they were compared with (``wba:thresholdForceN`` or,
+  for strategy 3, ``wba:thresholdDisplacementM``);
+* the evidence: ``wba:supportProbability`` and ``wba:reliability`` (the sensor model's output,
+  see :mod:`wba_rules.validation.beliefs`), and ``wba:beliefBefore`` / ``wba:beliefAfter``.
+
+The hypothesis then carries the belief recomputed from its confidence and all its
+observations, in the order recorded (``wba:belief``, ``wba:plausibility``, ``wba:conflict``,
+``wba:beliefModel``) and its status. The evidence is stored, so re-deriving with another
+ruleset recomputes the belief from the new confidence without the readings being judged
+again (:func:`rederived_beliefs`). Each recording is one update request: it lands whole or
+not at all.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from typing import Any, Iterable
+
+import rdflib
+from rdflib import RDF, RDFS, Literal, URIRef
+from rdflib.namespace import PROV, XSD
+
+from wba_rules.errors import ObservationError
+from wba_rules.kb.namespace import DATA, WBA
+from wba_rules.rules.ruleset import AFFORDANCES
+from wba_rules.validation.beliefs import (BeliefModel, BeliefState, Decision, Evidence, SensorModel,
+                                          belief_model)
+from wba_rules.validation.observations import Observation
+from wba_rules.validation.strategies import check_applicable
+
+__all__ = ["HypothesisRecord", "BeliefUpdate", "hypothesis_record", "observe", "belief_rows", "rederived_beliefs",
+           "observation_evidence", "observed_hypotheses", "write_beliefs"]
+
+_IRI = re.compile(r'^[A-Za-z][A-Za-z0-9+.-]*:[^\s<>"{}|^`\\]*$')
+_AGENT_CLASS = {"robot": WBA.Robot, "simulator": PROV.SoftwareAgent, "person": PROV.Person}
+_DEFAULT_MODEL = "bayes"
+
+
+@dataclass(frozen=True)
+class HypothesisRecord:
+    """What the KB holds about one hypothesis, for validation."""
+
+    iri: str
+    primitive: str
+    primitive_id: str | None
+    affordance: str  # the hypothesis' affordance class, its local name
+    base_affordance: str | None  # the built-in affordance it is (or specialises), None if none
+    rule: str
+    strategy: str  # the strategy its rule declares
+    threshold_n: float
+    confidence: float
+    belief: float
+    status: str
+    model: str
+    observations: int
+
+
+@dataclass(frozen=True)
+class BeliefUpdate:
+    """What one recorded observation changed."""
+
+    hypothesis: str
+    observation: str
+    evidence: Evidence
+    before: float
+    after: BeliefState
+    status_before: str
+    status: str
+    model: str
+
+
+def _check_iri(text: str) -> str:
+    if not isinstance(text, str) or not _IRI.match(text):
+        raise ObservationError(f"not an IRI: {text!r}", source="hypothesis")
+    return text
+
+
+def _local(iri: str) -> str:
+    return re.split(r"[#/]", iri)[-1]
+
+
+def hypothesis_record(store, hypothesis: str) -> HypothesisRecord:
+    """The hypothesis' rule, strategy, threshold, confidence, belief and status; ObservationError if the KB has none."""
+    h = f"<{_check_iri(hypothesis)}>"
+    result = store.query(
+        "SELECT ?conf ?belief ?status ?strategy ?rule ?name ?threshold ?prim ?pid ?model WHERE { "
+        f"{h} a wba:AffordanceHypothesis ; wba:confidence ?conf ; wba:hasStatus ?status ; "
+        f"wba:validatedBy ?strategy ; wba:derivedByRule ?rule ; wba:onPrimitive ?prim . "
+        "?rule wba:ruleName ?name ; wba:ruleForceThresholdN ?threshold . "
+        f"OPTIONAL {{ {h} wba:belief ?belief }} OPTIONAL {{ ?prim wba:primitiveId ?pid }} "
+        f"OPTIONAL {{ {h} wba:beliefModel ?model }} }}", source="hypothesis")
+    if not result.rows:
+        raise ObservationError(f"no such hypothesis: {hypothesis}", source=store.location or "hypothesis")
+    row = dict(zip(result.variables, result.rows[0]))
+    types = [str(t) for t in store.query(f"SELECT ?t WHERE {{ {h} a ?t }}", source="hypothesis").column("t")]
+    affordance = next((t for t in types if t != str(WBA.AffordanceHypothesis)), str(WBA.AffordanceHypothesis))
+    count = store.query(f"SELECT (COUNT(?o) AS ?n) WHERE {{ ?o wba:observes {h} }}", source="hypothesis").column("n")
+
+    def value(key: str):
+        term = row[key]
+        return None if term is None else term.toPython() if isinstance(term, Literal) else str(term)
+
+    return HypothesisRecord(
+        iri=hypothesis, primitive=value("prim"), primitive_id=value("pid"), affordance=_local(affordance),
+        base_affordance=_base_affordance(store, affordance), rule=value("name"),
+        strategy=_local(value("strategy"))[len("strategy"):], threshold_n=float(value("threshold")),
+        confidence=float(value("conf")),
+        belief=float(value("belief") if value("belief") is not None else value("conf")),
+        status=_local(value("status")), model=value("model") or _DEFAULT_MODEL, observations=int(count[0] or 0))
+
+
+def _base_affordance(store, cls: str) -> str | None:
+    """The built-in affordance ``cls`` is or specialises (a ruleset's own types name their parent)."""
+    seen = set()
+    while cls not in seen:
+        seen.add(cls)
+        if cls.startswith(str(WBA)) and _local(cls) in AFFORDANCES:
+            return _local(cls)
+        parents = store.query(f"SELECT ?p WHERE {{ <{cls}> rdfs:subClassOf ?p }}", source="hypothesis").column("p")
+        parents = [p for p in parents if isinstance(p, str)]
+        if not parents:
+            return None
+        cls = sorted(parents)[0]
+    return None
+
+
+def observation_evidence(store, hypotheses: Iterable[str]) -> dict[str, list[Evidence]]:
+    """The stored evidence of each hypothesis' observations, in the order recorded."""
+    wanted = [_check_iri(h) for h in hypotheses]
+    if not wanted:
+        return {}
+    values = " ".join(f"<{h}>" for h in wanted)
+    result = store.query(
+        f"SELECT ?h ?o ?q ?r WHERE {{ VALUES ?h {{ {values} }} ?o wba:observes ?h ; wba:supportProbability ?q ; "
+        "wba:reliability ?r }", source="observations")
+    found: dict[str, list[tuple[int, Evidence]]] = {}
+    for h, o, q, r in zip(result.column("h"), result.column("o"), result.column("q"), result.column("r")):
+        found.setdefault(h, []).append((_index(o), Evidence(float(q), float(r))))
+    return {h: [e for _, e in sorted(items, key=lambda item: item[0])] for h, items in found.items()}
+
+
+def _index(observation: str) -> int:
+    tail = observation.rsplit("/observation/", 1)[-1]
+    return int(tail) if tail.isdigit() else 0
+
+
+def _replay(model: BeliefModel, prior: float, evidence: list[Evidence], decision: Decision) -> tuple[BeliefState, str]:
+    """The belief after all the evidence, and the status reached observation by observation (rejected stays)."""
+    state, status = model.combine(prior, []), "hypothesized"
+    for state, item in zip(model.fold(prior, evidence), evidence):
+        status = decision.status(state, status, item)
+    return state, status
+
+
+def observe(store, hypothesis: str, observation: Observation, *, model: str | None = None,
+            sensor: SensorModel | None = None, decision: Decision | None = None) -> BeliefUpdate:
+    """Record ``observation`` of ``hypothesis`` and update its belief and status.
+
+    ``model`` is the belief model (``bayes`` or ``dempster-shafer``): the one the hypothesis
+    already uses by default, else ``bayes``; a different one recomputes its belief from all its
+    observations. Raises ObservationError for an unknown hypothesis, a bad reading, or a
+    strategy that does not test its affordance; nothing is written then.
+    """
+    sensor, decision = sensor or SensorModel(), decision or Decision()
+    checked = observation.checked()
+    record = hypothesis_record(store, hypothesis)
+    strategy = check_applicable(checked.strategy, record.base_affordance, record.strategy,
+                                store.location or "strategy")
+    chosen = belief_model(model or record.model)
+    evidence = sensor.evidence(strategy, record.threshold_n, checked.force_n, checked.displacement_m)
+    history = observation_evidence(store, [hypothesis]).get(hypothesis, [])
+    after, status = _replay(chosen, record.confidence, [*history, evidence], decision)
+    iri = f"{hypothesis}/observation/{_next_index(store, hypothesis)}"
+    graph = _observation_graph(iri, hypothesis, checked, record, evidence, sensor, after)
+    _hypothesis_state(graph, hypothesis, after, status, chosen.name)
+    store.update(_replace_state(hypothesis) + " ;\nINSERT DATA {\n" + graph.serialize(format="nt") + "\n}",
+                 source="observe")
+    return BeliefUpdate(hypothesis, iri, evidence, record.belief, after, record.status, status, chosen.name)
+
+
+def _next_index(store, hypothesis: str) -> int:
+    existing = store.query(f"SELECT ?o WHERE {{ ?o wba:observes <{hypothesis}> }}", source="observe").column("o")
+    return max((_index(o) for o in existing), default=0) + 1
+
+
+def _observation_graph(iri: str, hypothesis: str, o: Observation, record: HypothesisRecord, evidence: Evidence,
+                       sensor: SensorModel, after: BeliefState) -> rdflib.Graph:
+    g = rdflib.Graph()
+    s = URIRef(iri)
+    agent = URIRef(f"{DATA}agent/{o.source_kind}/{re.sub(r'[^A-Za-z0-9_.-]', '_', o.source_name)}")
+    double = lambda v: Literal(repr(float(v)), datatype=XSD.double)  # noqa: E731 (repr: exact round trip)
+    text = lambda v: Literal(" ".join(repr(float(x)) for x in v))  # noqa: E731
+    g.add((s, RDF.type, WBA.ValidationObservation))
+    g.add((s, RDF.type, PROV.Activity))
+    g.add((s, WBA.observes, URIRef(hypothesis)))
+    g.add((s, WBA.usedStrategy, WBA["strategy" + o.strategy]))
+    g.add((s, PROV.wasAssociatedWith, agent))
+    g.add((agent, RDF.type, PROV.Agent))
+    g.add((agent, RDF.type, _AGENT_CLASS[o.source_kind]))
+    g.add((agent, RDFS.label, Literal(o.source_name)))
+    if o.source_kind == "robot":
+        g.add((s, WBA.byRobot, agent))
+    g.add((s, PROV.startedAtTime, Literal(o.time, datatype=XSD.dateTime)))
+    if o.ended() is not None:
+        g.add((s, PROV.endedAtTime, Literal(o.ended(), datatype=XSD.dateTime)))
+    for predicate, value in ((WBA.measuredForceN, o.force_n), (WBA.appliedForceN, o.applied_force_n),
+                             (WBA.displacementM, o.displacement_m), (WBA.durationS, o.duration_s)):
+        if value is not None:
+            g.add((s, predicate, double(value)))
+    if o.direction is not None:
+        g.add((s, WBA.forceDirection, text(o.direction)))
+    if o.contact_point is not None:
+        g.add((s, WBA.contactPoint, text(o.contact_point)))
+    if o.strategy == "3":
+        g.add((s, WBA.thresholdDisplacementM, double(sensor.displacement_threshold_m)))
+    else:
+        g.add((s, WBA.thresholdForceN, double(record.threshold_n)))
+    g.add((s, WBA.supportProbability, double(evidence.support)))
+    g.add((s, WBA.reliability, double(evidence.reliability)))
+    g.add((s, WBA.beliefBefore, double(record.belief)))
+    g.add((s, WBA.beliefAfter, double(after.belief)))
+    return g
+
+
+def _hypothesis_state(graph: rdflib.Graph, hypothesis: str, state: BeliefState, status: str, model: str) -> None:
+    h = URIRef(hypothesis)
+    graph.add((h, WBA.belief, Literal(repr(float(state.belief)), datatype=XSD.double)))
+    graph.add((h, WBA.plausibility, Literal(repr(float(state.plausibility)), datatype=XSD.double)))
+    graph.add((h, WBA.conflict, Literal(repr(float(state.conflict)), datatype=XSD.double)))
+    graph.add((h, WBA.beliefModel, Literal(model)))
+    graph.add((h, WBA.hasStatus, WBA[status]))
+
+
+def _replace_state(hypothesis: str) -> str:
+    return " ;\n".join(f"DELETE WHERE {{ <{hypothesis}> {p.n3()} ?v }}" for p in
+                       (WBA.belief, WBA.plausibility, WBA.conflict, WBA.beliefModel, WBA.hasStatus))
+
+
+def observed_hypotheses(store) -> set[str]:
+    """The hypotheses (IRIs) that have at least one observation."""
+    return {h for h in store.query("SELECT DISTINCT ?h WHERE { ?o wba:observes ?h }", source="observations")
+            .column("h") if isinstance(h, str)}
+
+
+def rederived_beliefs(store, hypotheses: dict[str, float],
+                      decision: Decision | None = None) -> dict[str, dict[str, Any]]:
+    """For re-derived hypotheses (IRI -> the new confidence) that have observations: their belief,
+    plausibility, conflict, model and status recomputed from the new confidence and the stored evidence."""
+    decision = decision or Decision()
+    evidence = observation_evidence(store, hypotheses)
+    if not evidence:
+        return {}
+    values = " ".join(f"<{h}>" for h in evidence)
+    models = dict(zip(*[store.query(f"SELECT ?h ?m WHERE {{ VALUES ?h {{ {values} }} ?h wba:beliefModel ?m }}",
+                                    source="derive").column(k) for k in ("h", "m")]))
+    out = {}
+    for h, items in evidence.items():
+        model = belief_model(models.get(h) or _DEFAULT_MODEL)
+        state, status = _replay(model, hypotheses[h], items, decision)
+        out[h] = {"belief": state.belief, "plausibility": state.plausibility, "conflict": state.conflict,
+                  "model": model.name, "status": status}
+    return out
+
+
+def write_beliefs(store, beliefs: dict[str, dict[str, Any]]) -> None:
+    """Store beliefs from :func:`rederived_beliefs` on their hypotheses, in one update request."""
+    if not beliefs:
+        return
+    graph = rdflib.Graph()
+    for h, b in beliefs.items():
+        _hypothesis_state(graph, _check_iri(h), BeliefState(b["belief"], b["plausibility"], b["conflict"]),
+                          b["status"], b["model"])
+    deletes = " ;\n".join(_replace_state(h) for h in beliefs)
+    store.update(deletes + " ;\nINSERT DATA {\n" + graph.serialize(format="nt") + "\n}", source="beliefs")
+
+
+def belief_rows(store, status: str | None = None) -> list[dict[str, Any]]:
+    """Every hypothesis with its belief: ``{"hypothesis", "primitive", "affordance", "rule", "confidence",
+    "belief", "status", "observations"}``, ordered by hypothesis IRI; only ``status`` ones if given."""
+    filter_status = f"FILTER(?status = wba:{status})" if status else ""
+    result = store.query(
+        "SELECT ?h ?pid ?prim ?type ?name ?conf ?belief ?status (COUNT(?o) AS ?n) WHERE { "
+        "?h a wba:AffordanceHypothesis ; a ?type ; wba:onPrimitive ?prim ; wba:derivedByRule ?rule ; "
+        "wba:confidence ?conf ; wba:hasStatus ?status . ?rule wba:ruleName ?name . "
+        "FILTER(?type != wba:AffordanceHypothesis) "
+        f"{filter_status} OPTIONAL {{ ?h wba:belief ?belief }} OPTIONAL {{ ?prim wba:primitiveId ?pid }} "
+        "OPTIONAL { ?o wba:observes ?h } } GROUP BY ?h ?pid ?prim ?type ?name ?conf ?belief ?status ORDER BY ?h",
+        source="beliefs")
+    rows = []
+    for h, pid, prim, typ, name, conf, belief, st, n in zip(*(result.column(v) for v in result.variables)):
+        rows.append({"hypothesis": h, "primitive": pid or prim, "affordance": _local(typ), "rule": name,
+                     "confidence": float(conf), "belief": float(belief if belief is not None else conf),
+                     "status": _local(st), "observations": int(n or 0)})
+    return rows
