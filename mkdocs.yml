@@ -100,5 +100,6 @@ nav:
       - wba_rules.validation: api/validation.md
       - wba_rules.validation.beliefs: api/validation-beliefs.md
       - wba_rules.validation.ledger: api/validation-ledger.md
+      - wba_rules.validation.planning: api/validation-planning.md
       - wba_rules.errors: api/errors.md
       - wba_rules.files: api/files.md

@@ -28,3 +28,17 @@ def data_dir() -> Path:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(12345)
+
+
+@pytest.fixture
+def hypotheses_kb(tmp_path):
+    """An embedded KB holding 45 random primitives and armar3's hypotheses on them (validation tests)."""
+    from tests.helpers import random_document
+    from wba_rules.kb import KnowledgeBase
+    from wba_rules.rules import derive_into, load_ruleset
+
+    store = KnowledgeBase.open(tmp_path / "kb.sqlite")
+    store.assert_primitives(random_document(2, 45))
+    derive_into(store, load_ruleset(REPO / "rulesets" / "armar3.yaml"))
+    yield store
+    store.close()

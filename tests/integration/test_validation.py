@@ -24,12 +24,8 @@ ARMAR = REPO / "rulesets" / "armar3.yaml"
 
 
 @pytest.fixture
-def kb(tmp_path):
-    store = KnowledgeBase.open(tmp_path / "kb.sqlite")
-    store.assert_primitives(random_document(2, 45))
-    derive_into(store, load_ruleset(ARMAR))
-    yield store
-    store.close()
+def kb(hypotheses_kb):
+    return hypotheses_kb
 
 
 @pytest.fixture

@@ -150,3 +150,33 @@ def test_long_runs_of_conflicting_evidence_stay_finite(model):
     state = model.combine(0.6, items)
     assert all(math.isfinite(v) for v in (state.belief, state.plausibility, state.conflict))
     assert 0.0 <= state.belief <= state.plausibility <= 1.0
+
+
+def _mutual_information(belief: float, reliability: float) -> float:
+    """I(A; O) from the joint table, sum of p(a, o) log2 p(a, o) / (p(a) p(o)): a second way to the gain."""
+    joint = {(1, 1): belief * (1 + reliability) / 2, (1, 0): belief * (1 - reliability) / 2,
+             (0, 1): (1 - belief) * (1 - reliability) / 2, (0, 0): (1 - belief) * (1 + reliability) / 2}
+    pa = {a: joint[a, 1] + joint[a, 0] for a in (0, 1)}
+    po = {o: joint[1, o] + joint[0, o] for o in (0, 1)}
+    return sum(p * math.log2(p / (pa[a] * po[o])) for (a, o), p in joint.items() if p > 0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(belief=priors, reliability=st.floats(0.0, 1.0))
+def test_the_expected_gain_is_the_mutual_information_and_at_most_the_entropy(belief, reliability):
+    from wba_rules.validation.planning import expected_gain
+
+    gain = expected_gain(belief, reliability)
+    assert gain == pytest.approx(_mutual_information(belief, reliability), abs=1e-9)
+    entropy = -sum(p * math.log2(p) for p in (belief, 1 - belief) if p > 0)
+    assert -1e-12 <= gain <= entropy + 1e-12
+    assert gain == pytest.approx(expected_gain(1 - belief, reliability), abs=1e-9)
+
+
+def test_the_expected_gain_in_closed_form():
+    from wba_rules.validation.planning import expected_gain
+
+    assert expected_gain(0.5, 1.0) == pytest.approx(1.0)  # a perfect test of a coin flip: one bit
+    assert expected_gain(0.0, 0.95) == 0.0 and expected_gain(1.0, 0.95) == 0.0
+    assert expected_gain(0.5, 0.0) == pytest.approx(0.0)  # a test that says nothing
+    assert expected_gain(0.5, 0.9) > expected_gain(0.5, 0.6) > expected_gain(0.9, 0.6)

@@ -45,6 +45,19 @@ def register(commands) -> None:
     observe.add_argument("--format", dest="result_format", default="table", choices=("table", "json"))
     observe.set_defaults(handler=_observe)
 
+    validate = commands.add_parser("validate", help="plan validation: which hypothesis to test next, and how")
+    actions = validate.add_subparsers(dest="action", required=True, metavar="ACTION")
+    nxt = actions.add_parser("next", help="rank (hypothesis, strategy) pairs by expected information gain per cost",
+                             description="Rank the open hypotheses' (hypothesis, strategy) pairs by the expected "
+                             "information gain of a test (bits) per unit of cost: touch 1, grasp 2, push and watch "
+                             "3, plus 0.5 a metre from the robot to the primitive.")
+    nxt.add_argument("--kb", required=True)
+    nxt.add_argument("--robot", default=None, metavar="X,Y,Z",
+                     help="where the robot is, world frame (default: the scene's sensor position)")
+    nxt.add_argument("--limit", type=int, default=10, metavar="N", help="the best N (default 10; 0 for all)")
+    nxt.add_argument("--format", dest="result_format", default="table", choices=BELIEF_FORMATS)
+    nxt.set_defaults(handler=_validate_next)
+
     beliefs = commands.add_parser("beliefs", help="the hypotheses with their beliefs and statuses",
                                   description="List the KB's hypotheses with confidence, belief, status and the "
                                   "number of observations.")
@@ -120,4 +133,29 @@ def _beliefs(args: argparse.Namespace) -> int:
         info(f"{len(rows)} hypotheses; full IRIs with --format csv or json")
     else:
         print_rows(columns, [[r[c] for c in columns] for r in rows], "csv")
+    return 0
+
+
+def _validate_next(args: argparse.Namespace) -> int:
+    from wba_rules.cli.kb import _open_store
+    from wba_rules.errors import ParameterError
+    from wba_rules.validation.planning import next_validations
+
+    if args.limit < 0:
+        raise ParameterError(f"must be >= 0, got {args.limit}", source="--limit")
+    robot = _vector(args.robot, "--robot")
+    with _open_store(args) as kb:
+        ranked = next_validations(kb, robot, limit=args.limit or None)
+    if args.result_format == "json":
+        print(json.dumps([c.to_json() for c in ranked], indent=1))
+        return 0
+    columns = ["hypothesis", "primitive", "affordance", "ruleset", "strategy", "belief", "gain_bits", "cost",
+               "gain_per_cost"]
+    if args.result_format == "csv":
+        print_rows(columns, [[c.to_json()[k] for k in columns] for c in ranked], "csv")
+        return 0
+    print_rows(["rank", *columns[1:]], [[k + 1, c.primitive, c.affordance, c.ruleset, c.strategy, f"{c.belief:.3f}",
+                                         f"{c.gain_bits:.3f}", f"{c.cost:.2f}", f"{c.score:.3f}"]
+                                        for k, c in enumerate(ranked)], "table")
+    info(f"{len(ranked)} candidates; full IRIs with --format csv or json")
     return 0

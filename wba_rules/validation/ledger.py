@@ -34,14 +34,13 @@ from rdflib.namespace import PROV, XSD
 
 from wba_rules.errors import ObservationError
 from wba_rules.kb.namespace import DATA, WBA
-from wba_rules.rules.ruleset import AFFORDANCES
 from wba_rules.validation.beliefs import (BeliefModel, BeliefState, Decision, Evidence, SensorModel,
                                           belief_model)
 from wba_rules.validation.observations import Observation
-from wba_rules.validation.strategies import check_applicable
+from wba_rules.validation.strategies import base_affordance, check_applicable
 
 __all__ = ["HypothesisRecord", "BeliefUpdate", "hypothesis_record", "observe", "belief_rows", "rederived_beliefs",
-           "observation_evidence", "observed_hypotheses", "write_beliefs"]
+           "observation_evidence", "observed_hypotheses", "write_beliefs", "class_parents"]
 
 _IRI = re.compile(r'^[A-Za-z][A-Za-z0-9+.-]*:[^\s<>"{}|^`\\]*$')
 _AGENT_CLASS = {"robot": WBA.Robot, "simulator": PROV.SoftwareAgent, "person": PROV.Person}
@@ -114,26 +113,17 @@ def hypothesis_record(store, hypothesis: str) -> HypothesisRecord:
 
     return HypothesisRecord(
         iri=hypothesis, primitive=value("prim"), primitive_id=value("pid"), affordance=_local(affordance),
-        base_affordance=_base_affordance(store, affordance), rule=value("name"),
+        base_affordance=base_affordance(affordance, class_parents(store)), rule=value("name"),
         strategy=_local(value("strategy"))[len("strategy"):], threshold_n=float(value("threshold")),
         confidence=float(value("conf")),
         belief=float(value("belief") if value("belief") is not None else value("conf")),
         status=_local(value("status")), model=value("model") or _DEFAULT_MODEL, observations=int(count[0] or 0))
 
 
-def _base_affordance(store, cls: str) -> str | None:
-    """The built-in affordance ``cls`` is or specialises (a ruleset's own types name their parent)."""
-    seen = set()
-    while cls not in seen:
-        seen.add(cls)
-        if cls.startswith(str(WBA)) and _local(cls) in AFFORDANCES:
-            return _local(cls)
-        parents = store.query(f"SELECT ?p WHERE {{ <{cls}> rdfs:subClassOf ?p }}", source="hypothesis").column("p")
-        parents = [p for p in parents if isinstance(p, str)]
-        if not parents:
-            return None
-        cls = sorted(parents)[0]
-    return None
+def class_parents(store) -> dict[str, str]:
+    """Each class's rdfs:subClassOf (the ontology's and the rulesets' own affordance types)."""
+    result = store.query("SELECT ?c ?p WHERE { ?c rdfs:subClassOf ?p }", source="affordance types")
+    return {c: p for c, p in zip(result.column("c"), result.column("p")) if isinstance(c, str) and isinstance(p, str)}
 
 
 def observation_evidence(store, hypotheses: Iterable[str]) -> dict[str, list[Evidence]]:

@@ -20,7 +20,10 @@ from dataclasses import dataclass
 
 from wba_rules.errors import ObservationError
 
-__all__ = ["Strategy", "STRATEGIES", "PAPER_STRATEGY", "applicable_strategies", "check_applicable"]
+__all__ = ["Strategy", "STRATEGIES", "PAPER_STRATEGY", "applicable_strategies", "check_applicable",
+           "base_affordance"]
+
+_ONTOLOGY = "https://w3id.org/wba-rules/ontology#"
 
 
 @dataclass(frozen=True)
@@ -69,3 +72,15 @@ def check_applicable(strategy: str, affordance: str | None, declared: str, sourc
         raise ObservationError(f"strategy {strategy} does not test {affordance or 'this affordance'} (its rule "
                                f"validates by {declared}; applicable: {', '.join(allowed)})", source=source)
     return STRATEGIES[strategy]
+
+
+def base_affordance(cls: str, parents: dict[str, str]) -> str | None:
+    """The built-in affordance (Support ... Lift) the class IRI ``cls`` is or specialises, following
+    ``parents`` (class -> its rdfs:subClassOf); None when it reaches none."""
+    seen = set()
+    while cls and cls not in seen:
+        seen.add(cls)
+        if cls.startswith(_ONTOLOGY) and cls[len(_ONTOLOGY):] in PAPER_STRATEGY:
+            return cls[len(_ONTOLOGY):]
+        cls = parents.get(cls)
+    return None
