@@ -66,6 +66,7 @@ nav:
   - File formats:
       - Primitives JSON: formats/primitives.md
       - Hypotheses JSON: formats/hypotheses.md
+      - OAC JSON: formats/oacs.md
       - Rulesets YAML: formats/rulesets.md
       - Knowledge base file: formats/kb.md
   - Ontology: ontology.md
@@ -101,5 +102,6 @@ nav:
       - wba_rules.validation.beliefs: api/validation-beliefs.md
       - wba_rules.validation.ledger: api/validation-ledger.md
       - wba_rules.validation.planning: api/validation-planning.md
+      - wba_rules.validation.oacs: api/validation-oacs.md
       - wba_rules.errors: api/errors.md
       - wba_rules.files: api/files.md

@@ -42,3 +42,17 @@ def hypotheses_kb(tmp_path):
     derive_into(store, load_ruleset(REPO / "rulesets" / "armar3.yaml"))
     yield store
     store.close()
+
+
+@pytest.fixture
+def hypotheses_kb_file(tmp_path):
+    """The same KB as ``hypotheses_kb``, as a closed file for the command line to open."""
+    from tests.helpers import random_document
+    from wba_rules.kb import KnowledgeBase
+    from wba_rules.rules import derive_into, load_ruleset
+
+    path = tmp_path / "kb-file.sqlite"
+    with KnowledgeBase.open(path) as store:
+        store.assert_primitives(random_document(2, 45))
+        derive_into(store, load_ruleset(REPO / "rulesets" / "armar3.yaml"))
+    return path

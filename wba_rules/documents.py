@@ -16,7 +16,7 @@ from typing import Any, Iterable
 
 from wba_rules.errors import FormatError
 
-__all__ = ["MAX_DEPTH", "load_json", "check_values", "validate", "load_schema", "json_path"]
+__all__ = ["MAX_DEPTH", "load_json", "check_values", "validate", "load_schema", "json_path", "read_versioned"]
 
 # Far above the deepest value the formats hold (4 levels); deeper nesting is an attack or a
 # bug, and bounding it keeps every later recursive walk (json.dumps, jsonschema) safe.
@@ -174,3 +174,22 @@ def validate(data: Any, schema_file: Path) -> None:
     if error is not None:
         where = json_path(error.absolute_path)
         raise FormatError(f"{where}: {_message(error)}" if error.absolute_path else _message(error))
+
+
+def read_versioned(path: str | Path, format_name: str, format_version: int, schema_file: Path, label: str) -> Any:
+    """A document of ``"format": format_name`` and a ``format_version`` up to ``format_version``, checked
+    against ``schema_file``; FormatError names the file, the JSON path and the problem. A newer version is
+    refused, not misread."""
+    path = Path(path)
+    data = load_json(path)
+    try:
+        if not isinstance(data, dict) or data.get("format") != format_name:
+            raise FormatError(f"not {label} file (expected \"format\": \"{format_name}\")")
+        version = data.get("format_version")
+        if isinstance(version, bool) or not isinstance(version, int) or not 1 <= version <= format_version:
+            raise FormatError(f"format_version {version!r} is not supported (this is wba-rules reading version "
+                              f"{format_version}; upgrade wba-rules for newer files)")
+        validate(data, schema_file)
+    except FormatError as exc:
+        raise FormatError(exc.message, source=str(path)) from None
+    return data

@@ -18,7 +18,7 @@ DUL = "http://www.ontologydesignpatterns.org/ont/dul/DUL.owl#"
 # Checked against owl/2.1.0/SOMA-OBJ.owl, SOMA.owl and DUL.owl of github.com/ease-crc/soma.
 SOMA_2_1_0_TERMS = {SOMA + n for n in ("Disposition", "Graspability", "Deposition", "affordsTask", "hasDisposition",
                                        "Grasping", "Holding", "Pushing", "Lifting")} | \
-                   {DUL + n for n in ("Task", "Object", "PhysicalObject")}
+                   {DUL + n for n in ("Task", "Object", "PhysicalObject", "Plan", "defines")}
 
 
 def _alignment():
@@ -28,7 +28,7 @@ def _alignment():
 
 def test_the_module_is_versioned_and_uses_only_real_soma_terms():
     iri, g = _alignment()
-    assert (rdflib.URIRef(iri), OWL.versionIRI, rdflib.URIRef(iri + "/0.1.0")) in g
+    assert (rdflib.URIRef(iri), OWL.versionIRI, rdflib.URIRef(iri + "/0.2.0")) in g
     used = {str(t) for triple in g for t in triple if isinstance(t, rdflib.URIRef)
             and str(t).startswith((SOMA, DUL))}
     assert used == SOMA_2_1_0_TERMS
@@ -39,8 +39,9 @@ def test_every_wba_affordance_type_is_mapped():
     mapped = {str(c) for c in g.subjects(OWL.intersectionOf, None) for c in Collection(
         g, g.value(c, OWL.intersectionOf)) if isinstance(c, rdflib.URIRef)}
     names = {m.rsplit("#", 1)[1] for m in mapped}
-    # Lean has no SOMA disposition or task of its own: the axiom on Affordance covers it.
-    assert names == {"Affordance", "Support", "Grasp", "Hold", "Push", "Lift"}
+    # Lean has no SOMA disposition or task of its own: the axiom on Affordance covers it. The OAC
+    # axioms map the actions that SOMA has tasks for.
+    assert names == {"Affordance", "Support", "Grasp", "Hold", "Push", "Lift", "ObjectActionComplex"}
 
 
 @pytest.fixture(scope="module")
@@ -72,6 +73,25 @@ def test_reasoning_makes_validated_hypotheses_soma_dispositions(document):
         assert kb.query("ASK { wbad:s1 a soma:Deposition }").boolean
         assert not kb.query("ASK { wbad:g2 a soma:Graspability }").boolean
         assert kb.query("ASK { ?p a wba:Plane ; a/rdfs:subClassOf* dul:PhysicalObject }").boolean
+
+
+def test_reasoning_makes_an_oac_a_dul_plan_that_defines_its_soma_task(document):
+    with KnowledgeBase.open() as kb:
+        kb.assert_primitives(document)
+        kb.update("INSERT DATA { wbad:o1 a wba:ObjectActionComplex ; wba:oacAction \"push\" . "
+                  "wbad:o2 a wba:ObjectActionComplex ; wba:oacAction \"support\" }")
+        kb.align("soma")
+        assert kb.reason("hermit").consistent
+        assert kb.query("ASK { wbad:o1 a/rdfs:subClassOf* dul:Plan }").boolean
+    # the reasoner does not materialise anonymous classes: the axioms, read from the module
+    _, g = _alignment()
+    tasks = {}
+    for node in g.subjects(OWL.intersectionOf, None):
+        parts = list(Collection(g, g.value(node, OWL.intersectionOf)))
+        if rdflib.URIRef("https://w3id.org/wba-rules/ontology#ObjectActionComplex") in parts:
+            action = next(str(g.value(p, OWL.hasValue)) for p in parts if isinstance(p, rdflib.BNode))
+            tasks[action] = str(g.value(g.value(node, rdflib.RDFS.subClassOf), OWL.someValuesFrom)).rsplit("#", 1)[1]
+    assert tasks == {"grasp": "Grasping", "hold": "Holding", "push": "Pushing", "lift": "Lifting"}
 
 
 def test_aligning_twice_changes_nothing(tmp_path):

@@ -29,13 +29,10 @@ def kb(hypotheses_kb):
 
 
 @pytest.fixture
-def kb_file(tmp_path):
-    """A KB file with armar3's hypotheses, closed, and its most confident Push hypothesis."""
-    path = tmp_path / "kb.sqlite"
-    with KnowledgeBase.open(path) as store:
-        store.assert_primitives(random_document(2, 45))
-        derive_into(store, load_ruleset(ARMAR))
-        return path, _first(store, "Push")["hypothesis"]
+def kb_file(hypotheses_kb_file):
+    """The KB file, closed, and its most confident Push hypothesis."""
+    with KnowledgeBase.open(hypotheses_kb_file) as store:
+        return hypotheses_kb_file, _first(store, "Push")["hypothesis"]
 
 
 def _first(store, affordance):
@@ -224,7 +221,7 @@ def test_observations_in_a_remote_store(tmp_path):
 def test_the_examples_queries_list_observations_and_beliefs(kb):
     push = _first(kb, "Push")["hypothesis"]
     observe(kb, push, Observation("1b", force_n=1.0, source="robot:armar3"))
-    for name in ("observations.rq", "validated-affordances.rq"):
+    for name in ("observations.rq", "validated-affordances.rq", "beliefs.rq", "oacs.rq"):
         text = (REPO / "examples" / "queries" / name).read_text()
         rows = kb.query(text, source=name).rows
         assert rows, name

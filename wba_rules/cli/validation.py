@@ -58,6 +58,23 @@ def register(commands) -> None:
     nxt.add_argument("--format", dest="result_format", default="table", choices=BELIEF_FORMATS)
     nxt.set_defaults(handler=_validate_next)
 
+    oac = commands.add_parser("oac", help="the OACs of validated affordances: list, show, export")
+    oac_actions = oac.add_subparsers(dest="action", required=True, metavar="ACTION")
+    oac_list = oac_actions.add_parser("list", help="every OAC, one line each (json: the records)")
+    oac_list.add_argument("--kb", required=True)
+    oac_list.add_argument("--format", dest="result_format", default="table", choices=("table", "json"))
+    oac_list.set_defaults(handler=_oac_list)
+    oac_show = oac_actions.add_parser("show", help="one OAC whole: parameters, preconditions, effect")
+    oac_show.add_argument("oac", help="the OAC's IRI, or its hypothesis' IRI")
+    oac_show.add_argument("--kb", required=True)
+    oac_show.add_argument("--format", dest="result_format", default="table", choices=("table", "json"))
+    oac_show.set_defaults(handler=_oac_show)
+    oac_export = oac_actions.add_parser("export", help="write the versioned OAC document for robot controllers")
+    oac_export.add_argument("--kb", required=True)
+    oac_export.add_argument("-o", "--output", default="-", metavar="FILE", help="default: stdout")
+    oac_export.add_argument("--format", dest="result_format", default="json", choices=("json",))
+    oac_export.set_defaults(handler=_oac_export)
+
     beliefs = commands.add_parser("beliefs", help="the hypotheses with their beliefs and statuses",
                                   description="List the KB's hypotheses with confidence, belief, status and the "
                                   "number of observations.")
@@ -158,4 +175,67 @@ def _validate_next(args: argparse.Namespace) -> int:
                                          f"{c.gain_bits:.3f}", f"{c.cost:.2f}", f"{c.score:.3f}"]
                                         for k, c in enumerate(ranked)], "table")
     info(f"{len(ranked)} candidates; full IRIs with --format csv or json")
+    return 0
+
+
+def _vector_text(v) -> str:
+    return "(" + ", ".join(f"{x:.3f}" for x in v) + ")"
+
+
+def _oac_list(args: argparse.Namespace) -> int:
+    from wba_rules.cli.kb import _open_store
+    from wba_rules.validation.oacs import list_oacs
+
+    with _open_store(args) as kb:
+        oacs = list_oacs(kb)
+    if args.result_format == "json":
+        print(json.dumps(oacs, indent=1))
+        return 0
+    rows = [[o["primitive_id"] or o["primitive"], o["affordance"], o["action"],
+             _vector_text(o["parameters"]["direction"]), f"{o['parameters']['force_limit_n']:.1f}",
+             o["effect"]["kind"]] for o in oacs]
+    print_rows(["primitive", "affordance", "action", "direction", "force_limit_n", "effect"], rows, "table")
+    info(f"{len(oacs)} OACs; their IRIs with --format json")
+    return 0
+
+
+def _oac_show(args: argparse.Namespace) -> int:
+    from wba_rules.cli.kb import _open_store
+    from wba_rules.errors import KnowledgeBaseError
+    from wba_rules.validation.oacs import list_oacs, oac_iri
+
+    with _open_store(args) as kb:
+        found = list_oacs(kb, args.oac) or (list_oacs(kb, oac_iri(args.oac)) if not args.oac.endswith("/oac")
+                                            else [])
+    if not found:
+        raise KnowledgeBaseError(f"no OAC {args.oac} (an OAC exists once its hypothesis is validated)",
+                                 source=args.kb)
+    oac = found[0]
+    if args.result_format == "json":
+        print(json.dumps(oac, indent=1))
+        return 0
+    print(f"{oac['oac']}\n  {oac['action']} {oac['primitive_id'] or oac['primitive']} ({oac['affordance']})")
+    for key, value in sorted(oac["parameters"].items()):
+        shown = ", ".join(_vector_text(v) for v in value) if key.endswith("_points") else \
+            _vector_text(value) if isinstance(value, list) else value
+        print(f"  {key}: {shown}")
+    for condition in oac["preconditions"]:
+        print(f"  precondition: {condition['kind']} {condition.get('hypothesis', '')} "
+              f"(belief {condition.get('belief', float('nan')):.3f})")
+    print(f"  effect: {json.dumps(oac['effect'], sort_keys=True)}")
+    return 0
+
+
+def _oac_export(args: argparse.Namespace) -> int:
+    from wba_rules.cli.kb import _open_store
+    from wba_rules.files import STDOUT, check_writable
+    from wba_rules.validation.oacs import oacs_document, write_oacs
+
+    if args.output != STDOUT:
+        check_writable(args.output)
+    with _open_store(args) as kb:
+        document = oacs_document(kb)
+    write_oacs(document, args.output)
+    if args.output != STDOUT:
+        info(f"wrote {len(document['oacs'])} OACs to {args.output}")
     return 0

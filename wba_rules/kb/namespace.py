@@ -46,6 +46,7 @@ class WBA(DefinedNamespace):
     Support: URIRef
     ValidationObservation: URIRef
     ValidationStrategy: URIRef
+    actsOn: URIRef
     appliedForceN: URIRef
     area: URIRef
     axisX: URIRef
@@ -71,6 +72,7 @@ class WBA(DefinedNamespace):
     derivedWithRuleset: URIRef
     displacementM: URIRef
     durationS: URIRef
+    executionParameters: URIRef
     expectedRms: URIRef
     explanation: URIRef
     extentAxes: URIRef
@@ -95,6 +97,7 @@ class WBA(DefinedNamespace):
     normalX: URIRef
     normalY: URIRef
     normalZ: URIRef
+    oacAction: URIRef
     observes: URIRef
     offset: URIRef
     omittedKeys: URIRef
@@ -103,6 +106,8 @@ class WBA(DefinedNamespace):
     pointX: URIRef
     pointY: URIRef
     pointZ: URIRef
+    preconditions: URIRef
+    predictedEffect: URIRef
     primitiveId: URIRef
     primitiveIndex: URIRef
     radius: URIRef

@@ -27,7 +27,7 @@ def derive_into(kb, ruleset: Ruleset, scene: str | None = None, *, generated_at:
     derivation and before anything is written to the KB (the CLI writes its output file
     there): if it raises, the KB is as it was.
     """
-    from wba_rules.validation.ledger import observed_hypotheses, rederived_beliefs
+    from wba_rules.validation.ledger import observed_hypotheses, rederived_beliefs, sync_oacs
 
     table = kb.primitives(scene)
     derivation = derive(ruleset, table)
@@ -41,4 +41,6 @@ def derive_into(kb, ruleset: Ruleset, scene: str | None = None, *, generated_at:
     facts, described = derivation_facts(derivation, generated_at, beliefs)
     scenes = sorted({str(s) for s in table["scene"]} | ({str(scene)} if scene else set()))
     kb.replace_derived(ruleset_iri(ruleset), scenes, facts, described)
+    if observed:  # the OACs follow the statuses
+        sync_oacs(kb, beliefs)
     return derivation

@@ -18,8 +18,7 @@ from typing import Any
 from rdflib import OWL, RDF, RDFS
 from rdflib.namespace import PROV, XSD
 
-from wba_rules.documents import load_json, validate
-from wba_rules.errors import FormatError
+from wba_rules.documents import read_versioned
 from wba_rules.files import write_text_safely
 from wba_rules.kb.facts import Column, SceneFacts
 from wba_rules.kb.namespace import DATA, WBA
@@ -163,16 +162,4 @@ def read_hypotheses(path: str | Path) -> dict[str, Any]:
     FormatError names the file, the JSON path and the problem; a newer ``format_version`` is
     refused, not misread.
     """
-    path = Path(path)
-    data = load_json(path)
-    try:
-        if not isinstance(data, dict) or data.get("format") != FORMAT_NAME:
-            raise FormatError(f"not a hypotheses file (expected \"format\": \"{FORMAT_NAME}\")")
-        version = data.get("format_version")
-        if isinstance(version, bool) or not isinstance(version, int) or not 1 <= version <= FORMAT_VERSION:
-            raise FormatError(f"format_version {version!r} is not supported (this is wba-rules reading version "
-                              f"{FORMAT_VERSION}; upgrade wba-rules for newer files)")
-        validate(data, SCHEMA_FILE)
-    except FormatError as exc:
-        raise FormatError(exc.message, source=str(path)) from None
-    return data
+    return read_versioned(path, FORMAT_NAME, FORMAT_VERSION, SCHEMA_FILE, "a hypotheses")

@@ -135,14 +135,17 @@ def derive_in_store(kb, ruleset: Ruleset, scene: str | None = None, *,
     empty = Derivation(ruleset, {"iri": [], "id": [], "type": [], "rms": []}, ())
     facts, described = derivation_facts(empty, generated_at)
     kb.replace_derived(ruleset_iri(ruleset), scenes, facts, described)
-    from wba_rules.validation.ledger import observed_hypotheses, rederived_beliefs, write_beliefs
+    from wba_rules.validation.ledger import observed_hypotheses, rederived_beliefs, sync_oacs, write_beliefs
 
     for text in compile_ruleset(ruleset, scene, generated_at):
         kb.update(text, source=f"{ruleset.name}: compiled rule")
     stored = stored_hypotheses(kb, ruleset)
     # observations outlive a re-derivation, as on the NumPy path
     observed = observed_hypotheses(kb)
-    write_beliefs(kb, rederived_beliefs(kb, {r["iri"]: r["confidence"] for r in stored if r["iri"] in observed}))
+    beliefs = rederived_beliefs(kb, {r["iri"]: r["confidence"] for r in stored if r["iri"] in observed})
+    write_beliefs(kb, beliefs)
+    if observed:
+        sync_oacs(kb, beliefs)
     return stored
 
 

@@ -25,7 +25,7 @@ not at all.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Iterable
 
 import rdflib
@@ -36,13 +36,13 @@ from wba_rules.errors import ObservationError
 from wba_rules.kb.namespace import DATA, WBA
 from wba_rules.validation.beliefs import (BeliefModel, BeliefState, Decision, Evidence, SensorModel,
                                           belief_model)
-from wba_rules.validation.observations import Observation
+from wba_rules.validation.oacs import oac_graph, oac_iri, oac_of
+from wba_rules.validation.observations import Observation, check_iri
 from wba_rules.validation.strategies import base_affordance, check_applicable
 
 __all__ = ["HypothesisRecord", "BeliefUpdate", "hypothesis_record", "observe", "belief_rows", "rederived_beliefs",
-           "observation_evidence", "observed_hypotheses", "write_beliefs", "class_parents"]
+           "observation_evidence", "observed_hypotheses", "write_beliefs", "class_parents", "sync_oacs"]
 
-_IRI = re.compile(r'^[A-Za-z][A-Za-z0-9+.-]*:[^\s<>"{}|^`\\]*$')
 _AGENT_CLASS = {"robot": WBA.Robot, "simulator": PROV.SoftwareAgent, "person": PROV.Person}
 _DEFAULT_MODEL = "bayes"
 
@@ -80,19 +80,13 @@ class BeliefUpdate:
     model: str
 
 
-def _check_iri(text: str) -> str:
-    if not isinstance(text, str) or not _IRI.match(text):
-        raise ObservationError(f"not an IRI: {text!r}", source="hypothesis")
-    return text
-
-
 def _local(iri: str) -> str:
     return re.split(r"[#/]", iri)[-1]
 
 
 def hypothesis_record(store, hypothesis: str) -> HypothesisRecord:
     """The hypothesis' rule, strategy, threshold, confidence, belief and status; ObservationError if the KB has none."""
-    h = f"<{_check_iri(hypothesis)}>"
+    h = f"<{check_iri(hypothesis)}>"
     result = store.query(
         "SELECT ?conf ?belief ?status ?strategy ?rule ?name ?threshold ?prim ?pid ?model WHERE { "
         f"{h} a wba:AffordanceHypothesis ; wba:confidence ?conf ; wba:hasStatus ?status ; "
@@ -128,7 +122,7 @@ def class_parents(store) -> dict[str, str]:
 
 def observation_evidence(store, hypotheses: Iterable[str]) -> dict[str, list[Evidence]]:
     """The stored evidence of each hypothesis' observations, in the order recorded."""
-    wanted = [_check_iri(h) for h in hypotheses]
+    wanted = [check_iri(h) for h in hypotheses]
     if not wanted:
         return {}
     values = " ".join(f"<{h}>" for h in wanted)
@@ -175,9 +169,52 @@ def observe(store, hypothesis: str, observation: Observation, *, model: str | No
     iri = f"{hypothesis}/observation/{_next_index(store, hypothesis)}"
     graph = _observation_graph(iri, hypothesis, checked, record, evidence, sensor, after)
     _hypothesis_state(graph, hypothesis, after, status, chosen.name)
-    store.update(_replace_state(hypothesis) + " ;\nINSERT DATA {\n" + graph.serialize(format="nt") + "\n}",
-                 source="observe")
+    if status == "validated":  # its OAC, from the observation that validated it
+        if evidence.support > 0.5:
+            source = (iri, checked.direction, checked.contact_point)
+        else:
+            source = _latest_support(store, hypothesis)
+        graph += _oac(store, replace(record, belief=after.belief), source, sensor)
+    store.update(_replace_state(hypothesis) + f" ;\nDELETE WHERE {{ <{oac_iri(hypothesis)}> ?p ?v }}"
+                 " ;\nINSERT DATA {\n" + graph.serialize(format="nt") + "\n}", source="observe")
     return BeliefUpdate(hypothesis, iri, evidence, record.belief, after, record.status, status, chosen.name)
+
+
+def _oac(store, record: HypothesisRecord, source: tuple, sensor: SensorModel) -> rdflib.Graph:
+    validated_by, direction, contact = source
+    oac = oac_of(store, record, direction=direction, contact_point=contact,
+                 displacement_threshold_m=sensor.displacement_threshold_m)
+    return oac_graph(oac, validated_by)
+
+
+def _latest_support(store, hypothesis: str) -> tuple:
+    """The last observation in favour of the hypothesis, with its direction and contact point (or Nones)."""
+    result = store.query(
+        f"SELECT ?o ?d ?c WHERE {{ ?o wba:observes <{hypothesis}> ; wba:supportProbability ?q . FILTER(?q > 0.5) "
+        "OPTIONAL { ?o wba:forceDirection ?d } OPTIONAL { ?o wba:contactPoint ?c } }", source="observe")
+    rows = sorted(zip(*(result.column(v) for v in ("o", "d", "c"))), key=lambda row: _index(row[0]))
+    if not rows:
+        return None, None, None
+    o, d, c = rows[-1]
+    numbers = lambda text: None if text is None else tuple(float(v) for v in str(text).split())  # noqa: E731
+    return o, numbers(d), numbers(c)
+
+
+def sync_oacs(store, beliefs: dict[str, dict[str, Any]], sensor: SensorModel | None = None) -> None:
+    """After a re-derivation: the OACs of these hypotheses (from :func:`rederived_beliefs`) follow their
+    new status, and OACs whose hypothesis is gone are removed; one update request."""
+    sensor = sensor or SensorModel()
+    graph = rdflib.Graph()
+    parts = [f"DELETE WHERE {{ <{oac_iri(h)}> ?p ?v }}" for h in beliefs]
+    parts.append("DELETE { ?o ?p ?v } WHERE { ?o a wba:ObjectActionComplex ; wba:instantiates ?h ; ?p ?v . "
+                 "FILTER NOT EXISTS { ?h a wba:AffordanceHypothesis } }")
+    for h, b in beliefs.items():
+        if b["status"] == "validated":
+            record = replace(hypothesis_record(store, h), belief=b["belief"])
+            graph += _oac(store, record, _latest_support(store, h), sensor)
+    if len(graph):
+        parts.append("INSERT DATA {\n" + graph.serialize(format="nt") + "\n}")
+    store.update(" ;\n".join(parts), source="oacs")
 
 
 def _next_index(store, hypothesis: str) -> int:
@@ -270,7 +307,7 @@ def write_beliefs(store, beliefs: dict[str, dict[str, Any]]) -> None:
         return
     graph = rdflib.Graph()
     for h, b in beliefs.items():
-        _hypothesis_state(graph, _check_iri(h), BeliefState(b["belief"], b["plausibility"], b["conflict"]),
+        _hypothesis_state(graph, check_iri(h), BeliefState(b["belief"], b["plausibility"], b["conflict"]),
                           b["status"], b["model"])
     deletes = " ;\n".join(_replace_state(h) for h in beliefs)
     store.update(deletes + " ;\nINSERT DATA {\n" + graph.serialize(format="nt") + "\n}", source="beliefs")

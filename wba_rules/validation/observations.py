@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import datetime as dt
 import math
+import re
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -11,8 +12,9 @@ import numpy as np
 from wba_rules.errors import ObservationError
 from wba_rules.validation.strategies import STRATEGIES
 
-__all__ = ["Observation", "SOURCE_KINDS"]
+__all__ = ["Observation", "SOURCE_KINDS", "check_iri"]
 
+_IRI = re.compile(r'^[A-Za-z][A-Za-z0-9+.-]*:[^\s<>"{}|^`\\]*$')
 # Who ran the validation: the PROV agent's kind.
 SOURCE_KINDS = ("robot", "simulator", "person")
 
@@ -123,3 +125,10 @@ def _vector(value, name: str, where: str) -> tuple[float, float, float] | None:
     if vector.shape != (3,) or not np.isfinite(vector).all():
         raise ObservationError(f"{name} must be three finite numbers X,Y,Z, got {value!r}", source=where)
     return tuple(float(v) for v in vector)
+
+
+def check_iri(text: str, what: str = "hypothesis") -> str:
+    """``text`` if it is an absolute IRI that can be written between angle brackets, else ObservationError."""
+    if not isinstance(text, str) or not _IRI.match(text):
+        raise ObservationError(f"not an IRI: {text!r}", source=what)
+    return text
