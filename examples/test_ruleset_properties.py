@@ -61,10 +61,11 @@ def test_a_larger_support_plane_is_never_less_confident(table, factor):
 
 @examples
 @given(planes(area=(0.0, 0.005), extent=(0.005, 0.04)))
-def test_the_small_robot_finds_grasps_on_small_planes_the_big_one_also_finds(table):
-    # a plane small enough for the small hand fits the big hand too
+def test_what_the_small_robot_grasps_the_big_one_can_lift(table):
+    # Table I bounds a grasped plane's area from below too (lambda_3): a plane small enough for the
+    # small hand can be too small for the big hand's fingers, but the big robot can always carry it
     if "Grasp" in affordances_of(SMALL, table):
-        assert "Grasp" in affordances_of(ARMAR3, table)
+        assert "Lift" in affordances_of(ARMAR3, table)
 
 
 @examples

@@ -1,10 +1,11 @@
 # yaml-language-server: $schema=../wba_rules/rules/ruleset.schema.json
 # ARMAR-III (KIT): a humanoid upper body on a holonomic platform. The body values are
 # approximate figures for a robot of ARMAR-III's size, not measurements from its datasheet:
-# replace them with your robot's. Constants and rules come from base.yaml.
+# replace them with your robot's. Constants and rules come from base.yaml (Table I) through
+# refinements.yaml (our extra conditions).
 format: wba-rules/ruleset
 format_version: 1
-extends: base.yaml
+extends: refinements.yaml
 name: armar3
 version: 1.1.0
 robot: ARMAR-III-sized humanoid (approximate dimensions)

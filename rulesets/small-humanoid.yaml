@@ -4,7 +4,7 @@
 # support surfaces, and a mug is too thick to grasp.
 format: wba-rules/ruleset
 format_version: 1
-extends: base.yaml
+extends: refinements.yaml
 name: small-humanoid
 version: 1.1.0
 robot: knee-high humanoid (about 0.6 m, 5 kg)

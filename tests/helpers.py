@@ -145,3 +145,10 @@ def sparql_only(kb):
             return kb.align(name)
 
     return SparqlOnly()
+
+
+def absolute_extends(text: str) -> str:
+    """A shipped robot ruleset's text, extending its parent by absolute path, to be written elsewhere."""
+    from tests.conftest import REPO
+
+    return text.replace("extends: refinements.yaml", f"extends: {REPO / 'rulesets' / 'refinements.yaml'}")

@@ -10,6 +10,7 @@ import pytest
 from rdflib import URIRef
 
 from tests.conftest import REPO
+from tests.helpers import absolute_extends
 from wba_rules.cli.main import main
 from wba_rules.errors import FormatError
 from wba_rules.rules import derive_into, load_ruleset
@@ -87,7 +88,7 @@ def test_re_deriving_keeps_the_oacs_in_step_with_the_statuses(kb, tmp_path):
     derive_into(kb, load_ruleset(ARMAR))  # the same confidence: still validated, one OAC
     assert [o["oac"] for o in list_oacs(kb)] == [oac_iri(push)]
     lower = tmp_path / "armar3.yaml"
-    lower.write_text(ARMAR.read_text().replace("extends: base.yaml", f"extends: {REPO / 'rulesets' / 'base.yaml'}")
+    lower.write_text(absolute_extends(ARMAR.read_text())
                      + "\nrules:\n  push_plane:\n    confidence: 0.05\n")
     derive_into(kb, load_ruleset(lower))  # one reading no longer validates it: its OAC goes
     assert hypothesis_record(kb, push).status == "hypothesized" and list_oacs(kb) == []

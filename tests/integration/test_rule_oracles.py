@@ -96,7 +96,7 @@ def test_the_direction_ramp_from_the_angle(oracle, deviation_deg):
 
 
 def test_disabled_rules_do_not_fire(oracle):
-    small_vertical = _table(s=dict(type="plane", normal=(1, 0, 0), area=0.04, extent=(0.2, 0.2, 0.01), rms=0.0))
+    small_vertical = _table(s=dict(type="plane", normal=(1, 0, 0), area=0.02, extent=(0.15, 0.13, 0.01), rms=0.0))
     base = load_ruleset(REPO / "rulesets" / "base.yaml")
     assert {"Grasp", "Push", "Lift"} <= {r["affordance"] for r in derive(base, small_vertical).records()}
     assert not {r["affordance"] for r in derive(oracle, small_vertical).records()} & {"Grasp", "Push", "Lift"}

@@ -76,7 +76,7 @@ def test_rules_show_lint_schema_and_swrl(tmp_path, files, capsys):
     shown = capsys.readouterr().out
     assert "lambda_1  = foot_length * foot_width = 0.0144 m^2" in shown
     assert main(["rules", "show", SMALL, "--format", "json"]) == 0
-    assert json.loads(capsys.readouterr().out)["constants"]["lambda_3"]["value"] == pytest.approx(0.0125)
+    assert json.loads(capsys.readouterr().out)["constants"]["lambda_6"]["value"] == pytest.approx(0.0125)
     assert main(["rules", "lint", ARMAR, SMALL]) == 0
     assert main(["rules", "schema", "-o", str(tmp_path / "s.json")]) == 0
     assert json.loads((tmp_path / "s.json").read_text())["title"] == "wba-rules ruleset"

@@ -50,6 +50,7 @@ SCENE = _table(
     floor=dict(type="plane", normal=(0, 0, 1), area=4.0, extent=(2.0, 2.0, 0.01)),
     wall=dict(type="plane", normal=(1, 0, 0), area=3.0, extent=(2.0, 1.5, 0.01)),
     box_side=dict(type="plane", normal=(0, 1, 0), area=0.04, extent=(0.2, 0.2, 0.01)),
+    plate=dict(type="plane", normal=(0, 0, 1), area=0.02, extent=(0.15, 0.13, 0.01)),
     handle=dict(type="cylinder", axis=(0, 0, 1), radius=0.015, length=0.12, area=0.01, extent=(0.12, 0.03, 0.03)),
     handrail=dict(type="cylinder", axis=(1, 0, 0), radius=0.02, length=1.5, area=0.2, extent=(1.5, 0.04, 0.04)),
     ball=dict(type="sphere", radius=0.03, area=0.006, extent=(0.06, 0.06, 0.04)),
@@ -68,7 +69,9 @@ def test_table_one_on_known_geometry(base):
     got = _affordances(derive(base, SCENE))
     assert got["floor"] == {"Support"}  # too big to push, lift or grasp
     assert got["wall"] == {"Lean"}
-    assert got["box_side"] == {"Grasp", "Push", "Lift"}  # a small vertical plane; too small to lean on
+    # a small vertical plane: too small to lean on, larger than a palm (lambda_4 = 0.038 m^2) to grasp
+    assert got["box_side"] == {"Push", "Lift"}
+    assert got["plate"] == {"Grasp", "Lift"}  # within [lambda_3, lambda_4]; level, so not pushed
     assert got["handle"] == {"Grasp", "Lift"}
     assert got["handrail"] == {"Hold"}
     assert got["ball"] == {"Grasp", "Lift"}

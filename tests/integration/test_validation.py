@@ -10,7 +10,7 @@ import pytest
 from rdflib import URIRef
 
 from tests.conftest import REPO
-from tests.helpers import random_document
+from tests.helpers import absolute_extends, random_document
 from wba_rules.cli.main import main
 from wba_rules.errors import ObservationError
 from wba_rules.kb import KnowledgeBase
@@ -111,7 +111,7 @@ def test_re_deriving_keeps_the_observations_and_recomputes_the_belief_from_the_n
                               {"h": URIRef(push["hypothesis"])}).rows[0][0])
     # the same ruleset (name and version, so the same hypothesis IRIs) with a lower prior for push_plane
     changed = tmp_path / "armar3.yaml"
-    changed.write_text(ARMAR.read_text().replace("extends: base.yaml", f"extends: {REPO / 'rulesets' / 'base.yaml'}")
+    changed.write_text(absolute_extends(ARMAR.read_text())
                        + "\nrules:\n  push_plane:\n    confidence: 0.2\n")
     derive_into(kb, load_ruleset(changed))
     after = hypothesis_record(kb, push["hypothesis"])

@@ -10,6 +10,7 @@ knowledge base and records the observation with its provenance (:mod:`~wba_rules
 
 from wba_rules.validation.beliefs import (BELIEF_MODELS, STATUSES, BayesianBelief, BeliefModel, BeliefState,
                                           Decision, DempsterShaferBelief, Evidence, SensorModel, belief_model)
+from wba_rules.validation.displacement import Displacement, perceived_displacement
 from wba_rules.validation.ledger import (BeliefUpdate, HypothesisRecord, belief_rows, hypothesis_record, observe,
                                          rederived_beliefs)
 from wba_rules.validation.observations import SOURCE_KINDS, Observation
@@ -18,4 +19,4 @@ from wba_rules.validation.strategies import PAPER_STRATEGY, STRATEGIES, Strategy
 __all__ = ["Observation", "SOURCE_KINDS", "Strategy", "STRATEGIES", "PAPER_STRATEGY", "applicable_strategies",
            "SensorModel", "Evidence", "BeliefState", "BeliefModel", "BayesianBelief", "DempsterShaferBelief",
            "BELIEF_MODELS", "belief_model", "Decision", "STATUSES", "observe", "belief_rows", "hypothesis_record",
-           "rederived_beliefs", "HypothesisRecord", "BeliefUpdate"]
+           "rederived_beliefs", "HypothesisRecord", "BeliefUpdate", "Displacement", "perceived_displacement"]
