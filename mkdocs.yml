@@ -104,5 +104,6 @@ nav:
       - wba_rules.validation.planning: api/validation-planning.md
       - wba_rules.validation.oacs: api/validation-oacs.md
       - wba_rules.validation.displacement: api/validation-displacement.md
+      - wba_rules.simulation: api/simulation.md
       - wba_rules.errors: api/errors.md
       - wba_rules.files: api/files.md

@@ -1,0 +1,102 @@
+"""The clear-path scene in MuJoCo, seen by ray-cast depth and decomposed by the library's own
+perception (issue 11, point 7: sensing and perception). What a person sees in the scene: the
+floor, the chair's back, the box's front face, the lying pipe; never the simulator's truth."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import wba_rules
+from tests.conftest import REPO
+from wba_rules.input import cloud_from_array, world_frame
+from wba_rules.perception.records import PrimitivesDocument
+from wba_rules.rules import derive, load_ruleset, table_from_document
+from wba_rules.simulation import DepthCamera, clear_path_scene, kinect_noise, look_at, ray_cast_cloud
+
+EYE = (0.0, 0.0, 1.5)  # the robot's head at its start, 1.5 m above the floor
+
+
+@pytest.fixture(scope="module")
+def seen():
+    scene = clear_path_scene()
+    cameras = [DepthCamera(EYE, look_at(EYE, (2.5, y, 0.2)), 320, 240) for y in (-1.0, 0.0, 1.0)]
+    points, _ = ray_cast_cloud(scene.model, scene.data, cameras, rng=0)
+    cloud = cloud_from_array(points, sensor_origin=np.array(EYE))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        extraction = wba_rules.extract_primitives(cloud, frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
+    derivation = derive(load_ruleset(REPO / "rulesets" / "armar3.yaml"),
+                        table_from_document(PrimitivesDocument.from_extraction(extraction)))
+    return scene, extraction, derivation
+
+
+def _near(primitives, xy, radius=0.35):
+    return [p for p in primitives if np.hypot(p.centroid[0] - xy[0], p.centroid[1] - xy[1]) < radius]
+
+
+def test_the_floor_is_one_level_plane_at_height_zero(seen):
+    _, extraction, _ = seen
+    floor = max(extraction.primitives, key=lambda p: p.area)
+    assert floor.type == "plane" and floor.normal[2] > 0.999 and abs(floor.centroid[2]) < 0.01
+    assert floor.area > 4.0
+
+
+def test_the_obstacles_are_found_where_they_stand_with_push_and_lift_hypotheses(seen):
+    scene, extraction, derivation = seen
+    by_id = {}
+    for record in derivation.records():
+        by_id.setdefault(record["primitive_id"], set()).add(record["affordance"])
+    # the chair's back: a vertical plane facing the robot, about 45 x 45 cm, that can be pushed
+    chair = scene.body_position("chair")
+    backs = [p for p in _near(extraction.primitives, chair[:2]) if p.type == "plane" and abs(p.normal[2]) < 0.1
+             and p.centroid[2] > 0.5]
+    assert backs and "Push" in by_id[max(backs, key=lambda p: p.area).id]
+    # the box's front face, vertical, pushable
+    box = scene.body_position("box")
+    fronts = [p for p in _near(extraction.primitives, box[:2]) if p.type == "plane" and abs(p.normal[2]) < 0.1]
+    assert fronts and "Push" in by_id[max(fronts, key=lambda p: p.area).id]
+    # the pipe: a lying cylinder of 5 cm radius, liftable
+    pipe = scene.body_position("pipe")
+    cylinders = [p for p in _near(extraction.primitives, pipe[:2], 0.5) if p.type == "cylinder"]
+    assert cylinders
+    largest = max(cylinders, key=lambda p: p.inlier_count)
+    assert largest.radius == pytest.approx(0.05, rel=0.15) and abs(largest.axis[2]) < 0.2
+    assert "Lift" in by_id[largest.id]
+
+
+def test_a_fixed_box_is_welded_and_the_others_are_free():
+    import mujoco
+
+    for fixed in (False, True):
+        scene = clear_path_scene(fixed_box=fixed)
+        joints = {name: scene.model.body_jntnum[mujoco.mj_name2id(scene.model, mujoco.mjtObj.mjOBJ_BODY, name)]
+                  for name in ("chair", "box", "pipe")}
+        assert joints == {"chair": 1, "box": 0 if fixed else 1, "pipe": 1}
+        assert scene.body_position("box")[2] == pytest.approx(0.2, abs=0.01)  # resting on the floor
+
+
+def test_ray_casting_hits_the_floor_where_a_pinhole_camera_says():
+    scene = clear_path_scene()
+    camera = DepthCamera(EYE, look_at(EYE, (2.0, 0.0, 0.0)), 64, 48)
+    points, geoms = ray_cast_cloud(scene.model, scene.data, [camera], noise=False)
+    import mujoco
+
+    floor = mujoco.mj_name2id(scene.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    on_floor = points[geoms == floor]
+    assert len(on_floor) > 1000 and np.abs(on_floor[:, 2]).max() < 1e-9  # exactly on z = 0 without noise
+    # the optical axis meets the floor at the look-at point (the middle pixels straddle it)
+    middle = DepthCamera(EYE, camera.rotation, 2, 2).ray_directions().mean(axis=0)
+    hit = np.asarray(EYE) + middle * (-EYE[2] / middle[2])
+    np.testing.assert_allclose(hit[:2], [2.0, 0.0], atol=1e-9)
+    with pytest.raises(ValueError, match="one sensor position"):
+        ray_cast_cloud(scene.model, scene.data, [camera, DepthCamera((1, 0, 1), camera.rotation)])
+
+
+def test_the_depth_noise_grows_with_the_square_of_the_range():
+    rng = np.random.default_rng(0)
+    for r in (1.0, 2.0, 4.0):
+        sample = kinect_noise(np.full(20000, r), rng)
+        assert np.std(sample) == pytest.approx(1.6e-3 * r**2, rel=0.03)
