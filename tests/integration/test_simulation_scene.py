@@ -13,21 +13,26 @@ import wba_rules
 from tests.conftest import REPO
 from wba_rules.input import cloud_from_array, world_frame
 from wba_rules.perception.records import PrimitivesDocument
-from wba_rules.rules import derive, load_ruleset, table_from_document
+from wba_rules.rules import derive, derive_into, load_ruleset, table_from_document
 from wba_rules.simulation import DepthCamera, clear_path_scene, kinect_noise, look_at, ray_cast_cloud
 
 EYE = (0.0, 0.0, 1.5)  # the robot's head at its start, 1.5 m above the floor
 
 
-@pytest.fixture(scope="module")
-def seen():
-    scene = clear_path_scene()
+def _perceive(scene):
+    """Three views from the start, merged, decomposed by the library's extraction."""
     cameras = [DepthCamera(EYE, look_at(EYE, (2.5, y, 0.2)), 320, 240) for y in (-1.0, 0.0, 1.0)]
     points, _ = ray_cast_cloud(scene.model, scene.data, cameras, rng=0)
     cloud = cloud_from_array(points, sensor_origin=np.array(EYE))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        extraction = wba_rules.extract_primitives(cloud, frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
+        return wba_rules.extract_primitives(cloud, frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
+
+
+@pytest.fixture(scope="module")
+def seen():
+    scene = clear_path_scene()
+    extraction = _perceive(scene)
     derivation = derive(load_ruleset(REPO / "rulesets" / "armar3.yaml"),
                         table_from_document(PrimitivesDocument.from_extraction(extraction)))
     return scene, extraction, derivation
@@ -100,3 +105,38 @@ def test_the_depth_noise_grows_with_the_square_of_the_range():
     for r in (1.0, 2.0, 4.0):
         sample = kinect_noise(np.full(20000, r), rng)
         assert np.std(sample) == pytest.approx(1.6e-3 * r**2, rel=0.03)
+
+
+@pytest.mark.parametrize("fixed_box", [False, True], ids=["free box", "fixed box"])
+def test_touching_the_box_validates_its_push_or_rejects_it_when_it_is_fixed(tmp_path, fixed_box):
+    """The paper's validation of the box (Sec. III-A): pushed along its face's normal, the free box gives
+    way below the push threshold and its Push is validated; welded to the floor it resists, and the Push is
+    rejected. Perception and the decision use the library only; the simulator's truth picks which face to
+    test and checks what was touched."""
+    from wba_rules.kb import KnowledgeBase
+    from wba_rules.simulation.probe import push_probe
+    from wba_rules.validation import belief_rows, hypothesis_record, observe
+    from wba_rules.validation.oacs import list_oacs
+
+    scene = clear_path_scene(fixed_box=fixed_box)
+    extraction = _perceive(scene)
+    box = scene.body_position("box")
+    face = max((p for p in _near(extraction.primitives, box[:2]) if p.type == "plane" and abs(p.normal[2]) < 0.1),
+               key=lambda p: p.area)
+    with KnowledgeBase.open(tmp_path / "kb.sqlite") as kb:
+        kb.assert_primitives(PrimitivesDocument.from_extraction(extraction))
+        derive_into(kb, load_ruleset(REPO / "rulesets" / "armar3.yaml"))
+        push = next(r["hypothesis"] for r in belief_rows(kb) if r["affordance"] == "Push"
+                    and r["primitive"] == face.id)
+        record = hypothesis_record(kb, push)
+        away = -np.asarray(face.normal) * [1, 1, 0]  # into the face, as the OAC would push
+        reading = push_probe(scene, face.centroid, away / np.linalg.norm(away),
+                             max_force_n=1.5 * record.threshold_n)
+        assert reading.body == "box"
+        update = observe(kb, push, reading.observation("1b"))
+        if fixed_box:
+            assert reading.resistance_n > record.threshold_n and reading.moved_m < 0.005
+            assert update.status == "rejected" and list_oacs(kb) == []
+        else:
+            assert reading.resistance_n < 0.6 * record.threshold_n and reading.moved_m >= 0.01
+            assert update.status == "validated" and [o["action"] for o in list_oacs(kb)] == ["push"]

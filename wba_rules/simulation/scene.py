@@ -5,16 +5,20 @@ ahead) three obstacles: a chair (a seat, a back and four legs), a box and a lyin
 bodies are named ``chair``, ``box`` and ``pipe``; each is free to move (a free joint), except
 the box with ``fixed_box``, which is welded to the world. Sizes are those of everyday objects
 (a 45 cm chair seat, a 40 cm box, a 5 cm pipe 0.8 m long), so that an ARMAR-III-sized
-ruleset finds a push on the chair's back and the box's faces, and a lift on the pipe.
+ruleset finds a push on the chair's back and the box's faces, and a lift on the pipe. A probe
+(:mod:`~wba_rules.simulation.probe`), a damped fingertip, waits out of view.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["ClearPathScene", "clear_path_scene", "OBSTACLES"]
+__all__ = ["ClearPathScene", "clear_path_scene", "OBSTACLES", "PARK", "PROBE_RADIUS_M"]
 
 OBSTACLES = ("chair", "box", "pipe")
+# Where the probe waits between tests: beside the start, outside the cameras' field of view.
+PARK = (0.0, -3.0, 0.5)
+PROBE_RADIUS_M = 0.03
 
 
 @dataclass(frozen=True)
@@ -58,6 +62,12 @@ def _xml(fixed_box: bool) -> str:
     <body name="pipe" pos="3.0 0.1 0.05">
       <freejoint name="pipe_free"/>
       <geom name="pipe_geom" type="cylinder" size="0.05 0.4" euler="90 0 0" mass="1" rgba="0.4 0.4 0.5 1"/>
+    </body>
+    <!-- the robot's probe (a fingertip on a compliant arm): parked out of the cameras' view; the
+         damping keeps it from hitting what it touches, the gravity compensation keeps it up -->
+    <body name="probe" pos="{PARK[0]} {PARK[1]} {PARK[2]}" gravcomp="1">
+      <joint name="probe_free" type="free" damping="50"/>
+      <geom name="probe_tip" type="sphere" size="{PROBE_RADIUS_M}" mass="0.5" rgba="0.2 0.8 0.2 1"/>
     </body>
   </worldbody>
 </mujoco>

@@ -1,0 +1,90 @@
+"""The robot's touch in simulation: strategies 1a and 1b (touch and push along a direction).
+
+The probe, a fingertip on a damped free joint with gravity compensation, starts a little
+short of the contact point and is pushed along the tested direction by a force ramped from 0
+to ``max_force_n`` over ``ramp_s`` seconds (``xfrc_applied``), then held. The resistance is the
+largest normal contact force between the fingertip and what it touches (``mj_contactForce``),
+read until the touched body has moved ``moved_m`` (it gave way) or the ramp and hold are over
+(it resisted). The body touched is read from the simulator, for evaluation only: the robot's
+decision uses the force. Afterwards the probe goes back to its parking place.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wba_rules.simulation.scene import PARK, PROBE_RADIUS_M, ClearPathScene
+from wba_rules.validation import Observation
+
+__all__ = ["ProbeReading", "push_probe"]
+
+
+@dataclass(frozen=True)
+class ProbeReading:
+    """What one touch measured: the resistance along the direction, the force applied at the end, how
+    far the touched body moved, how long it took, where the fingertip first touched, and the body
+    touched (the simulator's name for it, or None when nothing was touched)."""
+
+    resistance_n: float
+    applied_n: float
+    moved_m: float
+    duration_s: float
+    direction: tuple[float, float, float]
+    contact_point: tuple[float, float, float] | None
+    body: str | None
+
+    def observation(self, strategy: str, time: str | None = None, source: str = "simulator:mujoco") -> Observation:
+        """The reading as a validation observation of ``strategy`` (1a or 1b)."""
+        return Observation(strategy, force_n=self.resistance_n, direction=self.direction,
+                           applied_force_n=self.applied_n, contact_point=self.contact_point,
+                           duration_s=self.duration_s, time=time, source=source)
+
+
+def push_probe(scene: ClearPathScene, contact_point, direction, *, max_force_n: float, ramp_s: float = 1.5,
+               hold_s: float = 0.5, moved_m: float = 0.01, standoff_m: float = 0.02) -> ProbeReading:
+    """Touch at ``contact_point`` and push along ``direction`` (world frame) up to ``max_force_n``."""
+    import mujoco
+
+    m, d = scene.model, scene.data
+    direction = np.asarray(direction, dtype=np.float64)
+    direction = direction / np.linalg.norm(direction)
+    probe = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "probe")
+    tip = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "probe_tip")
+    qpos, qvel = m.jnt_qposadr[m.body_jntadr[probe]], m.jnt_dofadr[m.body_jntadr[probe]]
+    d.qpos[qpos:qpos + 3] = np.asarray(contact_point, dtype=np.float64) - direction * (PROBE_RADIUS_M + standoff_m)
+    d.qpos[qpos + 3:qpos + 7] = (1.0, 0.0, 0.0, 0.0)
+    d.qvel[qvel:qvel + 6] = 0.0
+    mujoco.mj_forward(m, d)
+    start = d.xpos.copy()
+    force = np.zeros(6)
+    resistance, applied, touched, first_contact, t = 0.0, 0.0, None, None, 0.0
+    moved = 0.0
+    while t < ramp_s + hold_s:
+        applied = max_force_n * min(t / ramp_s, 1.0)
+        d.xfrc_applied[probe, :3] = applied * direction
+        mujoco.mj_step(m, d)
+        t += m.opt.timestep
+        for k in range(d.ncon):
+            contact = d.contact[k]
+            if tip not in (contact.geom1, contact.geom2):
+                continue
+            other = contact.geom2 if contact.geom1 == tip else contact.geom1
+            mujoco.mj_contactForce(m, d, k, force)
+            if force[0] > resistance:
+                resistance = float(force[0])
+            if touched is None:
+                touched = int(m.geom_bodyid[other])
+                first_contact = tuple(float(v) for v in contact.pos)
+        if touched is not None and touched != 0:  # the world body (the floor) never moves
+            moved = float(np.linalg.norm(d.xpos[touched] - start[touched]))
+            if moved >= moved_m:
+                break
+    d.xfrc_applied[probe, :3] = 0.0
+    d.qpos[qpos:qpos + 3] = PARK
+    d.qvel[qvel:qvel + 6] = 0.0
+    mujoco.mj_forward(m, d)
+    name = None if touched is None else mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, touched)
+    return ProbeReading(resistance, float(applied), moved, float(t), tuple(float(v) for v in direction),
+                        first_contact, name)
