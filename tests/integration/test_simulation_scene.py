@@ -140,3 +140,48 @@ def test_touching_the_box_validates_its_push_or_rejects_it_when_it_is_fixed(tmp_
         else:
             assert reading.resistance_n < 0.6 * record.threshold_n and reading.moved_m >= 0.01
             assert update.status == "validated" and [o["action"] for o in list_oacs(kb)] == ["push"]
+
+
+@pytest.mark.parametrize("name", ["pipe", "chair", "box"])
+def test_a_grasp_and_lift_reads_the_bodys_weight_and_lets_it_settle_back(name):
+    import mujoco
+
+    from wba_rules.simulation import grasp_probe
+
+    scene = clear_path_scene()
+    body = mujoco.mj_name2id(scene.model, mujoco.mjtObj.mjOBJ_BODY, name)
+    weight = float(scene.model.body_subtreemass[body]) * 9.81  # the closed form: m g
+    before = np.array(scene.body_position(name))
+    reading = grasp_probe(scene, name, before + [0, 0, 0.1], max_force_n=2 * weight)
+    assert reading.resistance_n == pytest.approx(weight, rel=0.1) and reading.moved_m >= 0.01
+    np.testing.assert_allclose(scene.body_position(name), before, atol=0.01)  # put down where it was
+
+
+def test_lifting_validates_the_pipes_lift_and_rejects_the_chairs(tmp_path):
+    """The paper lifts the pipe and pushes the chair: ARMAR-III lifts 3 kg (theta_4 = 29 N); the pipe weighs
+    1 kg, the chair 5 kg. Each is grasped above its primitive's centroid; the simulator says what is held."""
+    from wba_rules.kb import KnowledgeBase
+    from wba_rules.simulation import grasp_probe
+    from wba_rules.validation import belief_rows, hypothesis_record, observe
+
+    scene = clear_path_scene()
+    extraction = _perceive(scene)
+    pipe, chair = (np.array(scene.body_position(n)) for n in ("pipe", "chair"))
+    cylinder = max((p for p in _near(extraction.primitives, pipe[:2], 0.5) if p.type == "cylinder"),
+                   key=lambda p: p.inlier_count)
+    seat = max((p for p in _near(extraction.primitives, chair[:2]) if p.type == "plane" and p.normal[2] > 0.9),
+               key=lambda p: p.area)
+    with KnowledgeBase.open(tmp_path / "kb.sqlite") as kb:
+        kb.assert_primitives(PrimitivesDocument.from_extraction(extraction))
+        derive_into(kb, load_ruleset(REPO / "rulesets" / "armar3.yaml"))
+        lifts = {r["primitive"]: r["hypothesis"] for r in belief_rows(kb) if r["affordance"] == "Lift"}
+        outcome = {}
+        for body, primitive in (("pipe", cylinder), ("chair", seat)):
+            record = hypothesis_record(kb, lifts[primitive.id])
+            status, tries = "hypothesized", 0
+            while status == "hypothesized" and tries < 3:  # a low prior needs more than one lift to decide
+                reading = grasp_probe(scene, body, np.asarray(primitive.centroid),
+                                      max_force_n=1.5 * record.threshold_n)
+                status, tries = observe(kb, record.iri, reading.observation("2b")).status, tries + 1
+            outcome[body] = status
+    assert outcome == {"pipe": "validated", "chair": "rejected"}

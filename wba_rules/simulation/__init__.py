@@ -6,8 +6,8 @@ MuJoCo (``pip install wba-rules[sim]``) is imported only here, and only when a s
 """
 
 from wba_rules.simulation.depth import DepthCamera, kinect_noise, look_at, ray_cast_cloud
-from wba_rules.simulation.probe import ProbeReading, push_probe
+from wba_rules.simulation.probe import ProbeReading, grasp_probe, push_probe
 from wba_rules.simulation.scene import ClearPathScene, clear_path_scene
 
 __all__ = ["ClearPathScene", "clear_path_scene", "DepthCamera", "look_at", "ray_cast_cloud", "kinect_noise",
-           "ProbeReading", "push_probe"]
+           "ProbeReading", "push_probe", "grasp_probe"]

@@ -70,6 +70,12 @@ def _xml(fixed_box: bool) -> str:
       <geom name="probe_tip" type="sphere" size="{PROBE_RADIUS_M}" mass="0.5" rgba="0.2 0.8 0.2 1"/>
     </body>
   </worldbody>
+  <!-- a grasp: the probe welded to what it holds, switched on by the lift probe -->
+  <equality>
+    <weld name="grasp_chair" body1="probe" body2="chair" active="false"/>
+    <weld name="grasp_box" body1="probe" body2="box" active="false"/>
+    <weld name="grasp_pipe" body1="probe" body2="pipe" active="false"/>
+  </equality>
 </mujoco>
 """
 
