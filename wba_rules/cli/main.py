@@ -66,12 +66,20 @@ def build_parser() -> argparse.ArgumentParser:
     add_extraction_options(segment)
     segment.set_defaults(handler=_segment)
 
-    demo = commands.add_parser("demo", help="run the pipeline on a bundled real scan",
-                               description="Extract primitives from the bundled PCL table-top scan "
-                               "(a mug on a table, Kinect) and print what was found.")
+    demo = commands.add_parser("demo", help="run the pipeline on a bundled real scan, or the paper's experiment",
+                               description="table-top (the default): extract primitives from the bundled PCL "
+                               "table-top scan (a mug on a table, Kinect) and print what was found. clear-path: the "
+                               "seed paper's experiment in MuJoCo (the 'sim' extra): a robot perceives, validates by "
+                               "touch and pushes or lifts a chair, a box and a pipe out of its way.")
+    demo.add_argument("scenario", nargs="?", default="table-top", choices=("table-top", "clear-path"))
     demo.add_argument("--data", default=None, metavar="DIR", help="folder of the bundled data "
                       "(default: examples/data of this checkout)")
     demo.add_argument("-o", "--output", default=None, metavar="FILE", help="also write the primitives JSON")
+    demo.add_argument("--fixed-box", action="store_true", help="clear-path: the box is welded to the floor")
+    demo.add_argument("--kb", default=None, help="clear-path: keep the scenes, hypotheses, observations and OACs "
+                      "in this KB (default: in memory)")
+    demo.add_argument("--log", default=None, metavar="FILE", help="clear-path: write the steps as JSON")
+    demo.add_argument("--seed", type=int, default=0, help="clear-path: seed of the depth noise (default 0)")
     demo.set_defaults(handler=_demo)
 
     from wba_rules.cli import kb, rules, validation
@@ -132,6 +140,40 @@ def _segment(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _clear_path(args: argparse.Namespace) -> int:
+    import json
+
+    from wba_rules.errors import ParameterError
+
+    import importlib.util
+
+    if importlib.util.find_spec("mujoco") is None:
+        raise ParameterError("needs MuJoCo: pip install 'wba-rules[sim]' (or mujoco)", source="demo clear-path")
+    from wba_rules.files import write_text_safely
+    from wba_rules.simulation.clear_path import run_clear_path
+
+    if args.log:
+        check_writable(args.log)
+    seed = args.seed
+    print(f"The seed paper's experiment in MuJoCo: a chair, a {'fixed ' if args.fixed_box else ''}box and a pipe "
+          "between the robot and its goal 4 m ahead; ARMAR-III-sized ruleset.")
+    if args.kb:
+        from wba_rules.kb import KnowledgeBase
+
+        with KnowledgeBase.open(args.kb) as kb:
+            log = run_clear_path(fixed_box=args.fixed_box, kb=kb, seed=seed, report=print)
+    else:
+        log = run_clear_path(fixed_box=args.fixed_box, seed=seed, report=print)
+    outcome = "the path is clear" if log["path_clear"] else \
+        "the path stays blocked by a fixed obstacle" if log["blocked_by_fixed"] else "stopped at the step limit"
+    print(f"{len(log['steps'])} steps over {log['scenes']} perceptions: {outcome}")
+    if args.log:
+        write_text_safely(args.log, json.dumps({"steps": log["steps"], "path_clear": log["path_clear"]}, indent=1)
+                          + "\n")
+        info(f"wrote {args.log}")
+    return EXIT_OK
+
+
 DEMO_SCAN = Path("pcl") / "table_scene_mug_stereo_textured.pcd"
 
 
@@ -140,6 +182,8 @@ def default_data_dir() -> Path:
 
 
 def _demo(args: argparse.Namespace) -> int:
+    if args.scenario == "clear-path":
+        return _clear_path(args)
     from wba_rules.cli.tables import primitive_table
     from wba_rules.perception.params import ExtractionParams
     from wba_rules.perception.records import write_primitives

@@ -25,7 +25,7 @@ import numpy as np
 from wba_rules.simulation.scene import PARK, PROBE_RADIUS_M, ClearPathScene
 from wba_rules.validation import Observation
 
-__all__ = ["ProbeReading", "push_probe", "grasp_probe"]
+__all__ = ["ProbeReading", "push_probe", "grasp_probe", "carry"]
 
 
 @dataclass(frozen=True)
@@ -112,11 +112,18 @@ def grasp_probe(scene: ClearPathScene, body: str, grasp_point, direction=(0.0, 0
     ``body`` is the simulator's body under the grasp point: in the experiment the hand closes on
     what it touches, and the simulator says what that is.
     """
+    return carry(scene, body, grasp_point, [(direction, moved_m)], max_force_n=max_force_n, ramp_s=ramp_s,
+                 hold_s=hold_s, settle_steps=settle_steps)
+
+
+def carry(scene: ClearPathScene, body: str, grasp_point, legs, *, max_force_n: float, ramp_s: float = 2.5,
+          hold_s: float = 0.5, settle_steps: int = 300) -> ProbeReading:
+    """Grasp ``body`` at ``grasp_point`` and pull it along each ``(direction, distance_m)`` of ``legs`` in turn,
+    each with a force ramped to ``max_force_n``, without letting go between them; then put it down.
+    The reading is the first leg's (the resistance before the body moved)."""
     import mujoco
 
     m, d = scene.model, scene.data
-    direction = np.asarray(direction, dtype=np.float64)
-    direction = direction / np.linalg.norm(direction)
     probe = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "probe")
     tip = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "probe_tip")
     target = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)
@@ -138,23 +145,29 @@ def grasp_probe(scene: ClearPathScene, body: str, grasp_point, direction=(0.0, 0
     m.eq_data[weld, 3:6] = rotation.T @ (d.xpos[target] - d.xpos[probe])
     m.eq_data[weld, 6:10] = relative
     d.eq_active[weld] = 1
-    start = d.xpos[target].copy()
-    resistance, applied, moved, t = 0.0, 0.0, 0.0, 0.0
-    while t < ramp_s + hold_s:
-        applied = max_force_n * min(t / ramp_s, 1.0)
-        d.xfrc_applied[probe, :3] = applied * direction
-        mujoco.mj_step(m, d)
-        t += m.opt.timestep
-        rows = np.flatnonzero((d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id == weld))
-        if len(rows) >= 3:
-            resistance = max(resistance, float(np.linalg.norm(d.efc_force[rows[:3]])))
-        moved = float(np.linalg.norm(d.xpos[target] - start))
-        if moved >= moved_m:
-            break
+    first = None
+    for direction, distance in legs:
+        direction = np.asarray(direction, dtype=np.float64)
+        direction = direction / np.linalg.norm(direction)
+        start = d.xpos[target].copy()
+        resistance, applied, moved, t = 0.0, 0.0, 0.0, 0.0
+        while t < ramp_s + hold_s:
+            applied = max_force_n * min(t / ramp_s, 1.0)
+            d.xfrc_applied[probe, :3] = applied * direction
+            mujoco.mj_step(m, d)
+            t += m.opt.timestep
+            rows = np.flatnonzero((d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id == weld))
+            if len(rows) >= 3:
+                resistance = max(resistance, float(np.linalg.norm(d.efc_force[rows[:3]])))
+            moved = float(np.linalg.norm(d.xpos[target] - start))
+            if moved >= distance:
+                break
+        if first is None:
+            first = ProbeReading(resistance, float(applied), moved, float(t), tuple(float(v) for v in direction),
+                                 tuple(float(v) for v in grasp_point), body)
     d.eq_active[weld] = 0
     m.geom_contype[tip], m.geom_conaffinity[tip] = contype, conaffinity
     _park(m, d, probe, qpos, qvel)
     for _ in range(settle_steps):
         mujoco.mj_step(m, d)
-    return ProbeReading(resistance, float(applied), moved, float(t), tuple(float(v) for v in direction),
-                        tuple(float(v) for v in grasp_point), body)
+    return first

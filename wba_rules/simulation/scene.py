@@ -4,7 +4,7 @@ A floor, and between the robot's start (the origin, looking along +x) and its go
 ahead) three obstacles: a chair (a seat, a back and four legs), a box and a lying pipe. The
 bodies are named ``chair``, ``box`` and ``pipe``; each is free to move (a free joint), except
 the box with ``fixed_box``, which is welded to the world. Sizes are those of everyday objects
-(a 45 cm chair seat, a 40 cm box, a 5 cm pipe 0.8 m long), so that an ARMAR-III-sized
+(a 45 cm chair seat, a 40 cm box, a pipe 5 cm in radius and 0.7 m long), so that an ARMAR-III-sized
 ruleset finds a push on the chair's back and the box's faces, and a lift on the pipe. A probe
 (:mod:`~wba_rules.simulation.probe`), a damped fingertip, waits out of view.
 """
@@ -61,7 +61,7 @@ def _xml(fixed_box: bool) -> str:
     </body>
     <body name="pipe" pos="3.0 0.1 0.05">
       <freejoint name="pipe_free"/>
-      <geom name="pipe_geom" type="cylinder" size="0.05 0.4" euler="90 0 0" mass="1" rgba="0.4 0.4 0.5 1"/>
+      <geom name="pipe_geom" type="cylinder" size="0.05 0.35" euler="90 0 0" mass="1" rgba="0.4 0.4 0.5 1"/>
     </body>
     <!-- the robot's probe (a fingertip on a compliant arm): parked out of the cameras' view; the
          damping keeps it from hitting what it touches, the gravity compensation keeps it up -->

@@ -1,0 +1,67 @@
+"""The seed paper's experiment end to end in MuJoCo (issue 11, point 7), both variants: the robot
+perceives with the library, validates by touch, pushes or lifts, and perceives again. The simulator's
+names of what was touched (``sim_body``) are read for evaluation only."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from wba_rules.cli.main import main
+from wba_rules.kb import KnowledgeBase
+from wba_rules.simulation.clear_path import run_clear_path
+from wba_rules.validation.oacs import list_oacs
+
+DECISIONS = {"validated", "rejected", "hypothesized", "no contact"}
+KEYS = {"primitive", "scene", "affordance", "strategy", "force_n", "threshold_n", "belief_before", "belief_after",
+        "decision", "executed", "sim_body"}
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    out = {}
+    for fixed in (False, True):
+        path = tmp_path_factory.mktemp("clear-path") / "kb.sqlite"
+        with KnowledgeBase.open(path) as kb:
+            log = run_clear_path(fixed_box=fixed, kb=kb)
+            count = kb.query("SELECT (COUNT(?o) AS ?n) WHERE { ?o a wba:ValidationObservation }").rows[0][0]
+            out[fixed] = (log, list_oacs(kb), count.toPython())
+    return out
+
+
+def test_the_free_variant_pushes_the_chair_and_the_box_lifts_the_pipe_and_clears_the_path(runs):
+    log, oacs, observations = runs[False]
+    assert log["path_clear"] and not log["blocked_by_fixed"]
+    assert all(set(step) == KEYS and step["decision"] in DECISIONS for step in log["steps"])
+    executed = {(s["sim_body"], s["affordance"]) for s in log["steps"] if s["executed"]}
+    assert executed == {("chair", "Push"), ("box", "Push"), ("pipe", "Lift")}
+    for step in log["steps"]:
+        if step["executed"]:  # validated: a push gave way, a lift came up, below the threshold
+            assert step["decision"] == "validated" and step["force_n"] < step["threshold_n"]
+            assert step["belief_after"] >= 0.95 > step["belief_before"]
+    assert sorted(o["action"] for o in oacs) == ["lift", "push", "push"]
+    assert observations >= len([s for s in log["steps"] if s["decision"] != "no contact"])
+
+
+def test_with_the_box_fixed_its_push_is_rejected_and_the_path_stays_blocked(runs):
+    log, oacs, _ = runs[True]
+    assert not log["path_clear"] and log["blocked_by_fixed"]
+    box = [s for s in log["steps"] if s["sim_body"] == "box"]
+    pushes = [s for s in box if s["affordance"] == "Push"]
+    assert pushes and all(s["decision"] == "rejected" and s["force_n"] > s["threshold_n"] for s in pushes)
+    assert not any(s["executed"] for s in box)  # nothing pushes or lifts it
+    executed = {(s["sim_body"], s["affordance"]) for s in log["steps"] if s["executed"]}
+    assert executed == {("chair", "Push"), ("pipe", "Lift")}
+    assert sorted(o["action"] for o in oacs) == ["lift", "push"]
+
+
+def test_wba_demo_clear_path_writes_its_log(tmp_path, capsys):
+    log = tmp_path / "run.json"
+    assert main(["demo", "clear-path", "--fixed-box", "--log", str(log)]) == 0
+    out = capsys.readouterr().out
+    assert "the path stays blocked by a fixed obstacle" in out and "step 1:" in out
+    document = json.loads(log.read_text())
+    assert set(document) == {"steps", "path_clear"} and document["path_clear"] is False
+    assert all(set(step) == KEYS for step in document["steps"])
+    assert main(["demo", "clear-path", "--log", str(tmp_path / "no" / "such" / "run.json")]) == 2

@@ -1,0 +1,264 @@
+"""The seed paper's experiment, end to end in simulation: clear a path of a chair, a box and a pipe.
+
+The robot stands at the start and follows the paper's strategy (Sec. III-A):
+
+1-3. **Perceive**: three depth views from its head, merged
+   (:func:`~wba_rules.simulation.depth.ray_cast_cloud`), decomposed by the library's extraction,
+   asserted into the KB as a new scene, and derived with the ruleset. The simulator's ground
+   truth is never used.
+4. **Pick** the obstacle. A primitive blocks when at least ``min_blocking_points`` of its
+   inliers lie in the corridor from the start to the goal: ``corridor_half_width_m`` either
+   side of the line, above the floor and below the robot's height. The floor's plane does not
+   block. Among the blocking primitives with a Push or Lift hypothesis still open, the nearest
+   along the corridor goes first. A cylinder or sphere is lifted, a plane pushed (as the
+   paper lifts the pipe and pushes the chair and the box); a plane with a liftable cylinder or
+   sphere of at least half its area at its place (a strip of plane fitted on a pipe) gives
+   way to it. A probe that touches nothing records no observation, and that primitive's place
+   (``no_contact_m`` around it) is not tried again for that affordance. An affordance rejected once stays
+   rejected at that place, ``same_place_m`` around it, in later scenes.
+5. **Validate** with the rule's strategy: the push probe along the plane's inward normal, or
+   the grasp-and-lift probe at the primitive's centroid (:mod:`~wba_rules.simulation.probe`),
+   up to 1.5 times the rule's threshold. An undecided hypothesis is tested again, up to three
+   times.
+6. **Execute** a validated affordance. A push sets the object aside: the hand holds what it
+   touched (a weld at the primitive's centroid, so that the push does not slip off a corner)
+   and drives it sideways, away from the corridor's centre line, ``push_aside_m``, with at most
+   the validated push force. A lift carries it up 20 cm and ``carry_aside_m`` sideways, and puts
+   it down.
+7. **Repeat** until nothing blocks (the path is clear), or what blocks has no open movable
+   hypothesis left (blocked by a fixed obstacle), or ``max_steps``.
+
+Each step is logged: ``{"primitive", "affordance", "strategy", "force_n", "threshold_n",
+"belief_before", "belief_after", "decision", "executed", "sim_body"}``; ``sim_body`` is the
+body the probe touched, read from the simulator for evaluation only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from wba_rules.simulation.depth import DepthCamera, look_at, ray_cast_cloud
+from wba_rules.simulation.scene import ClearPathScene, clear_path_scene
+
+__all__ = ["ClearPathSettings", "run_clear_path", "EYE"]
+
+EYE = (0.0, 0.0, 1.5)  # the robot's head at the start
+
+
+@dataclass(frozen=True)
+class ClearPathSettings:
+    """The experiment's parameters (see the module doc)."""
+
+    corridor_half_width_m: float = 0.5
+    robot_height_m: float = 1.8
+    floor_clearance_m: float = 0.03
+    min_blocking_points: int = 30
+    same_place_m: float = 0.3
+    no_contact_m: float = 0.05
+    push_aside_m: float = 1.0
+    carry_aside_m: float = 1.2
+    max_steps: int = 12
+    max_tries: int = 3
+    view_targets_y: tuple[float, ...] = field(default=(-1.0, 0.0, 1.0))
+    image_size: tuple[int, int] = (320, 240)
+
+
+def _perceive(scene: ClearPathScene, settings: ClearPathSettings, seed: int):
+    import warnings
+
+    from wba_rules.input import cloud_from_array, world_frame
+    from wba_rules.perception import extract_primitives
+
+    cameras = [DepthCamera(EYE, look_at(EYE, (2.5, y, 0.2)), *settings.image_size) for y in settings.view_targets_y]
+    probe = _body_id(scene, "probe")
+    points, _ = ray_cast_cloud(scene.model, scene.data, cameras, rng=seed, exclude_body=probe)
+    cloud = cloud_from_array(points, sensor_origin=np.array(EYE))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return extract_primitives(cloud, frame=world_frame(cloud, up=[0.0, 0.0, 1.0]), rng=seed), points
+
+
+def _body_id(scene: ClearPathScene, name: str) -> int:
+    import mujoco
+
+    return mujoco.mj_name2id(scene.model, mujoco.mjtObj.mjOBJ_BODY, name)
+
+
+def _in_corridor(points: np.ndarray, scene: ClearPathScene, settings: ClearPathSettings) -> np.ndarray:
+    (x0, y0), (x1, y1) = scene.start, scene.goal
+    axis = np.array([x1 - x0, y1 - y0]) / math.hypot(x1 - x0, y1 - y0)
+    rel = points[:, :2] - [x0, y0]
+    along = rel @ axis
+    across = rel @ [-axis[1], axis[0]]
+    length = math.hypot(x1 - x0, y1 - y0)
+    return ((along >= 0) & (along <= length) & (np.abs(across) <= settings.corridor_half_width_m)
+            & (points[:, 2] > settings.floor_clearance_m) & (points[:, 2] < settings.robot_height_m))
+
+
+def _push_direction(primitive) -> np.ndarray:
+    """Into a plane seen from its sensor side (minus its normal, level), or away from the robot."""
+    if primitive.normal is not None:
+        inward = -np.asarray(primitive.normal, dtype=np.float64) * [1.0, 1.0, 0.0]
+        if np.linalg.norm(inward) > 0.3:
+            return inward / np.linalg.norm(inward)
+    away = (np.asarray(primitive.centroid, dtype=np.float64) - EYE) * [1.0, 1.0, 0.0]
+    return away / np.linalg.norm(away)
+
+
+def _body_under(scene: ClearPathScene, point) -> str | None:
+    """The body a hand closing at ``point`` takes: the first geom a ray from 0.5 m above meets."""
+    import mujoco
+
+    geom = np.array([-1], dtype=np.int32)
+    origin = np.asarray(point, dtype=np.float64) + [0.0, 0.0, 0.5]
+    distance = mujoco.mj_ray(scene.model, scene.data, origin, np.array([0.0, 0.0, -1.0]), None, 1,
+                             _body_id(scene, "probe"), geom)
+    if distance < 0 or geom[0] < 0:
+        return None
+    body = int(scene.model.geom_bodyid[geom[0]])
+    return None if body == 0 else mujoco.mj_id2name(scene.model, mujoco.mjtObj.mjOBJ_BODY, body)
+
+
+def _push_aside(scene: ClearPathScene, body: str, points: np.ndarray, threshold_n: float,
+                settings: ClearPathSettings) -> None:
+    """Push the object the probe touched sideways, away from the corridor's centre line, with at most the
+    validated push force; the hand keeps hold of the contact (a weld), so that the push does not slip off
+    a corner as the object turns."""
+    from wba_rules.simulation.probe import carry
+
+    centroid = points.mean(axis=0)
+    side = 1.0 if centroid[1] >= 0 else -1.0
+    carry(scene, body, centroid, [((0.0, side, 0.0), settings.push_aside_m)], max_force_n=threshold_n,
+          ramp_s=0.5, hold_s=6.0, settle_steps=500)
+
+
+def _carry_aside(scene: ClearPathScene, body: str, grasp_point, threshold_n: float,
+                 settings: ClearPathSettings) -> None:
+    """Lift ``body`` 20 cm, carry it sideways ``carry_aside_m``, away from the centre line, and put it down."""
+    from wba_rules.simulation.probe import carry
+
+    side = 1.0 if grasp_point[1] >= 0 else -1.0
+    carry(scene, body, grasp_point, [((0.0, 0.0, 1.0), 0.2), ((0.0, side, 0.2), settings.carry_aside_m)],
+          max_force_n=threshold_n, ramp_s=0.5, hold_s=6.0, settle_steps=1000)
+
+
+def run_clear_path(*, fixed_box: bool = False, kb=None, ruleset=None, seed: int = 0,
+                   settings: ClearPathSettings | None = None,
+                   report: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Run the experiment; returns the log ``{"steps": [...], "path_clear", "blocked_by_fixed", "scenes"}``.
+
+    ``kb`` is an open store (an in-memory KB if None); ``ruleset`` a loaded ruleset (armar3 if None);
+    ``report`` gets one line per step as it happens.
+    """
+    from pathlib import Path
+
+    from wba_rules.kb import KnowledgeBase
+    from wba_rules.perception.records import PrimitivesDocument
+    from wba_rules.rules import derive_into, load_ruleset
+    from wba_rules.simulation.probe import grasp_probe, push_probe
+    from wba_rules.validation import belief_rows, hypothesis_record, observe
+
+    settings = settings or ClearPathSettings()
+    report = report or (lambda line: None)
+    ruleset = ruleset or load_ruleset(Path(__file__).resolve().parents[2] / "rulesets" / "armar3.yaml")
+    own_kb = kb is None
+    kb = KnowledgeBase.open() if own_kb else kb
+    scene = clear_path_scene(fixed_box=fixed_box)
+    steps: list[dict[str, Any]] = []
+    rejected: list[tuple[str, np.ndarray, float]] = []  # (affordance, where, how far around) not to try again
+    scenes, path_clear, blocked = 0, False, False
+    try:
+        while len(steps) < settings.max_steps:
+            extraction, _ = _perceive(scene, settings, seed + scenes)
+            scene_iri = kb.assert_primitives(PrimitivesDocument.from_extraction(extraction))
+            derive_into(kb, ruleset, str(scene_iri))
+            scenes += 1
+            world = extraction.frame.apply(extraction.cloud.points)
+            blocking = []
+            for p in extraction.primitives:
+                if p.type == "plane" and p.normal[2] > 0.9 and abs(p.centroid[2]) < settings.floor_clearance_m:
+                    continue  # the floor
+                pts = world[np.searchsorted(extraction.cloud.source_indices, p.inlier_indices)]
+                inside = _in_corridor(pts, scene, settings)
+                if inside.sum() >= settings.min_blocking_points:
+                    blocking.append((float(pts[inside][:, 0].min()), p, pts))
+            if not blocking:
+                path_clear = True
+                report(f"scene {scenes}: nothing blocks the corridor: the path is clear")
+                break
+            hypotheses = {}
+            key = str(scene_iri).rsplit("/", 1)[1]  # this scene's: its key is in the hypothesis' IRI
+            for row in belief_rows(kb):
+                if row["affordance"] in ("Push", "Lift") and row["status"] != "rejected" \
+                        and f"/scene/{key}/" in row["hypothesis"]:
+                    hypotheses.setdefault(row["primitive"], {})[row["affordance"]] = row["hypothesis"]
+            def open_options(p):
+                return [(a, h) for a, h in sorted(hypotheses.get(p.id, {}).items()) if not any(
+                    a == done and np.linalg.norm(np.asarray(p.centroid) - where) < radius
+                    for done, where, radius in rejected)]
+
+            choice = None
+            ordered = sorted(blocking, key=lambda item: item[0])
+            for _, p, pts in ordered:
+                if not open_options(p):
+                    continue
+                # a curved primitive as large at the same place (a pipe, under strips of plane on it) is lifted first
+                curved = [(q, qpts) for _, q, qpts in ordered if q.type != "plane" and dict(open_options(q)).get("Lift")
+                          and np.linalg.norm(np.asarray(q.centroid) - p.centroid) < settings.same_place_m
+                          and q.area >= 0.5 * p.area]
+                if curved:
+                    p, pts = curved[0]
+                options = dict(open_options(p))
+                preferred = ("Lift", "Push") if p.type != "plane" else ("Push", "Lift")
+                affordance = next(a for a in preferred if a in options)
+                choice = (p, pts, affordance, options[affordance])
+                break
+            if choice is None:
+                blocked = True
+                report(f"scene {scenes}: {len(blocking)} primitives block the corridor and none can be moved: "
+                       "the path stays blocked by a fixed obstacle")
+                break
+            p, pts, affordance, hypothesis = choice
+            record = hypothesis_record(kb, hypothesis)
+            before, status, tries, reading = record.belief, "hypothesized", 0, None
+            while status == "hypothesized" and tries < settings.max_tries:
+                if affordance == "Push":
+                    reading = push_probe(scene, p.centroid, _push_direction(p), max_force_n=1.5 * record.threshold_n)
+                else:
+                    body = _body_under(scene, p.centroid)
+                    reading = None if body is None else grasp_probe(scene, body, p.centroid,
+                                                                    max_force_n=1.5 * record.threshold_n)
+                if reading is None or reading.body is None:
+                    status = "no contact"  # nothing to read: no observation, and this place is left alone
+                    break
+                update = observe(kb, hypothesis, reading.observation(record.strategy))
+                status, tries = update.status, tries + 1
+            executed = False
+            if status == "validated":
+                if affordance == "Push":
+                    _push_aside(scene, reading.body, pts, record.threshold_n, settings)
+                else:
+                    _carry_aside(scene, reading.body, p.centroid, record.threshold_n, settings)
+                executed = True
+            else:  # rejected, undecided after max_tries, or not touched: not tried here again
+                rejected.append((affordance, np.asarray(p.centroid),
+                                 settings.no_contact_m if status == "no contact" else settings.same_place_m))
+            after = hypothesis_record(kb, hypothesis).belief
+            step = {"primitive": p.id, "scene": str(scene_iri), "affordance": affordance, "strategy": record.strategy,
+                    "force_n": None if reading is None else reading.resistance_n, "threshold_n": record.threshold_n,
+                    "belief_before": before, "belief_after": after, "decision": status, "executed": executed,
+                    "sim_body": None if reading is None else reading.body}
+            steps.append(step)
+            report(f"step {len(steps)}: {affordance} {p.id} by {record.strategy}: "
+                   + (f"{reading.resistance_n:.1f} N against {record.threshold_n:.1f} N" if reading else "no reading")
+                   + f"; belief {before:.2f} -> {after:.2f}, {status}"
+                   + (", executed" if executed else "")
+                   + (f" (touched: {step['sim_body']})" if step["sim_body"] else ""))
+    finally:
+        if own_kb:
+            kb.close()
+    return {"steps": steps, "path_clear": path_clear, "blocked_by_fixed": blocked, "scenes": scenes}
