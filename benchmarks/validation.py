@@ -1,4 +1,5 @@
-"""Belief updates: 10^5 observations through each belief model, and recording observations in a KB.
+"""Belief updates: 10^5 observations through each belief model, recording observations in a KB, and the
+clear-path experiment's wall time per step.
 
 Issue 11's target: belief updates for 10^5 observations in under 1 s in the library. Printed
 side by side in one run: the library's models (``fold``, one observation at a time, as
@@ -7,7 +8,7 @@ side by side in one run: the library's models (``fold``, one observation at a ti
 library's must match), and the time to record one observation in an embedded KB (query the
 hypothesis and its history, then one update request), which is what a robot pays per touch.
 
-    .venv/bin/python benchmarks/validation.py [--observations N] [--recorded M]
+    .venv/bin/python benchmarks/validation.py [--observations N] [--recorded M] [--no-experiment]
 """
 
 from __future__ import annotations
@@ -26,8 +27,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from wba_rules.validation import (BayesianBelief, DempsterShaferBelief, Evidence, Observation, belief_rows,  # noqa: E402
-                                  observe)
+from wba_rules.validation import (  # noqa: E402 (after the path insert)
+    BayesianBelief, DempsterShaferBelief, Evidence, Observation, belief_rows, observe)
 
 
 def machine() -> str:
@@ -58,6 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--observations", type=int, default=100_000)
     parser.add_argument("--recorded", type=int, default=50, help="observations recorded into a KB, one at a time")
+    parser.add_argument("--no-experiment", action="store_true", help="leave out the MuJoCo clear-path runs")
     args = parser.parse_args(argv)
     if args.observations < 1 or args.recorded < 1:
         parser.error("--observations and --recorded must be positive")
@@ -96,6 +98,22 @@ def main(argv: list[str] | None = None) -> int:
             times.append(time.perf_counter() - start)
         print(f"\nrecording {args.recorded} observations into an embedded KB ({len(hypotheses)} hypotheses): "
               f"median {1e3 * statistics.median(times):.1f} ms, worst {1e3 * max(times):.1f} ms per observation")
+    if not args.no_experiment:
+        from wba_rules.simulation.clear_path import run_clear_path
+
+        print("\nthe clear-path experiment in MuJoCo (wall time per perception and per step):")
+        print(f"{'variant':10s} {'steps':>5s} {'perceptions':>11s} {'perception s (median, max)':>27s} "
+              f"{'step s (median, max)':>21s} {'total s':>8s}  outcome")
+        for fixed in (False, True):
+            start = time.perf_counter()
+            log = run_clear_path(fixed_box=fixed)
+            total = time.perf_counter() - start
+            perception, step = log["timings"]["perception_s"], log["timings"]["step_s"]
+            outcome = "path clear" if log["path_clear"] else "blocked by a fixed obstacle" if log["blocked_by_fixed"] \
+                else "step limit"
+            print(f"{'fixed box' if fixed else 'free':10s} {len(log['steps']):5d} {log['scenes']:11d} "
+                  f"{statistics.median(perception):13.2f}, {max(perception):11.2f} "
+                  f"{statistics.median(step):10.2f}, {max(step):8.2f} {total:8.1f}  {outcome}")
     target = bayes_s < 1.0 and ds_s < 1.0
     print(f"\nTarget: {args.observations:,} belief updates in under 1 s per model: {'met' if target else 'MISSED'} "
           f"(bayes {bayes_s:.3f} s, dempster-shafer {ds_s:.3f} s)")

@@ -58,10 +58,16 @@ def test_with_the_box_fixed_its_push_is_rejected_and_the_path_stays_blocked(runs
 
 def test_wba_demo_clear_path_writes_its_log(tmp_path, capsys):
     log = tmp_path / "run.json"
-    assert main(["demo", "clear-path", "--fixed-box", "--log", str(log)]) == 0
+    assert main(["demo", "clear-path", "--fixed-box", "--log", str(log), "--report", str(tmp_path / "report")]) == 0
     out = capsys.readouterr().out
     assert "the path stays blocked by a fixed obstacle" in out and "step 1:" in out
     document = json.loads(log.read_text())
     assert set(document) == {"steps", "path_clear"} and document["path_clear"] is False
     assert all(set(step) == KEYS for step in document["steps"])
+    from PIL import Image
+
+    with Image.open(tmp_path / "report" / "storyboard.png") as board:  # one row per step, and the final one
+        assert board.format == "PNG" and board.height == (len(document["steps"]) + 1) * 330 + 10
+        colours = {c for _, c in board.getcolors(1 << 20)}
+        assert (220, 40, 40) in colours and (220, 140, 40) in colours  # a chosen primitive, a force bar
     assert main(["demo", "clear-path", "--log", str(tmp_path / "no" / "such" / "run.json")]) == 2

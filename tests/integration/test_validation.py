@@ -244,6 +244,6 @@ def test_the_benchmark_runs_and_the_library_agrees_with_its_numpy_baseline(capsy
     spec = importlib.util.spec_from_file_location("validation_benchmark", REPO / "benchmarks" / "validation.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    assert module.main(["--observations", "3000", "--recorded", "3"]) == 0
+    assert module.main(["--observations", "3000", "--recorded", "3", "--no-experiment"]) == 0
     out = capsys.readouterr().out
     assert "library and baseline agree to 1e-9: yes" in out and "Target:" in out

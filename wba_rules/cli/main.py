@@ -80,6 +80,8 @@ def build_parser() -> argparse.ArgumentParser:
                       "in this KB (default: in memory)")
     demo.add_argument("--log", default=None, metavar="FILE", help="clear-path: write the steps as JSON")
     demo.add_argument("--seed", type=int, default=0, help="clear-path: seed of the depth noise (default 0)")
+    demo.add_argument("--report", default=None, metavar="DIR", help="clear-path: write DIR/storyboard.png, one row "
+                      "per step (perception, validation, what was seen after)")
     demo.set_defaults(handler=_demo)
 
     from wba_rules.cli import kb, rules, validation
@@ -154,6 +156,11 @@ def _clear_path(args: argparse.Namespace) -> int:
 
     if args.log:
         check_writable(args.log)
+    storyboard = None
+    if args.report:
+        Path(args.report).mkdir(parents=True, exist_ok=True)
+        storyboard = Path(args.report) / "storyboard.png"
+        check_writable(str(storyboard))
     seed = args.seed
     print(f"The seed paper's experiment in MuJoCo: a chair, a {'fixed ' if args.fixed_box else ''}box and a pipe "
           "between the robot and its goal 4 m ahead; ARMAR-III-sized ruleset.")
@@ -161,9 +168,10 @@ def _clear_path(args: argparse.Namespace) -> int:
         from wba_rules.kb import KnowledgeBase
 
         with KnowledgeBase.open(args.kb) as kb:
-            log = run_clear_path(fixed_box=args.fixed_box, kb=kb, seed=seed, report=print)
+            log = run_clear_path(fixed_box=args.fixed_box, kb=kb, seed=seed, report=print,
+                                 keep_frames=storyboard is not None)
     else:
-        log = run_clear_path(fixed_box=args.fixed_box, seed=seed, report=print)
+        log = run_clear_path(fixed_box=args.fixed_box, seed=seed, report=print, keep_frames=storyboard is not None)
     outcome = "the path is clear" if log["path_clear"] else \
         "the path stays blocked by a fixed obstacle" if log["blocked_by_fixed"] else "stopped at the step limit"
     print(f"{len(log['steps'])} steps over {log['scenes']} perceptions: {outcome}")
@@ -171,6 +179,11 @@ def _clear_path(args: argparse.Namespace) -> int:
         write_text_safely(args.log, json.dumps({"steps": log["steps"], "path_clear": log["path_clear"]}, indent=1)
                           + "\n")
         info(f"wrote {args.log}")
+    if storyboard is not None:
+        from wba_rules.simulation.storyboard import write_storyboard
+
+        write_storyboard(log, storyboard)
+        info(f"wrote {storyboard}")
     return EXIT_OK
 
 

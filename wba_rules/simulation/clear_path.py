@@ -36,6 +36,7 @@ body the probe touched, read from the simulator for evaluation only.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -148,11 +149,15 @@ def _carry_aside(scene: ClearPathScene, body: str, grasp_point, threshold_n: flo
 
 def run_clear_path(*, fixed_box: bool = False, kb=None, ruleset=None, seed: int = 0,
                    settings: ClearPathSettings | None = None,
-                   report: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """Run the experiment; returns the log ``{"steps": [...], "path_clear", "blocked_by_fixed", "scenes"}``.
+                   report: Callable[[str], None] | None = None, keep_frames: bool = False) -> dict[str, Any]:
+    """Run the experiment; returns the log ``{"steps": [...], "path_clear", "blocked_by_fixed", "scenes",
+    "timings"}``, the last with the wall time of each perception (``perception_s``: views, extraction,
+    assertion, derivation) and of each step's validation and execution (``step_s``).
 
     ``kb`` is an open store (an in-memory KB if None); ``ruleset`` a loaded ruleset (armar3 if None);
-    ``report`` gets one line per step as it happens.
+    ``report`` gets one line per step as it happens. With ``keep_frames``, ``log["frames"]`` holds
+    each perception's points (a subsample, world frame) and the chosen primitive's inliers, for the
+    storyboard (:mod:`~wba_rules.simulation.storyboard`).
     """
     from pathlib import Path
 
@@ -171,13 +176,22 @@ def run_clear_path(*, fixed_box: bool = False, kb=None, ruleset=None, seed: int 
     steps: list[dict[str, Any]] = []
     rejected: list[tuple[str, np.ndarray, float]] = []  # (affordance, where, how far around) not to try again
     scenes, path_clear, blocked = 0, False, False
+    timings: dict[str, list[float]] = {"perception_s": [], "step_s": []}
+    frames: list[dict[str, Any]] = []
+    sampler = np.random.default_rng(0)
     try:
         while len(steps) < settings.max_steps:
+            clock = time.perf_counter()
             extraction, _ = _perceive(scene, settings, seed + scenes)
             scene_iri = kb.assert_primitives(PrimitivesDocument.from_extraction(extraction))
             derive_into(kb, ruleset, str(scene_iri))
             scenes += 1
+            timings["perception_s"].append(time.perf_counter() - clock)
+            clock = time.perf_counter()
             world = extraction.frame.apply(extraction.cloud.points)
+            if keep_frames:
+                frames.append({"points": world[sampler.choice(len(world), min(len(world), 20000), replace=False)],
+                               "chosen": None})
             blocking = []
             for p in extraction.primitives:
                 if p.type == "plane" and p.normal[2] > 0.9 and abs(p.centroid[2]) < settings.floor_clearance_m:
@@ -223,6 +237,8 @@ def run_clear_path(*, fixed_box: bool = False, kb=None, ruleset=None, seed: int 
                        "the path stays blocked by a fixed obstacle")
                 break
             p, pts, affordance, hypothesis = choice
+            if keep_frames:
+                frames[-1]["chosen"] = pts
             record = hypothesis_record(kb, hypothesis)
             before, status, tries, reading = record.belief, "hypothesized", 0, None
             while status == "hypothesized" and tries < settings.max_tries:
@@ -253,6 +269,7 @@ def run_clear_path(*, fixed_box: bool = False, kb=None, ruleset=None, seed: int 
                     "belief_before": before, "belief_after": after, "decision": status, "executed": executed,
                     "sim_body": None if reading is None else reading.body}
             steps.append(step)
+            timings["step_s"].append(time.perf_counter() - clock)
             report(f"step {len(steps)}: {affordance} {p.id} by {record.strategy}: "
                    + (f"{reading.resistance_n:.1f} N against {record.threshold_n:.1f} N" if reading else "no reading")
                    + f"; belief {before:.2f} -> {after:.2f}, {status}"
@@ -261,4 +278,8 @@ def run_clear_path(*, fixed_box: bool = False, kb=None, ruleset=None, seed: int 
     finally:
         if own_kb:
             kb.close()
-    return {"steps": steps, "path_clear": path_clear, "blocked_by_fixed": blocked, "scenes": scenes}
+    log = {"steps": steps, "path_clear": path_clear, "blocked_by_fixed": blocked, "scenes": scenes,
+           "timings": timings}
+    if keep_frames:
+        log["frames"] = frames
+    return log
