@@ -4,29 +4,22 @@ floor, the chair's back, the box's front face, the lying pipe; never the simulat
 
 from __future__ import annotations
 
-import warnings
 
 import numpy as np
 import pytest
 
-import wba_rules
 from tests.conftest import REPO
-from wba_rules.input import cloud_from_array, world_frame
 from wba_rules.perception.records import PrimitivesDocument
 from wba_rules.rules import derive, derive_into, load_ruleset, table_from_document
 from wba_rules.simulation import DepthCamera, clear_path_scene, kinect_noise, look_at, ray_cast_cloud
+from wba_rules.simulation.clear_path import ClearPathSettings, perceive
 
 EYE = (0.0, 0.0, 1.5)  # the robot's head at its start, 1.5 m above the floor
 
 
 def _perceive(scene):
-    """Three views from the start, merged, decomposed by the library's extraction."""
-    cameras = [DepthCamera(EYE, look_at(EYE, (2.5, y, 0.2)), 320, 240) for y in (-1.0, 0.0, 1.0)]
-    points, _ = ray_cast_cloud(scene.model, scene.data, cameras, rng=0)
-    cloud = cloud_from_array(points, sensor_origin=np.array(EYE))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return wba_rules.extract_primitives(cloud, frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
+    """Three views from the start, merged, decomposed by the library's extraction (as the experiment does)."""
+    return perceive(scene, ClearPathSettings(), 0)[0]
 
 
 @pytest.fixture(scope="module")

@@ -45,7 +45,7 @@ import numpy as np
 from wba_rules.simulation.depth import DepthCamera, look_at, ray_cast_cloud
 from wba_rules.simulation.scene import ClearPathScene, clear_path_scene
 
-__all__ = ["ClearPathSettings", "run_clear_path", "EYE"]
+__all__ = ["ClearPathSettings", "run_clear_path", "perceive", "EYE"]
 
 EYE = (0.0, 0.0, 1.5)  # the robot's head at the start
 
@@ -68,7 +68,8 @@ class ClearPathSettings:
     image_size: tuple[int, int] = (320, 240)
 
 
-def _perceive(scene: ClearPathScene, settings: ClearPathSettings, seed: int):
+def perceive(scene: ClearPathScene, settings: ClearPathSettings, seed: int = 0):
+    """Steps 1-3: the views from the start, merged, decomposed by the library; the extraction and the points."""
     import warnings
 
     from wba_rules.input import cloud_from_array, world_frame
@@ -182,7 +183,7 @@ def run_clear_path(*, fixed_box: bool = False, kb=None, ruleset=None, seed: int 
     try:
         while len(steps) < settings.max_steps:
             clock = time.perf_counter()
-            extraction, _ = _perceive(scene, settings, seed + scenes)
+            extraction, _ = perceive(scene, settings, seed + scenes)
             scene_iri = kb.assert_primitives(PrimitivesDocument.from_extraction(extraction))
             derive_into(kb, ruleset, str(scene_iri))
             scenes += 1

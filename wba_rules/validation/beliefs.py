@@ -175,8 +175,7 @@ class DempsterShaferBelief:
             if total > 0:
                 holds, none, unknown = (m / total for m in combined)
             agreement *= max(1.0 - conflict, 0.0)
-            total = holds + none + unknown
-            yield BeliefState(holds / total, (holds + unknown) / total, 1.0 - agreement)
+            yield BeliefState(holds, holds + unknown, 1.0 - agreement)
 
     def combine(self, prior: float, evidence: Sequence[Evidence]) -> BeliefState:
         return _last(self.fold(prior, evidence), BeliefState(_prior(prior), 1.0, 0.0))
