@@ -10,12 +10,12 @@ STAMP := $(VENV)/.wba-installed
 BENCH_STAMP := $(VENV)/.wba-bench-installed
 MUTATION_STAMP := $(VENV)/.wba-mutation-installed
 
-.PHONY: demo test docs bench conformance mutation setup system-deps clean
+.PHONY: demo test docs bench conformance mutation setup system-deps browser-deps clean
 
 demo: $(STAMP)
-	$(VENV)/bin/wba demo
+	$(VENV)/bin/wba demo dining-room --report wba-demo-report
 
-test: $(STAMP)
+test: $(STAMP) browser-deps
 	$(PY) -m pytest
 
 # The user guide, formats and API reference as a site in site/; any warning is an error.
@@ -26,6 +26,7 @@ bench: $(STAMP) $(BENCH_STAMP)
 	$(PY) benchmarks/extraction.py
 	$(PY) benchmarks/knowledge_base.py
 	$(PY) benchmarks/rules.py
+	$(PY) benchmarks/pipeline.py
 
 # The W3C SPARQL suites on the embedded store, Oxigraph and rdflib alone: docs/sparql-conformance.md
 conformance: $(STAMP)
@@ -69,6 +70,21 @@ system-deps:
 	    echo "$(PYTHON) cannot create virtual environments. Run:"; \
 	    echo "  sudo apt-get update && sudo apt-get install -y $$pkg"; \
 	    exit 1; \
+	  fi; \
+	fi
+
+# The browser test (tests/integration/test_report_browser.py) opens the report's scene.html in
+# Debian's Chromium through its chromedriver: installed when missing and we are root. Otherwise the
+# exact command is printed, and under CI=true that fails (elsewhere the test skips with the same advice).
+browser-deps:
+	@if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; then \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    echo "Installing chromium and chromium-driver (the browser test opens the report's HTML in them)"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null; \
+	  else \
+	    echo "The browser test needs Chromium and its driver. Run:"; \
+	    echo "  sudo apt-get update && sudo apt-get install -y chromium chromium-driver"; \
+	    if [ "$$(echo "$${CI:-}" | tr A-Z a-z)" = true ]; then exit 1; fi; \
 	  fi; \
 	fi
 

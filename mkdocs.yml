@@ -56,9 +56,12 @@ nav:
   - Home: index.md
   - User guide:
       - Extraction: guide/extraction.md
+      - Frames, registration and the pipeline: guide/pipeline.md
+      - ROS bags: guide/rosbags.md
       - Knowledge base and SPARQL: guide/knowledge-base.md
       - Rulesets and hypotheses: guide/rulesets.md
       - Validation and beliefs: guide/validation.md
+      - Scene reports: guide/report.md
       - Command line: guide/cli.md
       - Library: guide/library.md
       - Development and tests: guide/development.md
@@ -77,6 +80,9 @@ nav:
       - Overview: api/index.md
       - wba_rules: api/wba_rules.md
       - wba_rules.input: api/input.md
+      - wba_rules.input.sequence and rosbag: api/sequence.md
+      - wba_rules.registration: api/registration.md
+      - wba_rules.pipeline: api/pipeline.md
       - wba_rules.perception: api/perception.md
       - wba_rules.perception.records: api/records.md
       - wba_rules.perception.noise: api/noise.md
@@ -105,5 +111,6 @@ nav:
       - wba_rules.validation.oacs: api/validation-oacs.md
       - wba_rules.validation.displacement: api/validation-displacement.md
       - wba_rules.simulation: api/simulation.md
+      - wba_rules.report: api/report.md
       - wba_rules.errors: api/errors.md
       - wba_rules.files: api/files.md

@@ -27,6 +27,7 @@ __all__ = [
     "UnsupportedQueryError",
     "RulesetError",
     "ObservationError",
+    "RegistrationError",
 ]
 
 
@@ -126,3 +127,8 @@ class RulesetError(WbaError, ValueError):
 class ObservationError(WbaError, ValueError):
     """A validation observation that cannot be recorded: an unknown hypothesis, a reading that is not a
     finite number, a negative duration, or a strategy that does not test the hypothesis' affordance."""
+
+
+class RegistrationError(WbaError, ValueError):
+    """Frames that cannot be registered into one cloud: a pair with too little overlap or an implausible motion
+    (named by its frame indices), or a trajectory that does not match the frames."""

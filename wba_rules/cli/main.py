@@ -68,27 +68,33 @@ def build_parser() -> argparse.ArgumentParser:
 
     demo = commands.add_parser("demo", help="run the pipeline on a bundled real scan, or the paper's experiment",
                                description="table-top (the default): extract primitives from the bundled PCL "
-                               "table-top scan (a mug on a table, Kinect) and print what was found. clear-path: the "
+                               "table-top scan (a mug on a table, Kinect) and print what was found. dining-room "
+                               "(make demo): the whole pipeline on slambook2's five RGB-D frames of a dining room, "
+                               "registered, merged, decomposed and given armar3's hypotheses, with a report in "
+                               "--report DIR (default wba-demo-report). clear-path: the "
                                "seed paper's experiment in MuJoCo (the 'sim' extra): a robot perceives, validates by "
                                "touch and pushes or lifts a chair, a box and a pipe out of its way.")
-    demo.add_argument("scenario", nargs="?", default="table-top", choices=("table-top", "clear-path"))
+    demo.add_argument("scenario", nargs="?", default="table-top", choices=("table-top", "dining-room", "clear-path"))
     demo.add_argument("--data", default=None, metavar="DIR", help="folder of the bundled data "
                       "(default: examples/data of this checkout)")
     demo.add_argument("-o", "--output", default=None, metavar="FILE", help="also write the primitives JSON")
     demo.add_argument("--fixed-box", action="store_true", help="clear-path: the box is welded to the floor")
-    demo.add_argument("--kb", default=None, help="clear-path: keep the scenes, hypotheses, observations and OACs "
-                      "in this KB (default: in memory)")
+    demo.add_argument("--kb", default=None, help="clear-path, dining-room: keep the scenes, hypotheses (and "
+                      "observations and OACs) in this KB (default: in memory)")
     demo.add_argument("--log", default=None, metavar="FILE", help="clear-path: write the steps as JSON")
     demo.add_argument("--seed", type=int, default=0, help="clear-path: seed of the depth noise (default 0)")
     demo.add_argument("--report", default=None, metavar="DIR", help="clear-path: write DIR/storyboard.png, one row "
-                      "per step (perception, validation, what was seen after)")
+                      "per step (perception, validation, what was seen after); dining-room: the pipeline's report "
+                      "(default wba-demo-report)")
     demo.set_defaults(handler=_demo)
 
-    from wba_rules.cli import kb, rules, validation
+    from wba_rules.cli import kb, pipeline, report, rules, validation
 
     kb.register(commands)
     rules.register(commands)
     validation.register(commands)
+    report.register(commands)
+    pipeline.register(commands)
     return parser
 
 
@@ -194,9 +200,33 @@ def default_data_dir() -> Path:
     return Path(__file__).resolve().parents[2] / "examples" / "data"
 
 
+DINING_ROOM = Path("slambook2-rgbd")
+
+
+def _dining_room(args: argparse.Namespace) -> int:
+    """``wba pipeline`` on the bundled slambook2 frames, measured against their pose.txt."""
+    from wba_rules.cli.pipeline import add_pipeline_options, run_pipeline_command
+
+    data = (Path(args.data) if args.data else default_data_dir()) / DINING_ROOM
+    ruleset = default_data_dir().parents[1] / "rulesets" / "armar3.yaml"
+    parser = argparse.ArgumentParser(prog="wba demo dining-room")
+    add_pipeline_options(parser)
+    argv = ["--depth", str(data / "depth" / "*.pgm"), "--color", str(data / "color" / "*.png"),
+            "--intrinsics", "518,519,325.5,253.5", "--depth-scale", "1000", "--reference", str(data / "pose.txt"),
+            "--ruleset", str(ruleset), "--report", args.report or "wba-demo-report", "--seed", str(args.seed)]
+    if args.kb:
+        argv += ["--kb", args.kb]
+    if args.output:
+        argv += ["-o", args.output]
+    print(f"Frames: {data} (slambook2, MIT: five RGB-D frames walking through a dining room)")
+    return run_pipeline_command(parser.parse_args(argv))
+
+
 def _demo(args: argparse.Namespace) -> int:
     if args.scenario == "clear-path":
         return _clear_path(args)
+    if args.scenario == "dining-room":
+        return _dining_room(args)
     from wba_rules.cli.tables import primitive_table
     from wba_rules.perception.params import ExtractionParams
     from wba_rules.perception.records import write_primitives

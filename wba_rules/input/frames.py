@@ -143,7 +143,7 @@ def _looks_like_camera_frame(cloud: Cloud, points: np.ndarray) -> bool:
     return bool(view[2] > 0 and view[2] >= np.cos(np.deg2rad(_CAMERA_VIEW_DEG)) * np.linalg.norm(view))
 
 
-def estimate_up(cloud: Cloud, rng: np.random.Generator) -> tuple[np.ndarray, str]:
+def estimate_up(cloud: Cloud, rng: np.random.Generator, prior: np.ndarray | None = None) -> tuple[np.ndarray, str]:
     """Up as the normal of a large plane, turned toward the sensor, and how sure that is.
 
     The largest planes of a scan are found one after another; parallel ones (a second table,
@@ -156,13 +156,17 @@ def estimate_up(cloud: Cloud, rng: np.random.Generator) -> tuple[np.ndarray, str
     table. In other frames the largest direction wins. The detail says how far ahead the
     winner is; a :class:`~wba_rules.errors.FrameWarning` says when the second direction comes
     close, or when, with no camera frame to go by, the winner faces the sensor head-on.
+
+    ``prior`` replaces the camera's y axis with a known rough up: for frames registered into one
+    cloud, the mean of the cameras' -y axes in the fixed frame.
     """
     points = cloud.points
     if len(points) > _AUTO_SAMPLE_POINTS:
         points = points[rng.choice(len(points), _AUTO_SAMPLE_POINTS, replace=False)]
     if len(points) < 3:
         raise CloudError("too few points to estimate up (--up auto); give --up X,Y,Z", source=cloud.source)
-    camera = _looks_like_camera_frame(cloud, points)
+    camera = prior is not None or _looks_like_camera_frame(cloud, points)
+    axis = np.array([0.0, 1.0, 0.0]) if prior is None else check_up_vector(prior)
     candidates = []  # (score, support, normal, angle from -y)
     left = np.arange(len(points))
     for _ in range(_AUTO_ROUNDS):
@@ -186,7 +190,7 @@ def estimate_up(cloud: Cloud, rng: np.random.Generator) -> tuple[np.ndarray, str
             score, total, kept, angle = candidates[twin]
             candidates[twin] = (score * (total + support) / total, total + support, kept, angle)
             continue
-        angle = float(np.degrees(np.arccos(np.clip(abs(normal[1]), 0.0, 1.0))))
+        angle = float(np.degrees(np.arccos(np.clip(abs(float(np.dot(normal, axis))), 0.0, 1.0))))
         weight = float(np.exp(-angle**2 / (2 * _CAMERA_PRIOR_DEG**2))) if camera else 1.0
         candidates.append((support * weight, support, normal, angle))
     best = max(candidates, key=lambda c: c[0])
@@ -197,7 +201,7 @@ def estimate_up(cloud: Cloud, rng: np.random.Generator) -> tuple[np.ndarray, str
     margin = best[0] / (best[0] + runner)
     detail = f"plane with {best[1]:.0%} of the points"
     if camera:
-        detail += f", {best[3]:.0f} deg from the camera's y axis"
+        detail += f", {best[3]:.0f} deg from the " + ("cameras' mean up" if prior is not None else "camera's y axis")
     detail += f"; {margin:.0%} of the weight of the two best directions"
     view = np.median(points, axis=0) - cloud.sensor_origin_m
     head_on = float(np.dot(best[2], -view / max(np.linalg.norm(view), 1e-12))) > np.cos(np.deg2rad(_HEAD_ON_DEG))
@@ -236,7 +240,7 @@ def _dominant_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[np.nd
 
 
 def world_frame(cloud: Cloud, *, up: np.ndarray | str | None = "auto", pose: np.ndarray | None = None,
-                rng: np.random.Generator | int | None = None) -> WorldFrame:
+                rng: np.random.Generator | int | None = None, up_prior: np.ndarray | None = None) -> WorldFrame:
     """The input-to-world transform from exactly one of ``up`` and ``pose``.
 
     Parameters
@@ -249,6 +253,8 @@ def world_frame(cloud: Cloud, *, up: np.ndarray | str | None = "auto", pose: np.
     rng : numpy Generator, int seed >= 0 or None
         Randomness for ``up="auto"``; checked whatever ``up`` is, so a bad seed fails here
         rather than later in the extraction that reuses it.
+    up_prior : (3,) array_like, optional
+        For ``up="auto"``: a rough up to prefer planes near (see :func:`estimate_up`).
     """
     rng = as_rng(rng)
     if pose is not None:
@@ -258,7 +264,7 @@ def world_frame(cloud: Cloud, *, up: np.ndarray | str | None = "auto", pose: np.
     if isinstance(up, str):
         up = parse_up(up)
     if up is None or isinstance(up, str):
-        up_vector, detail = estimate_up(cloud, rng)
+        up_vector, detail = estimate_up(cloud, rng, up_prior)
         method = "auto"
     else:
         up_vector, method, detail = check_up_vector(up), "vector", "given up vector"

@@ -7,7 +7,7 @@ import numpy as np
 from wba_rules import _open3d
 from wba_rules.errors import CloudError
 
-__all__ = ["read_ply"]
+__all__ = ["read_ply", "write_ply"]
 
 _SCALAR_SIZES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2, "int16": 2,
                  "uint16": 2, "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4,
@@ -125,3 +125,33 @@ def read_ply(path: str, raw: bytes) -> tuple[np.ndarray, np.ndarray | None]:
             raise CloudError(f"truncated: the header declares {vertex_count} vertices ({at_least}{need} bytes) "
                              f"but {len(raw) - body_start} bytes follow", source=path)
     return _open3d.read_point_cloud(path, "ply", vertex_count)
+
+
+_PLY_TYPES = {"f8": "double", "f4": "float", "i4": "int", "u1": "uchar", "i8": "int64"}
+
+
+def write_ply(path, points: np.ndarray, *, colors: np.ndarray | None = None,
+              extra: dict[str, np.ndarray] | None = None, comment: str | None = None) -> None:
+    """Write points (metres, double) with optional colours (floats in [0, 1], stored as uchar) and extra
+    per-point columns as a binary little-endian PLY, atomically (``wba_rules.files.write_bytes_safely``)."""
+    from wba_rules.files import write_bytes_safely
+
+    points = np.asarray(points, dtype=np.float64)
+    fields = [("x", "<f8"), ("y", "<f8"), ("z", "<f8")]
+    if colors is not None:
+        fields += [("red", "u1"), ("green", "u1"), ("blue", "u1")]
+    extra = {name: np.asarray(values) for name, values in (extra or {}).items()}
+    fields += [(name, values.dtype.newbyteorder("<").str) for name, values in extra.items()]
+    rows = np.zeros(len(points), dtype=fields)
+    for k, axis in enumerate("xyz"):
+        rows[axis] = points[:, k]
+    if colors is not None:
+        rgb = np.clip(np.rint(np.asarray(colors, dtype=np.float64) * 255.0), 0, 255).astype(np.uint8)
+        for k, channel in enumerate(("red", "green", "blue")):
+            rows[channel] = rgb[:, k]
+    for name, values in extra.items():
+        rows[name] = values
+    properties = "".join(f"property {_PLY_TYPES[rows.dtype[name].str[1:]]} {name}\n" for name in rows.dtype.names)
+    header = ("ply\nformat binary_little_endian 1.0\n" + (f"comment {comment}\n" if comment else "")
+              + f"element vertex {len(rows)}\n{properties}end_header\n")
+    write_bytes_safely(path, header.encode("ascii") + rows.tobytes())

@@ -93,6 +93,8 @@ class Extraction:
         (a :class:`~wba_rules.errors.SearchCapWarning` says so).
     noise : NoiseModel
         The depth noise the thresholds followed (:mod:`wba_rules.perception.noise`).
+    segment_labels : (N,) int array, or None
+        The segment Algorithm 1 decomposed each point of ``cloud`` in (-1: none), for pictures.
     """
 
     primitives: tuple[Primitive, ...]
@@ -107,6 +109,7 @@ class Extraction:
     hypotheses: dict[str, int] = field(default_factory=dict)
     capped_rounds: int = 0
     noise: NoiseModel = NoiseModel(0.0, 0.0, "none")
+    segment_labels: np.ndarray | None = None
 
 
 def _check_not_degenerate(points: np.ndarray, source: str) -> None:
@@ -429,5 +432,5 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     stages = ["start", "voxels", "normals", "segments", "ransac", "merge"]
     timings = {b: clock[b] - clock[a] for a, b in zip(stages, stages[1:])}
     return Extraction(named, frame, cloud, params, seed, sensor, len(points), tuple(skipped), timings, hypotheses,
-                      capped, noise)
+                      capped, noise, labels[grid.point_voxel])
 

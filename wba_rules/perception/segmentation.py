@@ -200,13 +200,8 @@ def write_segments(segmentation: Segmentation, path: str | Path) -> None:
         np.save(buffer, segmentation.labels, allow_pickle=False)
         write_bytes_safely(path, buffer.getvalue())
         return
+    from wba_rules.input.ply import write_ply
+
     cloud = segmentation.cloud
-    rows = np.zeros(len(cloud.points), dtype=[("x", "<f8"), ("y", "<f8"), ("z", "<f8"), ("segment", "<i4")])
-    for k, axis in enumerate("xyz"):
-        rows[axis] = cloud.points[:, k]
-    rows["segment"] = segmentation.labels[cloud.source_indices]
-    header = ("ply\nformat binary_little_endian 1.0\n"
-              f"comment wba-rules segments ({segmentation.method}) of {Path(cloud.source).name}; -1: no segment\n"
-              f"element vertex {len(rows)}\nproperty double x\nproperty double y\nproperty double z\n"
-              "property int segment\nend_header\n")
-    write_bytes_safely(path, header.encode("ascii") + rows.tobytes())
+    write_ply(path, cloud.points, extra={"segment": segmentation.labels[cloud.source_indices].astype(np.int32)},
+              comment=f"wba-rules segments ({segmentation.method}) of {Path(cloud.source).name}; -1: no segment")
