@@ -256,11 +256,14 @@ def run_pipeline(frames: list[RGBDFrame], *, ruleset=None, settings: PipelineSet
     return PipelineResult(list(frames), trajectory, poses_from, pairs, cloud, extraction, derivation, timings, error)
 
 
-def write_cloud(cloud: Cloud, path: str | Path) -> None:
-    """The merged cloud as a binary PLY (points in metres, colours when the frames had them)."""
+def write_cloud(cloud: Cloud, path: str | Path, segment_labels: np.ndarray | None = None) -> None:
+    """The merged cloud as a binary PLY (points in metres, colours when the frames had them), with each
+    point's ``segment`` (-1: none) when given, so that ``wba report --kb`` can draw the segments again."""
     from wba_rules.input.ply import write_ply
 
-    write_ply(path, cloud.points, colors=cloud.colors, comment="wba-rules registered cloud (fixed frame, metres)")
+    extra = {"segment": np.asarray(segment_labels, dtype=np.int32)} if segment_labels is not None else None
+    write_ply(path, cloud.points, colors=cloud.colors, extra=extra,
+              comment="wba-rules registered cloud (fixed frame, metres); segment: -1 for none")
 
 
 # What a person names in a room, as heights above the floor and areas of level or upright planes:

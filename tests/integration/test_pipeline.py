@@ -135,6 +135,7 @@ def test_the_command_line_writes_everything_it_is_asked_for(tmp_path, room_on_di
     # the KB's scene points at the registered cloud, so wba report finds the points again
     assert main(["report", "--kb", str(kb), "-o", str(tmp_path / "again")]) == 0
     assert (tmp_path / "again" / "cloud.png").exists()
+    assert (tmp_path / "again" / "segments.png").exists()  # the PLY keeps each point's segment
 
 
 def test_the_command_line_summary_says_what_it_found(tmp_path, room_on_disk, capsys):
@@ -144,6 +145,19 @@ def test_the_command_line_summary_says_what_it_found(tmp_path, room_on_disk, cap
     out = capsys.readouterr().out
     assert code == 0
     assert "3 frames, poses given" in out and "Time per stage:" in out and "floor: P" in out
+
+
+def test_a_progress_bar_per_stage_counts_its_steps(capsys):
+    from wba_rules.cli.pipeline import _progress
+
+    with _progress(True) as stage:
+        with stage("registration", 3) as advance:
+            for _ in range(3):
+                advance()
+        with stage("merging", 1) as advance:
+            advance()
+    err = capsys.readouterr().err
+    assert "registration" in err and "3/3" in err and "merging" in err and "1/1" in err
 
 
 def test_quiet_prints_nothing(tmp_path, room_on_disk, capsys):
@@ -248,3 +262,21 @@ def test_a_registration_failure_in_the_library_is_typed(tmp_path):
               render(look_at([-2.0, -1.5, 1.4], [-2.4, -1.9, 1.4]))]
     with pytest.raises(RegistrationError):
         run_pipeline(frames)
+
+
+def test_organized_clouds_are_frames_too(tmp_path, data_dir, capsys):
+    # The same Kinect frame twice: the camera did not move.
+    frame = str(data_dir / "pcl" / "grabber_sequence" / "frame_20121214T142255.814212.pcd")
+    trajectory = tmp_path / "t.txt"
+    assert main(["pipeline", frame, frame, "--ruleset", str(ARMAR3), "--json", "--trajectory-out",
+                 str(trajectory)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["poses"] == "estimated" and summary["pairs"][0]["agreement"] > 0.95
+    np.testing.assert_allclose(read_trajectory(trajectory).poses[1], np.eye(4), atol=1e-3)
+    assert summary["primitives"]["plane"] >= 1
+
+
+def test_an_organized_cloud_that_is_no_camera_image_is_refused(data_dir, capsys):
+    stairs = str(data_dir / "stair-perception" / "0000_cloud.pcd")
+    err = _refused(["pipeline", stairs, stairs, "--ruleset", str(ARMAR3)], capsys)
+    assert "0000_cloud.pcd" in err and "not a pinhole image" in err

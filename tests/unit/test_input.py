@@ -417,3 +417,19 @@ def test_plausibly_small_cloud_does_not_warn(tmp_path, rng, units, span_in_file)
 def test_cloud_from_array_refuses_colors_of_another_length():
     with pytest.raises(CloudError, match=r"expected colors of shape \(2, 3\)"):
         cloud_from_array(np.ones((2, 3)), colors=np.ones((3, 3)))
+
+
+def test_a_ply_written_with_extra_columns_reads_back_points_colours_and_columns(tmp_path):
+    from wba_rules.input import load_cloud
+    from wba_rules.input.ply import read_vertex_property, write_ply
+
+    rng = np.random.default_rng(7)
+    points = rng.normal(size=(50, 3))
+    colors = rng.integers(0, 256, (50, 3)) / 255.0
+    labels = rng.integers(-1, 5, 50).astype(np.int32)
+    write_ply(tmp_path / "c.ply", points, colors=colors, extra={"segment": labels}, comment="test")
+    cloud = load_cloud(tmp_path / "c.ply")
+    np.testing.assert_array_equal(cloud.points, points)
+    np.testing.assert_allclose(cloud.colors, colors, atol=1e-12)
+    np.testing.assert_array_equal(read_vertex_property(tmp_path / "c.ply", "segment"), labels)
+    assert read_vertex_property(tmp_path / "c.ply", "intensity") is None

@@ -167,6 +167,7 @@ def run_pipeline_command(args: argparse.Namespace) -> int:
     if args.reference:
         reference = read_trajectory(args.reference, frames=len(frames))
     show = not args.quiet and not args.json
+    # Bars on a terminal only: in a log they would stand between the command and its one-line error.
     with _progress(show and sys.stderr.isatty()) as stage:
         result = run_pipeline(frames, ruleset=ruleset, settings=settings, poses=poses, reference=reference,
                               use_frame_poses=args.poses == "tf", cloud_path=outputs.get("cloud"), stage=stage)
@@ -197,7 +198,7 @@ def _write(args: argparse.Namespace, result, outputs: dict[str, Path]) -> None:
 
     if "cloud" in outputs:
         outputs["cloud"].parent.mkdir(parents=True, exist_ok=True)
-        write_cloud(result.cloud, outputs["cloud"])
+        write_cloud(result.cloud, outputs["cloud"], result.extraction.segment_labels)
         info(f"wrote {outputs['cloud']} ({len(result.cloud)} points)")
     if "trajectory" in outputs:
         write_trajectory(result.trajectory, outputs["trajectory"])

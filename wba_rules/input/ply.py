@@ -7,7 +7,7 @@ import numpy as np
 from wba_rules import _open3d
 from wba_rules.errors import CloudError
 
-__all__ = ["read_ply", "write_ply"]
+__all__ = ["read_ply", "write_ply", "read_vertex_property"]
 
 _SCALAR_SIZES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2, "int16": 2,
                  "uint16": 2, "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4,
@@ -127,7 +127,7 @@ def read_ply(path: str, raw: bytes) -> tuple[np.ndarray, np.ndarray | None]:
     return _open3d.read_point_cloud(path, "ply", vertex_count)
 
 
-_PLY_TYPES = {"f8": "double", "f4": "float", "i4": "int", "u1": "uchar", "i8": "int64"}
+_PLY_TYPES = {"f8": "double", "f4": "float", "i4": "int", "u1": "uchar"}
 
 
 def write_ply(path, points: np.ndarray, *, colors: np.ndarray | None = None,
@@ -155,3 +155,25 @@ def write_ply(path, points: np.ndarray, *, colors: np.ndarray | None = None,
     header = ("ply\nformat binary_little_endian 1.0\n" + (f"comment {comment}\n" if comment else "")
               + f"element vertex {len(rows)}\n{properties}end_header\n")
     write_bytes_safely(path, header.encode("ascii") + rows.tobytes())
+
+
+_NUMPY_TYPES = {"char": "i1", "uchar": "u1", "int8": "i1", "uint8": "u1", "short": "i2", "ushort": "u2", "int16": "i2",
+                "uint16": "u2", "int": "i4", "uint": "u4", "int32": "i4", "uint32": "u4", "float": "f4",
+                "float32": "f4", "double": "f8", "float64": "f8"}
+
+
+def read_vertex_property(path, name: str) -> np.ndarray | None:
+    """One per-vertex property of a binary PLY of scalar properties (a ``segment`` label, say), or None
+    when the file has no such property or is not laid out so (ascii, big-endian, with lists)."""
+    source = str(path)
+    with open(path, "rb") as handle:
+        raw = handle.read()
+    fmt, elements, body_start = _parse_header(raw, source)
+    _, count, properties = elements[0]
+    if fmt != "binary_little_endian" or name not in dict(properties) or any(isinstance(t, tuple)
+                                                                            for _, t in properties):
+        return None
+    dtype = np.dtype([(n, "<" + _NUMPY_TYPES[t]) for n, t in properties])
+    if len(raw) - body_start < count * dtype.itemsize:
+        raise CloudError(f"truncated: the header declares {count} vertices but fewer bytes follow", source=source)
+    return np.frombuffer(raw, dtype=dtype, count=count, offset=body_start)[name].copy()

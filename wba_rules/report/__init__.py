@@ -176,29 +176,35 @@ def _kb_hypotheses(kb, scene_iri) -> list[dict[str, Any]]:
     return list(records.values())
 
 
-def _source_cloud(document, kb_location: str) -> tuple[Cloud | None, str | None]:
-    """The scene's cloud read again from its source file, in the world frame, or None and why not."""
+def _source_cloud(document, kb_location: str) -> tuple[Cloud | None, str | None, Any]:
+    """The scene's cloud read again from its source file, in the world frame, or None and why not; and
+    each point's segment when the file keeps them (a PLY's ``segment`` property, as wba pipeline writes)."""
     from wba_rules.input import load_cloud
 
     source = document.source or {}
     path = source.get("path")
     if not path:
-        return None, "the scene records no source file: the primitives are drawn without their cloud"
+        return None, "the scene records no source file: the primitives are drawn without their cloud", None
     candidates = [Path(path)]
     if not Path(path).is_absolute() and kb_location not in ("", ":memory:") and "://" not in kb_location:
         candidates.append(Path(kb_location).parent / path)
     found = next((c for c in candidates if c.is_file()), None)
     if found is None:
-        return None, f"the scene's cloud {path!r} is not there: the primitives are drawn without it"
+        return None, f"the scene's cloud {path!r} is not there: the primitives are drawn without it", None
     try:
         cloud = load_cloud(found, units=source.get("units") or "m")
     except WbaError as exc:
-        return None, f"cannot read the scene's cloud ({exc}): the primitives are drawn without it"
+        return None, f"cannot read the scene's cloud ({exc}): the primitives are drawn without it", None
     expected = source.get("points")
     if expected is not None and int(expected) != cloud.n_source_points:
         return None, (f"the scene's cloud {str(found)!r} has {cloud.n_source_points} points, the scene was extracted "
-                      f"from {expected}: it changed, so the primitives are drawn without it")
-    return cloud_in_world(cloud, document.world_from_input), None
+                      f"from {expected}: it changed, so the primitives are drawn without it"), None
+    labels = None
+    if found.suffix.lower() == ".ply":
+        from wba_rules.input.ply import read_vertex_property
+
+        labels = read_vertex_property(found, "segment")
+    return cloud_in_world(cloud, document.world_from_input), None, labels
 
 
 def report_from_kb(kb, out_dir: str | Path, *, scene: str | None = None) -> list[Path]:
@@ -215,7 +221,8 @@ def report_from_kb(kb, out_dir: str | Path, *, scene: str | None = None) -> list
     Returns
     -------
     list of Path
-        The files written. ``segments.png`` is not among them: the KB keeps which segment each
+        The files written. ``segments.png`` is among them only when the scene's source file keeps
+        each point's segment (the PLY ``wba pipeline`` writes): the KB keeps which segment each
         primitive came from, not the segment of every point.
 
     Raises
@@ -243,9 +250,9 @@ def report_from_kb(kb, out_dir: str | Path, *, scene: str | None = None) -> list
             return report_from_kb(store, out_dir, scene=scene)
     document = kb.document(scene)  # KnowledgeBaseError for no such scene, listing the scenes
     scene_iri = kb.resolve_scene(scene if scene is not None else kb.scenes()[0])
-    folder = _check_folder(out_dir, [n for n in REPORT_FILES if n != "segments.png"])
+    folder = _check_folder(out_dir, REPORT_FILES)
     records = _kb_hypotheses(kb, scene_iri)
-    cloud, problem = _source_cloud(document, getattr(kb, "location", ""))
+    cloud, problem, labels = _source_cloud(document, getattr(kb, "location", ""))
     notes = []
     if problem:
         warnings.warn(problem, WbaWarning, stacklevel=2)
@@ -253,7 +260,8 @@ def report_from_kb(kb, out_dir: str | Path, *, scene: str | None = None) -> list
     key = str(scene_iri).rsplit("/", 1)[-1]
     source = (document.source or {}).get("path")
     title = f"{Path(source).name} (scene {key})" if source else f"scene {key}"
-    report = prepare_scene(cloud, document.primitives, hypotheses=records or None, title=title, notes=notes)
+    report = prepare_scene(cloud, document.primitives, hypotheses=records or None, title=title, notes=notes,
+                           labels=labels)
     # the view comes from the sensor's side: the document's sensor position is in the world frame
     report = replace(report, sensor=np.asarray(document.sensor_position, dtype=np.float64))
-    return _write(folder, report, segments=False, affordances=bool(records))
+    return _write(folder, report, segments=labels is not None, affordances=bool(records))
