@@ -62,6 +62,7 @@ nav:
       - Rulesets and hypotheses: guide/rulesets.md
       - Validation and beliefs: guide/validation.md
       - Scene reports: guide/report.md
+      - Reachability and robot placement: guide/reach.md
       - Command line: guide/cli.md
       - Library: guide/library.md
       - Development and tests: guide/development.md
@@ -112,5 +113,6 @@ nav:
       - wba_rules.validation.displacement: api/validation-displacement.md
       - wba_rules.simulation: api/simulation.md
       - wba_rules.report: api/report.md
+      - wba_rules.reach: api/reach.md
       - wba_rules.errors: api/errors.md
       - wba_rules.files: api/files.md

@@ -76,7 +76,9 @@ def many_primitives(size: int, seed: int = 0):
     for k in range(size):
         p = base.primitives[k % len(base.primitives)]
         scale = float(rng.uniform(0.5, 1.5))
-        changes = {"id": f"P{k:06d}", "area": p.area * scale}
+        # without grasp points: they would not fit the scaled radius, and the KB benchmarks measure the
+        # primitives' own facts (16 grasp points of 9 facts each would make ten times as many)
+        changes = {"id": f"P{k:06d}", "area": p.area * scale, "grasp_points": ()}
         if p.radius is not None:
             changes["radius"] = p.radius * scale
         primitives.append(dataclasses.replace(p, **changes))

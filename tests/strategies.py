@@ -5,7 +5,7 @@ orthonormal box, a rigid ``world_from_input``, increasing inlier ranges within
 ``source.points``, unique ids; the rest is as awkward as the format allows: strings with
 quotes, backslashes, line breaks, NUL and non-ASCII characters, -0.0 and subnormal floats,
 integers written as integers in ``up_in_input``, keys of ``source`` and ``frame`` left out or
-null, parameters of every JSON scalar type.
+null, parameters of every JSON scalar type, primitives with no grasp points or a few.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import strategies as st
 
-from wba_rules.perception.primitive import Primitive
+from wba_rules.perception.primitive import GraspPoint, Primitive
 from wba_rules.perception.records import PrimitivesDocument
 
 __all__ = ["documents", "primitives", "awkward_text", "INT64"]
@@ -72,13 +72,14 @@ def primitives(draw, primitive_id: str) -> Primitive:
     else:
         model = {"center": draw(_vectors), "radius": draw(_positive)}
     inliers = draw(_indices(draw(st.integers(0, 2**40))))
+    grasps = tuple(draw(st.lists(st.builds(GraspPoint, _vectors, _units), max_size=3)))
     return Primitive(
         id=primitive_id, type=kind, area=draw(_non_negative), centroid=draw(_vectors),
         extent=tuple(sorted((draw(_non_negative) for _ in range(3)), reverse=True)),
         extent_axes=tuple(tuple(row) for row in draw(_rotations).tolist()),
         inlier_count=draw(st.one_of(st.just(len(inliers)), st.integers(0, INT64[1]))), inlier_indices=inliers,
         rms=draw(_non_negative), expected_rms=draw(_non_negative), coverage=draw(st.floats(0, 1)),
-        segment=draw(st.integers(0, INT64[1])), **model)
+        segment=draw(st.integers(0, INT64[1])), grasp_points=grasps, **model)
 
 
 def _maybe(draw, key: str, value_strategy, out: dict) -> None:

@@ -28,6 +28,10 @@ __all__ = [
     "RulesetError",
     "ObservationError",
     "RegistrationError",
+    "ReachError",
+    "RobotModelError",
+    "ReachMapError",
+    "PlacementError",
 ]
 
 
@@ -132,3 +136,22 @@ class ObservationError(WbaError, ValueError):
 class RegistrationError(WbaError, ValueError):
     """Frames that cannot be registered into one cloud: a pair with too little overlap or an implausible motion
     (named by its frame indices), or a trajectory that does not match the frames."""
+
+
+class ReachError(WbaError, ValueError):
+    """Root of the reachability errors (:mod:`wba_rules.reach`)."""
+
+
+class RobotModelError(ReachError):
+    """A URDF that does not parse, a link that is not in it (naming the near ones), or a base that is not an
+    ancestor of the end effector; the source is the URDF file."""
+
+
+class ReachMapError(ReachError):
+    """A reachability map file that cannot be used: not a map, a newer format, or built for another URDF
+    (refused by its sha256)."""
+
+
+class PlacementError(ReachError):
+    """A grasp point no base pose reaches (the message says how far it is from the reachable set), or whose
+    every reaching base pose collides with the scene."""

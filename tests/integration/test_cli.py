@@ -33,7 +33,7 @@ def test_extract_writes_the_documented_json(scene_file, tmp_path, capsys):
     out = tmp_path / "p.json"
     assert main(["extract", str(scene_file), "--up", "0,0,1", "-o", str(out)]) == 0
     data = json.loads(out.read_text())
-    assert data["format"] == "wba-rules/primitives" and data["format_version"] == 2
+    assert data["format"] == "wba-rules/primitives" and data["format_version"] == 3
     assert np.allclose(data["world_from_input"], np.eye(4))
     assert data["parameters"]["voxel_size_m"] == 0.005 and data["seed"] == 0
     assert {r["type"] for r in data["primitives"]} == {"plane", "cylinder", "sphere"}

@@ -246,7 +246,8 @@ def test_example_queries_run(kb, data_dir):
               "wba:hasStatus wba:hypothesized ; wba:onPrimitive wbad:nothing }")
     for path in sorted((REPO / "examples" / "queries").glob("*.rq")):
         bindings = {"min_area": 0.5} if "support" in path.name else \
-            {"primitive": rdflib.URIRef("https://w3id.org/wba-rules/data/nothing")} if "of-primitive" in path.name \
+            {"primitive": rdflib.URIRef("https://w3id.org/wba-rules/data/nothing")} \
+            if "of-primitive" in path.name or path.name == "grasp-points.rq" \
             else None
         result = kb.query(path.read_text(), bindings, source=str(path))
         assert result.kind == "select", path

@@ -10,6 +10,7 @@ import zlib
 
 import numpy as np
 import pytest
+import rdflib
 
 from tests.helpers import sparql_only, synthetic_document
 from wba_rules import KnowledgeBaseError
@@ -124,6 +125,10 @@ def test_facts_missing_from_every_primitive_alone_are_no_older_kb(document):
     ("DELETE {{ ?s wba:extractionParameters ?j }} INSERT {{ ?s wba:extractionParameters '[1]' }} WHERE {{ "
      "?s wba:extractionParameters ?j }}", ["wba:extractionParameters is not a JSON object"]),
     ("DELETE WHERE {{ ?s wba:worldFromInput ?m }}", ["lacks facts a primitives document needs: wba:worldFromInput"]),
+    ("INSERT {{ ?g wba:positionX 7.0e0 }} WHERE {{ ?g wba:graspPointOf ?p ; wba:graspIndex 0 . ?p wba:primitiveId "
+     "'P001' }}", ["several values of wba:positionX"]),
+    ("DELETE {{ ?g wba:graspIndex ?k }} WHERE {{ ?g wba:graspPointOf ?p ; wba:graspIndex ?k . ?p wba:primitiveId "
+     "'P001' }}", ["has grasp points without wba:graspIndex: not a document"]),
 ])
 def test_broken_facts_give_an_error_not_a_wrong_document(document, update, words):
     with KnowledgeBase.open() as kb:
@@ -250,3 +255,60 @@ def test_an_integer_beyond_64_bits_is_refused_on_assertion_and_nothing_is_writte
         with pytest.raises(KnowledgeBaseError, match=r"primitives\[1\]\.segment: 9223372036854775808 does not"):
             kb.assert_primitives(dataclasses.replace(document, primitives=(document.primitives[0], huge)))
         assert kb.scenes() == []
+
+
+def _grasps(document) -> dict:
+    return {p.id: p.grasp_points for p in document.primitives}
+
+
+@pytest.mark.parametrize("read", ["tables", "sparql"])
+def test_grasp_points_come_back_in_order_and_asserting_again_leaves_none_stale(document, read):
+    assert sum(len(p.grasp_points) for p in document.primitives) > 10  # extraction gave them
+    fewer = dataclasses.replace(document, primitives=tuple(
+        dataclasses.replace(p, grasp_points=p.grasp_points[:1]) for p in document.primitives))
+    with KnowledgeBase.open() as kb:
+        store = kb if read == "tables" else sparql_only(kb)
+        scene = kb.assert_primitives(document)
+        assert _grasps(store.document(scene)) == _grasps(document)
+        kb.assert_primitives(fewer)  # the same scene, fewer grasp points: the others go with the old facts
+        assert _grasps(store.document(scene)) == _grasps(fewer)
+        count = kb.query("SELECT (COUNT(?g) AS ?n) WHERE { ?g a wba:GraspPoint }").rows[0][0].toPython()
+        assert count == len(document.primitives)
+        orphans = kb.query("SELECT ?s WHERE { ?s ?p ?o FILTER(STRSTARTS(STR(?s), STR(?scene))) "
+                           "FILTER NOT EXISTS { ?s wba:inScene ?scene } FILTER NOT EXISTS { ?s wba:graspPointOf ?x } "
+                           "FILTER(?s != ?scene) }", {"scene": scene}).rows
+        assert not orphans
+
+
+def test_grasp_points_are_nodes_of_their_primitive_that_sparql_filters_and_shacl_checks(document):
+    with KnowledgeBase.open() as kb:
+        scene = kb.assert_primitives(document)
+        assert kb.validate()[0]
+        plane = next(p for p in document.primitives if p.type == "plane")
+        iri = f"{scene}/{plane.id}"
+        rows = kb.query("SELECT ?g ?k ?z WHERE { ?g wba:graspPointOf ?p ; wba:graspIndex ?k ; wba:positionZ ?z } "
+                        "ORDER BY ?k", {"p": rdflib.URIRef(iri)}).rows
+        assert [str(r[0]) for r in rows] == [f"{iri}/grasp/{k}" for k in range(len(plane.grasp_points))]
+        assert [r[2].toPython() for r in rows] == [g.position[2] for g in plane.grasp_points]  # exact doubles
+        records = kb.grasp_points(plane.id)
+        assert [(r.iri, r.primitive_id, r.index, r.position, r.approach) for r in records] == [
+            (f"{iri}/grasp/{k}", plane.id, k, g.position, g.approach) for k, g in enumerate(plane.grasp_points)]
+        assert records == sparql_only(kb).grasp_points(plane.id)
+        assert kb.resolve_grasp_point(f"{plane.id}/grasp/1") == rdflib.URIRef(f"{iri}/grasp/1")
+        assert kb.resolve_grasp_point(f"<{iri}/grasp/1>") == rdflib.URIRef(f"{iri}/grasp/1")
+        with pytest.raises(KnowledgeBaseError, match=f"no grasp point '{plane.id}/grasp/99'"):
+            kb.resolve_grasp_point(f"{plane.id}/grasp/99")
+        # a hand-made fault of each kind is a violation
+        first = f"<{iri}/grasp/0>"
+        for update, message in (
+                (f'DELETE {{ {first} wba:approachX ?x }} INSERT {{ {first} wba:approachX "0.5"^^xsd:double }} '
+                 f'WHERE {{ {first} wba:approachX ?x }}', "the approach is not a unit vector"),
+                (f'DELETE {{ {first} wba:positionY ?x }} INSERT {{ {first} wba:positionY "NaN"^^xsd:double }} '
+                 f'WHERE {{ {first} wba:positionY ?x }}', "Value is not <"),
+                (f"DELETE WHERE {{ {first} wba:graspPointOf ?p }}", "Less than 1 values on"),
+        ):
+            with KnowledgeBase.open() as broken:
+                broken.assert_primitives(document)
+                broken.update(update)
+                conforms, report = broken.validate()
+                assert not conforms and message in report, report

@@ -436,3 +436,18 @@ def test_the_remote_store_names_the_kind_of_text_when_no_file_is_given_and_expor
     remote.update('INSERT DATA { wbad:x a wba:Scene ; wba:area "0.123456789"^^xsd:double }')
     exported = rdflib.Graph().parse(data=remote.export(), format="turtle")
     assert set(exported) == set(rdflib.Graph().parse(data=remote.export("nt"), format="nt"))
+
+
+def test_grasp_points_survive_the_remote_store_and_asserting_again_replaces_them(remote, document):
+    import dataclasses
+
+    remote.assert_primitives(document)
+    with KnowledgeBase.open() as local:
+        local.assert_primitives(document)
+        assert remote.grasp_points() == local.grasp_points() and len(remote.grasp_points()) > 10
+    fewer = dataclasses.replace(document, primitives=tuple(
+        dataclasses.replace(p, grasp_points=p.grasp_points[-1:]) for p in document.primitives))
+    remote.assert_primitives(fewer)
+    assert remote.document().to_json() == fewer.to_json()
+    count = remote.query("SELECT (COUNT(?g) AS ?n) WHERE { ?g a wba:GraspPoint }").rows[0][0].toPython()
+    assert count == len(document.primitives)

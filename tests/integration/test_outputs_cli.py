@@ -82,7 +82,7 @@ def test_dash_writes_to_stdout(tmp_path, inputs, capsys):
     assert json.loads(capsys.readouterr().out)["format"] == "wba-rules/hypotheses"
     assert not (tmp_path / "-").exists()
     assert main(["rules", "schema", "primitives", "-o", "-"]) == 0
-    assert json.loads(capsys.readouterr().out)["$id"] == "https://w3id.org/wba-rules/schema/primitives/2"
+    assert json.loads(capsys.readouterr().out)["$id"] == "https://w3id.org/wba-rules/schema/primitives/3"
 
 
 @pytest.mark.parametrize("argv, command", [

@@ -41,8 +41,8 @@ def test_the_shipped_schema_is_published_versioned_and_generated():
     shipped = json.loads(SCHEMA_FILE.read_text())
     assert shipped == primitives_schema()  # regenerate with: wba rules schema primitives -o <SCHEMA_FILE>
     jsonschema.Draft202012Validator.check_schema(shipped)
-    assert shipped["$id"] == "https://w3id.org/wba-rules/schema/primitives/2"
-    assert shipped["properties"]["format_version"] == {"enum": [1, 2]}
+    assert shipped["$id"] == "https://w3id.org/wba-rules/schema/primitives/3"
+    assert shipped["properties"]["format_version"] == {"enum": [1, 2, 3]}
 
 
 def test_what_extraction_writes_follows_the_schema_key_for_key():
@@ -110,11 +110,27 @@ def _drop(path):
     (_drop(("primitives", 1, "length")), "primitives[1]: missing key 'length'"),
     (_set(("primitives", 0, "rms"), True), "primitives[0].rms: expected a number, got True"),
     (_set(("primitives", 0, "expected_rms"), -0.001), "primitives[0].expected_rms: must be >= 0, got -0.001"),
-    (_drop(("primitives", 2, "expected_rms")), "primitives[2]: 'expected_rms' is required in format_version 2"),
+    (_drop(("primitives", 2, "expected_rms")), "primitives[2]: 'expected_rms' is required in format_version 3"),
+    (lambda data: (_set(("format_version",), 2)(data), _drop(("primitives", 2, "expected_rms"))(data)),
+     "primitives[2]: 'expected_rms' is required in format_version 2"),
     (_set(("format_version",), 1), "primitives[0]: 'expected_rms' is not a key of format_version 1 (it came with "
                                    "version 2)"),
-    (_set(("format_version",), 3), "format_version 3 is not supported (this is wba-rules reading version 2; "
+    (_set(("format_version",), 4), "format_version 4 is not supported (this is wba-rules reading version 3; "
                                    "upgrade wba-rules for newer files)"),
+    (_set(("primitives", 0, "grasp_points"), [{"position": [0, 0, 1], "approach": [0, 0, 2]}]),
+     "primitives[0].grasp_points[0].approach: must be a unit vector, got length 2"),
+    (_set(("primitives", 1, "grasp_points"), [{"position": [0, 0, 1], "approach": [1, 0, 0]},
+                                                    {"position": [0, 0], "approach": [1, 0, 0]}]),
+     "primitives[1].grasp_points[1].position: expected 3 items, got 2"),
+    (_set(("primitives", 1, "grasp_points"), [{"position": [0, 0, 1]}]),
+     "primitives[1].grasp_points[0]: missing key 'approach'"),
+    (_set(("primitives", 2, "grasp_points"), [{"position": [0, 0, 1], "approach": [1, 0, 0], "width": 0.1}]),
+     "primitives[2].grasp_points[0]: unknown key 'width'"),
+    (_set(("primitives", 2, "grasp_points"), {"position": [0, 0, 1], "approach": [1, 0, 0]}),
+     "primitives[2].grasp_points: expected a list"),
+    (lambda data: (_set(("format_version",), 2)(data),
+                   _set(("primitives", 0, "grasp_points"), [{"position": [0, 0, 1], "approach": [1, 0, 0]}])(data)),
+     "primitives[0]: 'grasp_points' is not a key of format_version 2 (it came with version 3)"),
     (_set(("primitives", 0, "segment"), 10**30), "primitives[0].segment: integer out of range"),
     (_set(("sensor_position",), "here"), "sensor_position: expected a list, got 'here'"),
     (_set(("frame", "method"), "guess"), "frame.method: unknown value 'guess'; expected one of auto, vector, pose"),
@@ -213,7 +229,7 @@ def test_optional_keys_left_out_read_as_their_documented_defaults(tmp_path, vali
     assert len(document.primitives) == len(valid["primitives"])
 
 
-def test_a_version_1_file_reads_with_no_expected_noise_and_is_written_as_version_2(tmp_path, valid):
+def test_a_version_1_file_reads_with_no_expected_noise_and_is_written_as_version_3(tmp_path, valid):
     data = copy.deepcopy(valid)
     data["format_version"] = 1
     for record in data["primitives"]:
@@ -222,7 +238,36 @@ def test_a_version_1_file_reads_with_no_expected_noise_and_is_written_as_version
     assert [p.expected_rms for p in document.primitives] == [0.0] * len(valid["primitives"])
     assert [p.rms for p in document.primitives] == [r["rms"] for r in valid["primitives"]]
     again = document.to_json()
-    assert again["format_version"] == 2 and {r["expected_rms"] for r in again["primitives"]} == {0.0}
+    assert again["format_version"] == 3 and {r["expected_rms"] for r in again["primitives"]} == {0.0}
+
+
+def test_a_version_2_file_reads_without_grasp_points_and_is_written_as_version_3_without_them(tmp_path):
+    data = synthetic_document(0).to_json()
+    assert all(r["grasp_points"] for r in data["primitives"])  # what extraction writes now
+    data["format_version"] = 2
+    for record in data["primitives"]:
+        del record["grasp_points"]  # version 2 had no such key
+    document = _read(tmp_path, data)
+    assert all(p.grasp_points == () for p in document.primitives)
+    again = document.to_json()
+    assert again["format_version"] == 3 and not any("grasp_points" in r for r in again["primitives"])
+
+
+def test_grasp_points_read_back_exactly_and_an_empty_list_reads_as_none(tmp_path, valid):
+    data = copy.deepcopy(valid)
+    grasps = [{"position": [0.1, -0.0, 5e-324], "approach": [0.6, 0.8, 0.0]}, {"position": [1, 2, 3],
+                                                                             "approach": [0, 0, -1]}]
+    data["primitives"][0]["grasp_points"] = grasps
+    data["primitives"][1]["grasp_points"] = []
+    document = _read(tmp_path, data)
+    first = document.primitives[0].grasp_points
+    assert [g.position for g in first] == [(0.1, -0.0, 5e-324), (1.0, 2.0, 3.0)]
+    assert [g.approach for g in first] == [(0.6, 0.8, 0.0), (0.0, 0.0, -1.0)]
+    assert document.primitives[1].grasp_points == ()
+    again = document.to_json()["primitives"]
+    assert again[0]["grasp_points"] == grasps and "grasp_points" not in again[1]
+    write_primitives(document, tmp_path / "again.json")
+    assert read_primitives(tmp_path / "again.json") == document
 
 
 def test_an_integer_transform_is_read_as_floats_and_written_as_floats(tmp_path, valid):

@@ -89,11 +89,15 @@ def build_parser() -> argparse.ArgumentParser:
     demo.set_defaults(handler=_demo)
 
     from wba_rules.cli import kb, pipeline, report, rules, validation
+    from wba_rules.cli import grasp
+    from wba_rules.cli import reach
 
     kb.register(commands)
     rules.register(commands)
     validation.register(commands)
     report.register(commands)
+    grasp.register(commands)
+    reach.register(commands)
     pipeline.register(commands)
     return parser
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -16,14 +17,15 @@ import numpy as np
 from rdflib import Literal, URIRef
 
 from wba_rules.errors import KnowledgeBaseError
-from wba_rules.kb.facts import (CLASS_OF_TYPE, EXTENT_PROPERTIES, FRAME_KEYS, SCALAR_PROPERTIES, SOURCE_KEYS,
-                                TYPE_OF_CLASS, VECTOR_PROPERTIES, SceneFacts, decode_flat_ranges, parse_numbers)
+from wba_rules.kb.facts import (CLASS_OF_TYPE, EXTENT_PROPERTIES, FRAME_KEYS, GRASP_VECTOR_PROPERTIES,
+                                SCALAR_PROPERTIES, SOURCE_KEYS, TYPE_OF_CLASS, VECTOR_PROPERTIES, SceneFacts,
+                                decode_flat_ranges, parse_numbers)
 from wba_rules.kb.namespace import ALIGNMENTS, ONTOLOGY_VERSION, WBA
 from wba_rules.kb.sparql import QueryResult
-from wba_rules.perception.primitive import MODEL_KEYS, Primitive
+from wba_rules.perception.primitive import MODEL_KEYS, GraspPoint, Primitive
 from wba_rules.perception.records import ADDED_KEYS, PrimitivesDocument
 
-__all__ = ["FactStore", "alignment_file"]
+__all__ = ["FactStore", "GraspPointRecord", "alignment_file"]
 
 ONTOLOGY_FOLDER = Path(__file__).resolve().parents[2] / "ontology"
 
@@ -54,6 +56,21 @@ _COUNT_QUERY = "SELECT ?type (COUNT(?s) AS ?n) WHERE { ?s a ?type . VALUES ?type
 # The facts document() reads: every fact of the scene, and every fact of each primitive in it.
 _SCENE_FACTS_QUERY = "SELECT ?property ?value WHERE { ?scene ?property ?value }"
 _MEMBER_FACTS_QUERY = "SELECT ?s ?property ?value WHERE { ?s wba:inScene ?scene ; ?property ?value }"
+# ... and every fact of the grasp points of those primitives (nodes of their own, not in the scene themselves).
+_GRASP_FACTS_QUERY = ("SELECT ?s ?property ?value WHERE { ?p wba:inScene ?scene . ?s wba:graspPointOf ?p ; "
+                      "?property ?value }")
+_GRASP_POINT = str(WBA.GraspPoint)
+_GRASP_REQUIRED = ("graspPointOf", "graspIndex",
+                   *(str(p)[len(_NS):] for props in GRASP_VECTOR_PROPERTIES.values() for p in props))
+# Every grasp point of the KB (or of the bound ?primitive or ?scene), with its primitive and place in order.
+_GRASP_POINTS_QUERY = """SELECT ?grasp ?primitive ?id ?order ?scene ?index ?px ?py ?pz ?ax ?ay ?az WHERE {
+  ?grasp wba:graspPointOf ?primitive ; wba:graspIndex ?index ;
+         wba:positionX ?px ; wba:positionY ?py ; wba:positionZ ?pz ;
+         wba:approachX ?ax ; wba:approachY ?ay ; wba:approachZ ?az .
+  ?primitive wba:primitiveId ?id ; wba:primitiveIndex ?order ; wba:inScene ?scene .
+}"""
+_GRASP_IRIS_QUERY = ("SELECT ?g ?scene WHERE { ?g wba:graspPointOf ?p . ?p wba:inScene ?scene . "
+                     "FILTER(?g = ?wanted || STRENDS(STR(?g), ?tail)) }")
 _RDF_TYPE = "http://www.w3.org/1999/02/22-rdf-syntax-ns#type"
 # Scene facts every document has (the source and frame keys are checked against wba:omittedKeys).
 _SCENE_REQUIRED = ("worldFromInput", "sensorX", "sensorY", "sensorZ", "generator", "extractionParameters",
@@ -67,6 +84,36 @@ _ADDED_ALWAYS = ("generator", "extractionParameters", "voxelCount", "skippedSegm
 _ADDED_TO_PRIMITIVES = ("primitiveIndex", "segment", "extentAxes", "inlierRanges")
 _ADDED = {*_ADDED_ALWAYS, *_ADDED_TO_PRIMITIVES, "sourcePoints", "sourceValidPoints", "sourceUnits", "upInInput",
           "frameDetail"}
+
+
+@dataclass(frozen=True)
+class GraspPointRecord:
+    """A grasp point as a KB holds it (:meth:`FactStore.grasp_points`).
+
+    Attributes
+    ----------
+    iri : str
+        The grasp point's IRI, ``<primitive IRI>/grasp/K``.
+    primitive, primitive_id, scene : str
+        Its primitive's IRI and id (``P005``), and the scene's IRI.
+    index : int
+        K: its place (0, 1, ...) among its primitive's grasp points, along the boundary.
+    position, approach : 3 floats
+        World frame: metres, and the unit direction a hand approaches it along.
+    """
+
+    iri: str
+    primitive: str
+    primitive_id: str
+    scene: str
+    index: int
+    position: tuple[float, float, float]
+    approach: tuple[float, float, float]
+
+    @property
+    def short_id(self) -> str:
+        """``P005/grasp/3``: the IRI after the scene's, unique within the scene."""
+        return f"{self.primitive_id}/grasp/{self.index}"
 
 
 class FactStore(ABC):
@@ -169,9 +216,52 @@ class FactStore(ABC):
 
         scene_rows = [(str(p), value(v)) for p, v in self.query(_SCENE_FACTS_QUERY, bindings,
                                                                  source="document").rows]
-        member_rows = [(str(s), str(p), value(v)) for s, p, v in self.query(_MEMBER_FACTS_QUERY, bindings,
-                                                                             source="document").rows]
+        member_rows = [(str(s), str(p), value(v)) for query in (_MEMBER_FACTS_QUERY, _GRASP_FACTS_QUERY)
+                       for s, p, v in self.query(query, bindings, source="document").rows]
         return scene_rows, member_rows
+
+    def grasp_points(self, primitive: str | URIRef | None = None,
+                     scene: str | URIRef | None = None) -> list[GraspPointRecord]:
+        """The grasp points of the KB, of one scene or of one primitive, through SPARQL (any store).
+
+        ``primitive`` is a primitive's IRI or short id (see :meth:`resolve_primitive`),
+        ``scene`` a scene's IRI or key (see :meth:`resolve_scene`). Ordered by scene, then as
+        the primitives document orders the primitives, then along each boundary. Empty when
+        the scene was extracted before grasp points existed (extract it again to get them).
+        KnowledgeBaseError for an unknown primitive or scene.
+        """
+        bindings: dict[str, Any] = {}
+        if primitive is not None:
+            bindings["primitive"] = self.resolve_primitive(primitive, scene)
+        elif scene is not None:
+            bindings["scene"] = self.resolve_scene(scene)
+        result = self.query(_GRASP_POINTS_QUERY, bindings or None, source="grasp points")
+        names = ("grasp", "primitive", "id", "order", "scene", "index", "px", "py", "pz", "ax", "ay", "az")
+        found = []
+        for grasp, owner, pid, order, where, index, *numbers in zip(*(result.column(n) for n in names)):
+            values = [float(v) for v in numbers]
+            found.append((str(where), int(order), int(index), GraspPointRecord(
+                str(grasp), str(owner), str(pid), str(where), int(index), tuple(values[:3]),  # type: ignore[arg-type]
+                tuple(values[3:]))))  # type: ignore[arg-type]
+        return [record for *_, record in sorted(found, key=lambda item: item[:3])]
+
+    def resolve_grasp_point(self, grasp: str | URIRef, scene: str | URIRef | None = None) -> URIRef:
+        """The IRI of a grasp point: its IRI, or its short id (``P005/grasp/3``) when unique in the KB
+        (or the scene); KnowledgeBaseError when there is none or several, as :meth:`resolve_primitive`."""
+        text = str(grasp).strip("<>")
+        rows = self.query(_GRASP_IRIS_QUERY, {"wanted": URIRef(text) if ":" in text else URIRef("urn:wba:none"),
+                                              "tail": "/" + text}, source="grasp point").rows
+        if scene is not None:
+            scene_iri = self.resolve_scene(scene)
+            rows = tuple(r for r in rows if r[1] == scene_iri)
+        if len(rows) == 1:
+            return URIRef(rows[0][0])
+        if not rows:
+            raise KnowledgeBaseError(f"no grasp point {text!r}" + (f" in scene {scene}" if scene else ""),
+                                     source=self.location)
+        scenes = ", ".join(sorted(str(r[1]) for r in rows))
+        raise KnowledgeBaseError(f"grasp point {text!r} is in {len(rows)} scenes ({scenes}): give --scene or the "
+                                 "grasp point's IRI", source=self.location)
 
     def primitives(self, scene: str | URIRef | None = None) -> dict[str, np.ndarray]:
         """All primitives (of one scene, or all) as columns for the rule engine.
@@ -224,9 +314,10 @@ def _build_document(scene: str, scene_facts, member_facts, location: str) -> Pri
             members.setdefault(subject, {}).setdefault(name, []).append(value)
     classes = {str(c): kind for c, kind in TYPE_OF_CLASS.items()}
     primitives = {s: facts for s, facts in members.items() if any(t in classes for t in facts.get("type", ()))}
+    grasps = {s: facts for s, facts in members.items() if _GRASP_POINT in facts.get("type", ())}
 
     several = sorted({f"wba:{n}" for n, values in header.items() if len(values) > 1}
-                     | {f"wba:{n}" for facts in primitives.values() for n, values in facts.items()
+                     | {f"wba:{n}" for facts in (*primitives.values(), *grasps.values()) for n, values in facts.items()
                         if len(values) > 1 and n != "type"})
     if several:
         raise KnowledgeBaseError(f"scene <{scene}> has several values of {', '.join(several)}, which hold one "
@@ -243,6 +334,10 @@ def _build_document(scene: str, scene_facts, member_facts, location: str) -> Pri
         for name in (*_PRIMITIVE_REQUIRED, *_model_properties(kind)):
             if name not in facts:
                 lacking[name] = lacking.get(name, 0) + 1
+    lacking_grasp = sorted({n for facts in grasps.values() for n in _GRASP_REQUIRED if n not in facts})
+    if lacking_grasp:
+        raise KnowledgeBaseError(f"scene <{scene}> has grasp points without "
+                                 f"{', '.join(f'wba:{n}' for n in lacking_grasp)}: not a document", source=location)
     if missing_scene or lacking:
         groups = [", ".join(f"wba:{n}" for n in missing_scene) + " on the scene"] if missing_scene else []
         for count in sorted(set(lacking.values()), reverse=True):
@@ -272,10 +367,16 @@ def _build_document(scene: str, scene_facts, member_facts, location: str) -> Pri
     where = f"<{scene}>"
     try:
         ordered = sorted(primitives.items(), key=lambda item: (int(item[1]["primitiveIndex"][0]), item[0]))
+        of_primitive: dict[str, list] = {}
+        for subject, facts in grasps.items():
+            where = f"<{subject}>"
+            of_primitive.setdefault(str(facts["graspPointOf"][0]), []).append(
+                (int(facts["graspIndex"][0]), subject, _grasp_point(facts)))
         built = []
         for subject, facts in ordered:
             where = f"<{subject}>"
-            built.append(_primitive(facts, classes))
+            points = tuple(g for *_, g in sorted(of_primitive.get(subject, []), key=lambda item: item[:2]))
+            built.append(_primitive(facts, classes, points))
         where = f"<{scene}>"
         matrix = np.array([float(v) for v in str(one["worldFromInput"]).split()], dtype=np.float64)
         return PrimitivesDocument(
@@ -305,7 +406,14 @@ def _model_properties(kind: str) -> list[str]:
             for name in ([f"{key}{c}" for c in "XYZ"] if key in VECTOR_PROPERTIES else [key])]
 
 
-def _primitive(facts: dict[str, list], classes: dict[str, str]) -> Primitive:
+def _grasp_point(facts: dict[str, list]) -> GraspPoint:
+    def vector(key: str) -> tuple[float, float, float]:
+        return tuple(float(facts[str(p)[len(_NS):]][0]) for p in GRASP_VECTOR_PROPERTIES[key])  # type: ignore
+
+    return GraspPoint(vector("position"), vector("approach"))
+
+
+def _primitive(facts: dict[str, list], classes: dict[str, str], grasp_points: tuple = ()) -> Primitive:
     one = {name: values[0] for name, values in facts.items()}
     kind = next(classes[t] for t in facts["type"] if t in classes)
 
@@ -322,4 +430,4 @@ def _primitive(facts: dict[str, list], classes: dict[str, str]) -> Primitive:
         extent_axes=(tuple(axes[0:3]), tuple(axes[3:6]), tuple(axes[6:9])),  # type: ignore[arg-type]
         inlier_count=int(one["inlierCount"]), inlier_indices=decode_flat_ranges(str(one["inlierRanges"])),
         rms=float(one["rms"]), coverage=float(one["coverage"]), segment=int(one["segment"]),
-        expected_rms=float(one.get("expectedRms", ADDED_KEYS["expected_rms"])), **model)
+        expected_rms=float(one.get("expectedRms", ADDED_KEYS["expected_rms"])), grasp_points=grasp_points, **model)

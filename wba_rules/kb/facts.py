@@ -8,6 +8,9 @@ Every field of the document has a fact, so that ``FactStore.document`` gives the
 back exactly: the numbers the rules query as doubles, one property per component; the extent
 axes and the up vector as text of numbers separated by spaces; the inlier ranges as compressed
 text (:func:`encode_flat_ranges`); the nested parameters and skipped segments as JSON text.
+Each grasp point is a node of its own, ``<primitive IRI>/grasp/K`` (a ``wba:GraspPoint``,
+``wba:graspPointOf`` its primitive, ``wba:graspIndex`` K), with its position and approach as
+three doubles each, so that SPARQL can filter on them.
 A null value, and a key of ``source`` or ``frame`` the document leaves out, have no fact;
 ``wba:omittedKeys`` lists the keys left out, so that the two come back apart.
 """
@@ -29,9 +32,10 @@ from wba_rules.errors import KnowledgeBaseError
 from wba_rules.kb.namespace import DATA, WBA
 from wba_rules.perception.records import MAX_INLIERS, PrimitivesDocument
 
-__all__ = ["scene_key", "scene_iri", "primitive_iri", "scene_columns", "SceneFacts", "Column", "scene_facts", "scene_triples", "fact_to_triple",
-           "fact_to_ntriples", "CLASS_OF_TYPE", "VECTOR_PROPERTIES", "SOURCE_KEYS", "FRAME_KEYS", "numbers",
-           "parse_numbers", "encode_flat_ranges", "decode_flat_ranges", "RANGES_PREFIX", "document_json"]
+__all__ = ["scene_key", "scene_iri", "primitive_iri", "grasp_point_iri", "scene_columns", "SceneFacts", "Column",
+           "scene_facts", "scene_triples", "fact_to_triple", "fact_to_ntriples", "CLASS_OF_TYPE", "VECTOR_PROPERTIES",
+           "GRASP_VECTOR_PROPERTIES", "SOURCE_KEYS", "FRAME_KEYS", "numbers", "parse_numbers", "encode_flat_ranges",
+           "decode_flat_ranges", "RANGES_PREFIX", "document_json"]
 
 CLASS_OF_TYPE = {"plane": WBA.Plane, "cylinder": WBA.Cylinder, "sphere": WBA.Sphere}
 TYPE_OF_CLASS = {v: k for k, v in CLASS_OF_TYPE.items()}
@@ -46,6 +50,11 @@ VECTOR_PROPERTIES = {
 SCALAR_PROPERTIES = {"offset": WBA.offset, "radius": WBA.radius, "length": WBA.length, "area": WBA.area,
                      "rms": WBA.rms, "expected_rms": WBA.expectedRms, "coverage": WBA.coverage}
 EXTENT_PROPERTIES = (WBA.extentMajor, WBA.extentMiddle, WBA.extentMinor)
+# GraspPoint field -> the three properties of its components, on the grasp point's own node.
+GRASP_VECTOR_PROPERTIES = {
+    "position": (WBA.positionX, WBA.positionY, WBA.positionZ),
+    "approach": (WBA.approachX, WBA.approachY, WBA.approachZ),
+}
 
 
 def scene_key(document: PrimitivesDocument) -> str:
@@ -63,17 +72,24 @@ def primitive_iri(key: str, primitive_id: str) -> URIRef:
     return DATA[f"scene/{key}/{primitive_id}"]
 
 
+def grasp_point_iri(key: str, primitive_id: str, index: int) -> URIRef:
+    """The IRI of a primitive's grasp point number ``index`` (0, 1, ...): ``<primitive IRI>/grasp/K``."""
+    return DATA[f"scene/{key}/{primitive_id}/grasp/{index}"]
+
+
 _XSD_DOUBLE, _XSD_INTEGER = str(XSD.double), str(XSD.integer)
 _RDF_TYPE = str(RDF.type)
 # Resolved once: DefinedNamespace attribute lookups cost more than the rest of a fact.
 _P = {name: str(WBA[name]) for name in ("inScene", "primitiveId", "inlierCount", "sourcePath", "worldFromInput",
                                         "upMethod", "sensorX", "sensorY", "sensorZ", "extentAxes", "inlierRanges",
                                         "segment", "primitiveIndex", "extractionParameters", "extractionSeed",
-                                        "voxelCount", "skippedSegments", "generator", "omittedKeys")}
+                                        "voxelCount", "skippedSegments", "generator", "omittedKeys",
+                                        "graspPointOf", "graspIndex")}
 _VECTOR_P = {key: tuple(str(p) for p in props) for key, props in VECTOR_PROPERTIES.items()}
 _SCALAR_P = {key: str(p) for key, p in SCALAR_PROPERTIES.items()}
 _EXTENT_P = tuple(str(p) for p in EXTENT_PROPERTIES)
 _CLASS = {key: str(c) for key, c in CLASS_OF_TYPE.items()}
+_GRASP_P = {key: tuple(str(p) for p in props) for key, props in GRASP_VECTOR_PROPERTIES.items()}
 
 Fact = tuple  # (subject IRI, predicate IRI, object, datatype IRI | "" for a plain string | None for an IRI object)
 
@@ -140,7 +156,27 @@ def scene_columns(document: PrimitivesDocument) -> SceneFacts:
         columns.append(Column(prop, _XSD_DOUBLE, [i for i, _ in have], [float(v) for _, v in have]))
     for axis, prop in enumerate(_EXTENT_P):
         columns.append(Column(prop, _XSD_DOUBLE, every, [float(p.extent[axis]) for p in primitives]))
+    columns += _grasp_columns(primitives, subjects)
     return SceneFacts(scene, subjects, [c for c in columns if c.subjects])
+
+
+def _grasp_columns(primitives, subjects: list[str]) -> list[Column]:
+    """The grasp points' facts; their IRIs are appended to ``subjects`` (after the primitives')."""
+    owners, indices, grasps = [], [], []
+    for row, p in enumerate(primitives, 1):
+        for k, grasp in enumerate(p.grasp_points):
+            subjects.append(f"{subjects[row]}/grasp/{k}")
+            owners.append(subjects[row])
+            indices.append(k)
+            grasps.append(grasp)
+    rows = list(range(len(subjects) - len(grasps), len(subjects)))
+    columns = [Column(_RDF_TYPE, None, rows, [str(WBA.GraspPoint)] * len(rows)),
+               Column(_P["graspPointOf"], None, rows, owners),
+               Column(_P["graspIndex"], _XSD_INTEGER, rows, indices)]
+    for key, properties in _GRASP_P.items():
+        for axis, prop in enumerate(properties):
+            columns.append(Column(prop, _XSD_DOUBLE, rows, [float(getattr(g, key)[axis]) for g in grasps]))
+    return columns
 
 
 # The keys of a document's ``source`` and ``frame`` objects, in the order the KB gives them back,

@@ -11,7 +11,7 @@ from rdflib.namespace import DefinedNamespace, Namespace
 __all__ = ["WBA", "ONTOLOGY_IRI", "ONTOLOGY_VERSION_IRI", "ONTOLOGY_VERSION", "DATA", "PREFIXES", "ALIGNMENTS"]
 
 ONTOLOGY_IRI = "https://w3id.org/wba-rules/ontology"
-ONTOLOGY_VERSION = "0.2.0"
+ONTOLOGY_VERSION = "0.3.0"
 ONTOLOGY_VERSION_IRI = f"{ONTOLOGY_IRI}/{ONTOLOGY_VERSION}"
 # Alignment modules shipped in ontology/: name -> (ontology IRI, file name).
 ALIGNMENTS = {"soma": (f"{ONTOLOGY_IRI}/soma-alignment", "wba-soma.ttl")}
@@ -31,6 +31,7 @@ class WBA(DefinedNamespace):
     Derivation: URIRef
     EnvironmentalPrimitive: URIRef
     Grasp: URIRef
+    GraspPoint: URIRef
     Hold: URIRef
     HypothesisStatus: URIRef
     Lean: URIRef
@@ -48,6 +49,9 @@ class WBA(DefinedNamespace):
     ValidationStrategy: URIRef
     actsOn: URIRef
     appliedForceN: URIRef
+    approachX: URIRef
+    approachY: URIRef
+    approachZ: URIRef
     area: URIRef
     axisX: URIRef
     axisY: URIRef
@@ -85,6 +89,8 @@ class WBA(DefinedNamespace):
     forceDirection: URIRef
     frameDetail: URIRef
     generator: URIRef
+    graspIndex: URIRef
+    graspPointOf: URIRef
     hasStatus: URIRef
     hypothesized: URIRef
     inRuleset: URIRef
@@ -106,6 +112,9 @@ class WBA(DefinedNamespace):
     pointX: URIRef
     pointY: URIRef
     pointZ: URIRef
+    positionX: URIRef
+    positionY: URIRef
+    positionZ: URIRef
     preconditions: URIRef
     predictedEffect: URIRef
     primitiveId: URIRef

@@ -127,7 +127,10 @@ class RemoteKnowledgeBase(FactStore):
         scene, facts = scene_facts(document)
         body = "\n".join(fact_to_ntriples(f) for f in facts)
         scene_term = f"<{scene}>"
-        self._send_update(f"DELETE WHERE {{ ?p {WBA.inScene.n3()} {scene_term} ; ?pp ?o }} ;\n"
+        # the grasp points first, while their primitives still say which scene they are in
+        self._send_update(f"DELETE {{ ?g ?gp ?go }} WHERE {{ ?p {WBA.inScene.n3()} {scene_term} . "
+                          f"?g {WBA.graspPointOf.n3()} ?p ; ?gp ?go }} ;\n"
+                          f"DELETE WHERE {{ ?p {WBA.inScene.n3()} {scene_term} ; ?pp ?o }} ;\n"
                           f"DELETE WHERE {{ {scene_term} ?sp ?so }} ;\n"
                           f"INSERT DATA {{\n{body}\n}}", source="assert")
         return rdflib.URIRef(scene)

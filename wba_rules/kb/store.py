@@ -339,6 +339,14 @@ class KnowledgeBase(FactStore):
         members += [(subjects[s], iri(p), iri(o)) for s, p, o in db.execute(
             "SELECT x.s, x.p, x.o FROM objs m JOIN objs x ON x.s = m.s WHERE m.p = ? AND m.o = ? AND x.o > 0",
             (in_scene, scene_id))]
+        grasp_of = storid_of(self._world, str(WBA.graspPointOf))
+        if grasp_of is not None:  # the grasp points of those primitives: nodes of their own, not in the scene
+            members += [(iri(s), iri(p), o) for s, p, o in db.execute(
+                "SELECT d.s, d.p, d.o FROM objs m JOIN objs g ON g.o = m.s AND g.p = ? JOIN datas d ON d.s = g.s "
+                "WHERE m.p = ? AND m.o = ?", (grasp_of, in_scene, scene_id))]
+            members += [(iri(s), iri(p), iri(o)) for s, p, o in db.execute(
+                "SELECT x.s, x.p, x.o FROM objs m JOIN objs g ON g.o = m.s AND g.p = ? JOIN objs x ON x.s = g.s "
+                "WHERE m.p = ? AND m.o = ? AND x.o > 0", (grasp_of, in_scene, scene_id))]
         return scene_rows, members
 
     def replace_derived(self, ruleset: str, scenes: list[str], facts: SceneFacts, described: list[str]) -> None:
@@ -371,9 +379,13 @@ class KnowledgeBase(FactStore):
         in_scene = storid_of(self._world, str(WBA.inScene))
         if scene_id is None or in_scene is None:
             return
-        members = [row[0] for row in self._world.graph.db.execute(
-            "SELECT s FROM objs WHERE p = ? AND o = ?", (in_scene, scene_id))]
-        delete_subjects(self._world, [*members, scene_id])
+        db = self._world.graph.db
+        members = [row[0] for row in db.execute("SELECT s FROM objs WHERE p = ? AND o = ?", (in_scene, scene_id))]
+        grasp_of = storid_of(self._world, str(WBA.graspPointOf))
+        grasps = [] if grasp_of is None else [row[0] for row in db.execute(
+            "SELECT g.s FROM objs m JOIN objs g ON g.o = m.s AND g.p = ? WHERE m.p = ? AND m.o = ?",
+            (grasp_of, in_scene, scene_id))]
+        delete_subjects(self._world, [*grasps, *members, scene_id])
 
     # --------------------------------------------------------------- SPARQL
     def query(self, text: str, bindings: Mapping[str, Any] | None = None, *, source: str = "query") -> QueryResult:

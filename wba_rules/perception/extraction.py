@@ -3,7 +3,9 @@
 For each segment, RANSAC fits a plane, a cylinder and a sphere to the points O not yet
 explained; the model with the most inliers wins, its inliers are split by euclidean
 clustering into separate primitives, and they are removed from O. This repeats while
-tau_min < |O| < tau_max and a model is found.
+tau_min < |O| < tau_max and a model is found. Each primitive then gets its grasp points
+(Eq. 5, :mod:`wba_rules.perception.grasp`) from its working (voxel) inliers, seen from the
+sensor.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from wba_rules.input.frames import WorldFrame, world_frame
 from wba_rules.perception.clustering import euclidean_clusters
 from wba_rules.perception.fitting import CylinderFit, SphereFit, check_points, fit_plane
 from wba_rules.perception.floor import find_floor, plane_height, translated
+from wba_rules.perception.grasp import grasp_points
 from wba_rules.perception.merging import Piece, absorb_edges, merge_pieces
 from wba_rules.perception.measures import (axis_span, canonical_axis, occupied_area, oriented_extent,
                                            plane_hull_area, surface_coordinates)
@@ -411,10 +414,15 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
         largest = pieces[max(group, key=lambda k: len(pieces[k].members))]
         merged.append(Piece(largest.model, np.sort(np.concatenate([pieces[k].members for k in group])),
                             largest.segment))
-    for piece in absorb_edges(merged, points, params, tol.distance_m):
+    final = absorb_edges(merged, points, params, tol.distance_m)
+    for piece in final:
         primitives.append(_build_primitive(piece.model, piece.members, points, normals, sensor, grid, cloud,
                                            piece.segment, params, rng, tol.sigma_m))
     clock["merge"] = time.perf_counter()
+    # Eq. 5 on the working points, seen from the sensor; before the floor shift, which moves them with the rest
+    primitives = [replace(p, grasp_points=grasp_points(p, points[piece.members], sensor))
+                  for p, piece in zip(primitives, final)]
+    clock["grasp"] = time.perf_counter()
     if capped:
         warnings.warn(SearchCapWarning(
             f"{cloud.source}: {capped} RANSAC round(s) stopped at max_hypotheses = {params.max_hypotheses} before a "
@@ -429,7 +437,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
             frame = frame.translated(shift, f"z = 0 at the floor, {-height:.3f} m below the sensor")
             sensor = sensor + shift
     named = tuple(replace(p, id=f"P{k:03d}") for k, p in enumerate(primitives))
-    stages = ["start", "voxels", "normals", "segments", "ransac", "merge"]
+    stages = ["start", "voxels", "normals", "segments", "ransac", "merge", "grasp"]
     timings = {b: clock[b] - clock[a] for a, b in zip(stages, stages[1:])}
     return Extraction(named, frame, cloud, params, seed, sensor, len(points), tuple(skipped), timings, hypotheses,
                       capped, noise, labels[grid.point_voxel])

@@ -53,4 +53,6 @@ def translated(p: Primitive, t: np.ndarray) -> Primitive:
         return None if v is None else tuple((np.asarray(v) + t).tolist())
 
     offset = None if p.offset is None else float(p.offset - np.asarray(p.normal) @ t)
-    return replace(p, centroid=moved(p.centroid), point=moved(p.point), center=moved(p.center), offset=offset)
+    grasps = tuple(replace(g, position=moved(g.position)) for g in p.grasp_points)  # directions do not move
+    return replace(p, centroid=moved(p.centroid), point=moved(p.point), center=moved(p.center), offset=offset,
+                   grasp_points=grasps)

@@ -6,7 +6,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-__all__ = ["Primitive", "PRIMITIVE_TYPES", "MODEL_KEYS"]
+__all__ = ["Primitive", "GraspPoint", "PRIMITIVE_TYPES", "MODEL_KEYS"]
 
 PRIMITIVE_TYPES = ("plane", "cylinder", "sphere")
 
@@ -18,6 +18,23 @@ MODEL_KEYS = {
 }
 
 Vector = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class GraspPoint:
+    """One grasp-point hypothesis of a primitive (the seed paper's Eq. 5), in the world frame.
+
+    Attributes
+    ----------
+    position : vector
+        A point of the primitive's boundary, in metres (:mod:`wba_rules.perception.grasp`
+        says which boundary, per shape).
+    approach : vector
+        Unit direction a hand moves along to reach ``position``, pointing into the primitive.
+    """
+
+    position: Vector
+    approach: Vector
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,6 +80,10 @@ class Primitive:
         inliers for a plane, ``2 pi r length`` for a cylinder, ``4 pi r^2`` for a sphere.
     segment : int
         The segment the primitive was extracted from.
+    grasp_points : tuple of GraspPoint
+        Grasp-point hypotheses on the primitive's boundary, computed from its inliers during
+        extraction (:func:`wba_rules.perception.grasp.grasp_points`); empty when none were
+        computed (a file of format version 1 or 2).
     """
 
     id: str
@@ -84,6 +105,7 @@ class Primitive:
     center: Vector | None = None
     radius: float | None = None
     length: float | None = None
+    grasp_points: tuple[GraspPoint, ...] = ()
 
     def __post_init__(self) -> None:
         if self.type not in PRIMITIVE_TYPES:

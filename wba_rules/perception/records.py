@@ -1,9 +1,9 @@
-"""The primitives JSON format (``wba extract -o primitives.json``), version 2.
+"""The primitives JSON format (``wba extract -o primitives.json``), version 3.
 
 Layout::
 
     {
-      "format": "wba-rules/primitives", "format_version": 2, "generator": "wba-rules 0.1.0",
+      "format": "wba-rules/primitives", "format_version": 3, "generator": "wba-rules 0.1.0",
       "source": {"path": ..., "points": N, "valid_points": n, "width": W, "height": H, "units": "m"},
       "world_from_input": [[4 x 4]],          # input-frame points to the z-up world frame
       "frame": {"method": "auto|vector|pose", "up_in_input": [x, y, z], "detail": "..."},
@@ -16,18 +16,22 @@ Layout::
 Each record has ``id``, ``type``, the model keys of its type (plane: ``normal``, ``offset``;
 cylinder: ``point``, ``axis``, ``radius``, ``length``; sphere: ``center``, ``radius``) and
 ``area``, ``centroid``, ``extent``, ``extent_axes``, ``inlier_count``, ``inlier_indices``,
-``rms``, ``expected_rms``, ``coverage``, ``segment``. All lengths are metres, areas square metres, in the world
-frame. ``inlier_indices`` lists half-open ranges ``[start, stop)`` of input point indices,
-which keeps the dense runs of an organized cloud short. Floats are written with Python's
-shortest round-trip repr, so reading and writing again is exact.
+``rms``, ``expected_rms``, ``coverage``, ``segment``, and ``grasp_points`` when it has any: a list of
+``{"position": [x, y, z], "approach": [x, y, z]}`` (Eq. 5 of the seed paper,
+:mod:`wba_rules.perception.grasp`; ``approach`` a unit vector). All lengths are metres, areas
+square metres, in the world frame. ``inlier_indices`` lists half-open ranges ``[start, stop)``
+of input point indices, which keeps the dense runs of an organized cloud short. Floats are
+written with Python's shortest round-trip repr, so reading and writing again is exact.
 
 The format is published as a JSON Schema, ``primitives.schema.json`` beside this module
-(``$id`` ``https://w3id.org/wba-rules/schema/primitives/2``; ``wba rules schema primitives``
-prints it). Version 2 added ``expected_rms``, the rms the noise model expects of a
-primitive's inliers; version 1 files are still read, their primitives with ``expected_rms``
-0 (no noise model), as an extraction with ``noise = "none"`` gives. Reading checks a document
-against it, then checks what a schema cannot say:
-``normal``, ``axis`` and ``extent_axes`` unit vectors (within UNIT_TOLERANCE), a rigid
+(``$id`` ``https://w3id.org/wba-rules/schema/primitives/3``; ``wba rules schema primitives``
+prints it). Version 3 added ``grasp_points``, optional (a primitive without any leaves the key
+out); version 2 files are still read, their primitives without grasp points. Version 2 added
+``expected_rms``, the rms the noise model expects of a primitive's inliers; version 1 files
+are still read, their primitives with ``expected_rms`` 0 (no noise model), as an extraction
+with ``noise = "none"`` gives. Reading checks a document against it, then checks what a
+schema cannot say: ``normal``, ``axis``, ``extent_axes`` and each grasp point's ``approach``
+unit vectors (within UNIT_TOLERANCE), a rigid
 ``world_from_input``, ranges with start < stop in increasing order, unique ids. An id is
 letters, digits, ``_``, ``.`` and ``-`` only (ID_PATTERN), because it becomes part of an IRI.
 """
@@ -47,16 +51,18 @@ from wba_rules.errors import FormatError
 from wba_rules.files import write_text_safely
 from wba_rules.params import params_to_dict
 from wba_rules.perception.extraction import Extraction
-from wba_rules.perception.primitive import MODEL_KEYS, Primitive
+from wba_rules.perception.primitive import MODEL_KEYS, GraspPoint, Primitive
 
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "SCHEMA_FILE", "ID_PATTERN", "PrimitivesDocument", "write_primitives",
            "read_primitives", "encode_ranges", "decode_ranges"]
 
 FORMAT_NAME = "wba-rules/primitives"
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 COMMON_KEYS = ("area", "centroid", "extent", "extent_axes", "inlier_count", "rms", "coverage", "segment")
 # Keys a record of an older version may lack, with the value that reads as what that version meant.
 ADDED_KEYS = {"expected_rms": 0.0}
+# Keys a record may leave out, with the version that brought them (older files never have them).
+OPTIONAL_KEYS = {"grasp_points": 3}
 # Ids become part of IRIs (``.../scene/KEY/ID``), so only characters no IRI needs escaped.
 ID_PATTERN = r"^[A-Za-z0-9_.-]+$"
 MAX_ID_LENGTH = 128
@@ -148,6 +154,9 @@ def _record(p: Primitive) -> dict[str, Any]:
     for key in ADDED_KEYS:
         record[key] = getattr(p, key)
     record["inlier_indices"] = encode_ranges(p.inlier_indices)
+    if p.grasp_points:
+        record["grasp_points"] = [{"position": list(g.position), "approach": list(g.approach)}
+                                  for g in p.grasp_points]
     return record
 
 
@@ -226,6 +235,8 @@ def _check_geometry(data: dict[str, Any]) -> None:
                 _unit(record[key], f"{where}.{key}")
         for i, axis in enumerate(record["extent_axes"]):
             _unit(axis, f"{where}.extent_axes[{i}]")
+        for i, grasp in enumerate(record.get("grasp_points", ())):
+            _unit(grasp["approach"], f"{where}.grasp_points[{i}].approach")
         axes = np.array(record["extent_axes"], dtype=np.float64)
         if not np.allclose(axes @ axes.T, np.eye(3), atol=UNIT_TOLERANCE):
             raise FormatError(f"{where}.extent_axes: the three axes must be orthogonal")
@@ -261,11 +272,15 @@ def _primitive(record: dict[str, Any]) -> Primitive:
         extent=vector("extent"), extent_axes=tuple(tuple(float(v) for v in a) for a in record["extent_axes"]),
         inlier_count=int(record["inlier_count"]), inlier_indices=decode_ranges(record["inlier_indices"]),
         rms=float(record["rms"]), coverage=float(record["coverage"]), segment=int(record["segment"]),
-        expected_rms=float(record.get("expected_rms", ADDED_KEYS["expected_rms"])), **model)
+        expected_rms=float(record.get("expected_rms", ADDED_KEYS["expected_rms"])),
+        grasp_points=tuple(GraspPoint(tuple(float(v) for v in g["position"]),  # type: ignore[arg-type]
+                                      tuple(float(v) for v in g["approach"]))  # type: ignore[arg-type]
+                           for g in record.get("grasp_points", ())), **model)
 
 
 def _check_version_keys(data: dict[str, Any], version: int) -> None:
-    """Version 2 records carry the keys it added; version 1 records never had them."""
+    """Version 2 records carry the keys it added; version 1 records never had them; no record
+    has a key of a version newer than its file's."""
     for k, record in enumerate(data["primitives"]):
         for key in ADDED_KEYS:
             if version >= 2 and key not in record:
@@ -273,6 +288,10 @@ def _check_version_keys(data: dict[str, Any], version: int) -> None:
             if version < 2 and key in record:
                 raise FormatError(f"primitives[{k}]: {key!r} is not a key of format_version {version} "
                                   f"(it came with version 2)")
+        for key, since in OPTIONAL_KEYS.items():
+            if version < since and key in record:
+                raise FormatError(f"primitives[{k}]: {key!r} is not a key of format_version {version} "
+                                  f"(it came with version {since})")
 
 
 def _document(data: Any) -> PrimitivesDocument:

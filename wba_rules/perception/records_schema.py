@@ -1,4 +1,4 @@
-"""The primitives JSON Schema (format ``wba-rules/primitives``, versions 1 and 2), from the record layout.
+"""The primitives JSON Schema (format ``wba-rules/primitives``, versions 1 to 3), from the record layout.
 
 The shipped file ``primitives.schema.json`` is this function's output (a test keeps them
 equal) and is what :func:`~wba_rules.perception.records.read_primitives` validates every
@@ -65,6 +65,10 @@ def primitives_schema() -> dict[str, Any]:
             "from format_version 2 (checked by the reader)")},
         "coverage": {"type": "number", "minimum": 0, "maximum": 1},
         "segment": _COUNT,
+        "grasp_points": {"type": "array", "items": _closed({"position": vector, "approach": unit},
+                                                             ["position", "approach"], "a grasp point, world frame"),
+                         "description": "grasp-point hypotheses on the primitive's boundary (Eq. 5), left out when "
+                         "there are none; from format_version 3 (checked by the reader)"},
     }
     model = {"normal": unit, "offset": {"type": "number", "description": "normal . x + offset = 0 on the plane"},
              "point": vector, "axis": unit, "center": vector,
