@@ -11,6 +11,7 @@ version: 1.1.0
 robot: ARMAR-III-sized humanoid (approximate dimensions)
 
 body:
+  model: armar3_upper_body  # the URDF wba reach builds the arm's reachability map from
   hand_span: 0.20
   hand_length: 0.20
   arm_reach: 0.75

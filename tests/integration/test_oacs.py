@@ -97,13 +97,13 @@ def test_re_deriving_keeps_the_oacs_in_step_with_the_statuses(kb, tmp_path):
 def test_the_oac_document_round_trips_and_bad_files_are_refused(kb, tmp_path):
     observe(kb, _best(kb, "Push")["hypothesis"], Observation("1b", force_n=0.0, source="robot:armar3"))
     document = oacs_document(kb, generated_at="2026-12-15T10:00:00+00:00")
-    assert document["format"] == "wba-rules/oacs" and document["format_version"] == FORMAT_VERSION == 1
+    assert document["format"] == "wba-rules/oacs" and document["format_version"] == FORMAT_VERSION == 2
     path = tmp_path / "oacs.json"
     write_oacs(document, path)
     assert read_oacs(path) == json.loads(json.dumps(document))
     bad = tmp_path / "bad.json"
     for data, message in (({"format": "other"}, "not an OAC file"),
-                          ({**document, "format_version": 2}, "format_version 2 is not supported"),
+                          ({**document, "format_version": 3}, "format_version 3 is not supported"),
                           ({**document, "oacs": [{**document["oacs"][0], "action": "dance"}]}, r"oacs\[0\]\.action")):
         bad.write_text(json.dumps(data))
         with pytest.raises(FormatError, match=message):

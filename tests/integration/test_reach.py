@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from tests.conftest import REPO
 from wba_rules.cli.main import main
 from wba_rules.errors import PlacementError, ReachMapError, RobotModelError
 from wba_rules.perception.primitive import GraspPoint, Primitive
@@ -324,3 +325,91 @@ def test_reach_errors_are_one_line_and_write_nothing(tmp_path, small_map, kb_fil
            "P00")
     _fails(capsys, [*place_argv, "--position", "0,0,1"], "--position and --approach go together")
     assert not out.exists() and not image.exists()
+
+
+def test_a_recorded_placement_goes_onto_the_oacs_of_its_primitive(tmp_path, small_map, kb_file, capsys):
+    import shutil
+
+    from wba_rules.kb import KnowledgeBase
+    from wba_rules.rules import derive_into, load_ruleset
+    from wba_rules.validation import Observation, observe
+    from wba_rules.validation.oacs import list_oacs, read_oacs
+
+    kb_path = tmp_path / "kb.sqlite"
+    shutil.copy(kb_file, kb_path)
+    with KnowledgeBase.open(kb_path) as kb:
+        derive_into(kb, load_ruleset(REPO / "rulesets" / "armar3.yaml"))
+        grasp = kb.query("SELECT ?h WHERE { ?h wba:onPrimitive ?p . ?p wba:primitiveId 'P002' . "
+                         "?h a wba:Grasp }").column("h")
+        assert grasp, "armar3 gives the mug a Grasp hypothesis"
+        observe(kb, str(grasp[0]), Observation("3", displacement_m=0.03))  # no contact point: the grasp points
+        before = [o for o in list_oacs(kb) if o["primitive_id"] == "P002"]
+    assert before and "base_pose" not in before[0]["parameters"]
+    np.testing.assert_allclose(before[0]["parameters"]["grasp_points"], [g.position for g in MUG.grasp_points])
+    assert main(["reach", "place", "--kb", str(kb_path), "--grasp", "P002/grasp/0", "--map", str(small_map.path),
+                 "--record", "--format", "json"]) == 0
+    placed = json.loads(capsys.readouterr().out)
+    with KnowledgeBase.open(kb_path) as kb:
+        after = [o for o in list_oacs(kb) if o["primitive_id"] == "P002"]
+        rows = kb.query("SELECT ?pl WHERE { ?pl a wba:BasePlacement }").rows
+    pose = after[0]["parameters"]["base_pose"]
+    np.testing.assert_allclose([pose["x"], pose["y"], pose["yaw"]], placed["base"])
+    assert pose["score"] == pytest.approx(placed["score"]) and pose["grasp_point"].endswith("/P002/grasp/0")
+    assert len(rows) == 1
+    # placing again replaces the placement, it does not add one
+    assert main(["reach", "place", "--kb", str(kb_path), "--grasp", "P002/grasp/0", "--map", str(small_map.path),
+                 "--record"]) == 0
+    capsys.readouterr()
+    with KnowledgeBase.open(kb_path) as kb:
+        assert len(kb.query("SELECT ?pl WHERE { ?pl a wba:BasePlacement }").rows) == 1
+    assert main(["oac", "export", "--kb", str(kb_path), "-o", str(tmp_path / "oacs.json")]) == 0
+    assert read_oacs(tmp_path / "oacs.json")["format_version"] == 2  # the schema knows base_pose
+    capsys.readouterr()
+    _fails(capsys, ["reach", "place", "--position", "0.85,0,0.85", "--approach", "0,0,-1", "--map",
+                    str(small_map.path), "--record"], "--record keeps the placement of a grasp point")
+
+
+def _mug_grasps(kb_file):
+    from wba_rules.kb import KnowledgeBase
+
+    with KnowledgeBase.open(kb_file) as kb:
+        return kb.grasp_points("P002")
+
+
+def test_grasp_points_out_of_reach_from_a_base_pose_are_discarded(small_map, kb_file, capsys):
+    args = ["grasp", "--kb", str(kb_file), "--primitive", "P002", "--map", str(small_map.path), "--format", "json"]
+    # standing beside the mug, facing it: its rim points are in reach
+    assert main([*args, "--reachable-from", "0.35,-0.35,45"]) == 0
+    near = json.loads(capsys.readouterr().out)
+    assert near and {g["id"] for g in near} <= {g.iri for g in _mug_grasps(kb_file)}
+    # four metres away nothing is
+    assert main([*args, "--reachable-from", "4,4,0"]) == 0
+    assert json.loads(capsys.readouterr().out) == []
+    _fails(capsys, ["grasp", "--kb", str(kb_file), "--reachable-from", "1,2"], "--reachable-from and --map go together")
+    _fails(capsys, ["grasp", "--kb", str(kb_file), "--map", str(small_map.path), "--reachable-from", "a,b,c"],
+           "expected X,Y,YAW")
+
+
+def test_a_ruleset_names_its_robot_model_and_reach_build_takes_it(tmp_path, capsys):
+    from wba_rules.errors import RulesetError
+    from wba_rules.reach import SHIPPED_URDF
+    from wba_rules.rules import load_ruleset
+
+    assert load_ruleset(REPO / "rulesets" / "armar3.yaml").robot_model == str(SHIPPED_URDF)
+    assert load_ruleset(REPO / "rulesets" / "small-humanoid.yaml").robot_model is None
+    # a URDF beside the ruleset, by its relative path
+    (tmp_path / "arm.urdf").write_text(PLANAR)
+    head = f"format: wba-rules/ruleset\nformat_version: 1\nextends: {REPO / 'rulesets' / 'armar3.yaml'}\n"
+    (tmp_path / "r.yaml").write_text(head + "name: mine\nversion: 1.0.0\nbody:\n  model: arm.urdf\n")
+    assert load_ruleset(tmp_path / "r.yaml").robot_model == str(tmp_path / "arm.urdf")
+    assert main(["reach", "build", "--ruleset", str(tmp_path / "r.yaml"), "--samples", "2000", "--no-cache", "-o",
+                 str(tmp_path / "m.npz")]) == 0
+    assert (tmp_path / "m.npz").is_file()
+    capsys.readouterr()
+    (tmp_path / "bad.yaml").write_text(head + "name: bad\nversion: 1.0.0\nbody:\n  model: armar7\n")
+    with pytest.raises(RulesetError, match=r"bad.yaml:7:10: .*no shipped robot model 'armar7' \(shipped: "
+                                           r"armar3_upper_body\)"):
+        load_ruleset(tmp_path / "bad.yaml")
+    _fails(capsys, ["reach", "build", "--ruleset", str(REPO / "rulesets" / "small-humanoid.yaml")],
+           "names no robot model")
+    _fails(capsys, ["reach", "build"], "give the robot one way")

@@ -267,3 +267,20 @@ def test_bad_input_is_one_line_exit_2_and_nothing_is_written(kb_file, tmp_path, 
     assert len(err) == 1 and re.fullmatch(f"wba: error: {expected}", err[0]), err
     assert sorted(tmp_path.rglob("*")) == before
     assert list((tmp_path / "out").iterdir()) == []
+
+
+def test_the_primitives_own_grasp_points_are_drawn_unless_told_otherwise():
+    from wba_rules.perception.primitive import GraspPoint
+
+    plane = Primitive(id="P000", type="plane", area=1.0, centroid=(0.0, 0.0, 0.0), extent=(1.0, 1.0, 0.0),
+                      extent_axes=((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)), inlier_count=0,
+                      inlier_indices=np.zeros(0, dtype=np.int64), rms=0.001, coverage=1.0, segment=0,
+                      normal=(0.0, 0.0, 1.0), offset=0.0,
+                      grasp_points=(GraspPoint((0.5, 0.5, 0.0), (-0.7071067811865476, -0.7071067811865476, 0.0)),
+                                    GraspPoint((-0.5, 0.5, 0.0), (0.7071067811865476, -0.7071067811865476, 0.0))))
+    scene = prepare_scene(None, [plane])
+    assert [tuple(g.position) for g in scene.grasps] == [(0.5, 0.5, 0.0), (-0.5, 0.5, 0.0)]
+    assert {g.primitive_id for g in scene.grasps} == {"P000"}
+    traces = [t for t in scene_figure(scene)["data"] if t.get("name") == "grasp points"]
+    assert traces and list(traces[0]["x"]) == [0.5, -0.5]
+    assert prepare_scene(None, [plane], grasp_points=()).grasps == ()

@@ -29,6 +29,10 @@ def register(commands) -> None:
     grasp.add_argument("--primitive", default=None, metavar="ID", help="only this primitive's: its IRI, or its "
                        "short id (P005) when one scene has it")
     grasp.add_argument("--scene", default=None, help="only this scene's (its IRI, or its key)")
+    grasp.add_argument("--reachable-from", default=None, metavar="X,Y,YAW", help="keep only the grasp points the "
+                       "arm reaches from this base pose on the floor (metres, degrees), by --map")
+    grasp.add_argument("--map", default=None, metavar="FILE", help="the capability map for --reachable-from "
+                       "(wba reach build)")
     grasp.add_argument("--format", dest="result_format", default="table", choices=FORMATS,
                        help="table (rounded) or json (exact)")
     grasp.set_defaults(handler=_grasp)
@@ -49,6 +53,16 @@ def _grasp(args: argparse.Namespace) -> int:
     from wba_rules.cli.output import print_rows
     from wba_rules.errors import KnowledgeBaseError
 
+    from wba_rules.errors import ParameterError
+
+    if (args.reachable_from is None) != (args.map is None):
+        raise ParameterError("--reachable-from and --map go together", source="--reachable-from")
+    base = _base_pose(args.reachable_from) if args.reachable_from is not None else None
+    reach_map = None
+    if args.map is not None:
+        from wba_rules.reach import load_map
+
+        reach_map = load_map(args.map)
     with _open_store(args) as kb:
         records = kb.grasp_points(args.primitive, args.scene)
         if not records:
@@ -56,6 +70,16 @@ def _grasp(args: argparse.Namespace) -> int:
                            (f"scene {args.scene} holds", "its primitives were") if args.scene is not None else
                            ("the KB holds", "its primitives were"))
             raise KnowledgeBaseError(NO_GRASP_POINTS.format(what=what, whose=whose), source=kb.location)
+    if reach_map is not None:
+        from wba_rules.cli.output import info
+        from wba_rules.reach.placement import reach_scores
+
+        # The paper's use of a reachability map: discard what the arm cannot reach from where it stands.
+        scores = reach_scores(reach_map, base, [r.position for r in records], [r.approach for r in records])
+        kept = [r for r, score in zip(records, scores) if score > 0]
+        info(f"{len(kept)} of {len(records)} grasp points reachable from base ({base[0]:g}, {base[1]:g}, "
+             f"{args.reachable_from.split(',')[2].strip()} deg)")
+        records = kept
     if args.result_format == "json":
         print(json.dumps(grasp_rows(records), indent=1))
         return 0
@@ -66,3 +90,18 @@ def _grasp(args: argparse.Namespace) -> int:
     print(f"\n{len(records)} grasp point{'s' * (len(records) != 1)} of {owners} primitive{'s' * (owners != 1)}"
           + (f" in scene <{scenes[0]}>" if len(scenes) == 1 else f" in {len(scenes)} scenes" if scenes else ""))
     return 0
+
+
+def _base_pose(text: str) -> tuple[float, float, float]:
+    """``X,Y,YAW`` (metres, degrees) as (x, y, yaw in radians); ParameterError naming the option."""
+    import math
+
+    from wba_rules.errors import ParameterError
+
+    try:
+        x, y, yaw = (float(v) for v in text.split(","))
+    except ValueError:
+        raise ParameterError(f"expected X,Y,YAW (metres, degrees), got {text!r}", source="--reachable-from") from None
+    if not all(math.isfinite(v) for v in (x, y, yaw)):
+        raise ParameterError(f"expected three finite numbers, got {text!r}", source="--reachable-from")
+    return x, y, math.radians(yaw)

@@ -26,7 +26,10 @@ def register(commands) -> None:
         "voxelise the end effector's positions and approach directions in the base frame. The map is cached by the "
         "URDF's sha256 and the parameters ($XDG_CACHE_HOME/wba-rules/reach, or ~/.cache/wba-rules/reach): building "
         "again loads it. Nothing is written when the URDF or a link is refused (exit 2).")
-    build.add_argument("urdf", help="the URDF file ('shipped' for wba-rules' ARMAR-III-like upper body)")
+    build.add_argument("urdf", nargs="?", default=None, help="the URDF file ('shipped' for wba-rules' ARMAR-III-like "
+                       "upper body); or --ruleset")
+    build.add_argument("--ruleset", default=None, metavar="R", help="the robot model its body.model names, instead "
+                       "of a URDF")
     build.add_argument("--base", default=None, metavar="LINK", help="the base link (default: the URDF's root)")
     build.add_argument("--ee", default=None, metavar="LINK",
                        help="the end effector link (default: the tip of the longest chain below the base)")
@@ -68,6 +71,8 @@ def register(commands) -> None:
     place.add_argument("--yaw-steps", type=int, default=36, metavar="K", help="headings tried (default 36)")
     place.add_argument("--image", default=None, metavar="FILE.png",
                        help="also draw the candidate poses as fans coloured by rating (the paper's Fig. 7)")
+    place.add_argument("--record", action="store_true", help="keep the placement in the KB (a wba:BasePlacement "
+                       "of the grasp point) and put it on the OACs of its primitive as base_pose; needs --grasp")
     place.add_argument("--format", dest="result_format", default="table", choices=("table", "json"),
                        help="table (rounded) or json (exact)")
     place.set_defaults(handler=_place)
@@ -76,7 +81,7 @@ def register(commands) -> None:
 def _build(args: argparse.Namespace) -> int:
     from wba_rules.errors import ParameterError
     from wba_rules.files import check_writable
-    from wba_rules.reach import SHIPPED_URDF, MapParams, build_map, load_robot
+    from wba_rules.reach import MapParams, build_map, load_robot
 
     if args.no_cache and not args.output:
         raise ParameterError("--no-cache keeps the map nowhere: give -o FILE", source="--no-cache")
@@ -86,7 +91,7 @@ def _build(args: argparse.Namespace) -> int:
     params = MapParams(samples=defaults.samples if args.samples is None else args.samples,
                        voxel_m=defaults.voxel_m if args.voxel is None else args.voxel,
                        directions=defaults.directions if args.directions is None else args.directions, seed=args.seed)
-    robot = load_robot(SHIPPED_URDF if args.urdf == "shipped" else args.urdf, base=args.base, ee=args.ee)
+    robot = load_robot(_urdf_of(args), base=args.base, ee=args.ee)
     reach_map = build_map(robot, params, cache_dir=False if args.no_cache else args.cache_dir, output=args.output)
     how = "read from the cache" if reach_map.from_cache else f"built in {reach_map.build_s:.2f} s"
     info(f"{robot.name}: {robot.base} -> {robot.ee}, {robot.dof} joints; {params.samples} samples {how}")
@@ -94,6 +99,25 @@ def _build(args: argparse.Namespace) -> int:
     print(f"{reach_map.path}: {len(reach_map.voxels)} voxels of {params.voxel_m} m, {params.directions} directions, "
           f"mean reachability index {float(reach_map.scores.mean()) if len(reach_map.scores) else 0.0:.3f}")
     return 0
+
+
+def _urdf_of(args: argparse.Namespace):
+    """The URDF given, or the one the ruleset's body.model names; ParameterError for neither or both."""
+    from wba_rules.errors import ParameterError
+    from wba_rules.reach import SHIPPED_URDF
+
+    if (args.urdf is None) == (args.ruleset is None):
+        raise ParameterError("give the robot one way: a URDF (or 'shipped'), or --ruleset R whose body names its "
+                             "model", source="reach build")
+    if args.ruleset is not None:
+        from wba_rules.rules import load_ruleset
+
+        ruleset = load_ruleset(args.ruleset)
+        if ruleset.robot_model is None:
+            raise ParameterError(f"{ruleset.name} names no robot model: add body: {{model: NAME or URDF}}",
+                                 source=args.ruleset)
+        return ruleset.robot_model
+    return SHIPPED_URDF if args.urdf == "shipped" else args.urdf
 
 
 def _vector(text: str, option: str):
@@ -137,6 +161,9 @@ def _place(args: argparse.Namespace) -> int:
     in_kb = bool(args.kb or args.endpoint)
     if args.grasp is not None and not in_kb:
         raise ParameterError("--grasp needs --kb (or --endpoint), the KB it is in", source="--grasp")
+    if args.record and args.grasp is None:
+        raise ParameterError("--record keeps the placement of a grasp point of the KB: give --grasp ID",
+                             source="--record")
     if (args.position is None) != (args.approach is None):
         raise ParameterError("--position and --approach go together", source="--approach")
     footprint = _footprint(args.footprint) if args.footprint else None
@@ -159,8 +186,15 @@ def _place(args: argparse.Namespace) -> int:
                 primitives = scene_primitives(kb, target.scene)
             else:
                 primitives = scene_primitives(kb, args.scene)
-    placement = place(reach_map, robot, position, approach, primitives=primitives, footprint=footprint,
-                      yaw_steps=args.yaw_steps, grasp_id=name)
+            placement = place(reach_map, robot, position, approach, primitives=primitives, footprint=footprint,
+                              yaw_steps=args.yaw_steps, grasp_id=name)
+            if args.record:
+                from wba_rules.reach.record import record_placement
+
+                info(f"kept the placement as <{record_placement(kb, target, placement, robot.urdf_sha256)}>")
+    else:
+        placement = place(reach_map, robot, position, approach, primitives=primitives, footprint=footprint,
+                          yaw_steps=args.yaw_steps, grasp_id=name)
     if args.image:
         write_placement_image(placement, args.image, footprint=footprint or reach_map.footprint)
         info(f"wrote {args.image}")

@@ -27,6 +27,7 @@ class WBA(DefinedNamespace):
 
     Affordance: URIRef
     AffordanceHypothesis: URIRef
+    BasePlacement: URIRef
     Cylinder: URIRef
     Derivation: URIRef
     EnvironmentalPrimitive: URIRef
@@ -49,6 +50,9 @@ class WBA(DefinedNamespace):
     ValidationStrategy: URIRef
     actsOn: URIRef
     appliedForceN: URIRef
+    baseX: URIRef
+    baseY: URIRef
+    baseYaw: URIRef
     approachX: URIRef
     approachY: URIRef
     approachZ: URIRef
@@ -108,6 +112,9 @@ class WBA(DefinedNamespace):
     offset: URIRef
     omittedKeys: URIRef
     onPrimitive: URIRef
+    placementFor: URIRef
+    placementJoints: URIRef
+    placementScore: URIRef
     plausibility: URIRef
     pointX: URIRef
     pointY: URIRef
@@ -121,6 +128,7 @@ class WBA(DefinedNamespace):
     primitiveIndex: URIRef
     radius: URIRef
     rejected: URIRef
+    robotModel: URIRef
     reliability: URIRef
     rms: URIRef
     ruleForceThresholdN: URIRef

@@ -34,7 +34,8 @@ from wba_rules.errors import RobotModelError
 __all__ = ["SHIPPED_URDF", "Footprint", "RobotChain", "IkResult", "load_robot", "read_urdf", "check_urdf",
            "urdf_sha256"]
 
-SHIPPED_URDF = Path(__file__).resolve().parent / "robots" / "armar3_upper_body.urdf"
+SHIPPED_ROBOTS_DIR = Path(__file__).resolve().parent / "robots"  # a ruleset's body.model may name one by its stem
+SHIPPED_URDF = SHIPPED_ROBOTS_DIR / "armar3_upper_body.urdf"
 """wba-rules' ARMAR-III-like humanoid upper body (docs/guide/reach.md lists its dimensions)."""
 
 _MOVABLE = ("revolute", "continuous", "prismatic")

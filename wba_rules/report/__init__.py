@@ -114,6 +114,7 @@ def write_report(out_dir: str | Path, *, cloud: Cloud | None, primitives: Iterab
         A segment per point of the cloud, or per point of its file (as ``wba segment -o
         FILE.npy`` writes them); -1 for none. Writes ``segments.png``.
     grasp_points : iterable of (primitive_id, position, approach), optional
+        Default: the primitives' own grasp points (:mod:`wba_rules.perception.grasp`); ``()`` for none.
         Positions (3,) and approach directions (3,) or None, world frame, metres: drawn as
         black dots (and a 5 cm line along the approach).
     title : str

@@ -306,6 +306,8 @@ def prepare_scene(cloud: Cloud | None, primitives: Iterable[Primitive], *, hypot
     if labels is not None and cloud is None:
         raise ParameterError("segment labels need the cloud they label", source="labels")
     labels = None if labels is None else _labels(labels, cloud)
+    if grasp_points is None:  # the primitives' own (Eq. 5), as extraction or the KB gives them
+        grasp_points = [(p.id, g.position, g.approach) for p in primitives for g in getattr(p, "grasp_points", ())]
     grasps = grasp_points_from(grasp_points)
     issued: list[str] = []
     tags = affordance_tags(hypotheses)

@@ -163,6 +163,7 @@ class Ruleset:
     rms_limit_m: float
     affordances: dict[str, str]  # new affordance type -> its parent type
     files: tuple[str, ...]  # this file, then the ones it extends
+    robot_model: str | None = None  # body.model: the robot's URDF, resolved (a file path), for wba reach
 
     @property
     def key(self) -> str:
@@ -186,6 +187,7 @@ class Ruleset:
         return {
             "name": self.name, "version": self.version, "robot": self.robot, "description": self.description,
             "files": list(self.files), "body": self.body,
+            **({"robot_model": self.robot_model} if self.robot_model else {}),
             "constants": {c.name: {"expression": c.expression, "value": c.value, "unit": str(c.unit),
                                    "reason": c.reason} for c in self.constants.values()},
             "fit_quality": {"rms_limit": self.rms_limit_m}, "affordances": self.affordances,
@@ -416,10 +418,12 @@ def _body(doc: dict[str, Located], problems: _Problems) -> dict[str, float]:
     out: dict[str, float] = {}
     if node is None:
         return out
-    if not _check_keys(node, BODY_PARAMETERS, problems, "body parameters"):
+    if not _check_keys(node, {**BODY_PARAMETERS, BODY_MODEL_KEY: None}, problems, "body parameters"):
         problems.invalid.update(BODY_PARAMETERS)
         return out
     for name, item in node.value.items():
+        if name == BODY_MODEL_KEY:
+            continue  # a URDF, not a number: _robot_model reads it
         if name not in BODY_PARAMETERS:
             # The misspelled parameter is the one reported; its intended name must not be reported again.
             intended = difflib.get_close_matches(name, list(BODY_PARAMETERS), n=1, cutoff=0.6)
@@ -432,6 +436,37 @@ def _body(doc: dict[str, Located], problems: _Problems) -> dict[str, float]:
         else:
             out[name] = value
     return out
+
+
+BODY_MODEL_KEY = "model"
+
+
+def _robot_model(doc: dict[str, Located], problems: _Problems) -> str | None:
+    """``body.model``: a robot shipped with wba-rules (``armar3_upper_body``) or a URDF file, relative to
+    the ruleset that names it; the URDF's path, or None (and a problem) when there is none."""
+    node = doc.get("body")
+    if node is None or not isinstance(node.value, dict) or BODY_MODEL_KEY not in node.value:
+        return None
+    item = node.value[BODY_MODEL_KEY]
+    if not isinstance(item.value, str) or not item.value.strip():
+        problems.add(item.where, "expected the name of a shipped robot model or the path of a URDF file")
+        return None
+    from wba_rules.reach.robot import SHIPPED_ROBOTS_DIR
+
+    text = item.value.strip()
+    shipped = SHIPPED_ROBOTS_DIR / f"{text}.urdf"
+    if "/" not in text and not text.endswith(".urdf"):
+        if shipped.is_file():
+            return str(shipped)
+        known = sorted(p.stem for p in SHIPPED_ROBOTS_DIR.glob("*.urdf"))
+        problems.add(item.where, f"no shipped robot model {text!r} (shipped: {', '.join(known)}); or give a URDF "
+                     "file's path")
+        return None
+    path = (Path(item.where.file).parent / text).resolve()
+    if not path.is_file():
+        problems.add(item.where, f"no such URDF file: {path}")
+        return None
+    return str(path)
 
 
 def _constants(doc: dict[str, Located], body: dict[str, float], problems: _Problems) -> dict[str, Constant]:
@@ -708,6 +743,7 @@ def lint_ruleset(path: str | Path) -> tuple[Ruleset | None, list[str]]:
                          f"({RULESET_NAME_PATTERN}): it becomes part of the ruleset's IRI")
     robot, description = _text(doc, "robot", problems, top), _text(doc, "description", problems, top, False)
     body = _body(doc, problems)
+    robot_model = _robot_model(doc, problems)
     constants = _constants(doc, body, problems)
     scope = _scope(body, constants)
     rms_limit = DEFAULT_RMS_LIMIT_M
@@ -723,7 +759,8 @@ def lint_ruleset(path: str | Path) -> tuple[Ruleset | None, list[str]]:
     if problems.items:
         return None, problems.items
     files = tuple(str(t.where.file) for t in reversed(trees))
-    return Ruleset(name, version, robot, description, body, constants, rules, rms_limit, affordances, files), []
+    return Ruleset(name, version, robot, description, body, constants, rules, rms_limit, affordances, files,
+                   robot_model), []
 
 
 def load_ruleset(path: str | Path) -> Ruleset:

@@ -41,6 +41,9 @@ def ruleset_schema() -> dict[str, Any]:
                              _closed({"value": {"type": "number", "exclusiveMinimum": 0}, "plausible": plausible},
                                      ["value"])]}
             for name, (unit, (low, high), meaning) in BODY_PARAMETERS.items()}
+    body["model"] = {"type": "string", "minLength": 1,
+                     "description": "the robot's kinematic model for wba reach: a robot shipped with wba-rules "
+                                    "(armar3_upper_body) or a URDF file, relative to this ruleset"}
     constant = _closed({"value": _EXPRESSION, "unit": {"type": "string", "description": "m, m^2, kg, N, 1, ..."},
                         "reason": {"type": "string"}, "plausible": plausible}, ["value", "unit"])
     direction = _closed({"direction": {"enum": list(DIRECTIONS)}, "parallel_to": {"enum": list(REFERENCES)},

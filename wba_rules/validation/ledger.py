@@ -200,6 +200,24 @@ def _latest_support(store, hypothesis: str) -> tuple:
     return o, numbers(d), numbers(c)
 
 
+def oac_refresh_update(store, primitive: str, sensor: SensorModel | None = None) -> str | None:
+    """The update that rebuilds the OACs of the validated hypotheses on one primitive (after a placement
+    was recorded for it, say), or None when it has none."""
+    result = store.query(f"SELECT ?h ?b WHERE {{ ?h wba:onPrimitive <{check_iri(primitive, 'primitive')}> ; "
+                         "wba:hasStatus wba:validated ; wba:belief ?b }", source="oacs")
+    if not result.rows:
+        return None
+    sensor = sensor or SensorModel()
+    graph = rdflib.Graph()
+    parts = []
+    for h, b in result.rows:
+        parts.append(f"DELETE WHERE {{ <{oac_iri(str(h))}> ?p ?v }}")
+        record = replace(hypothesis_record(store, str(h)), belief=float(b))
+        graph += _oac(store, record, _latest_support(store, str(h)), sensor)
+    parts.append("INSERT DATA {\n" + graph.serialize(format="nt") + "\n}")
+    return " ;\n".join(parts)
+
+
 def sync_oacs(store, beliefs: dict[str, dict[str, Any]], sensor: SensorModel | None = None) -> None:
     """After a re-derivation: the OACs of these hypotheses (from :func:`rederived_beliefs`) follow their
     new status, and OACs whose hypothesis is gone are removed; one update request."""

@@ -6,8 +6,12 @@ update that validates the hypothesis and removed when it is no longer validated.
 execution parameters are for a robot controller, in the world frame (z up, metres, newtons):
 
 * ``contact_points`` (push, support, lean) or ``grasp_points`` (grasp, hold, lift): the
-  validating observation's contact point, else the primitive's centroid (grasp points from
-  the primitive's boundary come with issue 13);
+  validating observation's contact point; else, for a hand's action, the primitive's grasp
+  points (Eq. 5, :mod:`wba_rules.perception.grasp`) when it has some; else its centroid;
+* ``base_pose`` (format 2), once ``wba reach place --record`` placed the robot for one of the
+  primitive's grasp points: the best-rated ``{"x", "y", "yaw", "score", "grasp_point",
+  "robot_model"}`` (world frame, metres and radians; the URDF's sha256), where the robot
+  stands to act (:mod:`wba_rules.reach`);
 * ``direction``: where the force goes. A push goes along the validating observation's
   direction, else horizontally away from the plane's sensor side (minus its normal). A lift
   goes up, a support or hold load goes down, and a lean goes into the wall (minus the normal);
@@ -44,10 +48,10 @@ from wba_rules.kb.namespace import WBA
 from wba_rules.validation.observations import check_iri
 
 __all__ = ["ACTIONS", "FORMAT_NAME", "FORMAT_VERSION", "SCHEMA_FILE", "oac_iri", "oac_of", "oac_graph", "list_oacs",
-           "oacs_document", "write_oacs", "read_oacs"]
+           "oacs_document", "write_oacs", "read_oacs", "best_placement"]
 
 FORMAT_NAME = "wba-rules/oacs"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: parameters may carry base_pose
 SCHEMA_FILE = Path(__file__).with_name("oacs.schema.json")
 # The built-in affordance -> the action its OAC executes.
 ACTIONS = {"Support": "support", "Lean": "lean", "Grasp": "grasp", "Hold": "hold", "Push": "push", "Lift": "lift"}
@@ -85,6 +89,27 @@ def _geometry(store, primitive: str) -> dict[str, Any]:
     return {"centroid": vec(0, 1, 2), "normal": vec(3, 4, 5), "sensor": vec(6, 7, 8)}
 
 
+_BEST_PLACEMENT = """SELECT ?g ?x ?y ?yaw ?score ?model WHERE {{
+  ?placement a wba:BasePlacement ; wba:placementFor ?g ; wba:baseX ?x ; wba:baseY ?y ; wba:baseYaw ?yaw ;
+             wba:placementScore ?score ; wba:robotModel ?model .
+  ?g wba:graspPointOf <{primitive}> }} ORDER BY DESC(?score) ?placement LIMIT 1"""
+
+
+def best_placement(store, primitive: str) -> dict[str, Any] | None:
+    """The best-rated base placement recorded for one of the primitive's grasp points, or None."""
+    rows = store.query(_BEST_PLACEMENT.format(primitive=check_iri(primitive, "primitive")), source="oac").rows
+    if not rows:
+        return None
+    g, x, y, yaw, score, model = rows[0]
+    return {"x": float(x), "y": float(y), "yaw": float(yaw), "score": float(score), "grasp_point": str(g),
+            "robot_model": str(model)}
+
+
+def _grasp_positions(store, primitive: str) -> list[list[float]]:
+    finder = getattr(store, "grasp_points", None)
+    return [list(map(float, g.position)) for g in finder(primitive=primitive)] if finder is not None else []
+
+
 def oac_of(store, record, *, direction=None, contact_point=None, displacement_threshold_m: float = 0.01,
            belief: float | None = None) -> dict[str, Any]:
     """The OAC of a validated hypothesis (a :class:`~wba_rules.validation.ledger.HypothesisRecord`), as its
@@ -108,10 +133,15 @@ def oac_of(store, record, *, direction=None, contact_point=None, displacement_th
     force = force if force is not None else np.array([1.0, 0.0, 0.0])
     approach = force if action in ("push", "lean") else -_UP if action == "support" else \
         (toward if toward is not None else force)
-    points = [list(map(float, contact_point if contact_point is not None else centroid))]
-    parameters = {("grasp_points" if action in ("grasp", "hold", "lift") else "contact_points"): points,
+    hand = action in ("grasp", "hold", "lift")
+    points = [list(map(float, contact_point))] if contact_point is not None else \
+        (_grasp_positions(store, record.primitive) if hand else []) or [list(map(float, centroid))]
+    parameters = {("grasp_points" if hand else "contact_points"): points,
                   "direction": [float(v) for v in force], "approach": [float(v) for v in approach],
                   "force_limit_n": float(record.threshold_n), "frame": "world"}
+    placement = best_placement(store, record.primitive)
+    if placement is not None:
+        parameters["base_pose"] = placement
     if action == "push":
         effect = {"kind": "moves", "direction": parameters["direction"], "min_displacement_m": displacement_threshold_m}
     elif action == "lift":
