@@ -106,4 +106,5 @@ def test_the_page_renders_its_webgl_scene_without_console_errors(browser, page):
     ids = [e.text for e in browser.find_elements(By.CSS_SELECTOR, "#primitives td.id")]
     assert ids == [p.id for p in primitives]
     traces = browser.execute_script(f"return document.getElementById('{PLOT_ID}').data.map(t => t.type)")
-    assert traces == ["scatter3d", *["mesh3d"] * len(primitives), "scatter3d"]  # the cloud, surfaces, ids
+    grasps = ["scatter3d", "scatter3d"] if any(p.grasp_points for p in primitives) else []  # points, approaches
+    assert traces == ["scatter3d", *["mesh3d"] * len(primitives), "scatter3d", *grasps]  # the cloud, surfaces, ids

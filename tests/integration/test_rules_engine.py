@@ -556,9 +556,12 @@ def test_the_example_queries_answer_on_derived_hypotheses(kb):
 
     from wba_rules.validation import STRATEGIES, Observation, belief_rows, hypothesis_record, observe
 
+    from tests.helpers import synthetic_document
+
+    kb.assert_primitives(synthetic_document(0, spacing_m=0.02))  # an extracted scene: its primitives have grasp points
     derive_into(kb, load_ruleset(RULESETS / "armar3.yaml"))
     derive_into(kb, load_ruleset(RULESETS / "small-humanoid.yaml"))
-    some = kb.query("SELECT ?p WHERE { ?h wba:onPrimitive ?p } LIMIT 1").rows[0][0]
+    some = kb.query("SELECT ?p WHERE { ?h wba:onPrimitive ?p . ?g wba:graspPointOf ?p } LIMIT 1").rows[0][0]
     # the validation queries need an observation: two clear readings for the most confident hypothesis
     best = hypothesis_record(kb, max(belief_rows(kb), key=lambda r: r["confidence"])["hypothesis"])
     expects = STRATEGIES[best.strategy].expects
@@ -568,7 +571,7 @@ def test_the_example_queries_answer_on_derived_hypotheses(kb):
         observe(kb, best.iri, reading)
     for path in sorted((REPO / "examples" / "queries").glob("*.rq")):
         bindings = {"min_area": 0.001} if "support" in path.name else \
-            {"primitive": URIRef(some)} if "of-primitive" in path.name else None
+            {"primitive": URIRef(some)} if "of-primitive" in path.name or path.name == "grasp-points.rq" else None
         assert kb.query(path.read_text(), bindings, source=str(path)).rows, path.name
     by_ruleset = kb.query((REPO / "examples" / "queries" / "hypotheses-by-ruleset.rq").read_text())
     assert {str(row[0]) for row in by_ruleset.rows} == {"armar3", "small-humanoid"}

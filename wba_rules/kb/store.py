@@ -132,6 +132,10 @@ def _check_existing(path: Path) -> None:
                                  f"({KB_FORMAT_VERSION}); upgrade wba-rules", source=str(path))
 
 
+_NOT_UNIT_APPROACH = """SELECT ?g WHERE { ?g a wba:GraspPoint ; wba:approachX ?x ; wba:approachY ?y ; wba:approachZ ?z .
+  FILTER (!(ABS(?x * ?x + ?y * ?y + ?z * ?z - 1) <= 0.002)) } ORDER BY ?g"""
+
+
 class KnowledgeBase(FactStore):
     """Facts about scenes, primitives and (later) hypotheses, queryable with SPARQL 1.1.
 
@@ -565,6 +569,13 @@ class KnowledgeBase(FactStore):
 
         shapes = rdflib.Graph().parse(SHAPES_FILE, format="turtle")
         conforms, _, report = pyshacl.validate(self.to_graph(), shacl_graph=shapes, inference="none")
+        # One query for every grasp point's unit approach (a sh:sparql constraint would run once per node).
+        long = self.query(_NOT_UNIT_APPROACH, source="validate").column("g")
+        if long:
+            conforms = False
+            report = str(report) + "".join(
+                f"\nConstraint Violation (GraspPointShape): the approach is not a unit vector (squared length off "
+                f"1 by more than 2e-3): <{g}>" for g in long)
         return bool(conforms), str(report)
 
     def snapshot(self, path: str | Path) -> None:
