@@ -29,16 +29,21 @@ def noisy_walk():
     return walk(4, noise_at_1m_m=0.0015, seed=1)
 
 
-def test_a_walk_through_a_room_is_recovered_within_a_centimetre(noisy_walk):
-    estimate = estimate_poses(noisy_walk)
+@pytest.fixture(scope="module")
+def walk_estimate(noisy_walk):
+    return estimate_poses(noisy_walk, GraphSettings(loop_span=2))  # the default span
+
+
+def test_a_walk_through_a_room_is_recovered_within_a_centimetre(noisy_walk, walk_estimate):
+    estimate = walk_estimate
     error = trajectory_error(estimate.poses, _relative(noisy_walk))
     assert error.ate_rmse_m < 0.01 and error.rpe_rotation_rmse_deg < 0.5
     # the first camera is the fixed frame
     np.testing.assert_allclose(estimate.poses[0], np.eye(4), atol=1e-9)
 
 
-def test_frames_two_apart_become_loop_closures(noisy_walk):
-    estimate = estimate_poses(noisy_walk, GraphSettings(loop_span=2))
+def test_frames_two_apart_become_loop_closures(noisy_walk, walk_estimate):
+    estimate = walk_estimate
     assert estimate.loop_closures == 2  # (2, 0) and (3, 1)
     assert {(p.source, p.target) for p in estimate.pairs} == {(1, 0), (2, 1), (2, 0), (3, 2), (3, 1)}
     assert estimate_poses(noisy_walk, GraphSettings(loop_span=1)).loop_closures == 0
