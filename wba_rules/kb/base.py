@@ -161,6 +161,20 @@ class FactStore(ABC):
         listed = ", ".join(known[:5]) + (f" and {len(known) - 5} more" if len(known) > 5 else "")
         raise KnowledgeBaseError(f"no scene {text!r} in the KB (it has {listed or 'none'})", source=self.location)
 
+    def _one_of(self, rows, scene, none: str, named: str, iri: str) -> URIRef:
+        """The one (IRI, scene) row left once ``scene`` (if given) filters ``rows``; KnowledgeBaseError
+        saying ``none`` when no row is, or listing the scenes when several are."""
+        if scene is not None:
+            scene_iri = self.resolve_scene(scene)
+            rows = tuple(r for r in rows if r[1] == scene_iri)
+        if len(rows) == 1:
+            return URIRef(rows[0][0])
+        if not rows:
+            raise KnowledgeBaseError(none + (f" in scene {scene}" if scene else ""), source=self.location)
+        scenes = ", ".join(sorted(str(r[1]) for r in rows))
+        raise KnowledgeBaseError(f"{named} is in {len(rows)} scenes ({scenes}): give --scene or {iri}",
+                                 source=self.location)
+
     def resolve_primitive(self, primitive: str | URIRef, scene: str | URIRef | None = None) -> URIRef:
         """The IRI of a primitive: its IRI, or its short id (``P011``) when unique in the KB (or the scene).
 
@@ -170,17 +184,8 @@ class FactStore(ABC):
         rows = self.query("SELECT ?p ?scene WHERE { ?p wba:primitiveId ?id ; wba:inScene ?scene . "
                           "FILTER(?p = ?wanted || STR(?id) = ?text) }",
                           {"wanted": URIRef(text) if ":" in text else URIRef("urn:wba:none"), "text": text}).rows
-        if scene is not None:
-            scene_iri = self.resolve_scene(scene)
-            rows = tuple(r for r in rows if r[1] == scene_iri)
-        if len(rows) == 1:
-            return URIRef(rows[0][0])
-        if not rows:
-            raise KnowledgeBaseError(f"no primitive {text!r}" + (f" in scene {scene}" if scene else ""),
-                                     source=self.location)
-        scenes = ", ".join(sorted(str(r[1]) for r in rows))
-        raise KnowledgeBaseError(f"primitive id {text!r} is in {len(rows)} scenes ({scenes}): give --scene "
-                                 "or the primitive's IRI", source=self.location)
+        return self._one_of(rows, scene, f"no primitive {text!r}",
+                            f"primitive id {text!r}", "the primitive's IRI")
 
     def document(self, scene: str | URIRef | None = None) -> PrimitivesDocument:
         """The primitives document of one scene, as it was asserted: ``to_json()`` gives the same JSON.
@@ -251,17 +256,8 @@ class FactStore(ABC):
         text = str(grasp).strip("<>")
         rows = self.query(_GRASP_IRIS_QUERY, {"wanted": URIRef(text) if ":" in text else URIRef("urn:wba:none"),
                                               "tail": "/" + text}, source="grasp point").rows
-        if scene is not None:
-            scene_iri = self.resolve_scene(scene)
-            rows = tuple(r for r in rows if r[1] == scene_iri)
-        if len(rows) == 1:
-            return URIRef(rows[0][0])
-        if not rows:
-            raise KnowledgeBaseError(f"no grasp point {text!r}" + (f" in scene {scene}" if scene else ""),
-                                     source=self.location)
-        scenes = ", ".join(sorted(str(r[1]) for r in rows))
-        raise KnowledgeBaseError(f"grasp point {text!r} is in {len(rows)} scenes ({scenes}): give --scene or the "
-                                 "grasp point's IRI", source=self.location)
+        return self._one_of(rows, scene, f"no grasp point {text!r}",
+                            f"grasp point {text!r}", "the grasp point's IRI")
 
     def primitives(self, scene: str | URIRef | None = None) -> dict[str, np.ndarray]:
         """All primitives (of one scene, or all) as columns for the rule engine.
