@@ -4,6 +4,8 @@ names of what was touched (``sim_body``) are read for evaluation only."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 
 import pytest
@@ -20,14 +22,27 @@ KEYS = {"primitive", "scene", "affordance", "strategy", "force_n", "threshold_n"
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
+    """The free variant through the library, the fixed one through ``wba demo clear-path`` (its log, KB and
+    storyboard): each run takes seconds, so the command line's test reads the same run."""
     out = {}
-    for fixed in (False, True):
-        path = tmp_path_factory.mktemp("clear-path") / "kb.sqlite"
-        with KnowledgeBase.open(path) as kb:
-            log = run_clear_path(fixed_box=fixed, kb=kb)
-            count = kb.query("SELECT (COUNT(?o) AS ?n) WHERE { ?o a wba:ValidationObservation }").rows[0][0]
-            out[fixed] = (log, list_oacs(kb), count.toPython())
+    folder = tmp_path_factory.mktemp("clear-path")
+    with KnowledgeBase.open(folder / "free.sqlite") as kb:
+        log = run_clear_path(fixed_box=False, kb=kb)
+        out[False] = (log, list_oacs(kb), _observations(kb))
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        status = main(["demo", "clear-path", "--fixed-box", "--kb", str(folder / "fixed.sqlite"), "--log",
+                       str(folder / "run.json"), "--report", str(folder / "report")])
+    assert status == 0, printed.getvalue()
+    document = json.loads((folder / "run.json").read_text())
+    with KnowledgeBase.open(folder / "fixed.sqlite") as kb:
+        out[True] = (document, list_oacs(kb), _observations(kb))
+    out["cli"] = (printed.getvalue(), folder / "report")
     return out
+
+
+def _observations(kb) -> int:
+    return kb.query("SELECT (COUNT(?o) AS ?n) WHERE { ?o a wba:ValidationObservation }").rows[0][0].toPython()
 
 
 def test_the_free_variant_pushes_the_chair_and_the_box_lifts_the_pipe_and_clears_the_path(runs):
@@ -45,8 +60,8 @@ def test_the_free_variant_pushes_the_chair_and_the_box_lifts_the_pipe_and_clears
 
 
 def test_with_the_box_fixed_its_push_is_rejected_and_the_path_stays_blocked(runs):
-    log, oacs, _ = runs[True]
-    assert not log["path_clear"] and log["blocked_by_fixed"]
+    log, oacs, observations = runs[True]
+    assert not log["path_clear"] and "the path stays blocked by a fixed obstacle" in runs["cli"][0]
     box = [s for s in log["steps"] if s["sim_body"] == "box"]
     pushes = [s for s in box if s["affordance"] == "Push"]
     assert pushes and all(s["decision"] == "rejected" and s["force_n"] > s["threshold_n"] for s in pushes)
@@ -54,19 +69,18 @@ def test_with_the_box_fixed_its_push_is_rejected_and_the_path_stays_blocked(runs
     executed = {(s["sim_body"], s["affordance"]) for s in log["steps"] if s["executed"]}
     assert executed == {("chair", "Push"), ("pipe", "Lift")}
     assert sorted(o["action"] for o in oacs) == ["lift", "push"]
+    assert observations >= len([s for s in log["steps"] if s["decision"] != "no contact"])  # the CLI's --kb kept them
 
 
-def test_wba_demo_clear_path_writes_its_log(tmp_path, capsys):
-    log = tmp_path / "run.json"
-    assert main(["demo", "clear-path", "--fixed-box", "--log", str(log), "--report", str(tmp_path / "report")]) == 0
-    out = capsys.readouterr().out
-    assert "the path stays blocked by a fixed obstacle" in out and "step 1:" in out
-    document = json.loads(log.read_text())
+def test_wba_demo_clear_path_writes_its_log(runs, tmp_path):
+    out, report = runs["cli"]
+    document = runs[True][0]
+    assert "step 1:" in out
     assert set(document) == {"steps", "path_clear"} and document["path_clear"] is False
     assert all(set(step) == KEYS for step in document["steps"])
     from PIL import Image
 
-    with Image.open(tmp_path / "report" / "storyboard.png") as board:  # one row per step, and the final one
+    with Image.open(report / "storyboard.png") as board:  # one row per step, and the final one
         assert board.format == "PNG" and board.height == (len(document["steps"]) + 1) * 330 + 10
         colours = {c for _, c in board.getcolors(1 << 20)}
         assert (220, 40, 40) in colours and (220, 140, 40) in colours  # a chosen primitive, a force bar

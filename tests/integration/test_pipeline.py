@@ -119,8 +119,8 @@ def test_the_command_line_writes_everything_it_is_asked_for(tmp_path, room_on_di
     folder, depth, color = room_on_disk
     report, trajectory, kb = tmp_path / "report", tmp_path / "traj.txt", tmp_path / "kb.sqlite"
     code = main(["pipeline", "--depth", depth, "--color", color, "--intrinsics", INTRINSICS, "--depth-scale", "1000",
-                 "--ruleset", str(ARMAR3), "--reference", str(folder / "truth.txt"), "--report", str(report),
-                 "--trajectory-out", str(trajectory), "--kb", str(kb), "--json"])
+                 "--ruleset", str(ARMAR3), "--voxel", "0.03", "--reference", str(folder / "truth.txt"),
+                 "--report", str(report), "--trajectory-out", str(trajectory), "--kb", str(kb), "--json"])
     out = capsys.readouterr().out
     assert code == 0
     summary = json.loads(out)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import functools
 import io
 import os
 import sqlite3
@@ -136,6 +137,13 @@ _NOT_UNIT_APPROACH = """SELECT ?g WHERE { ?g a wba:GraspPoint ; wba:approachX ?x
   FILTER (!(ABS(?x * ?x + ?y * ?y + ?z * ?z - 1) <= 0.002)) } ORDER BY ?g"""
 
 
+@functools.lru_cache(maxsize=8)
+def _as_ntriples(path: str, mtime_ns: int, size: int) -> bytes:
+    """The Turtle file at ``path`` as N-Triples (owlready2 reads no Turtle), parsed once per process and
+    file version: rdflib's Turtle parser took most of the 0.1 s a new KB needed to open."""
+    return rdflib.Graph().parse(path, format="turtle").serialize(format="nt", encoding="utf-8")
+
+
 class KnowledgeBase(FactStore):
     """Facts about scenes, primitives and (later) hypotheses, queryable with SPARQL 1.1.
 
@@ -198,9 +206,9 @@ class KnowledgeBase(FactStore):
         self.save()
 
     def _load_ontology(self, iri: str, path: Path) -> None:
-        ontology = rdflib.Graph().parse(path, format="turtle")
-        self._world.get_ontology(iri).load(
-            fileobj=io.BytesIO(ontology.serialize(format="nt", encoding="utf-8")), format="ntriples")
+        stat = path.stat()
+        triples = _as_ntriples(str(path), stat.st_mtime_ns, stat.st_size)
+        self._world.get_ontology(iri).load(fileobj=io.BytesIO(triples), format="ntriples")
 
     def align(self, name: str) -> str:
         iri, path = alignment_file(name)

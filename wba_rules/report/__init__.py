@@ -28,6 +28,7 @@ import numpy as np
 from wba_rules.errors import KnowledgeBaseError, OutputError, WbaError, WbaWarning
 from wba_rules.files import check_writable, write_bytes_safely
 from wba_rules.input.cloud import Cloud
+from wba_rules.kb.namespace import WBA
 from wba_rules.perception.primitive import Primitive
 from wba_rules.report.scene import (AffordanceTag, GraspPoint, ReportScene, affordance_tags, cloud_in_world,
                                     prepare_scene, primitive_mesh)
@@ -147,34 +148,51 @@ def write_report(out_dir: str | Path, *, cloud: Cloud | None, primitives: Iterab
 
 
 # ------------------------------------------------------------------------------------------ from a KB
-_HYPOTHESES_QUERY = """SELECT ?h ?pid ?type ?rule ?confidence ?belief ?status ?ruleset WHERE {
-  ?primitive wba:inScene ?scene ; wba:primitiveId ?pid .
-  ?h a wba:AffordanceHypothesis ; a ?type ; wba:onPrimitive ?primitive ; wba:confidence ?confidence .
-  FILTER(?type != wba:AffordanceHypothesis)
-  OPTIONAL { ?h wba:derivedByRule ?r . ?r wba:ruleName ?rule }
-  OPTIONAL { ?h wba:belief ?belief }
-  OPTIONAL { ?h wba:hasStatus ?status }
-  OPTIONAL { ?h wba:derivedWithRuleset ?set . ?set rdfs:label ?ruleset }
-} ORDER BY ?h"""
+# One pattern a query: the embedded store answers each without rdflib's OPTIONAL joins (one query with four
+# OPTIONALs took 4 s on the dining room's 250 hypotheses), and the values are joined here.
+_HYPOTHESES_QUERY = """SELECT ?h ?pid ?type ?confidence WHERE {
+  ?primitive wba:inScene SCENE ; wba:primitiveId ?pid .
+  ?h wba:onPrimitive ?primitive ; a ?type ; wba:confidence ?confidence .
+}"""
+_HYPOTHESIS_VALUES = {
+    "rule": "?h wba:derivedByRule ?r . ?r wba:ruleName ?value",
+    "belief": "?h wba:belief ?value",
+    "status": "?h wba:hasStatus ?value",
+    "ruleset": "?h wba:derivedWithRuleset ?set . ?set rdfs:label ?value",
+}
 
 
 def _kb_hypotheses(kb, scene_iri) -> list[dict[str, Any]]:
     """The hypotheses on the scene's primitives, one record each (its affordance the most specific type)."""
+    from rdflib import URIRef
+
     from wba_rules.rules.ruleset import AFFORDANCES
 
-    result = kb.query(_HYPOTHESES_QUERY, {"scene": scene_iri}, source="report")
-    records: dict[str, dict[str, Any]] = {}
-    for h, pid, kind, rule, confidence, belief, status, ruleset in result.rows:
-        record = records.setdefault(str(h), {
-            "hypothesis": str(h), "primitive_id": str(pid), "types": [], "rule": rule, "confidence": float(confidence),
-            "belief": None if belief is None else float(belief), "status": status, "ruleset": ruleset})
-        record["types"].append(str(kind))
-    for record in records.values():
-        types = record.pop("types")
+    scene = URIRef(str(scene_iri)).n3()  # an IRI the KB gave: written into the text, which keeps the queries native
+    hypothesis_class = str(WBA.AffordanceHypothesis)
+    found: dict[str, list] = {}
+    for h, pid, kind, confidence in kb.query(_HYPOTHESES_QUERY.replace("SCENE", scene), source="report").rows:
+        found.setdefault(str(h), [str(pid), float(confidence), set()])[2].add(str(kind))
+    values: dict[str, dict[str, Any]] = {name: {} for name in _HYPOTHESIS_VALUES}
+    for name, pattern in _HYPOTHESIS_VALUES.items():
+        text = f"SELECT ?h ?value WHERE {{ ?primitive wba:inScene {scene} . ?h wba:onPrimitive ?primitive . {pattern} }}"
+        for h, value in kb.query(text, source="report").rows:
+            values[name].setdefault(str(h), value)
+    records = []
+    for h in sorted(found):
+        pid, confidence, types = found[h]
+        if hypothesis_class not in types:
+            continue
+        types = sorted(types - {hypothesis_class})
+        belief = values["belief"].get(h)
+        record = {"hypothesis": h, "primitive_id": pid, "rule": values["rule"].get(h), "confidence": confidence,
+                  "belief": None if belief is None else float(belief), "status": values["status"].get(h),
+                  "ruleset": values["ruleset"].get(h)}
         # a reasoned KB also holds the superclasses: the ontology's affordances, or a ruleset's own, come first
         known = [t for t in types if re.split(r"[#/]", t)[-1] in AFFORDANCES or "/affordance/" in t]
         record["affordance"] = sorted(known or types, key=lambda t: ("/affordance/" not in t, t))[0]
-    return list(records.values())
+        records.append(record)
+    return records
 
 
 def _source_cloud(document, kb_location: str) -> tuple[Cloud | None, str | None, Any]:

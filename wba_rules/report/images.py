@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.collections import PolyCollection
+from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.colors import hsv_to_rgb, to_rgb
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
@@ -267,21 +267,32 @@ def _centroids(scene: ReportScene, view: _View, ids: set[str] | None = None) -> 
     return list(zip(chosen, uv))
 
 
-def _candidates(height: float):
-    """Offsets in pixels to try for a label: on its anchor, then rings around it, nearest first."""
-    yield 0.0, 0.0
+def _candidates(height: float) -> np.ndarray:
+    """(C, 2) offsets in pixels to try for a label: on its anchor, then rings around it, nearest first."""
+    offsets = [np.zeros((1, 2))]
     for ring in range(1, _RINGS + 1):
         radius = ring * (height + 2.0)
-        for angle in np.linspace(0, 2 * np.pi, 8 + 4 * ring, endpoint=False) + np.pi / 2:
-            yield radius * 1.6 * math.cos(angle), radius * math.sin(angle)
+        angle = np.linspace(0, 2 * np.pi, 8 + 4 * ring, endpoint=False) + np.pi / 2
+        offsets.append(np.column_stack([radius * 1.6 * np.cos(angle), radius * np.sin(angle)]))
+    return np.concatenate(offsets)
+
+
+def _extents(box: Bbox) -> np.ndarray:
+    return np.array([box.x0, box.y0, box.x1, box.y1])
 
 
 def _place(ax, renderer, items: list[tuple[np.ndarray, str, str, float]], avoid: list[Bbox]) -> None:
     """Write each ``(anchor, text, edge colour, font size)`` at the nearest free spot around its anchor
-    (in the order given; clear of ``avoid``, in pixels), with a thin line back to the anchor when it moved."""
-    placed: list[Bbox] = list(avoid)
-    frame = ax.get_window_extent(renderer)
+    (in the order given; clear of ``avoid``, in pixels), with a thin line back to the anchor when it moved.
+
+    Every spot of a label is tested against every box placed so far at once (a scene's hundreds of
+    labels made that the report's slowest step, one Bbox at a time); boxes touching count as
+    overlapping, as matplotlib's ``Bbox.overlaps`` has it.
+    """
+    placed = np.array([_extents(b) for b in avoid]).reshape(-1, 4)
+    frame = _extents(ax.get_window_extent(renderer))
     to_data = ax.transData.inverted()
+    leaders = []
     for anchor, text, color, size in items:
         at = ax.transData.transform(anchor)
         label = ax.text(anchor[0], anchor[1], text, fontsize=size, ha="center", va="center", clip_on=True, zorder=5,
@@ -289,22 +300,23 @@ def _place(ax, renderer, items: list[tuple[np.ndarray, str, str, float]], avoid:
                               "linewidth": 0.8})
         label.set_in_layout(False)
         extent = label.get_window_extent(renderer).padded(3.0)
-        width, height = extent.width, extent.height
-        choice = None
-        for dx, dy in _candidates(height):
-            box = Bbox.from_bounds(at[0] + dx - width / 2, at[1] + dy - height / 2, width, height)
-            inside = frame.contains(box.x0, box.y0) and frame.contains(box.x1, box.y1)
-            if inside and not any(box.overlaps(other) for other in placed):
-                choice = (dx, dy, box)
-                break
-        if choice is None:  # crowded: on its anchor, over the others
-            choice = (0.0, 0.0, Bbox.from_bounds(at[0] - width / 2, at[1] - height / 2, width, height))
-        dx, dy, box = choice
-        placed.append(box)
-        if dx or dy:
-            moved = to_data.transform(at + [dx, dy])
+        half = np.array([extent.width, extent.height]) / 2
+        offsets = _candidates(extent.height)
+        centres = at + offsets
+        boxes = np.hstack([centres - half, centres + half])  # (C, 4): x0, y0, x1, y1
+        inside = (boxes[:, :2] >= frame[:2]).all(axis=1) & (boxes[:, 2:] <= frame[2:]).all(axis=1)
+        clash = ((boxes[:, None, 0] <= placed[None, :, 2]) & (placed[None, :, 0] <= boxes[:, None, 2])
+                 & (boxes[:, None, 1] <= placed[None, :, 3]) & (placed[None, :, 1] <= boxes[:, None, 3])).any(axis=1)
+        free = np.flatnonzero(inside & ~clash)
+        choice = int(free[0]) if len(free) else 0  # crowded: on its anchor, over the others
+        placed = np.vstack([placed, boxes[choice]])
+        if choice:
+            moved = to_data.transform(centres[choice])
             label.set_position(moved)
-            ax.plot([anchor[0], moved[0]], [anchor[1], moved[1]], color=color, linewidth=0.6, zorder=4)
+            leaders.append(([anchor[0], anchor[1]], moved, color))
+    if leaders:
+        ax.add_collection(LineCollection([[a, b] for a, b, _ in leaders], colors=[c for _, _, c in leaders],
+                                         linewidths=0.6, zorder=4), autolim=False)
 
 
 def _grasps(ax, view: _View, scene: ReportScene) -> None:
@@ -312,10 +324,12 @@ def _grasps(ax, view: _View, scene: ReportScene) -> None:
         return
     positions = np.array([g.position for g in scene.grasps])
     uv, _ = view.project(positions)
-    for g, at in zip(scene.grasps, uv):
-        if g.approach is not None:
-            line, _ = view.project(np.vstack([g.position - _APPROACH_M * g.approach, g.position]))
-            ax.plot(line[:, 0], line[:, 1], color="black", linewidth=1.0, zorder=6)
+    approaching = [g for g in scene.grasps if g.approach is not None]
+    if approaching:  # one collection: a scene has thousands of grasp points
+        ends = np.array([[g.position - _APPROACH_M * g.approach, g.position] for g in approaching])
+        lines, _ = view.project(ends.reshape(-1, 3))
+        ax.add_collection(LineCollection(lines.reshape(-1, 2, 2), colors="black", linewidths=1.0, zorder=6),
+                          autolim=False)
     ax.scatter(uv[:, 0], uv[:, 1], c="black", s=14, zorder=7, linewidths=0)
 
 
