@@ -8,6 +8,7 @@ import contextlib
 import io
 import json
 
+import numpy as np
 import pytest
 
 from wba_rules.cli.main import main
@@ -15,9 +16,9 @@ from wba_rules.kb import KnowledgeBase
 from wba_rules.simulation.clear_path import run_clear_path
 from wba_rules.validation.oacs import list_oacs
 
-DECISIONS = {"validated", "rejected", "hypothesized", "no contact"}
+DECISIONS = {"validated", "rejected", "hypothesized", "no contact", "unreachable"}
 KEYS = {"primitive", "scene", "affordance", "strategy", "force_n", "threshold_n", "belief_before", "belief_after",
-        "decision", "executed", "sim_body"}
+        "decision", "executed", "sim_body", "contact", "approach", "grasp_point", "base_pose", "joints"}
 
 
 @pytest.fixture(scope="module")
@@ -85,3 +86,39 @@ def test_wba_demo_clear_path_writes_its_log(runs, tmp_path):
         colours = {c for _, c in board.getcolors(1 << 20)}
         assert (220, 40, 40) in colours and (220, 140, 40) in colours  # a chosen primitive, a force bar
     assert main(["demo", "clear-path", "--log", str(tmp_path / "no" / "such" / "run.json")]) == 2
+
+
+@pytest.mark.parametrize("fixed", [False, True])
+def test_every_probe_is_reached_from_its_base_pose_by_the_arm(runs, fixed):
+    """Forward kinematics of the logged joints from the logged base pose puts the hand on the contact (issue 13,
+    point 4): what the probe touched, it touched from where the placement put the robot."""
+    from wba_rules.reach import SHIPPED_URDF, build_map, load_robot
+    from wba_rules.reach.placement import base_pose_matrix
+
+    robot = load_robot(SHIPPED_URDF)
+    floor_from_base = build_map(robot).floor_from_base
+    probed = [s for s in runs[fixed][0]["steps"] if s["decision"] != "unreachable"]
+    assert probed and all(s["base_pose"] and s["joints"] for s in probed)
+    for step in probed:
+        hand = base_pose_matrix(*step["base_pose"]) @ floor_from_base @ robot.forward(step["joints"])
+        assert np.linalg.norm(hand[:3, 3] - step["contact"]) < 0.006, step
+        assert np.linalg.norm(np.subtract(step["base_pose"][:2], step["contact"][:2])) > 0.2  # not inside it
+    for step in runs[fixed][0]["steps"]:
+        if step["decision"] == "unreachable":
+            assert step["base_pose"] is None and step["force_n"] is None and not step["executed"]
+
+
+def test_each_oac_acts_from_where_its_validation_stood_and_the_lift_takes_an_eq5_grasp_point(runs):
+    log, oacs, _ = runs[False]
+    executed = {s["primitive"] + s["scene"]: s for s in log["steps"] if s["executed"]}
+    assert len(oacs) == len(executed) == 3
+    for oac in oacs:
+        step = next(s for s in executed.values() if oac["primitive"].startswith(s["scene"])
+                    and oac["primitive_id"] == s["primitive"])
+        pose = oac["parameters"]["base_pose"]
+        assert [pose["x"], pose["y"], pose["yaw"]] == pytest.approx(step["base_pose"])
+        assert pose["observation"].startswith(oac["preconditions"][0]["hypothesis"] + "/observation/")
+    lift = next(s for s in executed.values() if s["affordance"] == "Lift")
+    assert lift["grasp_point"].startswith(lift["scene"] + "/") and "/grasp/" in lift["grasp_point"]
+    assert lift["contact"] == pytest.approx(next(o for o in oacs if o["action"] == "lift")
+                                            ["parameters"]["grasp_points"][0], abs=1e-9)

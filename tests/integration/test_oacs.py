@@ -12,7 +12,7 @@ from rdflib import URIRef
 from tests.conftest import REPO
 from tests.helpers import absolute_extends
 from wba_rules.cli.main import main
-from wba_rules.errors import FormatError
+from wba_rules.errors import FormatError, ObservationError
 from wba_rules.rules import derive_into, load_ruleset
 from wba_rules.validation import Observation, belief_rows, hypothesis_record, observe
 from wba_rules.validation.oacs import FORMAT_VERSION, list_oacs, oac_iri, oacs_document, read_oacs, write_oacs
@@ -97,17 +97,57 @@ def test_re_deriving_keeps_the_oacs_in_step_with_the_statuses(kb, tmp_path):
 def test_the_oac_document_round_trips_and_bad_files_are_refused(kb, tmp_path):
     observe(kb, _best(kb, "Push")["hypothesis"], Observation("1b", force_n=0.0, source="robot:armar3"))
     document = oacs_document(kb, generated_at="2026-12-15T10:00:00+00:00")
-    assert document["format"] == "wba-rules/oacs" and document["format_version"] == FORMAT_VERSION == 2
+    assert document["format"] == "wba-rules/oacs" and document["format_version"] == FORMAT_VERSION == 3
     path = tmp_path / "oacs.json"
     write_oacs(document, path)
     assert read_oacs(path) == json.loads(json.dumps(document))
+    older = {**document, "format_version": 2}  # a version 2 file (no observed base pose) still reads
+    path.write_text(json.dumps(older))
+    assert read_oacs(path) == older
     bad = tmp_path / "bad.json"
+    observed = {**document["oacs"][0], "parameters": {**document["oacs"][0]["parameters"],
+                                                     "base_pose": {"x": 1.0, "y": 2.0, "yaw": 0.5}}}
     for data, message in (({"format": "other"}, "not an OAC file"),
-                          ({**document, "format_version": 3}, "format_version 3 is not supported"),
+                          ({**document, "format_version": 4}, "format_version 4 is not supported"),
+                          ({**document, "oacs": [observed]}, r"oacs\[0\]\.parameters\.base_pose"),
                           ({**document, "oacs": [{**document["oacs"][0], "action": "dance"}]}, r"oacs\[0\]\.action")):
         bad.write_text(json.dumps(data))
         with pytest.raises(FormatError, match=message):
             read_oacs(bad)
+
+
+def test_an_oac_acts_from_the_base_pose_its_validation_was_made_from(kb):
+    """An observation that says where the robot stood puts that pose on the OAC it validates (format 3), and a
+    base pose that is no three finite numbers is refused with nothing written."""
+    push = _best(kb, "Push")["hypothesis"]
+    before = kb.export("nt")
+    with pytest.raises(ObservationError, match="base_pose must be three finite numbers X,Y,YAW"):
+        observe(kb, push, Observation("1b", force_n=0.0, base_pose=(1.0, float("nan"), 0.0)))
+    assert kb.export("nt") == before
+    update = observe(kb, push, Observation("1b", force_n=0.0, base_pose=(0.4, -0.2, 1.5)))
+    (oac,) = list_oacs(kb)
+    assert oac["parameters"]["base_pose"] == {"x": 0.4, "y": -0.2, "yaw": 1.5, "observation": update.observation}
+    stored = kb.query("SELECT ?b WHERE { ?o wba:basePose ?b }", {"o": URIRef(update.observation)}).column("b")
+    assert [tuple(float(v) for v in str(b).split()) for b in stored] == [(0.4, -0.2, 1.5)]
+    assert kb.validate()[0]
+    assert oacs_document(kb)["oacs"][0]["parameters"]["base_pose"]["observation"] == update.observation
+
+
+def test_wba_observe_base_gives_the_oac_its_base_pose(hypotheses_kb_file, capsys):
+    from wba_rules.kb import KnowledgeBase
+
+    path = str(hypotheses_kb_file)
+    with KnowledgeBase.open(path) as store:
+        push = _best(store, "Push")["hypothesis"]
+    assert main(["observe", "--kb", path, push, "--strategy", "1b", "--force-n", "0", "--base", "1,2,0.25"]) == 0
+    capsys.readouterr()
+    assert main(["oac", "list", "--kb", path, "--format", "json"]) == 0
+    (oac,) = json.loads(capsys.readouterr().out)
+    pose = oac["parameters"]["base_pose"]
+    assert (pose["x"], pose["y"], pose["yaw"]) == (1.0, 2.0, 0.25)
+    assert main(["observe", "--kb", path, push, "--strategy", "1b", "--force-n", "0", "--base", "1,2"]) == 2
+    err = capsys.readouterr().err
+    assert "--base" in err and len(err.strip().splitlines()) == 1
 
 
 def test_wba_oac_list_show_export(hypotheses_kb_file, capsys, tmp_path):

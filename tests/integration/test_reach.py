@@ -324,6 +324,9 @@ def test_reach_errors_are_one_line_and_write_nothing(tmp_path, small_map, kb_fil
     _fails(capsys, [*place_argv, "--kb", str(kb_file), "--grasp", "P002/grasp/7"], "no grasp point 'P002/grasp/7'",
            "P00")
     _fails(capsys, [*place_argv, "--position", "0,0,1"], "--position and --approach go together")
+    for tolerance in ("-5", "nan", "200"):
+        _fails(capsys, [*place_argv, "--position", "0.85,0,0.85", "--approach", "0,0,-1", "--approach-tolerance-deg",
+                        tolerance], "approach_tolerance_deg", "must be in (0, 180] degrees")
     assert not out.exists() and not image.exists()
 
 
@@ -363,7 +366,7 @@ def test_a_recorded_placement_goes_onto_the_oacs_of_its_primitive(tmp_path, smal
     with KnowledgeBase.open(kb_path) as kb:
         assert len(kb.query("SELECT ?pl WHERE { ?pl a wba:BasePlacement }").rows) == 1
     assert main(["oac", "export", "--kb", str(kb_path), "-o", str(tmp_path / "oacs.json")]) == 0
-    assert read_oacs(tmp_path / "oacs.json")["format_version"] == 2  # the schema knows base_pose
+    assert read_oacs(tmp_path / "oacs.json")["format_version"] == 3  # the schema knows base_pose
     capsys.readouterr()
     _fails(capsys, ["reach", "place", "--position", "0.85,0,0.85", "--approach", "0,0,-1", "--map",
                     str(small_map.path), "--record"], "--record keeps the placement of a grasp point")
@@ -413,3 +416,18 @@ def test_a_ruleset_names_its_robot_model_and_reach_build_takes_it(tmp_path, caps
     _fails(capsys, ["reach", "build", "--ruleset", str(REPO / "rulesets" / "small-humanoid.yaml")],
            "names no robot model")
     _fails(capsys, ["reach", "build"], "give the robot one way")
+
+
+def test_a_wide_approach_tolerance_reaches_where_the_exact_approach_cannot(small_map, arm):
+    """Low in front of the robot the hand cannot point horizontally, but it gets within 45 degrees of it; with that
+    tolerance (a push), inverse kinematics aims at the nearest direction the voxel's samples took, not at the
+    exact one it cannot reach, and the solution is checked by forward kinematics against the wanted approach."""
+    grasp, wanted = np.array([2.0, -0.3, 0.35]), np.array([1.0, 0.0, 0.0])
+    with pytest.raises(PlacementError):
+        place(small_map, arm, grasp, wanted)  # the map's own tolerance: no horizontal approach at this height
+    placement = place(small_map, arm, grasp, wanted, approach_tolerance_deg=45.0)
+    hand = base_pose_matrix(*placement.base) @ arm.floor_from_base @ arm.forward(placement.joints)
+    assert np.linalg.norm(hand[:3, 3] - grasp) < 0.005
+    axis = hand[:3, :3] @ small_map.approach_axis
+    off = np.degrees(np.arccos(np.clip(axis @ wanted, -1, 1)))
+    assert off == pytest.approx(placement.approach_error_deg, abs=1e-6) and off <= 45.0

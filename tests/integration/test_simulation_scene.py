@@ -1,6 +1,6 @@
 """The clear-path scene in MuJoCo, seen by ray-cast depth and decomposed by the library's own
 perception (issue 11, point 7: sensing and perception). What a person sees in the scene: the
-floor, the chair's back, the box's front face, the lying pipe; never the simulator's truth."""
+floor, the chair's back, the box's front face, the standing pipe; never the simulator's truth."""
 
 from __future__ import annotations
 
@@ -56,12 +56,12 @@ def test_the_obstacles_are_found_where_they_stand_with_push_and_lift_hypotheses(
     box = scene.body_position("box")
     fronts = [p for p in _near(extraction.primitives, box[:2]) if p.type == "plane" and abs(p.normal[2]) < 0.1]
     assert fronts and "Push" in by_id[max(fronts, key=lambda p: p.area).id]
-    # the pipe: a lying cylinder of 5 cm radius, liftable
+    # the pipe: an upright cylinder of 5 cm radius, liftable
     pipe = scene.body_position("pipe")
     cylinders = [p for p in _near(extraction.primitives, pipe[:2], 0.5) if p.type == "cylinder"]
     assert cylinders
     largest = max(cylinders, key=lambda p: p.inlier_count)
-    assert largest.radius == pytest.approx(0.05, rel=0.15) and abs(largest.axis[2]) < 0.2
+    assert largest.radius == pytest.approx(0.05, rel=0.15) and abs(largest.axis[2]) > 0.98
     assert "Lift" in by_id[largest.id]
 
 

@@ -69,6 +69,9 @@ def register(commands) -> None:
                        help="the base's outline: a circle's radius or a rectangle's length x width, metres "
                        "(default: from the URDF's root link)")
     place.add_argument("--yaw-steps", type=int, default=36, metavar="K", help="headings tried (default 36)")
+    place.add_argument("--approach-tolerance-deg", type=float, default=None, metavar="DEG",
+                       help="how far the hand's approach may be from the grasp's (default: the map's direction bins' "
+                       "spacing; a push may allow 45)")
     place.add_argument("--image", default=None, metavar="FILE.png",
                        help="also draw the candidate poses as fans coloured by rating (the paper's Fig. 7)")
     place.add_argument("--record", action="store_true", help="keep the placement in the KB (a wba:BasePlacement "
@@ -187,14 +190,16 @@ def _place(args: argparse.Namespace) -> int:
             else:
                 primitives = scene_primitives(kb, args.scene)
             placement = place(reach_map, robot, position, approach, primitives=primitives, footprint=footprint,
-                              yaw_steps=args.yaw_steps, grasp_id=name)
+                              yaw_steps=args.yaw_steps, grasp_id=name,
+                          approach_tolerance_deg=args.approach_tolerance_deg)
             if args.record:
                 from wba_rules.reach.record import record_placement
 
                 info(f"kept the placement as <{record_placement(kb, target, placement, robot.urdf_sha256)}>")
     else:
         placement = place(reach_map, robot, position, approach, primitives=primitives, footprint=footprint,
-                          yaw_steps=args.yaw_steps, grasp_id=name)
+                          yaw_steps=args.yaw_steps, grasp_id=name,
+                          approach_tolerance_deg=args.approach_tolerance_deg)
     if args.image:
         write_placement_image(placement, args.image, footprint=footprint or reach_map.footprint)
         info(f"wrote {args.image}")

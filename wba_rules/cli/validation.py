@@ -35,6 +35,8 @@ def register(commands) -> None:
     observe.add_argument("--applied-force-n", type=float, default=None, metavar="A",
                          help="the magnitude of the force applied along the direction")
     observe.add_argument("--contact", default=None, metavar="X,Y,Z", help="the contact point, world frame, metres")
+    observe.add_argument("--base", default=None, metavar="X,Y,YAW", help="where the robot's base stood: x, y (world "
+                         "frame, metres) and yaw (radians); the OAC of a hypothesis it validates acts from there")
     observe.add_argument("--duration-s", type=float, default=None, metavar="T")
     observe.add_argument("--time", default=None, metavar="ISO", help="when it started, ISO 8601 with a time zone "
                          "(default: now)")
@@ -106,7 +108,8 @@ def _observe(args: argparse.Namespace) -> int:
         observation = Observation(args.strategy, force_n=args.force_n,
                                   direction=_vector(args.direction, "--direction"),
                                   applied_force_n=args.applied_force_n, displacement_m=args.displacement_m,
-                                  contact_point=_vector(args.contact, "--contact"), duration_s=args.duration_s,
+                                  contact_point=_vector(args.contact, "--contact"),
+                                  base_pose=_vector(args.base, "--base"), duration_s=args.duration_s,
                                   time=args.time, source=args.source).checked("observe")
     except ObservationError as exc:
         message = exc.message

@@ -11,7 +11,7 @@ from rdflib.namespace import DefinedNamespace, Namespace
 __all__ = ["WBA", "ONTOLOGY_IRI", "ONTOLOGY_VERSION_IRI", "ONTOLOGY_VERSION", "DATA", "PREFIXES", "ALIGNMENTS"]
 
 ONTOLOGY_IRI = "https://w3id.org/wba-rules/ontology"
-ONTOLOGY_VERSION = "0.3.0"
+ONTOLOGY_VERSION = "0.4.0"
 ONTOLOGY_VERSION_IRI = f"{ONTOLOGY_IRI}/{ONTOLOGY_VERSION}"
 # Alignment modules shipped in ontology/: name -> (ontology IRI, file name).
 ALIGNMENTS = {"soma": (f"{ONTOLOGY_IRI}/soma-alignment", "wba-soma.ttl")}
@@ -50,6 +50,7 @@ class WBA(DefinedNamespace):
     ValidationStrategy: URIRef
     actsOn: URIRef
     appliedForceN: URIRef
+    basePose: URIRef
     baseX: URIRef
     baseY: URIRef
     baseYaw: URIRef

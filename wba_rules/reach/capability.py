@@ -209,6 +209,14 @@ class ReachMap:
         return np.asarray(self.header["floor_from_base"], dtype=np.float64)
 
     @property
+    def heights_m(self) -> tuple[float, float]:
+        """The lowest and highest voxel centres above the floor: the heights the hand reaches, within a voxel."""
+        if not len(self.centers):
+            return (float("nan"), float("nan"))
+        z = self.centers @ self.floor_from_base[2, :3] + self.floor_from_base[2, 3]
+        return float(z.min()), float(z.max())
+
+    @property
     def bin_spacing_deg(self) -> float:
         """The mean angle between neighbouring direction bins: sqrt(4 pi / B) radians."""
         return float(np.degrees(np.sqrt(4 * np.pi / len(self.directions))))

@@ -486,6 +486,9 @@ def place(reach_map: ReachMap, robot: RobotChain, position, approach, *, primiti
     footprint = footprint or reach_map.footprint
     height = reach_map.height_m if height_m is None else float(height_m)
     grid = float(grid_m or reach_map.voxel_m)
+    if approach_tolerance_deg is not None and not 0 < approach_tolerance_deg <= 180:  # NaN fails too
+        raise ParameterError(f"must be in (0, 180] degrees, got {approach_tolerance_deg!r}",
+                             source="approach_tolerance_deg")
     tolerance = float(approach_tolerance_deg or reach_map.bin_spacing_deg)
     index = _index(reach_map)
     where = f"{grasp_id} at ({grasp[0]:.3f}, {grasp[1]:.3f}, {grasp[2]:.3f})"
@@ -560,24 +563,32 @@ def place(reach_map: ReachMap, robot: RobotChain, position, approach, *, primiti
     for attempt, k in enumerate(ranked[:max_ik_attempts], start=1):
         floor_from_world = np.linalg.inv(base_pose_matrix(*poses[k]))
         base_from_world = base_from_floor @ floor_from_world
+        world_from_base = np.linalg.inv(base_from_world)
         target = base_from_world[:3, :3] @ grasp + base_from_world[:3, 3]
         direction = base_from_world[:3, :3] @ wanted
-        result = robot.solve_ik(target, direction, seed=reach_map.seed(int(candidates.rows[k])),
-                                approach_axis=reach_map.approach_axis, tolerance_m=min(tolerance_m, 1e-3),
-                                approach_tolerance_deg=min(tolerance, 5.0))
-        world_from_base = np.linalg.inv(base_from_world)
-        reached = world_from_base @ robot.forward(result.joints) @ np.append(np.zeros(3), 1.0)
-        error = float(np.linalg.norm(reached[:3] - grasp))
-        if error <= tolerance_m and (fallback is None or result.approach_error_deg < fallback[1].approach_error_deg):
-            fallback = (k, result, reached[:3], error, attempt)
-        if error <= tolerance_m and result.approach_error_deg <= tolerance:
+        row = int(candidates.rows[k])
+        # The approach asked for first; where the arm cannot take it exactly (the edge of the workspace, with a
+        # wide tolerance), the nearest direction this voxel's samples took, which the map says it can.
+        hit = np.flatnonzero(reach_map.coverage[row])
+        for aim in (direction, reach_map.directions[hit[np.argmax(reach_map.directions[hit] @ direction)]]):
+            result = robot.solve_ik(target, aim, seed=reach_map.seed(row), approach_axis=reach_map.approach_axis,
+                                    tolerance_m=min(tolerance_m, 1e-3), approach_tolerance_deg=min(tolerance, 5.0))
+            pose = world_from_base @ robot.forward(result.joints)
+            reached = pose[:3, 3]
+            error = float(np.linalg.norm(reached - grasp))
+            off = float(np.degrees(np.arccos(np.clip(pose[:3, :3] @ reach_map.approach_axis @ wanted, -1.0, 1.0))))
+            if error <= tolerance_m and (fallback is None or off < fallback[2]):
+                fallback = (k, result, off, reached, error, attempt)
+            if error <= tolerance_m:
+                break
+        if fallback is not None and fallback[0] == k and fallback[2] <= tolerance:
             break
     if fallback is None:
         raise PlacementError(f"{where}: inverse kinematics reached it from none of the "
                              f"{min(len(ranked), max_ik_attempts)} best base poses", source=source)
-    k, result, reached, error, attempt = fallback
+    k, result, off, reached, error, attempt = fallback
     return Placement(base=(float(poses[k, 0]), float(poses[k, 1]), float(poses[k, 2])),
                      score=float(candidates.score[k]), joints=result.joints, joint_names=robot.joint_names,
-                     ee_position=reached, position_error_m=error, approach_error_deg=result.approach_error_deg,
+                     ee_position=reached, position_error_m=error, approach_error_deg=off,
                      grasp_position=grasp, grasp_approach=wanted, candidates=candidates, obstacles=obstacles,
                      query_ms=(time.perf_counter() - started) * 1000, ik_attempts=attempt)

@@ -16,21 +16,32 @@ The robot stands at the start and follows the paper's strategy (Sec. III-A):
    way to it. A probe that touches nothing records no observation, and that primitive's place
    (``no_contact_m`` around it) is not tried again for that affordance. An affordance rejected once stays
    rejected at that place, ``same_place_m`` around it, in later scenes.
-5. **Validate** with the rule's strategy: the push probe along the plane's inward normal, or
-   the grasp-and-lift probe at the primitive's centroid (:mod:`~wba_rules.simulation.probe`),
-   up to 1.5 times the rule's threshold. An undecided hypothesis is tested again, up to three
-   times.
-6. **Execute** a validated affordance. A push sets the object aside: the hand holds what it
+5. **Place** the robot (:mod:`~wba_rules.reach`): a base pose on the floor from which the arm reaches
+   the contact, found by inverse reachability on the capability map of the ruleset's robot model,
+   clear of every primitive's footprint and checked by inverse kinematics. A push touches the
+   plane at the point nearest its centroid that the hand reaches, along its inward normal; a lift
+   takes the primitive at one of its Eq. 5 grasp points (from the KB), the nearest to its centroid
+   that the arm reaches, along that point's approach, and the placement is kept in the KB
+   (``wba:BasePlacement``). Each observation records the base pose it was made from, so the OAC of
+   a validated affordance carries it as ``base_pose``. A contact no base pose reaches is
+   "unreachable": no probe, and that place is not tried again for that affordance.
+6. **Validate** with the rule's strategy: the push probe, or the grasp-and-lift probe
+   (:mod:`~wba_rules.simulation.probe`), at that contact, up to 1.5 times the rule's threshold.
+   An undecided hypothesis is tested again, up to three times.
+7. **Execute** a validated affordance. A push sets the object aside: the hand holds what it
    touched (a weld at the primitive's centroid, so that the push does not slip off a corner)
    and drives it sideways, away from the corridor's centre line, ``push_aside_m``, with at most
    the validated push force. A lift carries it up 20 cm and ``carry_aside_m`` sideways, and puts
    it down.
-7. **Repeat** until nothing blocks (the path is clear), or what blocks has no open movable
+8. **Repeat** until nothing blocks (the path is clear), or what blocks has no open movable
    hypothesis left (blocked by a fixed obstacle), or ``max_steps``.
 
 Each step is logged: ``{"primitive", "affordance", "strategy", "force_n", "threshold_n",
-"belief_before", "belief_after", "decision", "executed", "sim_body"}``; ``sim_body`` is the
-body the probe touched, read from the simulator for evaluation only.
+"belief_before", "belief_after", "decision", "executed", "sim_body", "contact", "approach",
+"grasp_point", "base_pose", "joints"}``: the contact and approach the probe used (world frame), the
+grasp point's IRI (a lift; None for a push), the base pose ``[x, y, yaw]`` it was reached from and
+the arm's joint values that reach it from there (None when unreachable); ``sim_body`` is the body the probe touched, read from the simulator for
+evaluation only.
 """
 
 from __future__ import annotations
@@ -66,6 +77,8 @@ class ClearPathSettings:
     max_tries: int = 3
     view_targets_y: tuple[float, ...] = field(default=(-1.0, 0.0, 1.0))
     image_size: tuple[int, int] = (320, 240)
+    push_approach_tolerance_deg: float = 45.0  # a palm presses along the push within this of its approach axis
+    max_grasp_tries: int = 8  # contacts tried for a placement, nearest the primitive's centroid first
 
 
 def perceive(scene: ClearPathScene, settings: ClearPathSettings, seed: int = 0):
@@ -111,14 +124,15 @@ def _push_direction(primitive) -> np.ndarray:
     return away / np.linalg.norm(away)
 
 
-def _body_under(scene: ClearPathScene, point) -> str | None:
-    """The body a hand closing at ``point`` takes: the first geom a ray from 0.5 m above meets."""
+def _body_at(scene: ClearPathScene, point, approach) -> str | None:
+    """The body a hand closing at ``point`` along ``approach`` takes: the first geom a ray meets, cast
+    along the approach from 0.3 m before the point."""
     import mujoco
 
     geom = np.array([-1], dtype=np.int32)
-    origin = np.asarray(point, dtype=np.float64) + [0.0, 0.0, 0.5]
-    distance = mujoco.mj_ray(scene.model, scene.data, origin, np.array([0.0, 0.0, -1.0]), None, 1,
-                             _body_id(scene, "probe"), geom)
+    approach = np.asarray(approach, dtype=np.float64) / np.linalg.norm(approach)
+    origin = np.asarray(point, dtype=np.float64) - 0.3 * approach
+    distance = mujoco.mj_ray(scene.model, scene.data, origin, approach, None, 1, _body_id(scene, "probe"), geom)
     if distance < 0 or geom[0] < 0:
         return None
     body = int(scene.model.geom_bodyid[geom[0]])
@@ -148,6 +162,79 @@ def _carry_aside(scene: ClearPathScene, body: str, grasp_point, threshold_n: flo
           max_force_n=threshold_n, ramp_s=0.5, hold_s=6.0, settle_steps=1000)
 
 
+@dataclass(frozen=True)
+class _Contact:
+    """Where and how the probe touches a primitive, and where the robot stands for it."""
+
+    point: np.ndarray
+    approach: np.ndarray
+    placement: Any = None  # a wba_rules.reach.Placement, or None: unreachable
+    grasp: Any = None  # the GraspPointRecord of a lift
+
+
+class _Reach:
+    """The ruleset's robot model and its capability map (from the cache after the first build)."""
+
+    def __init__(self, ruleset) -> None:
+        from wba_rules.reach import SHIPPED_URDF, build_map, load_robot
+
+        self.robot = load_robot(ruleset.robot_model or SHIPPED_URDF)
+        self.map = build_map(self.robot)
+
+    def place(self, point, approach, primitives, name: str, tolerance_deg: float | None = None):
+        from wba_rules.errors import PlacementError
+        from wba_rules.reach import place
+
+        try:
+            return place(self.map, self.robot, point, approach, primitives=primitives, grasp_id=name,
+                         approach_tolerance_deg=tolerance_deg)
+        except PlacementError:
+            return None
+
+
+def _spread(points: np.ndarray, start: np.ndarray, count: int, spacing_m: float) -> list[np.ndarray]:
+    """Up to ``count`` of ``points``, nearest ``start`` first, each ``spacing_m`` from those taken before it."""
+    taken: list[np.ndarray] = []
+    for k in np.argsort(np.linalg.norm(points - start, axis=1), kind="stable"):
+        if all(np.linalg.norm(points[k] - t) >= spacing_m for t in taken):
+            taken.append(points[k])
+            if len(taken) == count:
+                break
+    return taken
+
+
+def _contact(reach: _Reach, kb, scene_iri, p, pts: np.ndarray, affordance: str, primitives,
+             settings: ClearPathSettings) -> _Contact:
+    """Where the probe touches ``p`` (``pts``: its inliers, world frame) and the placement that reaches it.
+
+    A push touches the point of the face nearest its centroid among those at heights the hand reaches
+    (a 40 cm box's centroid is lower than ARMAR-III's hand gets), along the push direction, with the hand's
+    approach axis within ``push_approach_tolerance_deg`` of it (a palm pushes; it need not point); a lift takes
+    the grasp point nearest the centroid that a base pose reaches, along its approach. The placement is
+    None when no candidate is reachable."""
+    centroid = np.asarray(p.centroid, dtype=np.float64)
+    tries = settings.max_grasp_tries
+    if affordance == "Push":
+        direction = _push_direction(p)
+        low, high = reach.map.heights_m
+        candidates = _spread(pts[(pts[:, 2] >= low) & (pts[:, 2] <= high)], centroid, tries, 0.05)
+        for k, point in enumerate(candidates):
+            placement = reach.place(point, direction, primitives, f"{p.id}'s contact {k}",
+                                    settings.push_approach_tolerance_deg)
+            if placement is not None:
+                return _Contact(point, direction, placement)
+        return _Contact(candidates[0] if candidates else centroid, direction)
+    grasps = sorted(kb.grasp_points(primitive=kb.resolve_primitive(p.id, scene_iri)),
+                    key=lambda g: (float(np.linalg.norm(np.asarray(g.position) - centroid)), g.index))
+    for grasp in grasps[:tries]:
+        placement = reach.place(grasp.position, grasp.approach, primitives, f"{p.id}/grasp/{grasp.index}")
+        if placement is not None:
+            return _Contact(np.asarray(grasp.position), np.asarray(grasp.approach), placement, grasp)
+    if grasps:
+        return _Contact(np.asarray(grasps[0].position), np.asarray(grasps[0].approach), None, grasps[0])
+    return _Contact(centroid, np.array([0.0, 0.0, -1.0]))
+
+
 def run_clear_path(*, fixed_box: bool = False, kb=None, ruleset=None, seed: int = 0,
                    settings: ClearPathSettings | None = None,
                    report: Callable[[str], None] | None = None, keep_frames: bool = False) -> dict[str, Any]:
@@ -164,6 +251,7 @@ def run_clear_path(*, fixed_box: bool = False, kb=None, ruleset=None, seed: int 
 
     from wba_rules.kb import KnowledgeBase
     from wba_rules.perception.records import PrimitivesDocument
+    from wba_rules.reach.record import record_placement
     from wba_rules.rules import derive_into, load_ruleset
     from wba_rules.simulation.probe import grasp_probe, push_probe
     from wba_rules.validation import belief_rows, hypothesis_record, observe
@@ -174,6 +262,7 @@ def run_clear_path(*, fixed_box: bool = False, kb=None, ruleset=None, seed: int 
     own_kb = kb is None
     kb = KnowledgeBase.open() if own_kb else kb
     scene = clear_path_scene(fixed_box=fixed_box)
+    reach = _Reach(ruleset)
     steps: list[dict[str, Any]] = []
     rejected: list[tuple[str, np.ndarray, float]] = []  # (affordance, where, how far around) not to try again
     scenes, path_clear, blocked = 0, False, False
@@ -242,39 +331,51 @@ def run_clear_path(*, fixed_box: bool = False, kb=None, ruleset=None, seed: int 
                 frames[-1]["chosen"] = pts
             record = hypothesis_record(kb, hypothesis)
             before, status, tries, reading = record.belief, "hypothesized", 0, None
+            contact = _contact(reach, kb, scene_iri, p, pts, affordance, extraction.primitives, settings)
+            if contact.placement is None:
+                status = "unreachable"  # no base pose reaches it: nothing is touched, and this place is left alone
+            elif contact.grasp is not None:  # kept before validation: the lift's OAC then carries it
+                record_placement(kb, contact.grasp, contact.placement, reach.robot.urdf_sha256)
             while status == "hypothesized" and tries < settings.max_tries:
                 if affordance == "Push":
-                    reading = push_probe(scene, p.centroid, _push_direction(p), max_force_n=1.5 * record.threshold_n)
+                    reading = push_probe(scene, contact.point, contact.approach, max_force_n=1.5 * record.threshold_n)
                 else:
-                    body = _body_under(scene, p.centroid)
-                    reading = None if body is None else grasp_probe(scene, body, p.centroid,
+                    body = _body_at(scene, contact.point, contact.approach)
+                    reading = None if body is None else grasp_probe(scene, body, contact.point,
                                                                     max_force_n=1.5 * record.threshold_n)
                 if reading is None or reading.body is None:
                     status = "no contact"  # nothing to read: no observation, and this place is left alone
                     break
-                update = observe(kb, hypothesis, reading.observation(record.strategy))
+                observation = reading.observation(record.strategy, base_pose=contact.placement.base)
+                update = observe(kb, hypothesis, observation)
                 status, tries = update.status, tries + 1
             executed = False
             if status == "validated":
                 if affordance == "Push":
                     _push_aside(scene, reading.body, pts, record.threshold_n, settings)
                 else:
-                    _carry_aside(scene, reading.body, p.centroid, record.threshold_n, settings)
+                    _carry_aside(scene, reading.body, contact.point, record.threshold_n, settings)
                 executed = True
-            else:  # rejected, undecided after max_tries, or not touched: not tried here again
+            else:  # rejected, undecided after max_tries, unreachable or not touched: not tried here again
                 rejected.append((affordance, np.asarray(p.centroid),
                                  settings.no_contact_m if status == "no contact" else settings.same_place_m))
             after = hypothesis_record(kb, hypothesis).belief
             step = {"primitive": p.id, "scene": str(scene_iri), "affordance": affordance, "strategy": record.strategy,
                     "force_n": None if reading is None else reading.resistance_n, "threshold_n": record.threshold_n,
                     "belief_before": before, "belief_after": after, "decision": status, "executed": executed,
-                    "sim_body": None if reading is None else reading.body}
+                    "sim_body": None if reading is None else reading.body,
+                    "contact": [float(v) for v in contact.point], "approach": [float(v) for v in contact.approach],
+                    "grasp_point": None if contact.grasp is None else contact.grasp.iri,
+                    "base_pose": None if contact.placement is None else [float(v) for v in contact.placement.base],
+                    "joints": None if contact.placement is None else [float(v) for v in contact.placement.joints]}
             steps.append(step)
             timings["step_s"].append(time.perf_counter() - clock)
             report(f"step {len(steps)}: {affordance} {p.id} by {record.strategy}: "
                    + (f"{reading.resistance_n:.1f} N against {record.threshold_n:.1f} N" if reading else "no reading")
                    + f"; belief {before:.2f} -> {after:.2f}, {status}"
                    + (", executed" if executed else "")
+                   + (f", from base ({step['base_pose'][0]:.2f}, {step['base_pose'][1]:.2f}, "
+                      f"{math.degrees(step['base_pose'][2]):.0f} deg)" if step["base_pose"] else "")
                    + (f" (touched: {step['sim_body']})" if step["sim_body"] else ""))
     finally:
         if own_kb:

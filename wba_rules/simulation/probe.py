@@ -42,11 +42,13 @@ class ProbeReading:
     contact_point: tuple[float, float, float] | None
     body: str | None
 
-    def observation(self, strategy: str, time: str | None = None, source: str = "simulator:mujoco") -> Observation:
-        """The reading as a validation observation of ``strategy`` (1a, 1b, 2a or 2b)."""
+    def observation(self, strategy: str, time: str | None = None, source: str = "simulator:mujoco",
+                    base_pose=None) -> Observation:
+        """The reading as a validation observation of ``strategy`` (1a, 1b, 2a or 2b), made from ``base_pose``
+        (x, y, yaw) when given."""
         return Observation(strategy, force_n=self.resistance_n, direction=self.direction,
                            applied_force_n=self.applied_n, contact_point=self.contact_point,
-                           duration_s=self.duration_s, time=time, source=source)
+                           base_pose=base_pose, duration_s=self.duration_s, time=time, source=source)
 
 
 def push_probe(scene: ClearPathScene, contact_point, direction, *, max_force_n: float, ramp_s: float = 1.5,

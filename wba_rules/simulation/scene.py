@@ -1,7 +1,9 @@
 """The clear-path scene of the seed paper's experiment (Sec. III-A), as MuJoCo XML.
 
 A floor, and between the robot's start (the origin, looking along +x) and its goal (4 m
-ahead) three obstacles: a chair (a seat, a back and four legs), a box and a lying pipe. The
+ahead) three obstacles: a chair (a seat, a back and four legs), a box and a pipe standing on its
+end (ARMAR-III's hand reaches no lower than about 0.28 m above the floor, by the shipped URDF's
+capability map: a pipe lying on the floor, 10 cm high, could not be grasped). The
 bodies are named ``chair``, ``box`` and ``pipe``; each is free to move (a free joint), except
 the box with ``fixed_box``, which is welded to the world. Sizes are those of everyday objects
 (a 45 cm chair seat, a 40 cm box, a pipe 5 cm in radius and 0.7 m long), so that an ARMAR-III-sized
@@ -59,9 +61,9 @@ def _xml(fixed_box: bool) -> str:
       {box_joint}
       <geom name="box_geom" type="box" size="0.2 0.2 0.2" mass="3" rgba="0.7 0.5 0.3 1"/>
     </body>
-    <body name="pipe" pos="3.0 0.1 0.05">
+    <body name="pipe" pos="3.0 0.1 0.35">
       <freejoint name="pipe_free"/>
-      <geom name="pipe_geom" type="cylinder" size="0.05 0.35" euler="90 0 0" mass="1" rgba="0.4 0.4 0.5 1"/>
+      <geom name="pipe_geom" type="cylinder" size="0.05 0.35" mass="1" rgba="0.4 0.4 0.5 1"/>
     </body>
     <!-- the robot's probe (a fingertip on a compliant arm): parked out of the cameras' view; the
          damping keeps it from hitting what it touches, the gravity compensation keeps it up -->

@@ -1,8 +1,9 @@
 """A storyboard of the clear-path run, in the spirit of the seed paper's Fig. 8: one row per step.
 
 Each row shows, left to right:
-- **perception**: the cloud seen before the step, from above, with the corridor and, in red,
-  the primitive chosen;
+- **perception**: the cloud seen before the step, from above, with the corridor, in red the
+  primitive chosen, and in purple the base pose the robot probed from (a circle, a line along its
+  heading) and the contact;
 - **validation**: the force read against the rule's threshold, with the decision;
 - **after**: the cloud seen next, from above.
 
@@ -20,9 +21,11 @@ __all__ = ["write_storyboard"]
 
 _PANEL = (360, 300)
 _BOUNDS = ((-0.5, 4.5), (-1.8, 1.8))  # x (toward the goal), y: metres
+_BASE = (140, 40, 200)  # the base pose of a probe, and its line to the contact
 
 
-def _top_view(draw, origin, points: np.ndarray, chosen: np.ndarray | None, half_width: float) -> None:
+def _top_view(draw, origin, points: np.ndarray, chosen: np.ndarray | None, half_width: float,
+              step: dict[str, Any] | None = None) -> None:
     (x0, x1), (y0, y1) = _BOUNDS
     w, h = _PANEL
 
@@ -37,6 +40,15 @@ def _top_view(draw, origin, points: np.ndarray, chosen: np.ndarray | None, half_
         for x, y, _ in chosen[:: max(1, len(chosen) // 2000)]:
             px, py = pixel(x, y)
             draw.ellipse([px - 1, py - 1, px + 1, py + 1], fill=(220, 40, 40))
+    if step is not None and step.get("base_pose"):  # where the robot stood for the probe, facing its heading
+        x, y, yaw = step["base_pose"]
+        bx, by = pixel(x, y)
+        hx, hy = pixel(x + 0.25 * np.cos(yaw), y + 0.25 * np.sin(yaw))
+        draw.ellipse([bx - 6, by - 6, bx + 6, by + 6], outline=_BASE, width=2)
+        draw.line([(bx, by), (hx, hy)], fill=_BASE, width=2)
+        cx, cy = pixel(*step["contact"][:2])
+        draw.line([(bx, by), (cx, cy)], fill=_BASE, width=1)
+        draw.rectangle([cx - 2, cy - 2, cx + 2, cy + 2], fill=_BASE)
     sx, sy = pixel(0.0, 0.0)
     draw.polygon([(sx, sy - 8), (sx - 6, sy + 6), (sx + 6, sy + 6)], fill=(30, 160, 60))  # the robot
     gx, gy = pixel(4.0, 0.0)
@@ -61,7 +73,7 @@ def write_storyboard(log: dict[str, Any], path: str | Path, half_width_m: float 
             step = steps[k]
             draw.text((10, top - 2), f"step {k + 1}: {step['affordance']} {step['primitive']} by {step['strategy']}",
                       fill="black")
-            _top_view(draw, (10, top + 12), frame["points"], frame["chosen"], half_width_m)
+            _top_view(draw, (10, top + 12), frame["points"], frame["chosen"], half_width_m, step)
             # the force against the threshold
             left, base = w + 30, top + 12 + h - 20
             force, threshold = step["force_n"] or 0.0, step["threshold_n"]

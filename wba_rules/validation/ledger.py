@@ -171,7 +171,7 @@ def observe(store, hypothesis: str, observation: Observation, *, model: str | No
     _hypothesis_state(graph, hypothesis, after, status, chosen.name)
     if status == "validated":  # its OAC, from the observation that validated it
         if evidence.support > 0.5:
-            source = (iri, checked.direction, checked.contact_point)
+            source = (iri, checked.direction, checked.contact_point, checked.base_pose)
         else:
             source = _latest_support(store, hypothesis)
         graph += _oac(store, replace(record, belief=after.belief), source, sensor)
@@ -181,23 +181,25 @@ def observe(store, hypothesis: str, observation: Observation, *, model: str | No
 
 
 def _oac(store, record: HypothesisRecord, source: tuple, sensor: SensorModel) -> rdflib.Graph:
-    validated_by, direction, contact = source
-    oac = oac_of(store, record, direction=direction, contact_point=contact,
-                 displacement_threshold_m=sensor.displacement_threshold_m)
+    validated_by, direction, contact, base = source
+    oac = oac_of(store, record, direction=direction, contact_point=contact, base_pose=base,
+                 observation=validated_by, displacement_threshold_m=sensor.displacement_threshold_m)
     return oac_graph(oac, validated_by)
 
 
 def _latest_support(store, hypothesis: str) -> tuple:
-    """The last observation in favour of the hypothesis, with its direction and contact point (or Nones)."""
+    """The last observation in favour of the hypothesis, with its direction, contact point and base pose (or
+    Nones)."""
     result = store.query(
-        f"SELECT ?o ?d ?c WHERE {{ ?o wba:observes <{hypothesis}> ; wba:supportProbability ?q . FILTER(?q > 0.5) "
-        "OPTIONAL { ?o wba:forceDirection ?d } OPTIONAL { ?o wba:contactPoint ?c } }", source="observe")
-    rows = sorted(zip(*(result.column(v) for v in ("o", "d", "c"))), key=lambda row: _index(row[0]))
+        f"SELECT ?o ?d ?c ?b WHERE {{ ?o wba:observes <{hypothesis}> ; wba:supportProbability ?q . FILTER(?q > 0.5) "
+        "OPTIONAL { ?o wba:forceDirection ?d } OPTIONAL { ?o wba:contactPoint ?c } OPTIONAL { ?o wba:basePose ?b } }",
+        source="observe")
+    rows = sorted(zip(*(result.column(v) for v in ("o", "d", "c", "b"))), key=lambda row: _index(row[0]))
     if not rows:
-        return None, None, None
-    o, d, c = rows[-1]
+        return None, None, None, None
+    o, d, c, b = rows[-1]
     numbers = lambda text: None if text is None else tuple(float(v) for v in str(text).split())  # noqa: E731
-    return o, numbers(d), numbers(c)
+    return o, numbers(d), numbers(c), numbers(b)
 
 
 def oac_refresh_update(store, primitive: str, sensor: SensorModel | None = None) -> str | None:
@@ -268,6 +270,8 @@ def _observation_graph(iri: str, hypothesis: str, o: Observation, record: Hypoth
         g.add((s, WBA.forceDirection, text(o.direction)))
     if o.contact_point is not None:
         g.add((s, WBA.contactPoint, text(o.contact_point)))
+    if o.base_pose is not None:
+        g.add((s, WBA.basePose, text(o.base_pose)))
     if o.strategy == "3":
         g.add((s, WBA.thresholdDisplacementM, double(sensor.displacement_threshold_m)))
     else:

@@ -8,10 +8,12 @@ execution parameters are for a robot controller, in the world frame (z up, metre
 * ``contact_points`` (push, support, lean) or ``grasp_points`` (grasp, hold, lift): the
   validating observation's contact point; else, for a hand's action, the primitive's grasp
   points (Eq. 5, :mod:`wba_rules.perception.grasp`) when it has some; else its centroid;
-* ``base_pose`` (format 2), once ``wba reach place --record`` placed the robot for one of the
-  primitive's grasp points: the best-rated ``{"x", "y", "yaw", "score", "grasp_point",
-  "robot_model"}`` (world frame, metres and radians; the URDF's sha256), where the robot
-  stands to act (:mod:`wba_rules.reach`);
+* ``base_pose``, where the robot stands to act (world frame, metres and radians): where it stood
+  for the validating observation, ``{"x", "y", "yaw", "observation"}`` (format 3), when the
+  observation says (``Observation.base_pose``, ``wba observe --base``); else, once ``wba reach
+  place --record`` placed the robot for one of the primitive's grasp points, the best-rated
+  placement ``{"x", "y", "yaw", "score", "grasp_point", "robot_model"}`` (format 2; the URDF's
+  sha256; :mod:`wba_rules.reach`);
 * ``direction``: where the force goes. A push goes along the validating observation's
   direction, else horizontally away from the plane's sensor side (minus its normal). A lift
   goes up, a support or hold load goes down, and a lean goes into the wall (minus the normal);
@@ -51,7 +53,7 @@ __all__ = ["ACTIONS", "FORMAT_NAME", "FORMAT_VERSION", "SCHEMA_FILE", "oac_iri",
            "oacs_document", "write_oacs", "read_oacs", "best_placement"]
 
 FORMAT_NAME = "wba-rules/oacs"
-FORMAT_VERSION = 2  # 2: parameters may carry base_pose
+FORMAT_VERSION = 3  # 2: parameters may carry base_pose; 3: from the validating observation too
 SCHEMA_FILE = Path(__file__).with_name("oacs.schema.json")
 # The built-in affordance -> the action its OAC executes.
 ACTIONS = {"Support": "support", "Lean": "lean", "Grasp": "grasp", "Hold": "hold", "Push": "push", "Lift": "lift"}
@@ -110,10 +112,11 @@ def _grasp_positions(store, primitive: str) -> list[list[float]]:
     return [list(map(float, g.position)) for g in finder(primitive=primitive)] if finder is not None else []
 
 
-def oac_of(store, record, *, direction=None, contact_point=None, displacement_threshold_m: float = 0.01,
-           belief: float | None = None) -> dict[str, Any]:
+def oac_of(store, record, *, direction=None, contact_point=None, base_pose=None, observation: str | None = None,
+           displacement_threshold_m: float = 0.01, belief: float | None = None) -> dict[str, Any]:
     """The OAC of a validated hypothesis (a :class:`~wba_rules.validation.ledger.HypothesisRecord`), as its
-    JSON record; ``direction`` and ``contact_point`` come from the observation that validated it."""
+    JSON record; ``direction``, ``contact_point`` and ``base_pose`` (x, y, yaw) come from ``observation``,
+    the observation that validated it."""
     action = ACTIONS.get(record.base_affordance or "", "act")
     g = _geometry(store, record.primitive)
     centroid, normal, sensor = g["centroid"], g["normal"], g["sensor"]
@@ -139,7 +142,10 @@ def oac_of(store, record, *, direction=None, contact_point=None, displacement_th
     parameters = {("grasp_points" if hand else "contact_points"): points,
                   "direction": [float(v) for v in force], "approach": [float(v) for v in approach],
                   "force_limit_n": float(record.threshold_n), "frame": "world"}
-    placement = best_placement(store, record.primitive)
+    # where the robot stood when the action worked, before where a planner would put it
+    placement = {"x": float(base_pose[0]), "y": float(base_pose[1]), "yaw": float(base_pose[2]),
+                 "observation": str(observation)} if base_pose is not None and observation is not None \
+        else best_placement(store, record.primitive)
     if placement is not None:
         parameters["base_pose"] = placement
     if action == "push":

@@ -38,6 +38,9 @@ class Observation:
         (for example its inliers' point-to-plane distance, or ICP).
     contact_point : (3,) tuple, optional
         Where the robot touched or grasped, world frame, metres.
+    base_pose : (3,) tuple, optional
+        Where the robot's base stood for it: x, y (world frame, metres) and yaw (radians about z).
+        The OAC of a hypothesis it validates acts from there.
     duration_s : float, optional
         How long the action lasted.
     time : str, optional
@@ -52,6 +55,7 @@ class Observation:
     applied_force_n: float | None = None
     displacement_m: float | None = None
     contact_point: tuple[float, float, float] | None = None
+    base_pose: tuple[float, float, float] | None = None
     duration_s: float | None = None
     time: str | None = None
     source: str = "person"
@@ -92,6 +96,7 @@ class Observation:
                 raise ObservationError("direction must not be the zero vector", source=where)
             direction = tuple(float(v) for v in np.asarray(direction) / norm)
         contact = _vector(self.contact_point, "contact_point", where)
+        base = _vector(self.base_pose, "base_pose", where, "X,Y,YAW")
         kind = self.source_kind
         if kind not in SOURCE_KINDS or (":" in self.source and not self.source_name.strip()):
             raise ObservationError(f"source must be KIND or KIND:NAME with KIND one of {', '.join(SOURCE_KINDS)}, "
@@ -104,7 +109,7 @@ class Observation:
                                    source=where) from None
         if parsed.tzinfo is None:
             raise ObservationError(f"time must give its time zone (e.g. +00:00), got {time!r}", source=where)
-        return replace(self, direction=direction, contact_point=contact, time=parsed.isoformat(),
+        return replace(self, direction=direction, contact_point=contact, base_pose=base, time=parsed.isoformat(),
                        **{k: None if getattr(self, k) is None else float(getattr(self, k))
                           for k in ("force_n", "applied_force_n", "displacement_m", "duration_s")})
 
@@ -115,15 +120,15 @@ class Observation:
         return (dt.datetime.fromisoformat(self.time) + dt.timedelta(seconds=self.duration_s)).isoformat()
 
 
-def _vector(value, name: str, where: str) -> tuple[float, float, float] | None:
+def _vector(value, name: str, where: str, form: str = "X,Y,Z") -> tuple[float, float, float] | None:
     if value is None:
         return None
     try:
         vector = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ObservationError(f"{name} must be three numbers X,Y,Z, got {value!r}", source=where) from None
+        raise ObservationError(f"{name} must be three numbers {form}, got {value!r}", source=where) from None
     if vector.shape != (3,) or not np.isfinite(vector).all():
-        raise ObservationError(f"{name} must be three finite numbers X,Y,Z, got {value!r}", source=where)
+        raise ObservationError(f"{name} must be three finite numbers {form}, got {value!r}", source=where)
     return tuple(float(v) for v in vector)
 
 
