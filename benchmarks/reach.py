@@ -9,6 +9,8 @@ the shipped ARMAR-III-like upper body (10 joints from the platform to the right 
 * placement latency (median, p95) over many reachable grasp points, in an empty scene and beside
   a box with a mug on it and a pillar, with how often the returned joints reach the grasp point
   by forward kinematics;
+* placement latency on a real scene: the bundled slambook2 dining room through the pipeline (five
+  registered frames, its 140-odd primitives all obstacles), at its own Eq. 5 grasp points;
 * the baseline without a map: inverse kinematics from every pose of an (x, y, yaw) grid around
   the grasp point (what a robot does without inverse reachability), on fewer grasp points.
 
@@ -90,6 +92,16 @@ def _brute_force(arm, grasp, approach, step_m=0.15, radius_m=1.2, yaws=8):
     return time.perf_counter() - start, reached
 
 
+def _dining_room():
+    """The bundled dining room's primitives and their grasp points, through the pipeline (world frame, floor at 0)."""
+    from benchmarks.pipeline import frames
+    from wba_rules.pipeline import run_pipeline
+
+    primitives = run_pipeline(frames()).extraction.primitives
+    grasps = [(np.asarray(g.position), np.asarray(g.approach)) for p in primitives for g in p.grasp_points]
+    return primitives, grasps
+
+
 def _percentile(values, q):
     return float(np.percentile(np.asarray(values), q))
 
@@ -151,6 +163,28 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{n:11d} {scene:>10s} {statistics.median(times):9.1f} {_percentile(times, 95):7.1f} "
                   f"{max(times):7.1f} {placed:7d} {reached:7d} {statistics.mean(scores):10.3f}")
 
+    primitives, room_grasps = _dining_room()
+    chosen = np.random.default_rng(2).choice(len(room_grasps), min(args.queries, len(room_grasps)), replace=False)
+    room_map = maps[counts[-1]]
+    times, placed, reached, unreachable = [], 0, 0, 0
+    for k in chosen:
+        grasp, approach = room_grasps[k]
+        try:
+            placement = place(room_map, arm, grasp, approach, primitives=primitives)
+        except Exception as exc:  # noqa: BLE001 (counted: a grasp point too low, too high or walled in)
+            if type(exc).__name__ != "PlacementError":
+                raise
+            unreachable += 1
+            continue
+        placed += 1
+        reached += _reaches(arm, placement, grasp)
+        times.append(placement.query_ms)
+    latencies[(counts[-1], "dining room")] = times
+    print(f"{counts[-1]:11d} {'dining room':>10s} {statistics.median(times):9.1f} {_percentile(times, 95):7.1f} "
+          f"{max(times):7.1f} {placed:7d} {reached:7d} {'':>10s}")
+    print(f"  (the dining room: {len(primitives)} primitives as obstacles, {len(chosen)} of its {len(room_grasps)} "
+          f"grasp points, {unreachable} refused: out of the arm's heights, or every reaching pose collides)")
+
     print(f"\nbaseline, no map: IK from a grid of base poses (0.15 m, 8 headings, within 1.2 m) on "
           f"{args.baseline} grasp points")
     times, found = [], []
@@ -161,10 +195,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  median {1000 * statistics.median(times):.0f} ms per grasp point, p95 {1000 * _percentile(times, 95):.0f} "
           f"ms; reaching poses found: median {statistics.median(found):.0f}, none for "
           f"{sum(f == 0 for f in found)} of {len(found)}")
-    default = latencies[(counts[-1], "box+pillar")]
-    met = _percentile(default, 95) < 50
-    print(f"\nTarget: a placement query under 50 ms once the map is built (p95 with a scene, {counts[-1]} samples): "
-          f"{'met' if met else 'MISSED'} ({_percentile(default, 95):.1f} ms)")
+    met = True
+    for scene in ("box+pillar", "dining room"):
+        p95 = _percentile(latencies[(counts[-1], scene)], 95)
+        met &= p95 < 50
+        print(f"{'' if scene == 'dining room' else chr(10)}Target: a placement query under 50 ms once the map is "
+              f"built (p95, {scene}, {counts[-1]} samples): {'met' if p95 < 50 else 'MISSED'} ({p95:.1f} ms)")
     return 0 if met else 1
 
 

@@ -431,3 +431,21 @@ def test_a_wide_approach_tolerance_reaches_where_the_exact_approach_cannot(small
     axis = hand[:3, :3] @ small_map.approach_axis
     off = np.degrees(np.arccos(np.clip(axis @ wanted, -1, 1)))
     assert off == pytest.approx(placement.approach_error_deg, abs=1e-6) and off <= 45.0
+
+
+def test_far_primitives_change_nothing_and_every_candidate_is_tested_when_asked(small_map, arm):
+    """Primitives too far for the base to touch at any candidate pose are left out before their outlines are drawn,
+    and the candidates' collisions, tested best first only as far as the query needs, are those the public
+    footprint test gives for all of them."""
+    scene = [FLOOR, BOX, MUG, PILLAR]
+    far = [_plane(f"F{k}", (10.0 + k, -8.0, 1.0), (0, -1, 0), [(1, 0, 0), (0, 0, 1), (0, 1, 0)], (2.0, 1.0, 0.01))
+           for k in range(20)]
+    near = place(small_map, arm, GRASP, APPROACH, primitives=scene)
+    both = place(small_map, arm, GRASP, APPROACH, primitives=scene + far)
+    assert both.base == near.base and np.array_equal(both.joints, near.joints)
+    assert sorted(o.id for o in both.obstacles) == sorted(o.id for o in near.obstacles)
+    c = both.candidates
+    poses = np.column_stack([c.x, c.y, c.yaw])
+    everything = footprint_collides(arm.footprint, poses, obstacle_footprints(scene + far, z_max=arm.height_m))
+    np.testing.assert_array_equal(c.collides, everything)  # the pillar and the mug exclude some, not all
+    assert everything.any() and not everything.all()

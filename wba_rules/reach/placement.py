@@ -45,6 +45,7 @@ OBSTACLE_MIN_HEIGHT_M = 0.05
 
 _FLOOR_TILT_DEG = 10.0
 _RING = 24  # vertices of a circle's outline (cylinders, spheres)
+_COLLISION_CHUNK = 256  # candidate poses first tested for collisions, best first
 
 
 @dataclass(frozen=True)
@@ -80,7 +81,8 @@ class Candidates:
     support : (n,) int array
         How many voxels gave a pose in the cell.
     collides : (n,) bool array
-        Its footprint overlaps an obstacle's.
+        Its footprint overlaps an obstacle's. A query tests the best poses first and stops at the
+        ones it needs; the rest are tested when this is first read.
     grid_m, yaw_step : float
         The cell's size (metres, radians).
     """
@@ -90,13 +92,33 @@ class Candidates:
     yaw: np.ndarray
     score: np.ndarray
     support: np.ndarray
-    collides: np.ndarray
+    collisions: "_Collisions" = field(repr=False)
     grid_m: float
     yaw_step: float
     rows: np.ndarray = field(repr=False, default=None)
 
     def __len__(self) -> int:
         return len(self.x)
+
+    @property
+    def collides(self) -> np.ndarray:
+        return self.collisions.of(np.arange(len(self.x)))
+
+
+class _Collisions:
+    """Footprint collisions of a query's candidate poses, tested for the poses asked about and kept."""
+
+    def __init__(self, footprint: Footprint | None, poses: np.ndarray, obstacles: list) -> None:
+        self.footprint, self.poses, self.obstacles = footprint, poses, obstacles
+        self.known = np.zeros(len(poses), dtype=bool)
+        self.values = np.zeros(len(poses), dtype=bool)
+
+    def of(self, rows: np.ndarray) -> np.ndarray:
+        todo = rows[~self.known[rows]]
+        if len(todo) and self.obstacles:
+            self.values[todo] = footprint_collides(self.footprint, self.poses[todo], self.obstacles)
+        self.known[todo] = True
+        return self.values[rows].copy()
 
 
 @dataclass(frozen=True)
@@ -120,6 +142,8 @@ class Placement:
     candidates : Candidates
         Every scored pose of the query, the excluded ones too.
     obstacles : list of Obstacle
+        The footprints of the scene's primitives that could touch a candidate pose (those farther from
+        every candidate than the base's footprint reaches are left out).
     query_ms : float
         Time the query took, inverse kinematics included.
     ik_attempts : int
@@ -240,6 +264,36 @@ def _primitive_outline(p: Primitive, z_min: float, z_max: float) -> np.ndarray:
     return centre[:2] + radius * np.column_stack([np.cos(angles), np.sin(angles)])
 
 
+def _outline_disc(p: Primitive) -> tuple[np.ndarray, float]:
+    """A disc (centre, radius) on the floor that holds all of :func:`_primitive_outline`'s points, whatever the slab."""
+    ring = 1.0 / np.cos(np.pi / _RING)
+    if p.type == "plane":
+        half = np.sort(np.asarray(p.extent, dtype=np.float64) / 2)[::-1][:2]  # at most the two largest half-extents
+        return np.asarray(p.centroid, dtype=np.float64)[:2], float(half.sum())  # along unit axes
+    if p.type == "cylinder":
+        return np.asarray(p.point, dtype=np.float64)[:2], float(p.length / 2 + p.radius * ring)
+    return np.asarray(p.center, dtype=np.float64)[:2], float(p.radius * ring)
+
+
+def _within_reach(primitives, low: np.ndarray, high: np.ndarray) -> list:
+    """The primitives whose outline can reach into the box ``low``-``high`` on the floor (a conservative test)."""
+    near = []
+    for p in primitives:
+        centre, radius = _outline_disc(p)
+        gap = np.maximum(np.maximum(low - centre, centre - high), 0.0)
+        if float(np.hypot(*gap)) <= radius:
+            near.append(p)
+    return near
+
+
+def _footprint_reach(footprint: Footprint) -> float:
+    """The farthest the footprint gets from the base's origin."""
+    offset = float(np.hypot(*footprint.center))
+    if footprint.shape == "circle":
+        return offset + footprint.radius_m
+    return offset + float(np.hypot(footprint.length_m, footprint.width_m)) / 2
+
+
 def obstacle_footprints(primitives, *, z_min: float = OBSTACLE_MIN_HEIGHT_M, z_max: float = 2.0) -> list[Obstacle]:
     """The footprints on the floor of the primitives' parts between ``z_min`` and ``z_max`` (metres above the floor).
 
@@ -263,14 +317,16 @@ def obstacle_footprints(primitives, *, z_min: float = OBSTACLE_MIN_HEIGHT_M, z_m
 
 def _edges_distance2(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
     """Squared distance from each point (n, 2) to the polygon's boundary (its edges, or its one point)."""
-    closest2 = np.full(len(points), np.inf)
-    for k in range(len(polygon)):  # a few edges, many points: one pass per edge
-        a, b = polygon[k], polygon[(k + 1) % len(polygon)]
-        ab, rel = b - a, points - a
-        t = np.clip(rel @ ab / max(float(ab @ ab), 1e-18), 0.0, 1.0)
-        gap_x, gap_y = rel[:, 0] - t * ab[0], rel[:, 1] - t * ab[1]
-        closest2 = np.minimum(closest2, gap_x * gap_x + gap_y * gap_y)
-    return closest2
+    if not len(points):
+        return np.zeros(0)
+    edges = len(polygon) if len(polygon) > 2 else 1  # a segment's one edge once, not there and back
+    a = polygon[:edges]
+    ab = np.roll(polygon, -1, axis=0)[:edges] - a  # (E, 2)
+    rel_x = points[:, :1] - a[:, 0]  # (n, E)
+    rel_y = points[:, 1:] - a[:, 1]
+    t = np.clip((rel_x * ab[:, 0] + rel_y * ab[:, 1]) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18), 0.0, 1.0)
+    gap_x, gap_y = rel_x - t * ab[:, 0], rel_y - t * ab[:, 1]
+    return (gap_x * gap_x + gap_y * gap_y).min(axis=1)
 
 
 def _circle_hits(centres: np.ndarray, radius: float, polygon: np.ndarray) -> np.ndarray:
@@ -543,19 +599,29 @@ def place(reach_map: ReachMap, robot: RobotChain, position, approach, *, primiti
     best = order[first]
     support = np.diff(np.append(np.flatnonzero(first), len(order)))
     poses = np.column_stack([x[best], y[best], yaws[heading[best]]])
+    primitives = list(primitives)
+    if footprint is not None and len(poses):  # a scene's far primitives can touch no candidate: not outlined
+        reach = _footprint_reach(footprint) + 1e-6
+        primitives = _within_reach(primitives, poses[:, :2].min(axis=0) - reach, poses[:, :2].max(axis=0) + reach)
     obstacles = obstacle_footprints(primitives, z_max=max(height, OBSTACLE_MIN_HEIGHT_M))
     if obstacles and footprint is None:
         raise ParameterError("the robot's root link has no box, cylinder or sphere to take its footprint from: give "
                              "one (--footprint)", source="footprint")
-    collides = (footprint_collides(footprint, poses, obstacles) if obstacles else np.zeros(len(best), dtype=bool))
+    collisions = _Collisions(footprint, poses, obstacles)
     candidates = Candidates(x=poses[:, 0], y=poses[:, 1], yaw=poses[:, 2], score=score[best], support=support,
-                            collides=collides, grid_m=grid, yaw_step=yaw_step, rows=rows[voxel[best]])
-    free = np.flatnonzero(~collides)
-    if not len(free):
+                            collisions=collisions, grid_m=grid, yaw_step=yaw_step, rows=rows[voxel[best]])
+    # The free poses, best first: tested in the order of their score, only until enough are free.
+    order = np.lexsort((-candidates.support, -candidates.score))
+    ranked: list[int] = []
+    start, size = 0, _COLLISION_CHUNK
+    while start < len(order) and len(ranked) < max_ik_attempts:
+        chunk = order[start:start + size]
+        ranked.extend(chunk[~collisions.of(chunk)].tolist())
+        start, size = start + size, 2 * size  # doubling: never more than twice the tests needed, in few calls
+    if not ranked:
         names = ", ".join(sorted({o.id for o in obstacles})[:5])
         raise PlacementError(f"{where}: all {len(best)} base poses that reach it collide with the scene "
                              f"({names})", source=source)
-    ranked = free[np.lexsort((-candidates.support[free], -candidates.score[free]))]
 
     # The best free poses, checked by inverse and forward kinematics.
     base_from_floor = np.linalg.inv(reach_map.floor_from_base)
