@@ -29,6 +29,7 @@ from extraction import Table, machine_lines, markdown_table, text_table  # noqa:
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tests.helpers import random_document  # noqa: E402
+from tests.reference_engine import previous_derive  # noqa: E402
 from wba_rules.kb import KnowledgeBase  # noqa: E402
 from wba_rules.kb.oxigraph import serve  # noqa: E402
 from wba_rules.kb.remote import RemoteKnowledgeBase  # noqa: E402
@@ -86,16 +87,23 @@ def main(argv: list[str] | None = None) -> int:
     print("\n".join(machine_lines()) + "\n")
 
     engine = Table("NumPy engine (armar3 ruleset, 10 rules)", ["primitives", "hypotheses", "engine s",
-                                                               "primitives/s"], [],
-                   ["engine: derive() on a table in memory, median of 3 runs"])
+                                                               "primitives/s", "previous engine s", "speed-up",
+                                                               "identical"], [],
+                   ["engine: derive() on a table in memory, median of 3 runs; previous engine: the one before "
+                    "issue 14 (tests/reference_engine.py: the table sorted by IRI strings and every column "
+                    "copied per rule), same table, same run; identical: same rows, confidences, measured values "
+                    "and degrees, bit for bit"])
     engine_s: dict[int, float] = {}
     for size in sizes["engine"]:
         print(f"  engine, {size:,} primitives ...", file=sys.stderr)
         table = random_table(size)
         runs = [timed(lambda: derive(ruleset, table)) for _ in range(3)]
         engine_s[size] = statistics.median(t for t, _ in runs)
+        before = [timed(lambda: previous_derive(ruleset, table)) for _ in range(3)]
+        previous_s = statistics.median(t for t, _ in before)
         engine.rows.append([f"{size:,}", f"{len(runs[0][1]):,}", f"{engine_s[size]:.3f}",
-                            f"{size / engine_s[size]:,.0f}"])
+                            f"{size / engine_s[size]:,.0f}", f"{previous_s:.3f}", f"{previous_s / engine_s[size]:.1f}x",
+                            _identical(runs[0][1], before[0][1])])
 
     end_to_end = Table("End to end with the embedded KB", ["primitives", "hypotheses", "assert primitives s",
                                                            "read s", "engine s", "assert hypotheses s",
@@ -156,6 +164,11 @@ def main(argv: list[str] | None = None) -> int:
     if 10**5 in engine_s:
         targets.append(f"10^5 primitives in under 1 s of engine time: {'met' if engine_s[10**5] < 1 else 'MISSED'} "
                        f"({engine_s[10**5]:.3f} s)")
+    if 10**6 in engine_s:
+        same = next(r[6] for r in engine.rows if r[0] == "1,000,000")
+        targets.append(f"10^6 primitives in under 0.5 s of engine time, identical to the previous engine: "
+                       f"{'met' if engine_s[10**6] < 0.5 and same == 'yes' else 'MISSED'} ({engine_s[10**6]:.3f} s, "
+                       f"identical: {same})")
     row = next((r for r in pellet.rows if r[0] == "10,000"), None)
     if row:
         ratio = float(row[3].rstrip("x").replace(",", ""))
@@ -167,6 +180,16 @@ def main(argv: list[str] | None = None) -> int:
         Path(args.markdown).write_text("\n\n".join(markdown_table(t) for t in tables) + "\n\n### Targets\n\n"
                                        + "\n".join(f"- {t}" for t in targets) + "\n")
     return 0
+
+
+def _identical(derivation, previous) -> str:
+    """The engine's derivation against the previous engine's arrays: same rows of the same table, same numbers."""
+    table, results = previous
+    same = len(derivation.results) == len(results) and np.array_equal(derivation.table["iri"], table["iri"])
+    for new, (_, rows, measured, degrees, confidence) in zip(derivation.results, results):
+        same = same and np.array_equal(new.rows, rows) and np.array_equal(new.confidence, confidence) \
+            and np.array_equal(new.measured, measured, equal_nan=True) and np.array_equal(new.degrees, degrees)
+    return "yes" if same else "NO"
 
 
 def _same(got, expected) -> str:

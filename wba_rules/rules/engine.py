@@ -85,8 +85,32 @@ def fit_error(table: Mapping[str, np.ndarray]) -> np.ndarray:
 
 
 def _sorted(table: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-    order = np.argsort(np.asarray(table["iri"], dtype=str), kind="stable")
+    """The table in IRI order: as given when it already is (a KB and :func:`table_from_document` give them so;
+    checking takes a comparison per row), else sorted, every column copied."""
+    iris = np.asarray(table["iri"], dtype=object)
+    if len(iris) < 2 or bool(np.all(iris[1:] >= iris[:-1])):
+        return {k: np.asarray(v) for k, v in table.items()}
+    order = np.argsort(np.asarray(iris, dtype=str), kind="stable")
     return {k: np.asarray(v)[order] for k, v in table.items()}
+
+
+class _ShapeRows(Mapping):
+    """The table's rows of one shape, by column, gathered the first time a rule reads a column and kept for
+    the shape's other rules: per rule, only the numbers its conditions read are touched."""
+
+    def __init__(self, table: Mapping[str, np.ndarray], rows: np.ndarray) -> None:
+        self._table, self.rows, self._columns = table, rows, {}
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        if key not in self._columns:
+            self._columns[key] = np.asarray(self._table[key])[self.rows]
+        return self._columns[key]
+
+    def __iter__(self):
+        return iter(self._table)
+
+    def __len__(self) -> int:
+        return len(self._table)
 
 
 def measure_values(table: Mapping[str, np.ndarray], measure: str) -> np.ndarray:
@@ -207,13 +231,15 @@ def derive(ruleset: Ruleset, table: Mapping[str, np.ndarray] | PrimitivesDocumen
         table = table_from_document(table)
     table = _sorted(table)
     types = np.asarray(table["type"], dtype=object)
-    rms = np.asarray(table["rms"], dtype=np.float64)
-    quality = np.clip(1.0 - fit_error(table) / ruleset.rms_limit_m, 0.0, 1.0)
+    groups: dict[str, tuple[_ShapeRows, np.ndarray, np.ndarray]] = {}
+    for shape in dict.fromkeys(rule.shape for rule in ruleset.rules):  # rows grouped by shape once, not per rule
+        rows = _ShapeRows(table, np.flatnonzero(types == shape))
+        quality = np.clip(1.0 - fit_error(rows) / ruleset.rms_limit_m, 0.0, 1.0)
+        groups[shape] = rows, np.isfinite(np.asarray(rows["rms"], dtype=np.float64)), quality
     results = []
     for rule in ruleset.rules:
-        candidates = np.flatnonzero(types == rule.shape)
-        rows = {k: np.asarray(v)[candidates] for k, v in table.items()}
-        passes = np.isfinite(rms[candidates])
+        rows, finite, quality = groups[rule.shape]
+        passes = finite.copy()
         measured, degrees = [], []
         for c in rule.conditions:
             ok, degree, value = evaluate_condition(c, rows)
@@ -221,9 +247,9 @@ def derive(ruleset: Ruleset, table: Mapping[str, np.ndarray] | PrimitivesDocumen
             measured.append(value)
             degrees.append(degree)
         keep = np.flatnonzero(passes)
-        measured_m = np.column_stack(measured)[keep] if measured else np.zeros((len(keep), 0))
-        degrees_m = np.column_stack(degrees)[keep] if degrees else np.zeros((len(keep), 0))
-        q = quality[candidates][keep]
+        measured_m = np.column_stack([m[keep] for m in measured]) if measured else np.zeros((len(keep), 0))
+        degrees_m = np.column_stack([d[keep] for d in degrees]) if degrees else np.zeros((len(keep), 0))
+        q = quality[keep]
         confidence = rule.prior * degrees_m.min(axis=1, initial=1.0) * q  # no condition: degree 1
-        results.append(RuleResult(rule, candidates[keep], measured_m, degrees_m, q, confidence))
+        results.append(RuleResult(rule, rows.rows[keep], measured_m, degrees_m, q, confidence))
     return Derivation(ruleset, table, tuple(results))

@@ -19,11 +19,11 @@
 # --- wba_rules/rules/engine.py
 - module: wba_rules/rules/engine.py
   function: _sorted
-  mutant: "order = np.argsort(np.asarray(table[\"iri\"], dtype=str), )"
+  mutant: "order = np.argsort(np.asarray(iris, dtype=str), )"
   reason: The primitives' IRIs in a table are distinct (each names one primitive), so a stable and an unstable sort give the same order.
 - module: wba_rules/rules/engine.py
   function: _sorted
-  mutant: "order = np.argsort(np.asarray(table[\"iri\"], dtype=str), kind=None)"
+  mutant: "order = np.argsort(np.asarray(iris, dtype=str), kind=None)"
   reason: As above, the IRIs are distinct, so the default sort gives the same order as the stable one.
 # --- wba_rules/rules/hypotheses.py
 - module: wba_rules/rules/hypotheses.py
