@@ -50,6 +50,22 @@ def register(commands) -> None:
     lint = actions.add_parser("lint", help="check rulesets; every problem as file:line:col: key: message")
     lint.add_argument("files", nargs="+")
     lint.set_defaults(handler=_lint)
+    check = actions.add_parser(
+        "check", help="property-based tests of rulesets: determinism, invariance, bounds, dead and shadowed "
+        "rules, boundaries, extends, SPARQL and SWRL forms, scenarios",
+        description="Check the properties every ruleset must have with Hypothesis (see docs/guide/rulesets.md, "
+        "'Checking a ruleset'); each failure prints the smallest counterexample found. Exit 0 when every "
+        "property holds, 1 when one fails, 2 when a ruleset or the scenario file is invalid.")
+    check.add_argument("files", nargs="+")
+    check.add_argument("--examples", type=int, default=200, metavar="N",
+                       help="primitives per searched property, and for the SPARQL and SWRL forms (default 200)")
+    check.add_argument("--seed", type=int, default=0, metavar="S", help="the search's seed (default 0)")
+    check.add_argument("--scenarios", default=None, metavar="FILE",
+                       help="also check a scenario file: primitives with the affordances expected or forbidden")
+    check.add_argument("--property", dest="properties", action="append", default=None, metavar="NAME",
+                       help="check only this property (repeat for more)")
+    check.add_argument("--format", dest="result_format", choices=("text", "json"), default="text")
+    check.set_defaults(handler=_check)
     show = actions.add_parser("show", help="the resolved constants and rules, after extends")
     show.add_argument("file")
     show.add_argument("--format", dest="out_format", choices=("table", "text", "json"), default="table",
@@ -186,6 +202,63 @@ def _lint(args: argparse.Namespace) -> int:
                   f"{len(ruleset.constants)} constants)")
         failed += ruleset is None
     return 2 if failed else 0
+
+
+def _check(args: argparse.Namespace) -> int:
+    from wba_rules.errors import RulesetError
+    from wba_rules.rules import lint_ruleset
+    from wba_rules.rules.checks import PROPERTIES, check_ruleset
+    from wba_rules.rules.scenarios import load_scenarios
+
+    invalid = False
+    for path in args.files:  # every file and the scenarios checked before any property is run
+        ruleset, problems = lint_ruleset(path)
+        for problem in problems:
+            print(problem, file=sys.stderr)
+        invalid |= ruleset is None
+        if ruleset is not None and args.scenarios is not None:
+            try:
+                load_scenarios(args.scenarios, ruleset)
+            except RulesetError as exc:
+                for problem in exc.problems:
+                    print(problem, file=sys.stderr)
+                invalid = True
+    if invalid:
+        return 2
+    reports = []
+    for path in args.files:
+        report = check_ruleset(path, examples=args.examples, seed=args.seed, scenarios=args.scenarios,
+                               properties=tuple(args.properties or PROPERTIES),
+                               progress=(lambda name, path=path: info(f"{path}: {name} ...")) if sys.stderr.isatty()
+                               else None)
+        reports.append(report)
+        if args.result_format == "text":
+            _print_check(report)
+    if args.result_format == "json":
+        print(json.dumps({"format": "wba-rules/rules-check", "format_version": 1,
+                          "rulesets": [r.to_json() for r in reports]}, indent=1))
+    return 0 if all(r.ok for r in reports) else 1
+
+
+def _print_check(report) -> None:
+    marks = {True: "ok  ", False: "FAIL", None: "n/a "}
+    print(f"{report.path}: {report.ruleset.name} {report.ruleset.version}, {len(report.ruleset.rules)} rules "
+          f"({report.examples} examples, seed {report.seed})")
+    for r in report.results:
+        print(f"  {marks[r.holds]} {r.name}: {r.detail}")
+        if r.counterexample is not None:
+            c = r.counterexample
+            if c.primitive:
+                shown = ", ".join(f"{k} {v:.6g}" if isinstance(v, float) else f"{k} {v}"
+                                  for k, v in c.primitive.items())
+                print(f"       primitive: {shown}")
+            if c.rule:
+                print(f"       rule:      {c.rule}")
+            print(f"       expected:  {c.expected}")
+            print(f"       got:       {c.got}")
+    failed = sum(r.holds is False for r in report.results)
+    verdict = "all properties hold" if not failed else f"{failed} propert{'y fails' if failed == 1 else 'ies fail'}"
+    print(f"  {verdict}" + "".join(f"; {r.name} not checked" for r in report.results if r.holds is None))
 
 
 def _show(args: argparse.Namespace) -> int:

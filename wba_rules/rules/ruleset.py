@@ -726,6 +726,11 @@ def lint_ruleset(path: str | Path) -> tuple[Ruleset | None, list[str]]:
         trees = _chain(path, problems)
     except RulesetSyntaxError as exc:
         return None, [format_problem(exc.where, exc.message)]
+    return _resolve(trees, path, problems)
+
+
+def _resolve(trees: list[Located], path: Path, problems: _Problems) -> tuple[Ruleset | None, list[str]]:
+    """The files' trees (base first) as one resolved ruleset, or None, and every problem found."""
     for tree in trees:
         _check_keys(tree, TOP_KEYS, problems, "ruleset sections")
         fmt, version = tree.value.get("format"), tree.value.get("format_version")
@@ -761,6 +766,78 @@ def lint_ruleset(path: str | Path) -> tuple[Ruleset | None, list[str]]:
     files = tuple(str(t.where.file) for t in reversed(trees))
     return Ruleset(name, version, robot, description, body, constants, rules, rms_limit, affordances, files,
                    robot_model), []
+
+
+@dataclass(frozen=True)
+class Override:
+    """A value a file sets over the files it extends, and whether the resolved rules depend on it."""
+
+    file: str
+    where: Where
+    key: str  # constants.NAME or rules.NAME.KEY
+    changes: bool
+    restates: bool = False  # the extended file's own value again: no effect, and none meant
+
+
+def _effect(ruleset: Ruleset | None) -> Any:
+    """What a ruleset derives with: its rules, fit quality, affordance types and robot model (not how it got them)."""
+    if ruleset is None:
+        return None
+    data = ruleset.to_json()
+    return {k: data.get(k) for k in ("rules", "fit_quality", "affordances", "robot_model")}
+
+
+def _without(trees: list[Located], index: int, keys: tuple[str, ...]) -> list[Located]:
+    """The trees with one value of file ``index`` taken out (a section's key, or a rule's key)."""
+    def drop(node: Located, path: tuple[str, ...]) -> Located:
+        head, *rest = path
+        if not rest:
+            return Located({k: v for k, v in node.value.items() if k != head}, node.where, node.key_where)
+        return Located({**node.value, head: drop(node.value[head], tuple(rest))}, node.where, node.key_where)
+
+    return [drop(tree, keys) if k == index else tree for k, tree in enumerate(trees)]
+
+
+def override_effects(path: str | Path) -> list[Override]:
+    """Each value a file of the ruleset sets over the files it extends (constants, new ones too, and an
+    existing rule's keys), and whether taking it out changes the resolved rules. Body parameters are
+    left out: they describe the robot (``wba rules show``), whether or not a rule uses them.
+
+    Raises RulesetError when the ruleset does not load."""
+    path = Path(path)
+    problems = _Problems()
+    trees = _chain(path, problems)
+    full, found = _resolve(trees, path, problems)
+    if full is None:
+        raise RulesetError(found)
+    reference = _effect(full)
+    out = []
+    for index, tree in enumerate(trees[1:], start=1):
+        parents = _merge(trees[:index])
+        candidates = []
+        node = tree.value.get("constants")
+        if node is not None and isinstance(node.value, dict):
+            candidates += [(("constants", key), item) for key, item in node.value.items()]
+        rules = tree.value.get("rules")
+        known = parents.get("rules")
+        if rules is not None and isinstance(rules.value, dict) and known is not None and isinstance(known.value, dict):
+            for name, rule in rules.value.items():
+                if name in known.value and isinstance(rule.value, dict):
+                    candidates += [(("rules", name, key), item) for key, item in rule.value.items()]
+        for keys, item in candidates:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", PlausibilityWarning)
+                changed, _ = _resolve(_without(trees, index, keys), path, _Problems())
+            # a value others are computed from cannot be taken out: it is used
+            changes = changed is None or _effect(changed) != reference
+            if keys[0] == "constants":
+                restates = changed is not None and keys[1] in changed.constants \
+                    and changed.constants[keys[1]].value == full.constants[keys[1]].value
+            else:
+                restates = item.plain() == known.value[keys[1]].value.get(keys[2], Located(None, item.where)).plain()
+            out.append(Override(str(tree.where.file), item.key_where or item.where, ".".join(keys), changes,
+                                restates and not changes))
+    return out
 
 
 def load_ruleset(path: str | Path) -> Ruleset:
