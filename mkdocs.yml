@@ -105,6 +105,7 @@ nav:
       - wba_rules.rules: api/rules.md
       - wba_rules.rules.sparql: api/rules-sparql.md
       - wba_rules.rules.testing: api/rules-testing.md
+      - wba_rules.rules.checks, scenarios and the pytest plugin: api/rules-checks.md
       - wba_rules.validation: api/validation.md
       - wba_rules.validation.beliefs: api/validation-beliefs.md
       - wba_rules.validation.ledger: api/validation-ledger.md
