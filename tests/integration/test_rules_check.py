@@ -177,3 +177,16 @@ def test_the_same_seed_gives_the_same_report():
     first, again = (check_ruleset(BROKEN / "shadowed.yaml", properties=("invariance", "monotone"), examples=40,
                                   seed=3).to_json() for _ in range(2))
     assert first == again
+
+
+def test_the_readme_failure_is_what_the_command_prints(capsys, monkeypatch):
+    import re
+    import shlex
+
+    section = (REPO / "README.md").read_text().split("## Testing a ruleset", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"^```(\w*)\n(.*?)^```", section, re.S | re.M)
+    (command,) = [body.strip() for kind, body in blocks if kind == "sh"]
+    (shown,) = [body for kind, body in blocks if kind == ""]
+    monkeypatch.chdir(REPO)
+    assert main(shlex.split(command)[1:]) == 1
+    assert capsys.readouterr().out == shown
