@@ -190,3 +190,20 @@ def test_the_readme_failure_is_what_the_command_prints(capsys, monkeypatch):
     monkeypatch.chdir(REPO)
     assert main(shlex.split(command)[1:]) == 1
     assert capsys.readouterr().out == shown
+
+
+def test_without_java_25_the_swrl_form_is_reported_unchecked_not_passed(monkeypatch, capsys):
+    from wba_rules.errors import KnowledgeBaseError
+    from wba_rules.kb import reasoning
+
+    def no_java(minimum):
+        raise KnowledgeBaseError(f"needs Java {minimum} or newer, found Java 17 (PATH: /usr/bin/java)", source="reason")
+
+    monkeypatch.setattr(reasoning, "find_java", no_java)
+    (result,) = check_ruleset(REPO / "rulesets" / "armar3.yaml", properties=("swrl",), examples=10).results
+    assert result.holds is None and result.detail == "not checked: Pellet needs Java 25 or newer, found Java 17 " \
+                                                     "(PATH: /usr/bin/java)"
+    assert main(["rules", "check", str(REPO / "rulesets" / "armar3.yaml"), "--property", "swrl",
+                 "--examples", "10"]) == 0
+    out = capsys.readouterr().out
+    assert "  n/a  swrl: not checked: Pellet needs Java 25" in out and out.rstrip().endswith("swrl not checked")
