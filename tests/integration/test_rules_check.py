@@ -207,3 +207,23 @@ def test_without_java_25_the_swrl_form_is_reported_unchecked_not_passed(monkeypa
                  "--examples", "10"]) == 0
     out = capsys.readouterr().out
     assert "  n/a  swrl: not checked: Pellet needs Java 25" in out and out.rstrip().endswith("swrl not checked")
+
+
+def test_a_bound_at_the_floor_is_of_the_body_scale(tmp_path):
+    """Height 0 is the floor, not a unit slip: a rule for what lies above it passes the boundary check."""
+    path = tmp_path / "above-floor.yaml"
+    path.write_text(f"""format: wba-rules/ruleset
+format_version: 1
+extends: {REPO / 'rulesets' / 'base.yaml'}
+name: above-floor
+version: 1.0.0
+robot: a test of wba rules check
+rules:
+  push_plane:
+    conditions:
+      - {{direction: normal, perpendicular_to: up, tolerance_deg: 20, margin_deg: 10}}
+      - {{measure: area, max: lambda_13, margin: 0.5 * lambda_13}}
+      - {{measure: height, min: 0.0, margin: 0.05}}
+""")
+    (result,) = check_ruleset(path, properties=("boundaries",)).results
+    assert result.holds is True, result

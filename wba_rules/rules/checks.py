@@ -341,7 +341,7 @@ def _boundaries(ruleset: Ruleset) -> PropertyResult:
                     continue
                 checked += 1
                 where = f"{rule.name}: {c.subject} {side} {bound:g}"
-                if power and not low_scale ** power <= abs(bound) <= high_scale ** power:
+                if power and bound != 0 and not low_scale ** power <= abs(bound) <= high_scale ** power:  # 0: the floor
                     return _boundary_failure(rule, c.subject, bound, where, f"a bound of the body's scale "
                                              f"({low_scale ** power:g} to {high_scale ** power:g} {unit})",
                                              "a unit slip? (millimetres or centimetres given as metres)")

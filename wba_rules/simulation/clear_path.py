@@ -40,8 +40,8 @@ Each step is logged: ``{"primitive", "affordance", "strategy", "force_n", "thres
 "belief_before", "belief_after", "decision", "executed", "sim_body", "contact", "approach",
 "grasp_point", "base_pose", "joints"}``: the contact and approach the probe used (world frame), the
 grasp point's IRI (a lift; None for a push), the base pose ``[x, y, yaw]`` it was reached from and
-the arm's joint values that reach it from there (None when unreachable); ``sim_body`` is the body the probe touched, read from the simulator for
-evaluation only.
+the arm's joint values that reach it from there (None when unreachable); ``sim_body`` is the body
+the probe touched, read from the simulator for evaluation only.
 """
 
 from __future__ import annotations
