@@ -80,7 +80,7 @@ def test_two_writers_neither_corrupt_nor_lose_writes(tmp_path, primitives_file):
 
 def test_a_busy_kb_makes_the_other_process_fail_clearly_after_waiting(tmp_path, primitives_file):
     kb_path = tmp_path / "kb.sqlite"
-    holder = _writer(kb_path, primitives_file, "holder", 1, hold=5.0)
+    holder = _writer(kb_path, primitives_file, "holder", 1, hold=2.0)  # long enough for the 0.5 s wait below to run out
     assert holder.stdout.readline().startswith("committed 0")  # it holds the KB now
     started = time.monotonic()
     with pytest.raises(KnowledgeBaseError, match=r"kb.sqlite: in use by process \d+; waited 0.5 s"):

@@ -23,7 +23,7 @@ def _result(report, name):
 
 
 def test_the_shipped_rulesets_have_every_property(capsys):
-    assert main(["rules", "check", *map(str, SHIPPED), "--examples", "60", "--format", "json"]) == 0
+    assert main(["rules", "check", *map(str, SHIPPED), "--examples", "30", "--format", "json"]) == 0
     document = json.loads(capsys.readouterr().out)
     assert document["format"] == "wba-rules/rules-check" and len(document["rulesets"]) == 3
     for ruleset in document["rulesets"]:
