@@ -49,7 +49,7 @@ from typing import Any, Callable
 import numpy as np
 
 from wba_rules.rules.engine import derive, measure_values
-from wba_rules.rules.regions import DOMAINS, ORDINARY, Interval, primitive_table, region, witness
+from wba_rules.rules.regions import DOMAINS, Interval, primitive_table, region, surest_values, witness
 from wba_rules.rules.ruleset import BODY_PARAMETERS, MEASURES, METRE, Rule, Ruleset
 
 __all__ = ["PROPERTIES", "Counterexample", "PropertyResult", "CheckReport", "check_ruleset", "primitive_values"]
@@ -416,8 +416,7 @@ def _sample(ruleset: Ruleset, examples: int, seed: int) -> dict[str, np.ndarray]
     rows = []
     for k in range(examples):
         rule = ruleset.rules[k % len(ruleset.rules)]
-        values = dict(ORDINARY)
-        values.update({s: i.surest() for s, i in region(rule).items()})
+        values = surest_values(rule)
         for subject, interval in region(rule).items():
             spread = max(interval.margin, 0.05 * max(abs(values[subject]), 1e-3))
             values[subject] = values[subject] + rng.normal(0.0, 2 * spread) if rng.random() < 0.7 else \

@@ -23,7 +23,7 @@ from wba_rules.rules.engine import condition_terms
 from wba_rules.rules.ruleset import Condition, Rule
 from wba_rules.rules.testing import _table
 
-__all__ = ["Interval", "region", "witness", "DOMAINS", "ORDINARY"]
+__all__ = ["Interval", "region", "surest_values", "witness", "DOMAINS", "ORDINARY"]
 
 # Subject -> its natural domain.
 DOMAINS = {"area": (0.0, math.inf), "radius": (0.0, math.inf), "length": (0.0, math.inf),
@@ -91,12 +91,14 @@ def region(rule: Rule) -> dict[str, Interval]:
     return out
 
 
+def surest_values(rule: Rule) -> dict[str, float]:
+    """Every quantity of a witness: the rule's subjects where it is surest, the rest ordinary."""
+    return {**ORDINARY, **{subject: interval.surest() for subject, interval in region(rule).items()}}
+
+
 def witness(rule: Rule, values: dict[str, float] | None = None) -> dict[str, np.ndarray]:
     """A one-primitive table of the rule's shape inside its region (see the module doc); ``values`` override."""
-    chosen = dict(ORDINARY)
-    chosen.update({subject: interval.surest() for subject, interval in region(rule).items()})
-    chosen.update(values or {})
-    return primitive_table(rule.shape, chosen)
+    return primitive_table(rule.shape, {**surest_values(rule), **(values or {})})
 
 
 def primitive_table(shape: str, values: dict[str, float]) -> dict[str, np.ndarray]:
