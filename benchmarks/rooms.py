@@ -33,8 +33,8 @@ from wba_rules.perception.evaluation import Score, match_primitives
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.synthetic import KINECT, NOISE_MODELS, PinholeCamera, make_room, points_in_camera
 
-HEADERS = ["noise", "segments", "seed", "noise mm", "points", "truths", "primitives", "found", "recall", "precision",
-           "strict", "on parts", "radius err %", "time s"]
+HEADERS = ["noise", "segments", "cells", "seed", "noise mm", "points", "truths", "primitives", "found", "recall",
+           "precision", "strict", "on parts", "radius err %", "time s"]
 
 
 def camera_of(size: str) -> PinholeCamera:
@@ -79,16 +79,17 @@ def room_cloud(seed: int, noise_m: float, noise_model: str, depth_step_per_m: fl
 
 def run_scene(seed: int, noise_m: float, noise_model: str, setting: str, segmentation: str,
               depth_step_per_m: float = 0.0, camera: PinholeCamera = KINECT,
-              curved_fit: str = "orthogonal") -> tuple[list[str], Score]:
+              curved_fit: str = "orthogonal", cells: str = "noise") -> tuple[list[str], Score]:
     scene, cloud, frame = room_cloud(seed, noise_m, noise_model, depth_step_per_m, camera)
     start = time.perf_counter()
-    params = ExtractionParams(noise=setting, segmentation=segmentation, curved_fit=curved_fit)
+    params = ExtractionParams(noise=setting, segmentation=segmentation, curved_fit=curved_fit, cells=cells)
     extraction = wba_rules.extract_primitives(cloud, params, frame=frame, rng=0)
     seconds = time.perf_counter() - start
     score = match_primitives(extraction.primitives, scene.truths, scene.labels, scene.parts, scene.part_labels)
-    row = [setting, segmentation, str(seed), f"{noise_m * 1e3:g}", f"{len(scene.points):,}", str(len(scene.truths)),
-           str(len(extraction.primitives)), str(score.truths_found), f"{score.recall:.2f}", f"{score.precision:.2f}",
-           f"{strict_precision(score):.2f}", str(score.on_parts), radius_error_percent(score, scene), f"{seconds:.1f}"]
+    row = [setting, segmentation, cells, str(seed), f"{noise_m * 1e3:g}", f"{len(scene.points):,}",
+           str(len(scene.truths)), str(len(extraction.primitives)), str(score.truths_found), f"{score.recall:.2f}",
+           f"{score.precision:.2f}", f"{strict_precision(score):.2f}", str(score.on_parts),
+           radius_error_percent(score, scene), f"{seconds:.1f}"]
     return row, score
 
 
@@ -110,6 +111,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="ExtractionParams.noise settings to compare in the same run (default none auto)")
     parser.add_argument("--segmentation", nargs="+", default=["euclidean"], metavar="METHOD",
                         help="ExtractionParams.segmentation methods to compare in the same run (default euclidean)")
+    parser.add_argument("--cells", nargs="+", default=["noise"], metavar="CELLS",
+                        help="ExtractionParams.cells settings to compare in the same run (default noise)")
     parser.add_argument("--depth-step-per-m", type=float, default=0.0, metavar="Q",
                         help="quantise depths in disparity steps of Q z^2 (a Kinect: 2.85e-3); default 0, none")
     parser.add_argument("--pixels", default="640x480", metavar="WxH",
@@ -136,15 +139,15 @@ def main(argv: list[str] | None = None) -> int:
           "pose when quantised), rng = 0\n", flush=True)
     rows, scores = [], {}
     started = time.perf_counter()
-    for setting, segmentation in itertools.product(args.noise, args.segmentation):
+    for setting, segmentation, cells in itertools.product(args.noise, args.segmentation, args.cells):
         for noise_mm in args.noise_mm:
             for seed in args.seeds:
-                print(f"  noise={setting}, {segmentation}, seed {seed}, {noise_mm:g} mm ...", file=sys.stderr,
-                      flush=True)
+                print(f"  noise={setting}, {segmentation}, cells={cells}, seed {seed}, {noise_mm:g} mm ...",
+                      file=sys.stderr, flush=True)
                 row, score = run_scene(seed, noise_mm / 1e3, args.noise_model, setting, segmentation,
-                                       args.depth_step_per_m, camera, args.curved_fit)
+                                       args.depth_step_per_m, camera, args.curved_fit, cells)
                 rows.append(row)
-                scores.setdefault(f"noise={setting}, segmentation={segmentation}", []).append(score)
+                scores.setdefault(f"noise={setting}, segmentation={segmentation}, cells={cells}", []).append(score)
     if args.cgal:
         sys.path.insert(0, str(Path(__file__).resolve().parent))
         import extraction as baseline  # benchmarks/extraction.py: the CGAL runner, GPL, never imported by the library
@@ -157,7 +160,8 @@ def main(argv: list[str] | None = None) -> int:
                                                  camera)
                 work = baseline.working_cloud(cloud, frame, 1)
                 run = baseline.run_cgal(work, 1, truth=scene)
-                rows.append(["CGAL", "-", str(seed), f"{noise_mm:g}", f"{len(scene.points):,}", str(len(scene.truths)),
+                rows.append(["CGAL", "-", "-", str(seed), f"{noise_mm:g}", f"{len(scene.points):,}",
+                             str(len(scene.truths)),
                              str(run.found), str(run.score.truths_found), f"{run.score.recall:.2f}",
                              f"{run.score.precision:.2f}", f"{strict_precision(run.score):.2f}",
                              str(run.score.on_parts), radius_error_percent(run.score, scene),

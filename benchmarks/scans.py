@@ -41,7 +41,8 @@ SCANS = {
                                                    "depth_encoding": "sun"}),
     "slambook2 1": ("slambook2-rgbd/depth/1.pgm", {"intrinsics": "518,519,325.5,253.5", "depth_scale": 1000}),
 }
-HEADERS = ["scan", "noise", "segments", "primitives", "cylinders", "spheres", "depth step", "time s"]
+HEADERS = ["scan", "noise", "segments", "cells", "primitives", "cylinders", "spheres", "depth step", "working points",
+           "time s"]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -50,6 +51,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="ExtractionParams.noise settings to compare (default none auto)")
     parser.add_argument("--segmentation", nargs="+", default=[ExtractionParams().segmentation], metavar="METHOD",
                         help="ExtractionParams.segmentation methods to compare (default: the default)")
+    parser.add_argument("--cells", nargs="+", default=[ExtractionParams().cells], metavar="CELLS",
+                        help="ExtractionParams.cells settings to compare (default: the default)")
     parser.add_argument("--data", type=Path, default=REPO.parent / "shared" / "data",
                         help="the shared data folder (default ../shared/data beside the repository)")
     args = parser.parse_args(argv)
@@ -57,20 +60,20 @@ def main(argv: list[str] | None = None) -> int:
     for name, (relative, options) in SCANS.items():
         path = args.data / relative
         if not path.exists():
-            rows.append([name, "-", "-", "missing", "", "", "", ""])
+            rows.append([name, "-", "-", "-", "missing", "", "", "", "", ""])
             continue
         cloud = load_cloud(path, **options)
-        for setting, segmentation in itertools.product(args.noise, args.segmentation):
-            print(f"  {name}, noise={setting}, {segmentation} ...", file=sys.stderr, flush=True)
+        for setting, segmentation, cells in itertools.product(args.noise, args.segmentation, args.cells):
+            print(f"  {name}, noise={setting}, {segmentation}, cells={cells} ...", file=sys.stderr, flush=True)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # FrameWarnings of the staircase and SICK: known, see the guide
                 start = time.perf_counter()
-                params = ExtractionParams(noise=setting, segmentation=segmentation)
+                params = ExtractionParams(noise=setting, segmentation=segmentation, cells=cells)
                 found = wba_rules.extract_primitives(cloud, params, rng=0)
                 seconds = time.perf_counter() - start
             types = Counter(p.type for p in found.primitives)
-            rows.append([name, setting, segmentation, str(len(found.primitives)), str(types["cylinder"]), str(types["sphere"]),
-                         f"{found.noise.step_per_m:.3g}", f"{seconds:.1f}"])
+            rows.append([name, setting, segmentation, cells, str(len(found.primitives)), str(types["cylinder"]),
+                         str(types["sphere"]), f"{found.noise.step_per_m:.3g}", f"{found.voxels:,}", f"{seconds:.1f}"])
     widths = [max(len(h), *(len(r[k]) for r in rows)) for k, h in enumerate(HEADERS)]
     for line in (HEADERS, ["-" * w for w in widths], *rows):
         print("  ".join(c.rjust(w) for c, w in zip(line, widths)))

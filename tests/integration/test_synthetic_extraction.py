@@ -66,19 +66,24 @@ def test_a_thin_rail_in_noise_as_large_as_its_radius_is_a_cylinder(seed):
 
 def test_along_the_rays_the_pole_in_10_mm_of_noise_keeps_its_radius():
     # The room's noise is along each ray, as a depth sensor's; the orthogonal fit takes it for
-    # noise across the surface, and the 3.9 cm pole comes out about 12% too thin.
+    # noise across the surface, and on the voxels the 3.9 cm pole comes out about 12% too thin.
+    # Cells one to two sigma wide (the default) average most of that noise out of their points,
+    # and the orthogonal fit's bias, which grows as sigma^2 / R, with it.
     scene = make_room(0, noise_m=0.010)
     cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
     pole = next(k for k, t in enumerate(scene.truths) if t.name == "pole")
     truth = scene.truths[pole].model["radius"]
     errors = {}
-    for fit in ("rays", "orthogonal"):
-        found = extract_primitives(cloud, ExtractionParams(curved_fit=fit), frame=world_frame(cloud, up=[0, 0, 1]),
-                                   rng=0)
-        match = match_primitives(found.primitives, scene.truths, scene.labels).matches[pole]
-        assert match.found, (fit, match)
-        errors[fit] = match.radius_error_m / truth
-    assert errors["rays"] <= 0.03 < 0.06 <= errors["orthogonal"], errors
+    for cells in ("voxels", "noise"):
+        for fit in ("rays", "orthogonal"):
+            found = extract_primitives(cloud, ExtractionParams(curved_fit=fit, cells=cells),
+                                       frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
+            match = match_primitives(found.primitives, scene.truths, scene.labels).matches[pole]
+            assert match.found, (cells, fit, match)
+            errors[cells, fit] = match.radius_error_m / truth
+    assert errors["voxels", "rays"] <= 0.03 < 0.06 <= errors["voxels", "orthogonal"], errors
+    assert errors["noise", "rays"] <= 0.03
+    assert errors["noise", "orthogonal"] <= min(0.04, errors["voxels", "orthogonal"] / 2)
 
 
 def test_four_point_sphere_sampler_also_finds_the_balls():

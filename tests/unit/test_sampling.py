@@ -100,7 +100,7 @@ def test_a_search_stopped_by_the_cap_says_so():
     rng = np.random.default_rng(4)
     points = rng.uniform(0, 0.2, (3_000, 3))  # about 1.4 cm apart: one segment, and no shape in it
     cloud = cloud_from_array(points)
-    params = ExtractionParams(max_hypotheses=10, hypotheses=10)
+    params = ExtractionParams(max_hypotheses=10, hypotheses=10, cells="voxels")  # no cells coarser than the noise
     with pytest.warns(SearchCapWarning, match=r"stopped at max_hypotheses = 10 before a shape of min_inliers = 50"):
         extraction = extract_primitives(cloud, params, frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
     assert extraction.capped_rounds >= 1

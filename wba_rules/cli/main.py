@@ -120,7 +120,7 @@ def _extract(args: argparse.Namespace) -> int:
     else:
         print(primitive_table(extraction.primitives))
         print(f"\n{len(extraction.primitives)} primitives from {len(extraction.cloud)} points "
-              f"({extraction.voxels} voxels) in {sum(extraction.timings_s.values()):.2f} s; "
+              f"({extraction.voxels} working points) in {sum(extraction.timings_s.values()):.2f} s; "
               f"up from {extraction.frame.method} ({extraction.frame.detail})")
     return EXIT_OK
 

@@ -18,27 +18,50 @@ __all__ = ["euclidean_clusters"]
 
 # Half of the 26 neighbour offsets: each touching pair is found once.
 _FORWARD = np.array([o for o in itertools.product((-1, 0, 1), repeat=3) if o > (0, 0, 0)], dtype=np.int64)
+# All 27: a cube and those around it.
+_AROUND = np.array(list(itertools.product((-1, 0, 1), repeat=3)), dtype=np.int64)
 
 
-def euclidean_clusters(points: np.ndarray, eps_m: float) -> np.ndarray:
-    """Cluster labels ``(N,)`` int64, numbered 0.. by decreasing size (ties by first point)."""
+def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | None = None) -> np.ndarray:
+    """Cluster labels ``(N,)`` int64, numbered 0.. by decreasing size (ties by first point).
+
+    ``level`` (N,) lets the distance grow point by point: a point of level L is binned in
+    cubes of ``eps_m * 2**L`` (the working cells of :mod:`wba_rules.perception.cells`, 2**L
+    voxels wide, are as much farther apart). A cube touches the cubes of its own level around
+    it and the cubes of any coarser level around the one it lies in.
+    """
     if len(points) == 0:
         return np.zeros(0, dtype=np.int64)
-    cells = np.floor((points - points.min(axis=0)) / eps_m).astype(np.int64) + 1
-    dims = cells.max(axis=0) + 2
-    keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
+    level = np.zeros(len(points), dtype=np.int64) if level is None else np.asarray(level, dtype=np.int64)
+    top = int(level.max())
+    # cube coordinates at the finest size; a coarser cube's are these halved (floor) per level
+    fine = np.floor((points - points.min(axis=0)) / eps_m).astype(np.int64)
+    cells = (fine >> level[:, None]) + 1
+    dims = fine.max(axis=0) + 3
+    keys = ((level * dims[0] + cells[:, 0]) * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
     unique_keys, point_cell = np.unique(keys, return_inverse=True)
     point_cell = point_cell.reshape(-1)
-    cell_xyz = np.stack(np.unravel_index(unique_keys, tuple(dims)), axis=1)
+    cell_level, rest = np.divmod(unique_keys, dims[0] * dims[1] * dims[2])
+    cell_xyz = np.stack(np.unravel_index(rest, tuple(dims)), axis=1)
     rows, cols = [], []
-    for offset in _FORWARD:
-        neighbour = cell_xyz + offset
-        neighbour_keys = (neighbour[:, 0] * dims[1] + neighbour[:, 1]) * dims[2] + neighbour[:, 2]
-        position = np.searchsorted(unique_keys, neighbour_keys)
-        position = np.minimum(position, len(unique_keys) - 1)
-        found = unique_keys[position] == neighbour_keys
-        rows.append(np.flatnonzero(found))
-        cols.append(position[found])
+
+    def link(at: np.ndarray, xyz: np.ndarray, to_level: int, offsets: np.ndarray) -> None:
+        for offset in offsets:
+            neighbour = xyz + offset
+            neighbour_keys = ((to_level * dims[0] + neighbour[:, 0]) * dims[1] + neighbour[:, 1]) * dims[2] \
+                + neighbour[:, 2]
+            position = np.minimum(np.searchsorted(unique_keys, neighbour_keys), len(unique_keys) - 1)
+            found = unique_keys[position] == neighbour_keys
+            rows.append(at[found])
+            cols.append(position[found])
+
+    for value in np.unique(cell_level):
+        at = np.flatnonzero(cell_level == value)
+        link(at, cell_xyz[at], int(value), _FORWARD)
+        for coarser in range(int(value) + 1, top + 1):
+            # the cube of the coarser level this one lies in (coordinates shifted by the 1 of the margin)
+            inside = ((cell_xyz[at] - 1) >> (coarser - int(value))) + 1
+            link(at, inside, coarser, _AROUND)
     rows_all, cols_all = np.concatenate(rows), np.concatenate(cols)
     graph = coo_matrix((np.ones(len(rows_all), dtype=np.int8), (rows_all, cols_all)),
                        shape=(len(unique_keys), len(unique_keys)))

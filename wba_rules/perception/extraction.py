@@ -20,6 +20,7 @@ from wba_rules.params import as_rng
 from wba_rules.errors import CloudError, DegenerateGeometryError, SearchCapWarning
 from wba_rules.input.cloud import Cloud
 from wba_rules.input.frames import WorldFrame, world_frame
+from wba_rules.perception.cells import Cells
 from wba_rules.perception.clustering import euclidean_clusters
 from wba_rules.perception.fitting import CylinderFit, SphereFit, check_points, fit_plane
 from wba_rules.perception.floor import find_floor, plane_height, translated
@@ -35,7 +36,6 @@ from wba_rules.perception.ransac import SHAPE_REGISTRY, Model, inlier_mask, refi
 from wba_rules.perception.sampling import CellIndex
 from wba_rules.perception.segmentation import segment_labels, working_cloud
 from wba_rules.perception.search import ShapeSearch
-from wba_rules.perception.voxels import VoxelGrid
 
 __all__ = ["Extraction", "SkippedSegment", "extract_primitives"]
 
@@ -84,7 +84,8 @@ class Extraction:
     sensor_position : (3,) float64 array
         The sensor in the world frame.
     voxels : int
-        Points left after voxel averaging: the working resolution.
+        The working points Algorithm 1 decomposed: the cells' (voxels where the noise is below
+        them, :mod:`wba_rules.perception.cells`).
     skipped_segments : tuple of SkippedSegment
         Segments Algorithm 1 did not decompose (more than tau_max points).
     timings_s : dict
@@ -128,7 +129,7 @@ def _check_not_degenerate(points: np.ndarray, source: str) -> None:
 
 
 def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, normals: np.ndarray,
-                     sensor: np.ndarray, grid: VoxelGrid, cloud: Cloud, segment: int,
+                     sensor: np.ndarray, cells: Cells, cloud: Cloud, segment: int,
                      params: ExtractionParams, rng: np.random.Generator, sigma: np.ndarray) -> Primitive:
     shape = SHAPE_REGISTRY[model.shape]
     member_points = points[members]
@@ -144,7 +145,8 @@ def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, norm
     expected_rms = float(np.sqrt(np.mean(sigma[members] ** 2)))
     centroid = member_points.mean(axis=0)
     lengths, axes = oriented_extent(member_points)
-    uv = surface_coordinates(model.shape, member_points, arrays)
+    # the area is counted on the voxels, not on the cells: a cell can be wider than the area grid's
+    uv = surface_coordinates(model.shape, cells.voxels.centers[cells.voxels_of(members)], arrays)
     area = occupied_area(uv, params.area_cell_m)
     record: dict = {}
     if model.shape == "plane":
@@ -164,7 +166,7 @@ def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, norm
         record = {"center": tuple(arrays["center"].tolist()), "radius": radius}
         span_area = 4.0 * np.pi * radius**2
     coverage = float(min(1.0, area / span_area)) if span_area > 0 else 0.0
-    source_indices = cloud.source_indices[grid.points_of(members)]
+    source_indices = cloud.source_indices[cells.grid.points_of(members)]
     return Primitive(id="", type=model.shape, area=area, centroid=tuple(centroid.tolist()),
                      extent=tuple(lengths.tolist()), extent_axes=tuple(tuple(a) for a in axes.tolist()),
                      inlier_count=int(len(source_indices)), inlier_indices=source_indices, rms=rms,
@@ -364,7 +366,8 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     world = frame.apply(cloud.points)
     sensor = frame.apply(cloud.sensor_origin_m[None])[0]
     work = working_cloud(world, sensor, params, depths=cloud.points[:, 2], clock=clock)
-    grid, points, normals, noise, tol = work.grid, work.points, work.normals, work.noise, work.tolerances
+    grid, points, normals, noise, tol, level = work.grid, work.points, work.normals, work.noise, work.tolerances, \
+        work.level
     labels = segment_labels(work, params)
     clock["segments"] = time.perf_counter()
     primitives: list[Primitive] = []
@@ -394,7 +397,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
                 alive[live[mask]] = False
                 continue
             inliers = in_segment[live[mask]]
-            clusters = euclidean_clusters(points[inliers], params.cluster_eps_m)
+            clusters = euclidean_clusters(points[inliers], params.cluster_eps_m, level[inliers])
             for cluster in range(int(clusters.max(initial=-1)) + 1):
                 members = inliers[clusters == cluster]
                 if len(members) >= params.min_inliers and _shows_its_shape(model, points[members],
@@ -410,13 +413,13 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
                                           f"{left} points left, not fewer than tau_max = {params.tau_max}"))
     clock["ransac"] = time.perf_counter()
     merged = []
-    for group in merge_pieces(pieces, points, normals, params, rng, sensor, tol.distance_m):
+    for group in merge_pieces(pieces, points, normals, params, rng, sensor, tol.distance_m, work.cells):
         largest = pieces[max(group, key=lambda k: len(pieces[k].members))]
         merged.append(Piece(largest.model, np.sort(np.concatenate([pieces[k].members for k in group])),
                             largest.segment))
-    final = absorb_edges(merged, points, params, tol.distance_m)
+    final = absorb_edges(merged, points, params, tol.distance_m, level)
     for piece in final:
-        primitives.append(_build_primitive(piece.model, piece.members, points, normals, sensor, grid, cloud,
+        primitives.append(_build_primitive(piece.model, piece.members, points, normals, sensor, work.cells, cloud,
                                            piece.segment, params, rng, tol.sigma_m))
     clock["merge"] = time.perf_counter()
     # Eq. 5 on the working points, seen from the sensor; before the floor shift, which moves them with the rest

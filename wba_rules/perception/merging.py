@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from wba_rules.perception.cells import Cells, link_m
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.ransac import Model, inlier_distance, refit, residuals_of
 
@@ -111,7 +112,9 @@ class _Occupancy:
     are looked up in the hash. The answers are the same.
     """
 
-    def __init__(self, points: np.ndarray, cell_m: float) -> None:
+    def __init__(self, points: np.ndarray, cell_m: float, index: np.ndarray | None = None) -> None:
+        """``index`` is what a lookup gives for each of ``points`` (their position by default)."""
+        self.index = np.arange(len(points)) if index is None else index
         self.origin, self.cell = points.min(axis=0) - cell_m, cell_m
         cells = self._cells(points)
         self.dims = cells.max(axis=0) + 2
@@ -139,7 +142,7 @@ class _Occupancy:
         near = near[self.coarse[tuple((cells[near] // self.factor).T)]]
         keys = self._keys(cells[near])
         at = np.clip(np.searchsorted(self.keys, keys), 0, len(self.keys) - 1)
-        result[near] = np.where(self.keys[at] == keys, self.order[at], -1)
+        result[near] = np.where(self.keys[at] == keys, self.index[self.order[at]], -1)
         return result
 
 
@@ -195,12 +198,15 @@ def _lines_hidden(gap: np.ndarray, sensor: np.ndarray, surface: Model, points: n
 
 
 def _touch(a: Piece, b: Piece, points: np.ndarray, tree_a: cKDTree, sensor: np.ndarray | None,
-           occupancy: _Occupancy | None, params: ExtractionParams, tolerance: np.ndarray | None = None) -> bool:
+           occupancy: _Occupancy | None, params: ExtractionParams, tolerance: np.ndarray | None = None,
+           level: np.ndarray | None = None) -> bool:
     # threads cost more than they save on a few hundred queries
     distance, nearest = tree_a.query(points[b.members], workers=-1 if len(b.members) > _THREADED_QUERIES else 1)
     k = int(np.argmin(distance))
+    ends = (b.members[k], a.members[nearest[k]])
+    eps = params.cluster_eps_m if level is None else float(link_m(params.cluster_eps_m, level[list(ends)]).max())
     # a gap narrower than the inlier distance there is noise or a depth step, not space
-    if distance[k] <= max(params.cluster_eps_m, float(_limit(tolerance, b.members[k], params))):
+    if distance[k] <= max(eps, float(_limit(tolerance, b.members[k], params))):
         return True
     if sensor is None or occupancy is None:
         return False
@@ -242,12 +248,14 @@ def _candidate_pairs(pieces: list[Piece], points: np.ndarray, params: Extraction
 
 def merge_pieces(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
                  rng: np.random.Generator, sensor: np.ndarray | None = None,
-                 tolerance: np.ndarray | None = None) -> list[list[int]]:
+                 tolerance: np.ndarray | None = None, cells: Cells | None = None) -> list[list[int]]:
     """Groups of piece indices that are one surface, each in order; every piece is in one group.
 
     ``points`` and ``normals`` are the working cloud the members index; ``sensor`` (world frame)
     lets a gap hidden behind nearer points count as touching; ``tolerance`` gives each working
-    point's inlier distance (the fixed threshold if None).
+    point's inlier distance (the fixed threshold if None). ``cells``, when ``points`` are the
+    cells' (:mod:`wba_rules.perception.cells`), widen the gap allowed with their level, and
+    lines of sight are looked up on their voxels, which are as fine as the voxel edge they march by.
     """
     parent = list(range(len(pieces)))
 
@@ -267,8 +275,11 @@ def merge_pieces(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, p
         if i not in trees:
             trees[i] = cKDTree(points[a.members], balanced_tree=False)
         if occupancy is None and sensor is not None:
-            occupancy = _Occupancy(points, 2 * params.voxel_size_m)  # a ray stepping one voxel crosses no wall unseen
-        if not _touch(a, b, points, trees[i], sensor, occupancy, params, tolerance):
+            # a ray stepping one voxel crosses no wall unseen
+            occupancy = _Occupancy(points, 2 * params.voxel_size_m) if cells is None else \
+                _Occupancy(cells.voxels.centers, 2 * params.voxel_size_m, cells.voxel_cell)
+        if not _touch(a, b, points, trees[i], sensor, occupancy, params, tolerance,
+                      None if cells is None else cells.level):
             continue
         keep, gone = root(i), root(j)
         joined = group[keep] + group[gone]
@@ -281,7 +292,7 @@ def merge_pieces(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, p
 
 
 def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionParams,
-                 tolerance: np.ndarray | None = None) -> list[Piece]:
+                 tolerance: np.ndarray | None = None, level: np.ndarray | None = None) -> list[Piece]:
     """Pieces made of the points along an edge given back to the surfaces that meet there.
 
     Normals blend across an edge within the normal radius, so the points along a floor-wall
@@ -290,7 +301,9 @@ def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionPara
     pieces and at least 80% of its points lie within the distance threshold of one of their
     surfaces; each of its points then joins the nearest of them. A book on a table (its top
     2 cm above) or a handle on a door stays: its points are farther than the threshold.
-    Returns the pieces left, larger ones with the points they took in, in their order.
+    Touching is within ``cluster_eps_m``, widened by the points' ``level`` (their cells' size,
+    :func:`~wba_rules.perception.cells.link_m`). Returns the pieces left, larger ones with the
+    points they took in, in their order.
     """
     order = sorted(range(len(pieces)), key=lambda k: len(pieces[k].members))
     rank = {k: position for position, k in enumerate(order)}
@@ -305,7 +318,10 @@ def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionPara
     # only who owns its points does
     smaller = order[:-1]
     queried = np.concatenate([members[k] for k in smaller]) if smaller else np.zeros(0, dtype=np.int64)
-    gap, nearest = tree.query(points[queried], k=8, distance_upper_bound=params.cluster_eps_m, workers=-1)
+    reach = link_m(params.cluster_eps_m, None if level is None else level[queried])
+    gap, nearest = tree.query(points[queried], k=8, distance_upper_bound=float(np.max(reach, initial=0.0)),
+                              workers=-1)
+    gap = np.where(gap <= np.reshape(reach, (-1, 1)), gap, np.inf)
     start = np.cumsum([0] + [len(members[k]) for k in smaller])
     for position, k in enumerate(smaller):
         rows = slice(start[position], start[position + 1])

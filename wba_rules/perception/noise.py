@@ -69,10 +69,14 @@ _MIN_PATCH_POINTS = 20
 _RANGE_BANDS = 8
 _BAND_QUANTILE = 0.25  # the lower quartile of a band's patch spreads: its flat patches'
 _MAX_NEIGHBOURS = 200
+# A wide patch's ball is searched among a fraction of the points that leaves it at least this many, down to 1/64.
+_THINNED_MIN = 2 * _MAX_NEIGHBOURS
+_THINNED_LEVELS = 3
 # Quantised depths: at least this many distinct values, and at most one per this many points.
 _MIN_LEVELS = 8
 _POINTS_PER_LEVEL = 100
 _DEPTH_DECIMALS = 6  # metres: a micrometre
+_CELLS_PER_RADIUS = 2.5
 
 
 @dataclass(frozen=True)
@@ -171,20 +175,60 @@ def dequantise(points: np.ndarray, sensor: np.ndarray, depths: np.ndarray, step_
     return sensor + (np.asarray(points, dtype=np.float64) - sensor) * scale[:, None]
 
 
-def _spreads(points: np.ndarray, tree, queries: np.ndarray, radius_m: np.ndarray,
-             rng: np.random.Generator) -> np.ndarray:
-    """The spread about its least-squares plane of each query's patch (NaN with too few points).
+class _Thinned:
+    """Balls of the points, searched among all of them or among a random fraction (1/4, 1/16, ...).
 
-    Up to ``_MAX_NEIGHBOURS`` points are drawn at random from the ball, not the nearest ones,
-    whose ball would shrink into the slab of a noisy surface and see less than its depth.
+    A patch ten spreads wide on a noisy far wall holds thousands of points, of which
+    ``_MAX_NEIGHBOURS`` are used: its ball is searched among a random quarter of the points, or
+    a sixteenth, as long as that still holds ``_THINNED_MIN`` of them at the density the
+    first, narrow patch there measured. A random fraction of a ball is a random sample of it.
     """
-    balls = tree.query_ball_point(points[queries], radius_m, workers=-1)
-    chosen = np.zeros((len(queries), _MAX_NEIGHBOURS), dtype=np.int64)
-    found = np.zeros((len(queries), _MAX_NEIGHBOURS), dtype=bool)
-    for k, ball in enumerate(balls):
-        if len(ball) > _MAX_NEIGHBOURS:
-            ball = rng.choice(ball, _MAX_NEIGHBOURS, replace=False)
-        chosen[k, :len(ball)], found[k, :len(ball)] = ball, True
+
+    def __init__(self, points: np.ndarray, rng: np.random.Generator) -> None:
+        self.points = points
+        self.order = rng.permutation(len(points))
+        self._trees: dict[int, tuple[object, np.ndarray]] = {}
+
+    def _tree(self, level: int):
+        from scipy.spatial import cKDTree
+
+        if level not in self._trees:
+            subset = np.arange(len(self.points)) if level == 0 else np.sort(self.order[:len(self.points) >> 2 * level])
+            # unbalanced: half the build time of a balanced tree, the same answers
+            self._trees[level] = cKDTree(self.points[subset], balanced_tree=False), subset
+        return self._trees[level]
+
+    def balls(self, queries: np.ndarray, radius_m: np.ndarray, expected: np.ndarray | None = None) -> list[np.ndarray]:
+        """The points within ``radius_m`` of each of ``queries`` (indices into the points), from the fraction
+        that ``expected`` (about how many points each ball holds) allows; all of them without it."""
+        level = np.zeros(len(queries), dtype=np.int64) if expected is None else \
+            np.clip(np.floor(np.log(np.maximum(expected, 1.0) / _THINNED_MIN) / np.log(4.0)), 0, _THINNED_LEVELS)
+        balls: list[np.ndarray] = [np.zeros(0, dtype=np.int64)] * len(queries)
+        for value in np.unique(level).astype(int):
+            rows = np.flatnonzero(level == value)
+            tree, subset = self._tree(value)
+            found = tree.query_ball_point(self.points[queries[rows]], radius_m[rows], workers=-1)
+            for row, ball in zip(rows, found):
+                balls[row] = subset[np.asarray(ball, dtype=np.int64)]
+        return balls
+
+
+def _spreads(points: np.ndarray, balls: list[np.ndarray], rng: np.random.Generator) -> np.ndarray:
+    """The spread about its least-squares plane of each ball's patch (NaN with too few points).
+
+    Up to ``_MAX_NEIGHBOURS`` points of a ball are used, not the nearest ones, whose ball would
+    shrink into the slab of a noisy surface and see less than its depth: an evenly strided
+    sample of the ball from a random start, which the search's spatial order spreads over it.
+    """
+    lengths = np.array([len(ball) for ball in balls], dtype=np.int64)
+    flat = np.concatenate([np.zeros(0, dtype=np.int64), *balls])
+    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64)
+    slots = np.arange(_MAX_NEIGHBOURS)
+    found = slots[None, :] < np.minimum(lengths, _MAX_NEIGHBOURS)[:, None]
+    stride = np.maximum(lengths, _MAX_NEIGHBOURS) / _MAX_NEIGHBOURS
+    at = np.floor((slots[None, :] + rng.random((len(balls), 1))) * stride[:, None]).astype(np.int64)
+    at = np.where(lengths[:, None] > _MAX_NEIGHBOURS, at, slots[None, :])
+    chosen = np.where(found, flat[np.minimum(starts[:, None] + at, max(len(flat) - 1, 0))] if len(flat) else 0, 0)
     weight = found[..., None].astype(np.float64)
     count = np.maximum(weight.sum(axis=1), 1.0)
     patch = points[chosen]
@@ -209,19 +253,20 @@ def estimate_noise(points: np.ndarray, sensor: np.ndarray, rng: np.random.Genera
     median. With a depth step q r^2, a patch's spread is that of the noise and of the
     quantisation (step^2 / 12 in variance, twice that when ``dithered``); the latter is taken out.
     """
-    from scipy.spatial import cKDTree
-
     rng = rng or np.random.default_rng(0)
     queries = rng.choice(len(points), min(_PATCHES, len(points)), replace=False)
-    tree = cKDTree(points, balanced_tree=False)  # half the build time of a balanced tree, the same answers
+    search = _Thinned(points, rng)
     radius = np.full(len(queries), _PATCH_M)
-    spread = _spreads(points, tree, queries, radius, rng)
+    balls = search.balls(queries, radius)
+    density = np.array([len(ball) for ball in balls], dtype=np.float64) / _PATCH_M**2  # points per m^2 of patch
+    spread = _spreads(points, balls, rng)
     for _ in range(2):
         wide = np.flatnonzero(spread > radius / 10)
         if not len(wide):
             break
         radius[wide] = np.minimum(10 * spread[wide], _MAX_PATCH_M)
-        spread[wide] = _spreads(points, tree, queries[wide], radius[wide], rng)
+        spread[wide] = _spreads(points, search.balls(queries[wide], radius[wide], density[wide] * radius[wide] ** 2),
+                                rng)
     measured = np.isfinite(spread)
     if measured.sum() < _RANGE_BANDS:
         return NoiseModel(0.0, 0.0, "auto")
@@ -254,15 +299,21 @@ class Tolerances:
     normal_max_nn: np.ndarray
 
 
-def tolerances(model: NoiseModel, points: np.ndarray, sensor: np.ndarray, params: ExtractionParams) -> Tolerances:
+def tolerances(model: NoiseModel, points: np.ndarray, sensor: np.ndarray, params: ExtractionParams,
+               level: np.ndarray | None = None) -> Tolerances:
+    """The thresholds at ``points``; ``level`` gives their cells' size (:mod:`wba_rules.perception.cells`:
+    ``2 ** level`` voxels wide and, above level 0, deep enough to hold a surface's slab), 0 (voxels) by default."""
     ranges = np.linalg.norm(points - sensor, axis=1)
     step = model.step(ranges)
     distance = np.maximum(params.distance_threshold_m, np.maximum(_INLIER_SIGMAS * model.sigma(ranges),
                                                                   _INLIER_STEPS * step))
     sigma = np.sqrt(model.sigma(ranges) ** 2 + model.quantisation_variance(ranges))
     growth = np.sqrt(np.maximum(1.0, sigma / REFERENCE_SIGMA_M))
-    radius = params.normal_radius_m * growth
-    # the voxels of a noisy surface fill a slab about 4 sigma deep, voxel_size_m per layer
-    layers = np.maximum(1.0, 4.0 * sigma / params.voxel_size_m)
+    level = np.zeros(len(points), dtype=np.int64) if level is None else np.asarray(level)
+    edge = params.voxel_size_m * 2.0**level
+    # at least a ring of cells around a point, however coarse they are
+    radius = np.maximum(params.normal_radius_m * growth, _CELLS_PER_RADIUS * edge)
+    # the voxels of a noisy surface fill a slab about 4 sigma deep, voxel_size_m per layer; coarser cells, one layer
+    layers = np.where(level > 0, 1.0, np.maximum(1.0, 4.0 * sigma / params.voxel_size_m))
     max_nn = np.minimum(np.round(params.normal_max_nn * growth**2 * layers), 1000).astype(np.int64)
     return Tolerances(sigma, distance, radius, max_nn)

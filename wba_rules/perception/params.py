@@ -29,6 +29,10 @@ class ExtractionParams:
 
     voxel_size_m: float = param(0.005, _LENGTH_M, "edge of the voxel grid the cloud is averaged on "
                                 "before fitting; sets the working resolution", "m")
+    cells: str = param("noise", Options(("noise", "voxels")), "what Algorithm 1 works on: 'noise' averages the "
+                       "voxels further where twice their noise exceeds voxel_size_m, on cells of the sensor's "
+                       "geometry one to two sigma wide and as deep as a surface's slab along the rays "
+                       "(wba_rules.perception.cells); 'voxels' keeps the voxel grid everywhere")
     normal_radius_m: float = param(0.02, _LENGTH_M, "radius of the neighbourhood for normal "
                                  "estimation; a point with fewer than 3 neighbours in it uses up to 10 within "
                                  "3x the radius, and with fewer still gets no normal and fits nothing", "m")
@@ -55,7 +59,7 @@ class ExtractionParams:
                         "point below it), 'sensor' keeps it at the sensor's height, 'auto' is floor unless the "
                         "frame came from a pose")
     tau_min: int = param(100, Interval(int, 3, None), "Algorithm 1's tau_min: a segment is decomposed "
-                         "while more than this many of its voxel points remain unexplained; fewer valid "
+                         "while more than this many of its working points (cells) remain unexplained; fewer valid "
                          "points in the whole cloud is an error", "points")
     tau_max: int = param(5_000_000, Interval(int, 4, None), "Algorithm 1's tau_max: a segment is decomposed "
                          "only while fewer than this many points remain (bounds the work on one "
@@ -69,8 +73,8 @@ class ExtractionParams:
                                          "curved surfaces are better described as planes", "m")
     min_sphere_radius_m: float = param(0.02, _LENGTH_M, "smallest sphere radius accepted", "m")
     max_sphere_radius_m: float = param(0.5, _LENGTH_M, "largest sphere radius accepted", "m")
-    min_inliers: int = param(50, _COUNT, "fewest inliers (voxel points) for a model to be found, "
-                             "and for one euclidean cluster of its inliers to become a primitive", "voxels")
+    min_inliers: int = param(50, _COUNT, "fewest inliers (working points: cells) for a model to be found, "
+                             "and for one euclidean cluster of its inliers to become a primitive", "cells")
     hypotheses: int = param(200, Interval(int, 1, 100_000), "RANSAC hypotheses drawn and scored together, "
                             "per shape; a round draws batches until the stopping rule holds", "")
     search_confidence: float = param(0.99, Interval(float, 0.0, 1.0, closed="neither"), "a round stops once a "

@@ -20,6 +20,7 @@ from wba_rules import _open3d
 from wba_rules.errors import OutputError
 from wba_rules.files import STDOUT, check_writable, write_bytes_safely
 from wba_rules.input.cloud import Cloud
+from wba_rules.perception.cells import Cells, noise_cells
 from wba_rules.perception.clustering import euclidean_clusters
 from wba_rules.perception.lccp import LCCPParams, lccp_segments, median_spacing
 from wba_rules.perception.noise import NoiseModel, Tolerances, depth_step, dequantise, noise_model, tolerances
@@ -40,22 +41,35 @@ _DITHER_SEED = 0
 
 @dataclass(frozen=True, eq=False)
 class WorkingCloud:
-    """The voxel points Algorithm 1 works on, with their normals, noise and thresholds."""
+    """The points Algorithm 1 works on (the cells' means), with their normals, noise and thresholds."""
 
-    grid: VoxelGrid
+    cells: Cells
     normals: np.ndarray
     noise: NoiseModel
     tolerances: Tolerances
     sensor: np.ndarray
 
     @property
+    def grid(self) -> VoxelGrid:
+        """Each input point's working point."""
+        return self.cells.grid
+
+    @property
     def points(self) -> np.ndarray:
-        return self.grid.centers
+        return self.cells.grid.centers
+
+    @property
+    def level(self) -> np.ndarray:
+        """Each working point's cell is ``2 ** level`` voxels wide (:mod:`wba_rules.perception.cells`)."""
+        return self.cells.level
 
 
 def working_cloud(points: np.ndarray, sensor: np.ndarray, params: ExtractionParams, *,
                   depths: np.ndarray | None = None, clock: dict | None = None) -> WorkingCloud:
-    """Voxel points, noise model, thresholds and normals of ``points`` seen from ``sensor``.
+    """Working points, noise model, thresholds and normals of ``points`` seen from ``sensor``.
+
+    The points are averaged on voxels, and with ``params.cells = "noise"`` the voxels on cells
+    that grow with the noise (:mod:`wba_rules.perception.cells`); the noise is measured on the voxels.
 
     ``depths`` (the input's z, for a camera-frame cloud) is where ``noise = auto`` looks for
     depth quantisation; ``clock`` gets the times after the voxels and after the normals.
@@ -68,13 +82,18 @@ def working_cloud(points: np.ndarray, sensor: np.ndarray, params: ExtractionPara
     step = depth_step(depths) if depths is not None and params.noise in ("auto", "kinect") else 0.0
     if step > 0:
         points = dequantise(points, sensor, depths, step, np.random.default_rng(_DITHER_SEED))
-    grid = voxelize(points, params.voxel_size_m)
+    voxels = voxelize(points, params.voxel_size_m)
+    noise = noise_model(params.noise, voxels.centers, sensor, depths=depths, step_per_m=step, dithered=step > 0)
+    if params.cells == "noise":
+        sigma = tolerances(noise, voxels.centers, sensor, params).sigma_m
+        cells = noise_cells(points, voxels, sigma, sensor, params.voxel_size_m)
+    else:
+        cells = Cells.of_voxels(voxels)
     clock["voxels"] = time.perf_counter()
-    noise = noise_model(params.noise, grid.centers, sensor, depths=depths, step_per_m=step, dithered=step > 0)
-    tol = tolerances(noise, grid.centers, sensor, params)
-    normals = estimate_normals(grid.centers, tol, params, sensor)
+    tol = tolerances(noise, cells.grid.centers, sensor, params, level=cells.level)
+    normals = estimate_normals(cells.grid.centers, tol, params, sensor)
     clock["normals"] = time.perf_counter()
-    return WorkingCloud(grid, normals, noise, tol, np.asarray(sensor, dtype=np.float64))
+    return WorkingCloud(cells, normals, noise, tol, np.asarray(sensor, dtype=np.float64))
 
 
 def estimate_normals(points: np.ndarray, tol: Tolerances, params: ExtractionParams, sensor: np.ndarray) -> np.ndarray:
@@ -112,16 +131,56 @@ def segment_labels(work: WorkingCloud, params: ExtractionParams) -> np.ndarray:
     if params.segmentation == "none":
         return np.zeros(len(points), dtype=np.int64)
     if params.segmentation == "euclidean":
-        return euclidean_clusters(points, params.segment_eps_m)
+        return euclidean_clusters(points, params.segment_eps_m, work.level)
+    cells = work.cells
+    if len(cells.voxels.centers) == len(points):  # each voxel its own cell
+        return _pool_small_parts(points, _lccp_labels(points, work.normals, work.sensor, params), params)
+    # LCCP parts the voxels, at the resolution its defaults are for; a cell takes its voxels' most common part
+    voxels = cells.voxels.centers
+    tol = tolerances(work.noise, voxels, work.sensor, params)
+    parts = _lccp_labels(voxels, estimate_normals(voxels, tol, params, work.sensor), work.sensor, params)
+    return _pool_small_parts(points, _by_size(_most_common(parts, cells.voxel_cell, len(points))), params, work.level)
+
+
+def _lccp_labels(points: np.ndarray, normals: np.ndarray, sensor: np.ndarray, params: ExtractionParams) -> np.ndarray:
     settings = LCCPParams(voxel_m=params.lccp_voxel_m, seed_m=params.lccp_seed_m,
                           concavity_tolerance_deg=params.lccp_concavity_deg)
     spacing = median_spacing(points) if len(points) >= 2 else 0.0
     if _LCCP_VOXELS_PER_SPACING * spacing > settings.voxel_m:
         settings = settings.scaled_to_spacing(spacing, _LCCP_VOXELS_PER_SPACING)
-    return _pool_small_parts(points, lccp_segments(points, work.normals, settings, sensor=work.sensor), params)
+    return lccp_segments(points, normals, settings, sensor=sensor)
 
 
-def _pool_small_parts(points: np.ndarray, labels: np.ndarray, params: ExtractionParams) -> np.ndarray:
+def _by_size(labels: np.ndarray) -> np.ndarray:
+    """``labels`` renumbered 0.. largest first (ties by the smaller old label); -1 stays."""
+    kept = labels >= 0
+    if not kept.any():
+        return labels
+    _, renumbered, counts = np.unique(labels[kept], return_inverse=True, return_counts=True)
+    rank = np.empty(len(counts), dtype=np.int64)
+    rank[np.argsort(-counts, kind="stable")] = np.arange(len(counts))
+    result = labels.copy()
+    result[kept] = rank[renumbered.reshape(-1)]
+    return result
+
+
+def _most_common(labels: np.ndarray, group: np.ndarray, groups: int) -> np.ndarray:
+    """The most common of ``labels`` (-1 included) in each of ``groups`` groups, ``group`` giving each label's;
+    ties go to the smallest label."""
+    shifted = labels + 1
+    pairs = group * (int(shifted.max(initial=0)) + 1) + shifted
+    keys, counts = np.unique(pairs, return_counts=True)
+    owner, label = np.divmod(keys, int(shifted.max(initial=0)) + 1)
+    order = np.lexsort((label, -counts, owner))  # per group: most votes first, then the smallest label
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = owner[order][1:] != owner[order][:-1]
+    result = np.full(groups, -1, dtype=np.int64)
+    result[owner[order][first]] = label[order][first] - 1
+    return result
+
+
+def _pool_small_parts(points: np.ndarray, labels: np.ndarray, params: ExtractionParams,
+                      level: np.ndarray | None = None) -> np.ndarray:
     """LCCP's parts too small for Algorithm 1 (tau_min points or fewer), pooled by euclidean clustering.
 
     In a sparse cloud LCCP can cut a small object (a ball, a mug) into parts of a few dozen
@@ -135,14 +194,9 @@ def _pool_small_parts(points: np.ndarray, labels: np.ndarray, params: Extraction
     if not small.any():
         return labels
     pooled = labels.copy()
-    clusters = euclidean_clusters(points[small], params.segment_eps_m)
+    clusters = euclidean_clusters(points[small], params.segment_eps_m, None if level is None else level[small])
     pooled[small] = np.where(clusters >= 0, clusters + int(labels.max()) + 1, -1)
-    kept = pooled >= 0
-    _, renumbered, counts = np.unique(pooled[kept], return_inverse=True, return_counts=True)
-    rank = np.empty(len(counts), dtype=np.int64)
-    rank[np.argsort(-counts, kind="stable")] = np.arange(len(counts))
-    pooled[kept] = rank[renumbered.reshape(-1)]
-    return pooled
+    return _by_size(pooled)
 
 
 @dataclass(frozen=True, eq=False)

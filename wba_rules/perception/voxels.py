@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["VoxelGrid", "voxelize"]
+__all__ = ["VoxelGrid", "voxelize", "group_points"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,20 +54,27 @@ def voxelize(points: np.ndarray, voxel_size_m: float) -> VoxelGrid:
     dims = cells.max(axis=0) + 1
     if float(np.prod(dims.astype(np.float64))) < 2.0**62:
         keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
-        # one stable sort gives the voxels (numbered by key, as np.unique would) and the points of each
-        order = np.argsort(keys, kind="stable")
-        ordered = keys[order]
-        new_voxel = np.empty(len(keys), dtype=bool)
-        new_voxel[:1] = True
-        np.not_equal(ordered[1:], ordered[:-1], out=new_voxel[1:])
-        point_voxel = np.empty(len(keys), dtype=np.int64)
-        point_voxel[order] = np.cumsum(new_voxel) - 1
-        starts = np.append(np.flatnonzero(new_voxel), len(keys))
-        counts = np.diff(starts)
-    else:  # a grid too large for one int64 key (a huge extent at a fine voxel size)
-        _, point_voxel, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
-        point_voxel = point_voxel.reshape(-1)
-        order = np.argsort(point_voxel, kind="stable")
-        starts = np.concatenate([[0], np.cumsum(counts)])
+        return group_points(points, keys)
+    # a grid too large for one int64 key (a huge extent at a fine voxel size)
+    _, point_voxel, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
+    point_voxel = point_voxel.reshape(-1)
+    order = np.argsort(point_voxel, kind="stable")
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    centers = np.column_stack([np.bincount(point_voxel, weights=points[:, k]) for k in range(3)]) / counts[:, None]
+    return VoxelGrid(centers, point_voxel, order, starts)
+
+
+def group_points(points: np.ndarray, keys: np.ndarray) -> VoxelGrid:
+    """The points grouped by an int64 key each, groups numbered in the keys' order, as means."""
+    # one stable sort gives the groups (numbered by key, as np.unique would) and the points of each
+    order = np.argsort(keys, kind="stable")
+    ordered = keys[order]
+    new_voxel = np.empty(len(keys), dtype=bool)
+    new_voxel[:1] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=new_voxel[1:])
+    point_voxel = np.empty(len(keys), dtype=np.int64)
+    point_voxel[order] = np.cumsum(new_voxel) - 1
+    starts = np.append(np.flatnonzero(new_voxel), len(keys))
+    counts = np.diff(starts)
     centers = np.column_stack([np.bincount(point_voxel, weights=points[:, k]) for k in range(3)]) / counts[:, None]
     return VoxelGrid(centers, point_voxel, order, starts)
