@@ -72,7 +72,7 @@ TIMES_NOTE = ("ours s: the whole extract_primitives call; open3d s: voxel grid +
               "pts/s: valid input points / s")
 
 TARGET_FRAME_S = 1.0
-TARGET_CGAL_RATIO = 1.5
+TARGET_CGAL_RATIO = 0.7  # issue 10: at most 0.7x CGAL's time
 
 CGAL: Any = None  # the CGAL modules, imported by load_cgal()
 

@@ -136,3 +136,31 @@ def test_a_cell_takes_the_most_common_part_of_its_voxels_and_parts_are_numbered_
     np.testing.assert_array_equal(_most_common(parts, cell, 5), [3, -1, 1, 2, -1])
     np.testing.assert_array_equal(_most_common(np.array([2, 1]), np.array([0, 0]), 1), [1])  # a tie: the smaller
     np.testing.assert_array_equal(_by_size(np.array([5, 5, -1, 2, 5, 2, 9])), [0, 0, -1, 1, 0, 1, 2])
+
+
+def test_a_cloud_sparser_than_its_noise_keeps_its_voxels():
+    # points 3 cm apart: a cell 1-2 cm wide would hold one of them, and average nothing
+    rng = np.random.default_rng(6)
+    points = _frontal_wall(rng, 5.0, 1.0, 0.03, 0.0125)
+    voxels = voxelize(points, VOXEL)
+    cells = noise_cells(points, voxels, np.full(len(voxels.centers), 0.0125), SENSOR, VOXEL)
+    assert (cells.level == 0).all() and len(cells.grid.centers) == len(voxels.centers)
+    # the same noise on a wall ten times as dense is averaged on cells
+    dense = _frontal_wall(rng, 5.0, 1.0, 0.003, 0.0125)
+    voxels = voxelize(dense, VOXEL)
+    assert (noise_cells(dense, voxels, np.full(len(voxels.centers), 0.0125), SENSOR, VOXEL).level == 2).all()
+
+
+def test_cells_are_as_wide_near_and_far_when_the_noise_is():
+    # constant noise (a time-of-flight sensor, a synthetic scene): one level spans every range, and a cell is
+    # one to two widths wide in each octave of range, not four times wider at 4 m than at 1 m
+    rng = np.random.default_rng(7)
+    near = _frontal_wall(rng, 1.0, 0.5, 0.003, 0.0125) + [-1.0, 0, 0]
+    far = _frontal_wall(rng, 4.0, 0.5, 0.003, 0.0125) + [1.0, 0, 0]
+    points = np.concatenate([near, far])
+    voxels = voxelize(points, VOXEL)
+    cells = noise_cells(points, voxels, np.full(len(voxels.centers), 0.0125), SENSOR, VOXEL)
+    label = cells.grid.point_voxel
+    per_wall = [len(set(label[:len(near)].tolist())), len(set(label[len(near):].tolist()))]
+    # 0.25 m^2 each, cells 2 to 4 cm wide: 156 to 625 of them, on both walls
+    assert all(156 <= n <= 625 for n in per_wall), per_wall

@@ -40,6 +40,10 @@ _WIDTH_SIGMAS = 2.0
 # Along a line of sight, voxels this many cell widths apart (2 to 4 sigma) are on different surfaces;
 # closer, they are the slab of one noisy surface (2 sigma either side of it).
 _GAP_EDGES = 2.0
+# Cells that hold fewer voxels than this (the median of a level's) average nothing: the points are as
+# far apart as the cells are wide (a sparse cloud, whose noise estimate a patch's few points also
+# inflate), and the level's voxels take the next finer level.
+_MIN_VOXELS_PER_CELL = 3
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,11 +87,12 @@ def noise_cells(points: np.ndarray, voxels: VoxelGrid, sigma: np.ndarray, sensor
 
     ``sigma`` is the noise of each voxel's point (metres). A voxel's level is the largest L up
     to :data:`MAX_LEVEL` with ``voxel_m * 2**L <= 2 sigma``. At level L > 0 a voxel joins the
-    cell of its direction from ``sensor`` on a grid of ``voxel_m * 2**L`` at the level's
-    nearest range (so a cell is at least that wide at any range of its level); along that line
+    cell of its direction from ``sensor`` on a grid of ``voxel_m * 2**L`` at the nearest range
+    of its octave of ranges (so a cell is one to two times that wide); along that line
     of sight a cell holds the voxels whose ranges follow each other by gaps of at most
     ``2 voxel_m * 2**L`` (2 to 4 sigma of that level's voxels): the slab of one surface, however
-    deep its noise spreads it, and not the surface behind it. Level-0 voxels are cells of their
+    deep its noise spreads it, and not the surface behind it. A level whose cells would hold
+    fewer than 3 voxels (their median) steps down to the next. Level-0 voxels are cells of their
     own, numbered first in their order.
     """
     centers = voxels.centers
@@ -96,27 +101,44 @@ def noise_cells(points: np.ndarray, voxels: VoxelGrid, sigma: np.ndarray, sensor
     offset = centers - sensor
     ranges = np.maximum(np.linalg.norm(offset, axis=1), 1e-12)
     voxel_cell = np.empty(len(centers), dtype=np.int64)
+    coarse: list[tuple[np.ndarray, np.ndarray]] = []
+    for value in range(int(level.max(initial=0)), 0, -1):  # coarsest first: a level that averages nothing steps down
+        at = np.flatnonzero(level == value)
+        if not len(at):
+            continue
+        local = _cells_of(offset[at], ranges[at], voxel_m * 2.0**value)
+        if np.median(np.bincount(local)) < _MIN_VOXELS_PER_CELL:
+            level[at] = value - 1
+            continue
+        coarse.append((at, local))
     fine = np.flatnonzero(level == 0)
     voxel_cell[fine] = np.arange(len(fine))  # a voxel alone
     cells = len(fine)
-    for value in np.unique(level[level > 0]):
-        at = np.flatnonzero(level == value)
-        edge = voxel_m * 2.0**value
-        direction = np.floor(offset[at] / ranges[at, None] * (float(ranges[at].min()) / edge)).astype(np.int64)
-        direction -= direction.min(axis=0)
-        lateral = np.ravel_multi_index(direction.T, tuple(direction.max(axis=0) + 1))
-        # along each line of sight, a cell runs on while the next voxel is within the gap
-        order = np.lexsort((ranges[at], lateral))
-        new_cell = np.ones(len(at), dtype=bool)
-        new_cell[1:] = (lateral[order][1:] != lateral[order][:-1]) | (np.diff(ranges[at][order]) > _GAP_EDGES * edge)
-        local = np.empty(len(at), dtype=np.int64)
-        local[order] = np.cumsum(new_cell) - 1
+    for at, local in coarse[::-1]:
         voxel_cell[at] = cells + local
-        cells += int(new_cell.sum())
+        cells += int(local.max()) + 1
     grid = group_points(points, voxel_cell[voxels.point_voxel])
     cell_level = np.zeros(len(grid.centers), dtype=np.int64)
     cell_level[voxel_cell] = level
     return Cells(grid, cell_level, voxels, voxel_cell)
+
+
+def _cells_of(offset: np.ndarray, ranges: np.ndarray, edge: float) -> np.ndarray:
+    """The cell (0..) of each voxel of one level: its direction on a grid of ``edge`` at the nearest range of its
+    octave of ranges (so a cell is one to two ``edge`` wide), and its run along that line of sight."""
+    octave = np.floor(np.log2(ranges / float(ranges.min())) + 1e-12).astype(np.int64)
+    nearest = float(ranges.min()) * 2.0**octave
+    direction = np.floor(offset / ranges[:, None] * (nearest / edge)[:, None]).astype(np.int64)
+    coords = np.column_stack([octave, direction])
+    coords -= coords.min(axis=0)
+    lateral = np.ravel_multi_index(coords.T, tuple(coords.max(axis=0) + 1))
+    # along each line of sight, a cell runs on while the next voxel is within the gap
+    order = np.lexsort((ranges, lateral))
+    new_cell = np.ones(len(ranges), dtype=bool)
+    new_cell[1:] = (lateral[order][1:] != lateral[order][:-1]) | (np.diff(ranges[order]) > _GAP_EDGES * edge)
+    local = np.empty(len(ranges), dtype=np.int64)
+    local[order] = np.cumsum(new_cell) - 1
+    return local
 
 
 def link_m(distance_m: float, level: np.ndarray | None) -> float | np.ndarray:
