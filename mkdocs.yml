@@ -87,6 +87,7 @@ nav:
       - wba_rules.perception: api/perception.md
       - wba_rules.perception.records: api/records.md
       - wba_rules.perception.noise: api/noise.md
+      - wba_rules.perception.cells: api/cells.md
       - wba_rules.perception.range_fitting: api/range-fitting.md
       - wba_rules.perception.segmentation: api/segmentation.md
       - wba_rules.perception.lccp: api/lccp.md

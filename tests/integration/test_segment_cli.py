@@ -72,6 +72,7 @@ def test_without_an_output_it_prints_the_sizes(room, capsys):
 @pytest.mark.parametrize("argv, message", [
     (["-o", "{out}.txt"], "{out}.txt: cannot tell the format from the name: expected a name ending in .ply or .npy"),
     (["--segmentation", "watershed"], "argument --segmentation: invalid choice: 'watershed'"),
+    (["--cells", "octree"], "argument --cells: invalid choice: 'octree'"),
     (["--noise", "loud"], "The 'noise' parameter must be one of 'none', 'auto', 'kinect' or a float in [0, 0.5]"),
     (["--noise", "0.7"], "The 'noise' parameter must be one of"),
     (["--lccp-seed-m", "0.01"], "The 'lccp_seed_m' parameter (0.01) must be at least twice 'lccp_voxel_m' (0.0075)"),

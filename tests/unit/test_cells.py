@@ -164,3 +164,21 @@ def test_cells_are_as_wide_near_and_far_when_the_noise_is():
     per_wall = [len(set(label[:len(near)].tolist())), len(set(label[len(near):].tolist()))]
     # 0.25 m^2 each, cells 2 to 4 cm wide: 156 to 625 of them, on both walls
     assert all(156 <= n <= 625 for n in per_wall), per_wall
+
+
+def test_a_noisy_far_wall_is_one_plane_of_its_true_area_from_far_fewer_working_points():
+    from wba_rules.input import cloud_from_array, world_frame
+    from wba_rules.perception.extraction import extract_primitives
+
+    rng = np.random.default_rng(8)
+    # 1.5 x 1.5 m, 5 m away, 1.5 cm of noise along the rays (a Kinect-class sensor's at that range)
+    points = _frontal_wall(rng, 5.0, 1.5, 0.005, 0.015)
+    cloud = cloud_from_array(points, sensor_origin=SENSOR)
+    found = extract_primitives(cloud, frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
+    walls = [p for p in found.primitives if p.type == "plane" and p.inlier_count > len(points) / 2]
+    assert len(walls) == 1, [(p.type, p.inlier_count) for p in found.primitives]
+    wall = walls[0]
+    assert abs(wall.normal[1]) > np.cos(np.radians(2))
+    # its area is counted on the voxels: on the 2-4 cm cells, a 1 cm area grid would see a quarter of it
+    assert wall.area == pytest.approx(1.5 * 1.5, rel=0.1)
+    assert found.voxels < len(points) / 10

@@ -151,3 +151,37 @@ def test_a_gap_is_hidden_when_at_least_nine_tenths_of_its_lines_of_sight_are(rng
         decided.add((int(every.sum()), bool(expected)))
     counts = {hidden for hidden, _ in decided}
     assert {10, 11} <= counts  # both sides of the threshold were tested
+
+
+def _cells_of_level(points, level):
+    """Cells of one level over ``points``, each point its own cell: what merging reads of them is the level."""
+    from wba_rules.perception.cells import Cells
+    from wba_rules.perception.voxels import group_points
+
+    grid = group_points(points, np.arange(len(points)))
+    return Cells(grid, np.full(len(points), level), grid, np.arange(len(points)))
+
+
+def test_coplanar_pieces_a_coarse_cell_apart_touch_only_at_that_cells_level():
+    # 2 cm cells (level 2): the working points are 2 cm apart, and a 5 cm gap between two pieces
+    # of a floor is two cells missing, within the 8 cm that 2 cm of cluster distance becomes at
+    # that level; on 5 mm voxels the same gap is space (seen through: nothing hides it, no sensor)
+    points, (left, right) = _cloud(_grid(0, 0.5, 0, 0.5, step=0.02), _grid(0.55, 1.0, 0, 0.5, step=0.02))
+    floor = _plane([0, 0, 1], 0.0)
+    normals = np.tile([0.0, 0.0, 1.0], (len(points), 1))
+    pieces = [Piece(floor, left), Piece(floor, right)]
+    for level, expected in ((0, [[0], [1]]), (2, [[0, 1]])):
+        groups = merge_pieces(pieces, points, normals, PARAMS, np.random.default_rng(0), None, None,
+                              _cells_of_level(points, level))
+        assert groups == expected, (level, groups)
+
+
+def test_an_edge_strip_a_coarse_cell_from_its_surfaces_is_absorbed_only_at_that_cells_level():
+    # a row of points 1 mm above a floor, 3 cm from the floor's last row: within reach of 2 cm cells
+    # (8 cm), beyond that of 5 mm voxels (2 cm)
+    points, (floor_points, strip) = _cloud(_grid(0, 0.5, 0, 0.5, step=0.02), _grid(0.51, 0.52, 0, 0.5, 0.001, 0.02))
+    floor = _plane([0, 0, 1], 0.0)
+    pieces = [Piece(floor, floor_points), Piece(_plane([0, 0, 1], -0.001), strip)]
+    assert len(absorb_edges(pieces, points, PARAMS, None, np.zeros(len(points), dtype=np.int64))) == 2
+    kept = absorb_edges(pieces, points, PARAMS, None, np.full(len(points), 2))
+    assert len(kept) == 1 and len(kept[0].members) == len(points)
