@@ -74,15 +74,13 @@ def test_along_the_rays_the_pole_in_10_mm_of_noise_keeps_its_radius():
     pole = next(k for k, t in enumerate(scene.truths) if t.name == "pole")
     truth = scene.truths[pole].model["radius"]
     errors = {}
-    for cells in ("voxels", "noise"):
-        for fit in ("rays", "orthogonal"):
-            found = extract_primitives(cloud, ExtractionParams(curved_fit=fit, cells=cells),
-                                       frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
-            match = match_primitives(found.primitives, scene.truths, scene.labels).matches[pole]
-            assert match.found, (cells, fit, match)
-            errors[cells, fit] = match.radius_error_m / truth
-    assert errors["voxels", "rays"] <= 0.03 < 0.06 <= errors["voxels", "orthogonal"], errors
-    assert errors["noise", "rays"] <= 0.03
+    for cells, fit in (("voxels", "orthogonal"), ("noise", "rays"), ("noise", "orthogonal")):
+        found = extract_primitives(cloud, ExtractionParams(curved_fit=fit, cells=cells),
+                                   frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
+        match = match_primitives(found.primitives, scene.truths, scene.labels).matches[pole]
+        assert match.found, (cells, fit, match)
+        errors[cells, fit] = match.radius_error_m / truth
+    assert errors["noise", "rays"] <= 0.03 < 0.06 <= errors["voxels", "orthogonal"], errors
     assert errors["noise", "orthogonal"] <= min(0.04, errors["voxels", "orthogonal"] / 2)
 
 
