@@ -28,7 +28,7 @@ import numpy as np
 from extraction import Table, machine_lines, markdown_table, text_table  # noqa: E402  (same folder)
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from tests.helpers import random_document  # noqa: E402
+from tests.helpers import random_document, random_primitive_table  # noqa: E402
 from tests.reference_engine import previous_derive  # noqa: E402
 from wba_rules.kb import KnowledgeBase  # noqa: E402
 from wba_rules.kb.oxigraph import serve  # noqa: E402
@@ -47,27 +47,9 @@ def random_table(size: int, seed: int = 0) -> dict[str, np.ndarray]:
     """The columns of ``size`` random primitives (as random_document, without Python objects)."""
     rng = np.random.default_rng(seed)
     kinds = np.array(["plane", "cylinder", "sphere"], dtype=object)[np.arange(size) % 3]
-
-    def unit_vectors(z):
-        phi = rng.uniform(0, 2 * np.pi, size)
-        r = np.sqrt(1 - z * z)
-        return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
-
-    nan3 = np.full((size, 3), np.nan)
-    plane, cylinder, sphere = (kinds == k for k in ("plane", "cylinder", "sphere"))
-    table = {"iri": np.array([f"https://w3id.org/wba-rules/data/scene/b/R{k:07d}" for k in range(size)], dtype=object),
-             "scene": np.full(size, "https://w3id.org/wba-rules/data/scene/b", dtype=object),
-             "id": np.array([f"R{k:07d}" for k in range(size)], dtype=object), "type": kinds,
-             "normal": np.where(plane[:, None], unit_vectors(rng.uniform(-1, 1, size)), nan3),
-             "axis": np.where(cylinder[:, None], unit_vectors(rng.uniform(0, 1, size)), nan3),
-             "point": nan3, "center": nan3, "centroid": rng.uniform(-2, 2, (size, 3)),
-             "extent": -np.sort(-np.exp(rng.uniform(np.log(0.01), np.log(2.0), (size, 3))), axis=1),
-             "offset": np.where(plane, 0.0, np.nan),
-             "radius": np.where(cylinder | sphere, np.exp(rng.uniform(np.log(0.005), np.log(0.5), size)), np.nan),
-             "length": np.where(cylinder, rng.uniform(0.01, 1.5, size), np.nan),
-             "area": np.exp(rng.uniform(np.log(1e-3), np.log(3.0), size)), "rms": rng.uniform(0, 0.03, size),
-             "coverage": rng.uniform(0, 1, size)}
-    return table
+    return random_primitive_table(rng, kinds, "https://w3id.org/wba-rules/data/scene/b",
+                                  [f"R{k:07d}" for k in range(size)], centroid_m=(-2, 2), extent_max_m=2.0,
+                                  radius_max_m=0.5, length_max_m=1.5, area_max_m2=3.0)
 
 
 def timed(run):

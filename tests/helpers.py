@@ -154,3 +154,35 @@ def absolute_extends(text: str) -> str:
     from tests.conftest import REPO
 
     return text.replace("extends: refinements.yaml", f"extends: {REPO / 'rulesets' / 'refinements.yaml'}")
+
+
+def random_primitive_table(rng: np.random.Generator, kinds: np.ndarray, scene: str, ids: list[str], *,
+                           centroid_m: tuple[float, float] = (-0.5, 2.0), extent_max_m: float = 3.0,
+                           radius_max_m: float = 0.6, length_max_m: float = 2.0,
+                           area_max_m2: float = 5.0) -> dict[str, np.ndarray]:
+    """The engine's columns of random primitives of the shapes ``kinds``, in ``scene``, named ``ids``.
+
+    Sizes are log-uniform up to the maxima given (extent from 1 cm, radius from 5 mm, area from
+    10 cm^2), so that every threshold of a ruleset scaled to a body falls inside the spread.
+    """
+    size = len(kinds)
+
+    def unit_vectors(z):
+        phi = rng.uniform(0, 2 * np.pi, size)
+        r = np.sqrt(1 - z * z)
+        return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+
+    nan3 = np.full((size, 3), np.nan)
+    plane, cylinder, sphere = (kinds == k for k in ("plane", "cylinder", "sphere"))
+    return {"iri": np.array([f"{scene}/{i}" for i in ids], dtype=object), "scene": np.full(size, scene, dtype=object),
+            "id": np.array(ids, dtype=object), "type": kinds,
+            "normal": np.where(plane[:, None], unit_vectors(rng.uniform(-1, 1, size)), nan3),
+            "axis": np.where(cylinder[:, None], unit_vectors(rng.uniform(0, 1, size)), nan3),
+            "point": nan3, "center": nan3, "centroid": rng.uniform(*centroid_m, (size, 3)),
+            "extent": -np.sort(-np.exp(rng.uniform(np.log(0.01), np.log(extent_max_m), (size, 3))), axis=1),
+            "offset": np.where(plane, 0.0, np.nan),
+            "radius": np.where(cylinder | sphere, np.exp(rng.uniform(np.log(0.005), np.log(radius_max_m), size)),
+                               np.nan),
+            "length": np.where(cylinder, rng.uniform(0.01, length_max_m, size), np.nan),
+            "area": np.exp(rng.uniform(np.log(1e-3), np.log(area_max_m2), size)), "rms": rng.uniform(0, 0.03, size),
+            "coverage": rng.uniform(0, 1, size)}

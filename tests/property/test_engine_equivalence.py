@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from tests.conftest import REPO
+from tests.helpers import random_primitive_table
 from tests.reference_engine import reference_derive
 from wba_rules.rules import derive, load_ruleset
 
@@ -19,27 +20,8 @@ def random_table(size: int, seed: int, *, shuffled: bool, holes: bool, noise_col
     """``size`` primitives spread across the shipped rulesets' thresholds (metres, square metres)."""
     rng = np.random.default_rng(seed)
     kinds = np.array(["plane", "cylinder", "sphere"], dtype=object)[rng.integers(0, 3, size)]
-
-    def unit_vectors(z):
-        phi = rng.uniform(0, 2 * np.pi, size)
-        r = np.sqrt(1 - z * z)
-        return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
-
-    nan3 = np.full((size, 3), np.nan)
-    plane, cylinder, sphere = (kinds == k for k in ("plane", "cylinder", "sphere"))
     ids = [f"P{k:04d}" for k in range(size)]
-    table = {"iri": np.array([f"https://w3id.org/wba-rules/data/scene/s/{i}" for i in ids], dtype=object),
-             "scene": np.full(size, "https://w3id.org/wba-rules/data/scene/s", dtype=object),
-             "id": np.array(ids, dtype=object), "type": kinds,
-             "normal": np.where(plane[:, None], unit_vectors(rng.uniform(-1, 1, size)), nan3),
-             "axis": np.where(cylinder[:, None], unit_vectors(rng.uniform(0, 1, size)), nan3),
-             "point": nan3, "center": nan3, "centroid": rng.uniform(-0.5, 2.0, (size, 3)),
-             "extent": -np.sort(-np.exp(rng.uniform(np.log(0.01), np.log(3.0), (size, 3))), axis=1),
-             "offset": np.where(plane, 0.0, np.nan),
-             "radius": np.where(cylinder | sphere, np.exp(rng.uniform(np.log(0.005), np.log(0.6), size)), np.nan),
-             "length": np.where(cylinder, rng.uniform(0.01, 2.0, size), np.nan),
-             "area": np.exp(rng.uniform(np.log(1e-3), np.log(5.0), size)), "rms": rng.uniform(0, 0.03, size),
-             "coverage": rng.uniform(0, 1, size)}
+    table = random_primitive_table(rng, kinds, "https://w3id.org/wba-rules/data/scene/s", ids)
     if noise_column:
         table["expected_rms"] = np.where(rng.random(size) < 0.5, rng.uniform(0, 0.03, size), np.nan)
     if holes:  # a value the KB lacks: NaN, which fails every condition on it
