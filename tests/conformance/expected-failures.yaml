@@ -73,7 +73,6 @@ embedded:
   sparql11/aggregates/agg11: rdflib's SPARQL parser, which checks every query and update before any engine sees it, decides this syntax test the wrong way (upstream rdflib)
   sparql11/aggregates/agg12: rdflib's SPARQL parser, which checks every query and update before any engine sees it, decides this syntax test the wrong way (upstream rdflib)
   sparql11/csv-tsv-res/tsv03: rdflib's evaluator gives this answer on its own in-memory graph too (upstream rdflib)
-  sparql11/delete/dawg-delete-07: 'the embedded store answers otherwise than rdflib on its own graph: owlready2''s quadstore keeps literals by value ("01" and "1" become one term), or the router''s engine differs'
   sparql11/functions/bnode01: rdflib's evaluator gives this answer on its own in-memory graph too (upstream rdflib)
   sparql11/functions/coalesce01: rdflib's evaluator gives this answer on its own in-memory graph too (upstream rdflib)
   sparql11/functions/plus-1: rdflib's evaluator gives this answer on its own in-memory graph too (upstream rdflib)

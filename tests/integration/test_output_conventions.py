@@ -45,6 +45,15 @@ def test_quiet_prints_nothing_but_results_and_verbose_says_how(kb_file, tmp_path
     assert "engine: owlready2" in err and "3 rows in" in err
     assert main(["-v", "query", "SELECT ?p WHERE { ?p ?q wba:Plane }", "--kb", str(kb_file)]) == 0
     assert "engine: rdflib (a variable or path in predicate position)" in capsys.readouterr().err
+    # an update says its engine too: a literal in a template keeps it from the native one (kb/routing.py)
+    assert main(["-v", "update", 'INSERT { ?p wba:primitiveId "x" } WHERE { ?p a wba:Plane }', "--kb",
+                 str(kb_file)]) == 0
+    assert "engine: rdflib (a literal in a template)" in capsys.readouterr().err
+    assert main(["-v", "update", "DELETE { ?p a wba:Plane } INSERT { ?p a wba:Sphere } WHERE { ?p a wba:Plane }",
+                 "--kb", str(kb_file)]) == 0
+    assert "engine: owlready2" in capsys.readouterr().err
+    assert main(["-q", "query", "SELECT ?p WHERE { ?p a wba:Plane }", "--kb", str(kb_file), "--format", "csv"]) == 0
+    assert capsys.readouterr().out.splitlines() == ["p"]  # the three planes were retyped
 
 
 def test_tables_round_numbers_and_csv_and_json_keep_every_digit(kb_file, capsys):

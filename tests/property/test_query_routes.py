@@ -64,7 +64,9 @@ def queries(draw) -> tuple[str, dict]:
 
 
 @st.composite
-def _query_text(draw, bound: dict) -> str:
+def _where(draw, bound: dict | None) -> tuple[str, list[str], str | None, str]:
+    """A WHERE body in our shapes: its text, the numeric variables it binds (``conf`` when it has a
+    hypothesis ``?h``), the property of its OPTIONAL ``?opt`` (or None) and the class of ``?p``."""
     subject_type = draw(st.sampled_from(["?type", *CLASSES]))
     props = draw(st.lists(st.sampled_from(NUMBERS), min_size=1, max_size=3, unique=True))
     names = [p.split(":")[1] for p in props]
@@ -83,6 +85,14 @@ def _query_text(draw, bound: dict) -> str:
         body += f"\n  FILTER({joiner.join(_comparison(v, draw, bound) for v in filters)})"
     if optional and draw(st.booleans()):  # a FILTER on a possibly unbound variable: SPARQL's error is false
         body += f"\n  FILTER({_comparison('opt', draw)})"
+    if bound is None and draw(st.integers(0, 3)) == 0:  # a parameter nobody binds: SPARQL's error is false
+        body += f"\n  FILTER(?{draw(st.sampled_from(names))} > ?unbound)"
+    return body, names, optional, subject_type
+
+
+@st.composite
+def _query_text(draw, bound: dict) -> str:
+    body, names, optional, subject_type = draw(_where(bound))
     if draw(st.booleans()):  # aggregate
         key = "?type" if subject_type == "?type" and draw(st.booleans()) else None
         target = draw(st.sampled_from(names))
@@ -139,6 +149,83 @@ def test_every_route_gives_the_same_solutions(oxigraph, data, query_and_values):
         if not problem and keys:
             problem = same_order(reference_vars, reference_rows, *_rows(result), keys)
         assert not problem, f"{name}: {problem}\n{query}"
+
+
+@st.composite
+def updates(draw) -> str:
+    """A DELETE/INSERT ... WHERE over a WHERE of :func:`_where`: it moves, copies or retypes what it matches."""
+    body, names, optional, _ = draw(_where(None))
+    number = draw(st.sampled_from([n for n in names if n != "conf"] or names))
+    source = f"?h wba:confidence ?{number}" if number == "conf" else f"?p wba:{number} ?{number}"
+    target = draw(st.sampled_from(NUMBERS))
+    inserts = draw(st.lists(st.sampled_from([f"?p {target} ?{number}", "?p a wba:Sphere", f"?p {target} ?opt",
+                                             f'?p {target} "0.25"^^xsd:double', "_:b wba:onPrimitive ?p",
+                                             "?p wba:primitiveId ?type"]),
+                            max_size=2, unique=True))
+    inserts = [t for t in inserts if ("?opt" not in t or optional) and ("?type" not in t or "?type" in body)]
+    deletes = [source] if draw(st.booleans()) or not inserts else []
+    if optional and draw(st.booleans()):
+        deletes.append(f"?p {optional} ?opt")
+    head = (f"DELETE {{ {' . '.join(deletes)} }}\n" if deletes else "") + \
+        (f"INSERT {{ {' . '.join(inserts)} }}\n" if inserts else "")
+    return f"{head}WHERE {{\n  {body}\n}}"
+
+
+def _data_triples(graph: rdflib.Graph) -> set:
+    """The triples about wbad: individuals (and blank nodes), numbers compared by value."""
+    def term(t):
+        if isinstance(t, rdflib.BNode):
+            return "_:"
+        if isinstance(t, rdflib.Literal):
+            numeric = t.datatype in (rdflib.XSD.double, rdflib.XSD.decimal, rdflib.XSD.integer)
+            return ("literal", float(t) if numeric else str(t), "number" if numeric else "text")
+        return str(t)
+
+    data = PREFIXES["wbad"]
+    return {tuple(map(term, triple)) for triple in graph
+            if isinstance(triple[0], rdflib.BNode) or str(triple[0]).startswith(data)}
+
+
+@settings(max_examples=60, phases=[Phase.explicit, Phase.generate])
+@given(data=knowledge_bases(), update=updates())
+def test_every_route_of_an_update_leaves_the_same_store(data, update):
+    """An update routed natively (owlready2's SQL) or to rdflib leaves the triples that rdflib's update of the
+    exported graph leaves: a shape the router lets through where SQL's semantics differ fails here."""
+    with KnowledgeBase.open() as kb:
+        kb.update(data)
+        reference = rdflib.Graph().parse(data=kb.export("nt"), format="nt")
+        engine, _ = kb.update_route(update)
+        kb.update(update)
+        after = rdflib.Graph().parse(data=kb.export("nt"), format="nt")
+    reference.update(_header() + update)
+    expected, got = _data_triples(reference), _data_triples(after)
+    assert got == expected, f"{engine}: {sorted(got - expected, key=str)} more, {sorted(expected - got, key=str)} " \
+                            f"fewer\n{update}"
+
+
+def test_an_update_routes_as_documented_and_a_filter_on_an_unbound_parameter_matches_nothing():
+    """owlready2 runs a FILTER on an unbound variable as true: natively, this update gave both planes a type."""
+    with KnowledgeBase.open() as kb:
+        kb.update('INSERT DATA { wbad:a a wba:Plane ; wba:area "0.5"^^xsd:double ; wba:normalZ "1.0"^^xsd:double . '
+                  'wbad:b a wba:Plane ; wba:area "2.0"^^xsd:double ; wba:normalZ "1.0"^^xsd:double }')
+        unbound = "INSERT { ?p a wba:Sphere } WHERE { ?p a wba:Plane ; wba:normalZ ?nz ; wba:area ?a " \
+                  "FILTER(?nz > 0.9 && ?a > ?min_area) }"
+        assert kb.update_route(unbound)[0] == "rdflib"
+        kb.update(unbound)
+        assert kb.query("SELECT ?p WHERE { ?p a wba:Sphere }").rows == ()
+        moved = "DELETE { ?p wba:area ?a } INSERT { ?p wba:radius ?a } WHERE { ?p a wba:Plane ; wba:area ?a " \
+                "FILTER(?a > 1) }"
+        assert kb.update_route(moved) == ("owlready2", "")
+        kb.update(moved)
+        assert kb.query("SELECT ?p ?r WHERE { ?p wba:radius ?r }").column("p") == [PREFIXES["wbad"] + "b"]
+        for text, words in (('INSERT { ?p wba:radius "1.0"^^xsd:double } WHERE { ?p a wba:Plane }', "literal"),
+                            ("INSERT { ?p wba:radius ?r } WHERE { ?p a wba:Plane OPTIONAL { ?p wba:area ?r } }",
+                             "OPTIONAL"),
+                            ("DELETE WHERE { ?p wba:area ?a }", "DeleteWhere"),
+                            ("INSERT DATA { wbad:c a wba:Plane }", "InsertData")):
+            engine, why = kb.update_route(text)
+            assert engine == "rdflib" and words in why, (text, why)
+        assert kb.update_route(moved, {"a": 1.0})[0] == "rdflib"  # bindings: rdflib's initBindings
 
 
 def test_the_issue_examples_give_sparqls_answer():

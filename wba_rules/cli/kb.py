@@ -228,6 +228,9 @@ def _update(args: argparse.Namespace) -> int:
     text, source = _text_or_file(args.update, ".ru", "update")
     bindings = dict(_parse_binding(b) for b in args.bind)
     with _open_store(args) as kb:
+        if hasattr(kb, "update_route"):
+            engine, why = kb.update_route(text, bindings, source=source)
+            detail(f"engine: {engine}" + (f" ({why})" if why else ""))
         kb.update(text, bindings, source=source)
     return 0
 

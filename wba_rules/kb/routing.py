@@ -21,6 +21,11 @@ rdflib otherwise:
 The shapes are those the property test ``tests/property/test_query_routes.py`` compares
 with rdflib over the exported graph and with Oxigraph; the W3C suites, whose data use other
 predicates, all run on rdflib (see docs/sparql-conformance.md).
+
+An update runs natively when it is DELETE/INSERT ... WHERE operations only, each WHERE one of
+the shapes above (a pattern and its FILTERs: nothing to project or aggregate) and each
+template made of IRIs and variables that WHERE binds outside OPTIONAL (no blank nodes, no
+literals, no GRAPH); the same property test compares the store it leaves with rdflib's.
 """
 
 from __future__ import annotations
@@ -31,7 +36,7 @@ from rdflib import BNode, Literal, URIRef, Variable
 from rdflib.paths import Path
 from rdflib.namespace import XSD
 
-__all__ = ["native_refusal", "NUMERIC_DATATYPES"]
+__all__ = ["native_refusal", "native_update_refusal", "NUMERIC_DATATYPES"]
 
 NUMERIC_DATATYPES = frozenset({XSD.double, XSD.float, XSD.decimal, XSD.integer, XSD.int, XSD.long})
 _WRAPPERS = ("Slice", "Distinct", "Reduced", "Project", "OrderBy")
@@ -61,6 +66,44 @@ def native_refusal(algebra, is_numeric_predicate: Callable[[URIRef], bool], data
     except _Refused as exc:
         return str(exc)
     return ""
+
+
+def native_update_refusal(operations, is_numeric_predicate: Callable[[URIRef], bool], data_prefix: str) -> str:
+    """'' when owlready2's native engine makes the change SPARQL defines for this update, else why not.
+
+    ``operations`` is the algebra of a prepared update; the other parameters are
+    :func:`native_refusal`'s.
+    """
+    try:
+        for operation in operations:
+            _check_modify(operation, is_numeric_predicate, data_prefix)
+    except _Refused as exc:
+        return str(exc)
+    return ""
+
+
+def _check_modify(operation, is_numeric_predicate, data_prefix) -> None:
+    if operation.name != "Modify":
+        raise _Refused(f"{operation.name} (only DELETE/INSERT ... WHERE runs natively)")
+    # a CompValue's get() returns the key itself for a missing key: ask with `in`
+    if ("using" in operation and operation["using"]) or ("withClause" in operation and operation["withClause"]):
+        raise _Refused("USING or WITH")
+    node, filters = operation.where, []
+    while getattr(node, "name", None) == "Filter":
+        filters.append(node.expr)
+        node = node.p
+    bound, _, numeric = _pattern(node, is_numeric_predicate, data_prefix)
+    for expr in filters:
+        _check_filter(expr, bound & numeric)
+    for clause in (operation[key] for key in ("delete", "insert") if key in operation and operation[key]):
+        if "quads" in clause and any(clause["quads"].values()):
+            raise _Refused("GRAPH in a template")
+        for triple in clause["triples"] if "triples" in clause and clause["triples"] else ():
+            for term in triple:
+                if isinstance(term, Variable) and term not in bound:
+                    raise _Refused(f"?{term} in a template is not bound outside OPTIONAL")
+                if not isinstance(term, (Variable, URIRef)):
+                    raise _Refused(f"a {type(term).__name__.lower()} in a template")
 
 
 def _check_query(algebra, is_numeric_predicate, data_prefix, prologue) -> None:
@@ -150,16 +193,19 @@ def _pattern(node, is_numeric_predicate, data_prefix) -> tuple[set, set, set]:
     if name == "LeftJoin":
         if getattr(node.expr, "name", None) != "TrueFilter":
             raise _Refused("a FILTER inside OPTIONAL")
-        if getattr(node.p2, "name", None) != "BGP":
+        optional = _unjoined(node.p2)
+        if getattr(optional, "name", None) != "BGP":
             raise _Refused("OPTIONAL of a non-basic pattern")
         bound, maybe, numeric = _pattern(node.p1, is_numeric_predicate, data_prefix)
-        inner, _, _ = _bgp(node.p2.triples, is_numeric_predicate, data_prefix)
+        inner, _, _ = _bgp(optional.triples, is_numeric_predicate, data_prefix)
         if inner & maybe:
             # a second OPTIONAL joining on a variable the first may leave unbound: NULL in SQL
             raise _Refused("an OPTIONAL joining on a variable bound only in another OPTIONAL")
         # The OPTIONAL adds no numbers: a variable bound outside it keeps the values bound there (a text,
         # say), and one bound only inside it is never compared, ordered or summed natively.
         return bound, maybe | (inner - bound), numeric
+    if name == "Join" and node is not _unjoined(node):
+        return _pattern(_unjoined(node), is_numeric_predicate, data_prefix)
     if name == "Join":  # { A OPTIONAL { B } C }: C joins what A and B gave
         left = _pattern(node.p1, is_numeric_predicate, data_prefix)
         right = _pattern(node.p2, is_numeric_predicate, data_prefix)
@@ -168,6 +214,17 @@ def _pattern(node, is_numeric_predicate, data_prefix) -> tuple[set, set, set]:
             raise _Refused("a join on a variable bound only in OPTIONAL")
         return left[0] | right[0], left[1], left[2] | right[2]
     raise _Refused(f"{name or type(node).__name__} pattern")
+
+
+def _empty(node) -> bool:
+    return getattr(node, "name", None) == "BGP" and not node.triples
+
+
+def _unjoined(node):
+    """``node`` without its joins to empty patterns: an update's WHERE, unlike a query's, is not simplified."""
+    while getattr(node, "name", None) == "Join" and (_empty(node.p1) or _empty(node.p2)):
+        node = node.p2 if _empty(node.p1) else node.p1
+    return node
 
 
 def _bgp(triples: Iterable, is_numeric_predicate, data_prefix) -> tuple[set, set, set]:

@@ -4,7 +4,7 @@ The file holds the ontology, the asserted facts and a small ``wba_meta`` table w
 format version, so that a file that is not a KB, or one written by a newer wba-rules, is
 refused with a message instead of being misread. SELECT queries run on owlready2's native
 SPARQL engine in the shapes where it gives SPARQL's answer (:mod:`wba_rules.kb.routing`),
-everything else on rdflib over the same store; updates run natively where they can.
+everything else on rdflib over the same store; updates likewise (:func:`~wba_rules.kb.routing.native_update_refusal`).
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from wba_rules.kb.base import ONTOLOGY_FOLDER, FactStore, alignment_file
 from wba_rules.kb.bulk import delete_subjects, insert_scene, storid_of
 from wba_rules.kb.facts import CLASS_OF_TYPE, SCALAR_PROPERTIES, VECTOR_PROPERTIES, SceneFacts, scene_columns
 from wba_rules.kb.namespace import DATA, ONTOLOGY_IRI, ONTOLOGY_VERSION, PREFIXES, WBA
-from wba_rules.kb.routing import native_refusal
+from wba_rules.kb.routing import native_refusal, native_update_refusal
 from wba_rules.kb.sparql import (QueryResult, bindings_of, check_bindable_update, check_query, checked_bindings,
                                  evaluation_error, exact_doubles, inline_numbers, prefix_header, refuse_datasets,
                                  refuse_update_datasets)
@@ -45,6 +45,10 @@ _SQLITE_MAGIC = b"SQLite format 3\x00"
 _LOCK_POLL_S = 0.05
 DEFAULT_WAIT_S = 30.0
 _PREPARED_CACHE_SIZE = 256
+
+
+class _NotNative(Exception):
+    """The router keeps this update from owlready2's native engine."""
 
 
 class _ProcessLock:
@@ -505,8 +509,9 @@ class KnowledgeBase(FactStore):
     def update(self, text: str, bindings: Mapping[str, Any] | None = None, *, source: str = "update") -> None:
         """Run a SPARQL 1.1 Update (INSERT DATA, DELETE/INSERT ... WHERE) and commit it.
 
-        owlready2's native engine runs DELETE/INSERT ... WHERE; the forms it lacks (INSERT DATA,
-        DELETE DATA, DELETE WHERE) run on rdflib over the same store. The text is parsed and
+        owlready2's native engine runs DELETE/INSERT ... WHERE in the shapes where it makes SPARQL's change
+        (:mod:`wba_rules.kb.routing`, :meth:`update_route`); everything else (INSERT DATA, DELETE DATA,
+        DELETE WHERE, the compiled rules) runs on rdflib over the same store. The text is parsed and
         checked before either runs. ``bindings`` are allowed in a single DELETE/INSERT ... WHERE
         (or DELETE WHERE); rdflib evaluates it with them as ``initBindings``, since
         owlready2's update engine takes no parameters.
@@ -530,10 +535,27 @@ class KnowledgeBase(FactStore):
             raise
         self.save()
 
+    def update_route(self, text: str, bindings: Mapping[str, Any] | None = None, *,
+                     source: str = "update") -> tuple[str, str]:
+        """The engine that :meth:`update` would use, and why not the native one ('' when native).
+
+        A malformed update or a bad bound value is the error :meth:`update` gives, naming ``source``.
+        """
+        prepared = check_bindable_update(text, bindings, source)
+        refuse_update_datasets(prepared, source)
+        refusal = "bound values (owlready2's update engine takes none)" if bindings else \
+            self._update_refusal(prepared)
+        return ("rdflib", refusal) if refusal else ("owlready2", "")
+
+    def _update_refusal(self, prepared) -> str:
+        return native_update_refusal(prepared.algebra, self._is_numeric_predicate, _DATA)
+
     def _update_unbound(self, text: str, prepared) -> None:
         try:
+            if self._update_refusal(prepared):
+                raise _NotNative  # SQL's semantics are not SPARQL's there (kb/routing.py), or owlready2 lacks the form
             self._world.sparql(prefix_header() + text)
-        except Exception:  # a form the native engine lacks
+        except Exception:
             self._world.graph.db.rollback()  # whatever part of the request it ran before giving up
             if all(op.name in ("Modify", "DeleteWhere") for op in prepared.algebra):
                 _modify_with_bindings(self._graph, prepared, {})
