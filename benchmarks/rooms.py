@@ -79,7 +79,7 @@ def room_cloud(seed: int, noise_m: float, noise_model: str, depth_step_per_m: fl
 
 def run_scene(seed: int, noise_m: float, noise_model: str, setting: str, segmentation: str,
               depth_step_per_m: float = 0.0, camera: PinholeCamera = KINECT,
-              curved_fit: str = "orthogonal", cells: str = "noise") -> tuple[list[str], Score]:
+              curved_fit: str = "auto", cells: str = "noise") -> tuple[list[str], Score]:
     scene, cloud, frame = room_cloud(seed, noise_m, noise_model, depth_step_per_m, camera)
     start = time.perf_counter()
     params = ExtractionParams(noise=setting, segmentation=segmentation, curved_fit=curved_fit, cells=cells)
@@ -118,8 +118,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--pixels", default="640x480", metavar="WxH",
                         help="the camera's image size, the Kinect's field of view (default 640x480: about 3e5 points; "
                              "366x274: 1e5; 1280x800: 1e6); min_truth_points scales with it")
-    parser.add_argument("--curved-fit", choices=["orthogonal", "rays"], default="orthogonal",
-                        help="ExtractionParams.curved_fit of our runs (default orthogonal)")
+    parser.add_argument("--curved-fit", choices=["auto", "orthogonal", "rays"], default="auto",
+                        help="ExtractionParams.curved_fit of our runs (default auto, the default)")
     parser.add_argument("--cgal", action="store_true", help="also run CGAL's efficient_RANSAC (benchmarks/"
                         "extraction.py's baseline, the 'bench' extra) on each scene, side by side")
     args = parser.parse_args(argv)

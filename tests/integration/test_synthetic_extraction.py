@@ -68,13 +68,14 @@ def test_along_the_rays_the_pole_in_10_mm_of_noise_keeps_its_radius():
     # The room's noise is along each ray, as a depth sensor's; the orthogonal fit takes it for
     # noise across the surface, and on the voxels the 3.9 cm pole comes out about 12% too thin.
     # Cells one to two sigma wide (the default) average most of that noise out of their points,
-    # and the orthogonal fit's bias, which grows as sigma^2 / R, with it.
+    # and the orthogonal fit's bias, which grows as sigma^2 / R, with it; the fit along the rays
+    # removes the rest, and the default (curved_fit "auto") takes it there, the pole being on cells.
     scene = make_room(0, noise_m=0.010)
     cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
     pole = next(k for k, t in enumerate(scene.truths) if t.name == "pole")
     truth = scene.truths[pole].model["radius"]
     errors = {}
-    for cells, fit in (("voxels", "orthogonal"), ("noise", "rays"), ("noise", "orthogonal")):
+    for cells, fit in (("voxels", "orthogonal"), ("noise", "rays"), ("noise", "orthogonal"), ("noise", "auto")):
         found = extract_primitives(cloud, ExtractionParams(curved_fit=fit, cells=cells),
                                    frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
         match = match_primitives(found.primitives, scene.truths, scene.labels).matches[pole]
@@ -82,6 +83,34 @@ def test_along_the_rays_the_pole_in_10_mm_of_noise_keeps_its_radius():
         errors[cells, fit] = match.radius_error_m / truth
     assert errors["noise", "rays"] <= 0.03 < 0.06 <= errors["voxels", "orthogonal"], errors
     assert errors["noise", "orthogonal"] <= min(0.04, errors["voxels", "orthogonal"] / 2)
+    assert errors["noise", "auto"] == errors["noise", "rays"]
+
+
+def test_a_fit_along_the_rays_that_leaves_its_points_is_refused(monkeypatch):
+    """A refinement along the rays can converge away from the points (on office1, a 7.9 cm cylinder became
+    11.3 cm with an rms of 5 cm against 1.2 cm). Such a fit is refused and the orthogonal one kept: with every
+    ray fit moved 5 cm off its points, the 10 mm room's primitives are those of ``curved_fit="orthogonal"``."""
+    import wba_rules.perception.extraction as extraction
+
+    scene = make_room(0, noise_m=0.010)
+    cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
+    frame = world_frame(cloud, up=[0, 0, 1])
+    orthogonal = extract_primitives(cloud, ExtractionParams(curved_fit="orthogonal"), frame=frame, rng=0)
+    fitted = extraction._along_rays
+    calls = []
+
+    def astray(model, points, sensor, rng):
+        calls.append(model.shape)
+        along = fitted(model, points, sensor, rng)
+        key = "center" if along.shape == "sphere" else "point"
+        return extraction.Model(along.shape, {**along.arrays, key: along.arrays[key] + [0.05, 0.0, 0.0]},
+                                along.valid)
+
+    monkeypatch.setattr(extraction, "_along_rays", astray)
+    refused = extract_primitives(cloud, ExtractionParams(curved_fit="auto"), frame=frame, rng=0)
+    assert calls  # the room's curved primitives stand on cells: auto fits them along the rays
+    assert PrimitivesDocument.from_extraction(refused).to_json()["primitives"] == \
+        PrimitivesDocument.from_extraction(orthogonal).to_json()["primitives"]
 
 
 def test_four_point_sphere_sampler_also_finds_the_balls():

@@ -58,6 +58,9 @@ _BEND_FRACTION = 0.5
 _SLAB_FRACTION = 1.0 / 3.0
 _EXACT_M = 1e-9  # fits of exact points differ by rounding alone
 _RAY_FIT_POINTS = 2000  # the fit along rays has numerical derivatives: a sample is enough for a radius
+# A fit along the rays that leaves the points farther from its surface than this ratio of the
+# orthogonal fit's rms has not found their surface (a refinement gone astray): the orthogonal fit stays.
+_RAY_RMS_RATIO = 1.25
 
 
 @dataclass(frozen=True)
@@ -136,9 +139,11 @@ def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, norm
     fitted = refit(model, member_points, normals[members], rng)
     if fitted is not None and shape.radius_ok(fitted, params):
         model = fitted
-        if model.shape != "plane" and params.curved_fit == "rays":
+        if model.shape != "plane" and _along_the_rays(params, cells.level[members]):
             along = _along_rays(model, member_points, sensor, rng)
-            model = along if shape.radius_ok(along, params) else model
+            if shape.radius_ok(along, params) and \
+                    _rms(along, member_points) <= _RAY_RMS_RATIO * _rms(model, member_points) + _EXACT_M:
+                model = along
     arrays = {k: v[0] for k, v in model.arrays.items()}
     distance, _ = residuals_of(model, member_points, normals[members])
     rms = float(np.sqrt(np.mean(distance[0] ** 2)))
@@ -171,6 +176,28 @@ def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, norm
                      extent=tuple(lengths.tolist()), extent_axes=tuple(tuple(a) for a in axes.tolist()),
                      inlier_count=int(len(source_indices)), inlier_indices=source_indices, rms=rms,
                      coverage=coverage, segment=segment, expected_rms=expected_rms, **record)
+
+
+def _rms(model: Model, points: np.ndarray) -> float:
+    """The rms distance of ``points`` from ``model``'s surface."""
+    return float(np.sqrt(np.mean(residuals_of(model, points, np.zeros_like(points))[0][0] ** 2)))
+
+
+def _along_the_rays(params: ExtractionParams, level: np.ndarray) -> bool:
+    """Whether a curved primitive on working points of these cell ``level`` s is fitted along the rays.
+
+    ``auto``: where the noise made most of them cells coarser than the voxels. There the noise
+    along each ray is larger than half a voxel and, seen obliquely toward a cylinder's silhouette,
+    mostly tangential, which the orthogonal fit takes for a smaller radius (on the 10 mm rooms the
+    orthogonal fit's median radius error is 2-5%, the fit along the rays' 0.5-1%). Where the voxels
+    are the working points, the noise is a few millimetres, the orthogonal fit's bias is below 2%,
+    and a stereo scan's silhouettes, smeared sideways, are where the fit along the rays is worst
+    (the bundled table top's mug: 3.92 cm orthogonally, 3.54 cm along the rays, 3.96 cm in PCL's
+    example).
+    """
+    if params.curved_fit == "auto":
+        return bool(np.median(level) > 0) if len(level) else False
+    return params.curved_fit == "rays"
 
 
 def _along_rays(model: Model, points: np.ndarray, sensor: np.ndarray, rng: np.random.Generator) -> Model:
