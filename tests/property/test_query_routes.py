@@ -189,14 +189,14 @@ def _data_triples(graph: rdflib.Graph) -> set:
 @settings(max_examples=60, phases=[Phase.explicit, Phase.generate])
 @given(data=knowledge_bases(), update=updates())
 def test_every_route_of_an_update_leaves_the_same_store(data, update):
-    """An update routed natively (owlready2's SQL) or to rdflib leaves the triples that rdflib's update of the
-    exported graph leaves: a shape the router lets through where SQL's semantics differ fails here."""
+    """An update routed natively (owlready2's SQL) or to rdflib leaves the triples that rdflib's update of a
+    copy of the KB in memory leaves: a shape the router lets through where SQL's semantics differ fails here."""
     with KnowledgeBase.open() as kb:
         kb.update(data)
-        reference = rdflib.Graph().parse(data=kb.export("nt"), format="nt")
+        reference = kb.to_graph()
         engine, _ = kb.update_route(update)
         kb.update(update)
-        after = rdflib.Graph().parse(data=kb.export("nt"), format="nt")
+        after = kb.to_graph()
     reference.update(_header() + update)
     expected, got = _data_triples(reference), _data_triples(after)
     assert got == expected, f"{engine}: {sorted(got - expected, key=str)} more, {sorted(expected - got, key=str)} " \
