@@ -240,7 +240,7 @@ class _RdflibStore:
         prepared = parse(text)
         refuse_datasets(prepared)  # rdflib would fetch FROM and SERVICE IRIs from the network
         try:
-            return QueryResult.from_rdflib(self.graph.query(prepared))
+            return QueryResult.from_rdflib(self.graph.query(prepared), algebra=prepared.algebra)
         except WbaError:
             raise
         except Exception as exc:  # noqa: BLE001

@@ -170,8 +170,9 @@ def read_expected(path: Path) -> Expected:
         if result.type == "ASK":
             return Expected("ask", boolean=bool(result.askAnswer))
         variables = tuple(str(v) for v in result.vars)
-        return Expected("select", variables, tuple(tuple(row.get(v) if hasattr(row, "get") else row[i]
-                                                         for i, v in enumerate(result.vars)) for row in result))
+        # the solutions, not the iteration: rdflib's drops a solution that binds none of the variables
+        return Expected("select", variables, tuple(tuple(solution.get(v) for v in result.vars)
+                                                   for solution in result.bindings))
     graph = rdflib.Graph().parse(path, format=rdf_format(path), publicID=path.as_uri())
     result_set = next(graph.subjects(RDF.type, RS.ResultSet), None)
     if result_set is None:

@@ -19,7 +19,7 @@ from wba_rules.kb import KnowledgeBase
 from wba_rules.kb.namespace import PREFIXES
 from wba_rules.kb.oxigraph import serve
 from wba_rules.kb.remote import RemoteKnowledgeBase
-from wba_rules.kb.sparql import check_query
+from wba_rules.kb.sparql import QueryResult, check_query
 
 CLASSES = ("wba:Plane", "wba:Cylinder", "wba:Sphere")
 AFFORDANCES = ("wba:Grasp", "wba:Push", "wba:Support")
@@ -135,11 +135,11 @@ def test_every_route_gives_the_same_solutions(oxigraph, data, query_and_values):
     with KnowledgeBase.open() as kb:
         kb.update(data)
         embedded = kb.query(query, bound)
-        exported = rdflib.Graph().parse(data=kb.export("nt"), format="nt")
+        exported = kb.to_graph()  # the triples export writes, without serialising the ontology per example
     reference = exported.query(_header() + query,
                                initBindings={rdflib.Variable(k): rdflib.Literal(v) for k, v in bound.items()})
     reference_vars = tuple(str(v) for v in reference.vars)
-    reference_rows = [tuple(row) for row in reference]
+    reference_rows = list(QueryResult.from_rdflib(reference, algebra=check_query(query).algebra).rows)
     oxigraph.update("DELETE WHERE { ?s ?p ?o }")
     oxigraph.update(data)
     remote = oxigraph.query(query, bound)
@@ -226,6 +226,24 @@ def test_an_update_routes_as_documented_and_a_filter_on_an_unbound_parameter_mat
             engine, why = kb.update_route(text)
             assert engine == "rdflib" and words in why, (text, why)
         assert kb.update_route(moved, {"a": 1.0})[0] == "rdflib"  # bindings: rdflib's initBindings
+
+
+def test_a_solution_that_binds_no_projected_variable_is_a_row_on_every_route(oxigraph):
+    """Two planes without a radius: ``SELECT ?r ... OPTIONAL { ?s wba:radius ?r }`` has two solutions, ?r unbound in
+    both. rdflib's result iteration drops such solutions (it did so on the rdflib route and in Oxigraph's parsed
+    results); an aggregate grouped over no solutions still has no row."""
+    data = "INSERT DATA { wbad:a a wba:Plane . wbad:b a wba:Plane }"
+    optional = "SELECT ?r WHERE { ?s a wba:Plane OPTIONAL { ?s wba:radius ?r } %s}"
+    grouped = "SELECT ?t (COUNT(?s) AS ?n) WHERE { ?s a wba:Sphere ; a ?t %s} GROUP BY ?t"
+    oxigraph.update("DELETE WHERE { ?s ?p ?o }")
+    oxigraph.update(data)
+    with KnowledgeBase.open() as kb:
+        kb.update(data)
+        for filter_, engine in (("", "owlready2"), ("FILTER(isIRI(?s)) ", "rdflib")):
+            for store, expected in ((kb, engine), (oxigraph, "remote")):
+                result = store.query(optional % filter_)
+                assert (result.engine, result.rows) == (expected, ((None,), (None,))), (filter_, result.engine)
+                assert store.query(grouped % filter_).rows == (), (filter_, expected)
 
 
 def test_the_issue_examples_give_sparqls_answer():

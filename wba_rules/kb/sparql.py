@@ -385,6 +385,14 @@ def bindings_of(values: Mapping[str, Any] | None) -> dict[str, Term]:
     return {name.lstrip("?$"): to_term(v) for name, v in (values or {}).items()}
 
 
+def _aggregates(node) -> bool:
+    """Whether a query's algebra aggregates (GROUP BY, COUNT, ...) anywhere."""
+    if getattr(node, "name", None) == "AggregateJoin":
+        return True
+    children = node.values() if isinstance(node, dict) else node if isinstance(node, (list, tuple)) else ()
+    return any(_aggregates(child) for child in children if isinstance(child, (dict, list, tuple)))
+
+
 @dataclass(frozen=True, eq=False)
 class QueryResult:
     """A SPARQL result: rows of terms for SELECT, a boolean for ASK, a graph for CONSTRUCT/DESCRIBE."""
@@ -397,10 +405,21 @@ class QueryResult:
     engine: str = "rdflib"
 
     @classmethod
-    def from_rdflib(cls, result, engine: str = "rdflib") -> "QueryResult":
+    def from_rdflib(cls, result, engine: str = "rdflib", *, algebra=None) -> "QueryResult":
+        """A result rdflib evaluated (``algebra``: its query's) or parsed from a results document (no ``algebra``).
+
+        The rows come from the solutions, not from iterating the result: rdflib's iteration drops
+        every solution that binds none of the projected variables (``SELECT ?x`` where an OPTIONAL
+        matched nothing), which SPARQL keeps. It does so for the empty group its evaluator gives an
+        aggregate grouped over no solutions, which SPARQL has no row for; so of an evaluated
+        aggregate query the empty solutions are dropped, as rdflib does.
+        """
         if result.type == "SELECT":
             variables = tuple(str(v) for v in result.vars)
-            return cls("select", variables, tuple(tuple(row) for row in result), engine=engine)
+            grouped = algebra is not None and _aggregates(algebra)
+            rows = tuple(tuple(solution.get(v) for v in result.vars) for solution in result.bindings
+                         if solution or not grouped)
+            return cls("select", variables, rows, engine=engine)
         if result.type == "ASK":
             return cls("ask", boolean=bool(result.askAnswer), engine=engine)
         graph = rdflib.Graph()

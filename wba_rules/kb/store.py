@@ -425,7 +425,7 @@ class KnowledgeBase(FactStore):
                     return native
             try:
                 result = self._graph.query(prepared, initBindings=terms)
-                return QueryResult.from_rdflib(result)
+                return QueryResult.from_rdflib(result, algebra=prepared.algebra)
             except QueryError:
                 raise
             except Exception as exc:
