@@ -15,8 +15,9 @@ MUTATION_STAMP := $(VENV)/.wba-mutation-installed
 demo: $(STAMP)
 	$(VENV)/bin/wba demo dining-room --report wba-demo-report
 
+# On every core, each test file on one worker (its module fixtures built once): 6.5 min against 10 on two cores.
 test: $(STAMP) browser-deps
-	$(PY) -m pytest
+	$(PY) -m pytest -n auto --dist loadfile
 
 # The user guide, formats and API reference as a site in site/; any warning is an error.
 docs: $(STAMP)
