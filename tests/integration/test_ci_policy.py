@@ -11,12 +11,16 @@ import pytest
 from tests.conftest import REPO
 
 
+@pytest.mark.parametrize("workers", [[], ["-n", "2", "--dist", "loadfile"]], ids=["one process", "xdist"])
 @pytest.mark.parametrize("ci, expected", [("true", 1), ("", 0)])
-def test_a_skip_fails_only_under_ci(tmp_path, ci, expected):
+def test_a_skip_fails_only_under_ci(tmp_path, ci, expected, workers):
+    """Also on the workers `make test` runs the suite on: their skips reach the controller's guard."""
     (tmp_path / "test_skipping.py").write_text("import pytest\n\ndef test_x():\n    pytest.skip('no server')\n")
+    (tmp_path / "test_passing.py").write_text("def test_y():\n    pass\n")
     env = {**os.environ, "CI": ci, "PYTHONPATH": str(REPO)}
     result = subprocess.run([sys.executable, "-m", "pytest", "-p", "tests.ci_no_skips", "-p", "no:cacheprovider",
-                             "-p", "no:dash", str(tmp_path)], cwd=tmp_path, env=env, capture_output=True, text=True)
+                             "-p", "no:dash", *workers, str(tmp_path)], cwd=tmp_path, env=env, capture_output=True,
+                            text=True)
     assert result.returncode == expected, result.stdout
 
 
