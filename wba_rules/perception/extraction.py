@@ -184,7 +184,7 @@ def _rms(model: Model, points: np.ndarray) -> float:
 
 
 def _along_the_rays(params: ExtractionParams, level: np.ndarray) -> bool:
-    """Whether a curved primitive on working points of these cell ``level`` s is fitted along the rays.
+    """Whether a curved primitive whose working points are cells of these levels is fitted along the rays.
 
     ``auto``: where the noise made most of them cells coarser than the voxels. There the noise
     along each ray is larger than half a voxel and, seen obliquely toward a cylinder's silhouette,
