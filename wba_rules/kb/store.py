@@ -47,10 +47,6 @@ DEFAULT_WAIT_S = 30.0
 _PREPARED_CACHE_SIZE = 256
 
 
-class _NotNative(Exception):
-    """The router keeps this update from owlready2's native engine."""
-
-
 class _ProcessLock:
     """An exclusive lock on ``KB.lock`` beside the KB file, held while the KB is open.
 
@@ -551,19 +547,20 @@ class KnowledgeBase(FactStore):
         return native_update_refusal(prepared.algebra, self._is_numeric_predicate, _DATA)
 
     def _update_unbound(self, text: str, prepared) -> None:
-        try:
-            if self._update_refusal(prepared):
-                raise _NotNative  # SQL's semantics are not SPARQL's there (kb/routing.py), or owlready2 lacks the form
-            self._world.sparql(prefix_header() + text)
-        except Exception:
-            self._world.graph.db.rollback()  # whatever part of the request it ran before giving up
-            if all(op.name in ("Modify", "DeleteWhere") for op in prepared.algebra):
-                _modify_with_bindings(self._graph, prepared, {})
-            else:
-                for op in prepared.algebra:  # CLEAR/DROP of DEFAULT or ALL (others are refused): the one graph
-                    if op.name in ("Clear", "Drop"):  # rdflib asks a dataset for ALL and for DROP
-                        op.name, op["graphiri"] = "Clear", "DEFAULT"
-                self._graph.update(prepared)
+        # natively only where the router proves SQL's change SPARQL's (kb/routing.py)
+        if not self._update_refusal(prepared):
+            try:
+                self._world.sparql(prefix_header() + text)
+                return
+            except Exception:
+                self._world.graph.db.rollback()  # whatever part of the request it ran before giving up
+        if all(op.name in ("Modify", "DeleteWhere") for op in prepared.algebra):
+            _modify_with_bindings(self._graph, prepared, {})
+        else:
+            for op in prepared.algebra:  # CLEAR/DROP of DEFAULT or ALL (others are refused): the one graph
+                if op.name in ("Clear", "Drop"):  # rdflib asks a dataset for ALL and for DROP
+                    op.name, op["graphiri"] = "Clear", "DEFAULT"
+            self._graph.update(prepared)
 
     def reason(self, reasoner: str = "hermit"):
         """Consistency check and classification with HermiT or Pellet (see :mod:`wba_rules.kb.reasoning`)."""

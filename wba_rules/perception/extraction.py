@@ -253,8 +253,7 @@ def _fits_as_well(plane: Model, curved: Model, points: np.ndarray, normals: np.n
         points = points[rng.choice(len(points), _LOCAL_REFIT_POINTS, replace=False)]
     no_normals = np.zeros_like(points)
     curved = refit(curved, points, no_normals, rng) or curved
-    rms = [float(np.sqrt(np.mean(residuals_of(m, points, no_normals)[0][0] ** 2))) for m in (plane, curved)]
-    return rms[0] <= _FLAT_RMS_RATIO * rms[1] + _EXACT_M
+    return _rms(plane, points) <= _FLAT_RMS_RATIO * _rms(curved, points) + _EXACT_M
 
 
 def sagitta(model: Model, points: np.ndarray) -> float:
