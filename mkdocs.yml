@@ -95,6 +95,7 @@ nav:
       - wba_rules.perception.sampling: api/sampling.md
       - wba_rules.perception.search: api/search.md
       - wba_rules.perception.merging: api/merging.md
+      - wba_rules.perception.claiming: api/claiming.md
       - wba_rules.perception.synthetic: api/synthetic.md
       - wba_rules.perception.evaluation: api/evaluation.md
       - wba_rules.kb: api/kb.md

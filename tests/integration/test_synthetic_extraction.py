@@ -32,11 +32,14 @@ def _extract(scene, params=None, seed=0):
 #   1 mm: 1.00, 0.053, 0.0001, 0.992, 0.0    3 mm: 1.00, 0.151, 0.0004, 0.976, 0.0
 #   5 mm: 1.00, 0.286, 0.0007, 0.962, 0.5
 # (With --noise none and LCCP segments, the defaults before: 5 mm 1.00, 0.365, 0.0013, 0.879, 0.5.)
+# On 2026-12-16, with the free points claimed (wba_rules/perception/claiming.py), the mean IoU is
+# 0.9935, 0.987 and 0.980 (the rest unchanged: the models are not refitted to what they claim).
 # Each bound allows about 1.5 times today's error (1 - IoU for the IoU; a whole primitive more
-# where 1.5 times is less than one), so a change that doubles an error fails.
+# where 1.5 times is less than one), so a change that doubles an error fails; without the claim,
+# the 3 and 5 mm IoU bounds fail.
 SEEDS = range(4)
-BOUNDS = [(0.001, 0.95, 0.08, 0.00015, 0.988, 0.5), (0.003, 0.95, 0.23, 0.0006, 0.964, 0.5),
-          (0.005, 0.95, 0.43, 0.0011, 0.943, 1.5)]
+BOUNDS = [(0.001, 0.95, 0.08, 0.00015, 0.990, 0.5), (0.003, 0.95, 0.23, 0.0006, 0.981, 0.5),
+          (0.005, 0.95, 0.43, 0.0011, 0.970, 1.5)]
 
 
 @pytest.mark.parametrize("noise, accuracy, angle, radius, iou, extra", BOUNDS)

@@ -21,6 +21,7 @@ from wba_rules.errors import CloudError, DegenerateGeometryError, SearchCapWarni
 from wba_rules.input.cloud import Cloud
 from wba_rules.input.frames import WorldFrame, world_frame
 from wba_rules.perception.cells import Cells
+from wba_rules.perception.claiming import claim_free_points
 from wba_rules.perception.clustering import euclidean_clusters
 from wba_rules.perception.fitting import CylinderFit, SphereFit, check_points, fit_plane
 from wba_rules.perception.floor import find_floor, plane_height, translated
@@ -131,19 +132,26 @@ def _check_not_degenerate(points: np.ndarray, source: str) -> None:
         raise DegenerateGeometryError("all points lie on one line: no surface can be fitted", source=source)
 
 
-def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, normals: np.ndarray,
-                     sensor: np.ndarray, cells: Cells, cloud: Cloud, segment: int,
-                     params: ExtractionParams, rng: np.random.Generator, sigma: np.ndarray) -> Primitive:
+def _final_model(model: Model, members: np.ndarray, points: np.ndarray, normals: np.ndarray, sensor: np.ndarray,
+                 cells: Cells, params: ExtractionParams, rng: np.random.Generator) -> Model:
+    """The model refitted to all of a primitive's inliers (along the rays, where :func:`_along_the_rays` says)."""
     shape = SHAPE_REGISTRY[model.shape]
     member_points = points[members]
     fitted = refit(model, member_points, normals[members], rng)
-    if fitted is not None and shape.radius_ok(fitted, params):
-        model = fitted
-        if model.shape != "plane" and _along_the_rays(params, cells.level[members]):
-            along = _along_rays(model, member_points, sensor, rng)
-            if shape.radius_ok(along, params) and \
-                    _rms(along, member_points) <= _RAY_RMS_RATIO * _rms(model, member_points) + _EXACT_M:
-                model = along
+    if fitted is None or not shape.radius_ok(fitted, params):
+        return model
+    if fitted.shape != "plane" and _along_the_rays(params, cells.level[members]):
+        along = _along_rays(fitted, member_points, sensor, rng)
+        if shape.radius_ok(along, params) and \
+                _rms(along, member_points) <= _RAY_RMS_RATIO * _rms(fitted, member_points) + _EXACT_M:
+            return along
+    return fitted
+
+
+def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, normals: np.ndarray,
+                     sensor: np.ndarray, cells: Cells, cloud: Cloud, segment: int, params: ExtractionParams,
+                     sigma: np.ndarray) -> Primitive:
+    member_points = points[members]
     arrays = {k: v[0] for k, v in model.arrays.items()}
     distance, _ = residuals_of(model, member_points, normals[members])
     rms = float(np.sqrt(np.mean(distance[0] ** 2)))
@@ -443,10 +451,13 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
         largest = pieces[max(group, key=lambda k: len(pieces[k].members))]
         merged.append(Piece(largest.model, np.sort(np.concatenate([pieces[k].members for k in group])),
                             largest.segment))
-    final = absorb_edges(merged, points, params, tol.distance_m, level)
+    final = [replace(piece, model=_final_model(piece.model, piece.members, points, normals, sensor, work.cells,
+                                               params, rng))
+             for piece in absorb_edges(merged, points, params, tol.distance_m, level)]
+    final = claim_free_points(final, points, normals, params, tol.distance_m, level)
     for piece in final:
         primitives.append(_build_primitive(piece.model, piece.members, points, normals, sensor, work.cells, cloud,
-                                           piece.segment, params, rng, tol.sigma_m))
+                                           piece.segment, params, tol.sigma_m))
     clock["merge"] = time.perf_counter()
     # Eq. 5 on the working points, seen from the sensor; before the floor shift, which moves them with the rest
     primitives = [replace(p, grasp_points=grasp_points(p, points[piece.members], sensor))

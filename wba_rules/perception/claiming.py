@@ -1,0 +1,97 @@
+"""The points no primitive took, given to the primitive whose surface they lie on and touch.
+
+RANSAC's inliers must pass the normal test, and a normal is estimated over a neighbourhood
+that the noise makes wide (:func:`~wba_rules.perception.noise.tolerances`): on a thin
+cylinder it reaches across the curvature, and a sixth of a 2.5 cm rod's normals are more than
+25 degrees off at 3 mm of noise. Those points lie on the rod within the noise, touch its
+inliers and belong to nothing else, yet stayed out of it: its inlier set, area and extent
+fell short of the rod (IoU 0.89 against the truth on the 10^5-point synthetic scene, where
+CGAL's, with normals over fewer neighbours, reached 0.92-0.94).
+
+Once the primitives are final, a free working point joins one when
+
+* it lies within the inlier distance of its surface,
+* its normal is within twice the normal threshold of the surface's (a point of a face meeting
+  the surface at an edge is farther off; a point without a normal joins nothing),
+* and it is within the clustering's link distance of a point of that primitive, either one
+  of its inliers or a point claimed before it: the claim grows outward hop by hop, as the
+  euclidean clustering joins inliers, up to ``_MAX_HOPS`` links from the inliers.
+
+A point next to two primitives goes to the surface it is nearer. The models are not
+refitted: they come from the inliers whose normals agree, which fit a cylinder's radius
+better than the noisier points at its silhouette.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from wba_rules.perception.cells import link_m
+from wba_rules.perception.merging import Piece
+from wba_rules.perception.params import ExtractionParams
+from wba_rules.perception.ransac import inlier_distance, residuals_of
+
+__all__ = ["claim_free_points"]
+
+# A free point's normal may be this many times the normal threshold off the surface's.
+_NORMAL_FACTOR = 2.0
+# Neighbours looked at around each free point.
+_NEIGHBOURS = 8
+# The claim stops this many links from a primitive's inliers (40 cm at the 2 cm link).
+_MAX_HOPS = 20
+
+
+def claim_free_points(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
+                      tolerance: np.ndarray | None = None, level: np.ndarray | None = None) -> list[Piece]:
+    """``pieces`` with the free working points that lie on and touch their surfaces added (see the module).
+
+    ``tolerance`` is each working point's inlier distance (the fixed threshold if None) and
+    ``level`` its cell's size (:func:`~wba_rules.perception.cells.link_m`). The pieces keep
+    their order and models.
+    """
+    owner = np.full(len(points), -1, dtype=np.int64)
+    for k, piece in enumerate(pieces):
+        owner[piece.members] = k
+    free = np.flatnonzero(owner < 0)
+    if not len(free) or not pieces:
+        return pieces
+    reach = np.broadcast_to(link_m(params.cluster_eps_m, None if level is None else level[free]), free.shape)
+    gap, neighbour = cKDTree(points, balanced_tree=False).query(
+        points[free], k=_NEIGHBOURS + 1, distance_upper_bound=float(reach.max()), workers=-1)
+    linked = np.isfinite(gap) & (gap <= reach[:, None])
+    neighbour = np.where(linked, neighbour, 0)
+    distance = np.full((len(pieces), len(free)), np.inf, dtype=np.float32)  # (pieces, free)
+    near_enough = inlier_distance(params, None if tolerance is None else tolerance[free])
+    cosine = np.cos(np.deg2rad(min(90.0, _NORMAL_FACTOR * params.normal_threshold_deg)))
+    measured: set[int] = set()
+    waiting = np.ones(len(free), dtype=bool)
+    for _ in range(_MAX_HOPS):
+        touching = np.where(linked, owner[neighbour], -1)
+        touching[~waiting] = -1
+        candidates = np.unique(touching[touching >= 0])
+        if not len(candidates):
+            break
+        for k in candidates:
+            if k not in measured:  # each surface's residuals once, over all the free points
+                d, c = residuals_of(pieces[k].model, points[free], normals[free])
+                with np.errstate(invalid="ignore"):
+                    distance[k] = np.where((d[0] <= near_enough) & (c[0] >= cosine), d[0], np.inf)
+                measured.add(int(k))
+        # the nearest surface among the primitives each waiting point touches
+        best, nearest = np.full(len(free), -1, dtype=np.int64), np.full(len(free), np.inf)
+        for k in candidates:
+            offered = np.where((touching == k).any(axis=1), distance[k], np.inf)
+            closer = offered < nearest
+            best[closer], nearest[closer] = k, offered[closer]
+        taken = np.flatnonzero(best >= 0)
+        if not len(taken):
+            break
+        owner[free[taken]] = best[taken]
+        waiting[taken] = False
+    claimed = free[~waiting]
+    by_owner = owner[claimed]
+    return [replace(piece, members=np.sort(np.concatenate([piece.members, claimed[by_owner == k]])))
+            for k, piece in enumerate(pieces)]
