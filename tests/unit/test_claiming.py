@@ -86,7 +86,82 @@ def test_a_point_touching_two_surfaces_goes_to_the_nearer(nearer, rod_first):
     assert (index[2][0] in rod.members) == (nearer == "rod")
 
 
+def test_a_claimed_point_stays_with_the_surface_that_reached_it_first():
+    # two parallel planes 6 mm apart, both within the 1 cm inlier distance of a row of free points on the
+    # upper one; the lower plane's inliers touch the row's left end, the upper one's its right end. The claim
+    # grows from both ends, one link a hop, and meets in the middle: the left half stays with the lower
+    # plane, though the upper one is nearer once it touches them
+    up = np.tile([0.0, 0.0, 1.0], (2, 1))
+    lower = (np.array([[0.0, 0.0, 0.0], [0.015, 0.0, 0.0]]), up)
+    upper = (np.array([[0.21, 0.0, 0.006], [0.225, 0.0, 0.006]]), up)
+    row = (np.column_stack([0.03 + 0.015 * np.arange(12), np.zeros(12), np.full(12, 0.006)]), np.tile(up[0], (12, 1)))
+    (low, high), index = _claim([lower, upper, row], [(_floor(0.0), [0]), (_floor(0.006), [1])])
+    np.testing.assert_array_equal(low.members, np.concatenate([index[0], index[2][:6]]))
+    np.testing.assert_array_equal(high.members, np.concatenate([index[1], index[2][6:]]))
+
+
 def test_without_free_points_the_pieces_are_as_they_were():
     inliers = _on_rod(np.arange(0.0, 0.2, STEP))
     (rod,), index = _claim([inliers], [(_rod(), [0])])
     np.testing.assert_array_equal(rod.members, index[0])
+
+
+def _claim_by_brute_force(pieces, points, normals, params):
+    """The claim as the module states it, point by point and hop by hop, without the k-d tree or the
+    frontier: a reference for the vectorised one."""
+    owner = np.full(len(points), -1)
+    for k, piece in enumerate(pieces):
+        owner[piece.members] = k
+    free = np.flatnonzero(owner < 0)
+    gaps = np.linalg.norm(points[free, None] - points[None], axis=2)
+    limit = np.cos(np.radians(2 * params.normal_threshold_deg))
+    for _ in range(20):
+        taken = {}
+        for row, point in enumerate(free):
+            if owner[point] >= 0:
+                continue
+            linked = np.argsort(gaps[row], kind="stable")[:9]  # itself and its 8 nearest
+            best = (np.inf, -1)
+            for k in {int(owner[j]) for j in linked if gaps[row, j] <= params.cluster_eps_m and owner[j] >= 0}:
+                model = pieces[k].model
+                if model.shape == "plane":
+                    n = model.arrays["normal"][0]
+                    d, c = abs(points[point] @ n + model.arrays["offset"][0]), abs(normals[point] @ n)
+                else:
+                    radial = points[point] * [1, 1, 0]
+                    d = abs(np.linalg.norm(radial) - model.arrays["radius"][0])
+                    c = abs(normals[point] @ radial) / np.linalg.norm(radial)
+                if d <= params.distance_threshold_m and c >= limit and (d, k) < best:
+                    best = (d, k)
+            if best[1] >= 0:
+                taken[point] = best[1]
+        if not taken:
+            break
+        for point, k in taken.items():
+            owner[point] = k
+    return [np.flatnonzero(owner == k) for k in range(len(pieces))]
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_claim_is_the_one_the_rules_give_point_by_point(seed):
+    # a rod standing on a floor, points jittered off both, normals tilted at random; a random third of
+    # each surface's points are its inliers, the rest free
+    rng = np.random.default_rng(seed)
+    angle, z = rng.uniform(0, np.pi, 150), rng.uniform(0.0, 0.3, 150)
+    rod = np.column_stack([RADIUS * np.cos(angle), RADIUS * np.sin(angle), z])
+    rod += rng.normal(0, 0.004, rod.shape) * np.column_stack([np.cos(angle), np.sin(angle), np.zeros(150)])
+    floor = np.column_stack([rng.uniform(-0.15, 0.15, 150), rng.uniform(-0.15, 0.15, 150), rng.normal(0, 0.004, 150)])
+    floor = floor[np.hypot(floor[:, 0], floor[:, 1]) > RADIUS]
+    points = np.vstack([rod, floor])
+    true_normals = np.vstack([np.column_stack([np.cos(angle), np.sin(angle), np.zeros(150)]),
+                              np.tile([0.0, 0.0, 1.0], (len(floor), 1))])
+    normals = true_normals + rng.normal(0, 0.6, true_normals.shape)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    rod_inliers = np.flatnonzero(rng.random(150) < 1 / 3)
+    floor_inliers = 150 + np.flatnonzero(rng.random(len(floor)) < 1 / 3)
+    pieces = [Piece(_rod(), rod_inliers), Piece(_floor(0.0), floor_inliers)]
+    found = claim_free_points(pieces, points, normals, PARAMS)
+    expected = _claim_by_brute_force(pieces, points, normals, PARAMS)
+    assert sum(len(p.members) for p in found) > len(rod_inliers) + len(floor_inliers)  # some are claimed
+    for piece, members in zip(found, expected):
+        np.testing.assert_array_equal(piece.members, members)

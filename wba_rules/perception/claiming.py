@@ -44,6 +44,26 @@ _NEIGHBOURS = 8
 _MAX_HOPS = 20
 
 
+def _measure(touching: np.ndarray, rows: np.ndarray, measured: np.ndarray, distance: np.ndarray,
+             pieces: list[Piece], points: np.ndarray, normals: np.ndarray, near_enough: np.ndarray,
+             cosine: float) -> None:
+    """Fill ``distance`` (pieces, free points) for the pairs of a piece and a free point that ``touching`` holds
+    and ``measured`` does not yet; ``touching`` gives, for the free points ``rows``, the piece owning each of
+    their neighbours (-1 for none). ``measured`` is updated."""
+    row, slot = np.nonzero(touching >= 0)
+    pairs = np.unique(touching[row, slot] * len(points) + rows[row])  # sorted by piece, then point
+    piece_of, point_of = np.divmod(pairs, len(points))
+    fresh = ~measured[piece_of, point_of]
+    piece_of, point_of = piece_of[fresh], point_of[fresh]
+    measured[piece_of, point_of] = True
+    bounds = np.flatnonzero(np.diff(piece_of, prepend=-1, append=len(pieces) + 1))
+    for start, stop in zip(bounds[:-1], bounds[1:]):
+        at = point_of[start:stop]
+        d, c = residuals_of(pieces[int(piece_of[start])].model, points[at], normals[at])
+        with np.errstate(invalid="ignore"):
+            distance[piece_of[start], at] = np.where((d[0] <= near_enough[at]) & (c[0] >= cosine), d[0], np.inf)
+
+
 def claim_free_points(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
                       tolerance: np.ndarray | None = None, level: np.ndarray | None = None) -> list[Piece]:
     """``pieces`` with the free working points that lie on and touch their surfaces added (see the module).
@@ -63,34 +83,34 @@ def claim_free_points(pieces: list[Piece], points: np.ndarray, normals: np.ndarr
         points[free], k=_NEIGHBOURS + 1, distance_upper_bound=float(reach.max()), workers=-1)
     linked = np.isfinite(gap) & (gap <= reach[:, None])
     neighbour = np.where(linked, neighbour, 0)
-    distance = np.full((len(pieces), len(free)), np.inf, dtype=np.float32)  # (pieces, free)
-    near_enough = inlier_distance(params, None if tolerance is None else tolerance[free])
+    # each surface's distance to each free point, inf where it may not take the point; measured for the
+    # pairs the claim reaches, as it reaches them
+    distance = np.full((len(pieces), len(free)), np.inf, dtype=np.float32)
+    near_enough = np.broadcast_to(inlier_distance(params, None if tolerance is None else tolerance[free]),
+                                  free.shape)
     cosine = np.cos(np.deg2rad(min(90.0, _NORMAL_FACTOR * params.normal_threshold_deg)))
-    measured: set[int] = set()
+    measured = np.zeros((len(pieces), len(free)), dtype=bool)
     waiting = np.ones(len(free), dtype=bool)
+    just_taken = np.zeros(len(points), dtype=bool)
+    free_points, free_normals = points[free], normals[free]
+    active = np.arange(len(free))  # the free points whose neighbours' owners changed: the others' claims cannot
     for _ in range(_MAX_HOPS):
-        touching = np.where(linked, owner[neighbour], -1)
-        touching[~waiting] = -1
-        candidates = np.unique(touching[touching >= 0])
-        if not len(candidates):
+        touching = np.where(linked[active], owner[neighbour[active]], -1)  # the owner of each neighbour
+        _measure(touching, active, measured, distance, pieces, free_points, free_normals, near_enough, cosine)
+        # the nearest surface among the primitives each point touches
+        offered = np.where(touching >= 0, distance[np.maximum(touching, 0), active[:, None]], np.inf)
+        slot = np.argmin(offered, axis=1)
+        took = np.isfinite(offered[np.arange(len(active)), slot])
+        if not took.any():
             break
-        for k in candidates:
-            if k not in measured:  # each surface's residuals once, over all the free points
-                d, c = residuals_of(pieces[k].model, points[free], normals[free])
-                with np.errstate(invalid="ignore"):
-                    distance[k] = np.where((d[0] <= near_enough) & (c[0] >= cosine), d[0], np.inf)
-                measured.add(int(k))
-        # the nearest surface among the primitives each waiting point touches
-        best, nearest = np.full(len(free), -1, dtype=np.int64), np.full(len(free), np.inf)
-        for k in candidates:
-            offered = np.where((touching == k).any(axis=1), distance[k], np.inf)
-            closer = offered < nearest
-            best[closer], nearest[closer] = k, offered[closer]
-        taken = np.flatnonzero(best >= 0)
-        if not len(taken):
-            break
-        owner[free[taken]] = best[taken]
+        taken = active[took]
+        owner[free[taken]] = touching[took, slot[took]]
         waiting[taken] = False
+        just_taken[:] = False
+        just_taken[free[taken]] = True
+        active = np.flatnonzero(waiting & (linked & just_taken[neighbour]).any(axis=1))
+        if not len(active):
+            break
     claimed = free[~waiting]
     by_owner = owner[claimed]
     return [replace(piece, members=np.sort(np.concatenate([piece.members, claimed[by_owner == k]])))
