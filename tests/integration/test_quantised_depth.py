@@ -122,13 +122,14 @@ def test_a_quantised_room_has_its_floor_walls_box_faces_pipe_pole_and_ball(seed)
     assert set(names) - {"mug"} <= {names[m.truth] for m in score.matches if m.found}
 
 
-@pytest.mark.parametrize("seed", [1, 4])
+@pytest.mark.parametrize("seed", [1, 3, 4])
 def test_no_cylinder_or_sphere_on_a_flat_face_in_kinect_noise(seed):
     """Noise growing with the square of the range (1 cm at 2 m, 4 cm at 4 m) and the depth steps:
     a box face or a pipe's flat end is never a cylinder or a sphere. On the voxels (``cells="voxels"``)
-    seed 4 had a sphere where the pipe's end meets the floor; on cells it is clean. Not yet true of
-    every room: on cells seed 3 has a cylinder of 27 cm about the edge of the box's top and front, two
-    faces whose normals the 5 cm normal radius blends (open in issue 10)."""
+    seed 4 had a sphere where the pipe's end meets the floor; on cells it is clean. Seed 3 had a
+    cylinder of 26 cm about the edge of the box's top and front, two faces whose normals the 5 cm
+    normal radius blends, beside two planes on the rest of them: the planes, refitted to their
+    pieces, now take it (wba_rules/perception/merging.py, absorb_edges)."""
     scene = make_room(seed, noise_m=0.01, noise_model="quadratic", depth_step_per_m=STEP_PER_M)
     cloud = cloud_from_array(points_in_camera(scene))
     frame = world_frame(cloud, pose=scene.world_from_camera)

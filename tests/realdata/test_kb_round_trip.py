@@ -24,12 +24,14 @@ def extracted(tmp_path_factory, data_dir):
 
 def test_the_extraction_is_all_there_is_to_check(extracted):
     # What makes this file a test of every field: an organized cloud, the frame found by 'auto',
-    # every parameter, and primitives whose inliers are many ranges.
+    # every parameter, primitives of every type (each has fields of its own) from several segments,
+    # and inliers that are many ranges.
     data = json.loads(extracted.read_text())
     assert data["source"]["width"] == 640 and data["source"]["height"] == 480 and data["frame"]["method"] == "auto"
     assert data["frame"]["detail"] and len(data["parameters"]) > 10 and data["seed"] == 0
     assert max(len(r["inlier_indices"]) for r in data["primitives"]) > 100
-    assert len({r["segment"] for r in data["primitives"]}) > 1 and len(data["primitives"]) > 20
+    assert len({r["segment"] for r in data["primitives"]}) > 1 and len(data["primitives"]) >= 10
+    assert {r["type"] for r in data["primitives"]} == {"plane", "cylinder", "sphere"}
 
 
 def test_a_real_extraction_comes_back_byte_for_byte_from_a_kb_file(extracted, tmp_path):

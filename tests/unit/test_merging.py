@@ -185,3 +185,43 @@ def test_an_edge_strip_a_coarse_cell_from_its_surfaces_is_absorbed_only_at_that_
     assert len(absorb_edges(pieces, points, PARAMS, None, np.zeros(len(points), dtype=np.int64))) == 2
     kept = absorb_edges(pieces, points, PARAMS, None, np.full(len(points), 2))
     assert len(kept) == 1 and len(kept[0].members) == len(points)
+
+
+def _cylinder(point, axis, radius) -> Model:
+    return Model("cylinder", {"point": np.asarray(point, float)[None], "axis": np.asarray(axis, float)[None],
+                              "radius": np.array([float(radius)])}, np.array([True]))
+
+
+def test_a_cylinder_over_the_edge_of_two_faces_goes_to_their_planes_though_it_is_larger():
+    # a box's top (z = 0.4) and front (y = 0) meet along the x axis; a 26 cm cylinder along that edge took
+    # the half of each face nearer the edge, two planes the halves beyond. Every point of the cylinder
+    # lies on one of the faces: it is two faces, whatever its size.
+    step = 0.005
+    x = np.arange(0.0, 0.5, step)
+    top_near = _grid(0, 0.5, 0.0, 0.12, z=0.4, step=step)
+    top_far = _grid(0, 0.5, 0.12, 0.2, z=0.4, step=step)
+    front = lambda z0, z1: np.column_stack([np.repeat(x, len(np.arange(z0, z1, step))),  # noqa: E731
+                                            np.zeros(len(x) * len(np.arange(z0, z1, step))),
+                                            np.tile(np.arange(z0, z1, step), len(x))])
+    front_near, front_far = front(0.28, 0.4), front(0.2, 0.28)
+    points, (a, b, c, d) = _cloud(top_near, front_near, top_far, front_far)
+    edge = Piece(_cylinder([0.0, 0.26, 0.14], [1.0, 0.0, 0.0], 0.26), np.concatenate([a, b]))
+    top, face = Piece(_plane([0, 0, 1], -0.4), c), Piece(_plane([0, -1, 0], 0.0), d)
+    kept = absorb_edges([edge, top, face], points, PARAMS)
+    assert [p.model.shape for p in kept] == ["plane", "plane"]
+    np.testing.assert_array_equal(kept[0].members, np.sort(np.concatenate([a, c])))
+    np.testing.assert_array_equal(kept[1].members, np.sort(np.concatenate([b, d])))
+
+
+def test_a_cylinder_larger_than_the_plane_it_touches_stays_when_it_does_not_lie_on_it():
+    # a pipe of 6 cm lying on the floor, seen from the side (-y): its lowest fifth lies within the floor's
+    # inlier distance and touches the floor patch in front of it, which is smaller than the pipe
+    angle, along = np.meshgrid(np.linspace(-np.pi / 2, np.pi / 2, 40), np.arange(0.0, 1.0, 0.01))
+    pipe = np.column_stack([along.ravel(), -0.06 * np.cos(angle.ravel()), 0.06 + 0.06 * np.sin(angle.ravel())])
+    floor = _grid(0.0, 0.3, -0.3, -0.005)
+    points, (p, f) = _cloud(pipe, floor)
+    assert len(p) > len(f)
+    kept = absorb_edges([Piece(_cylinder([0, 0, 0.06], [1, 0, 0], 0.06), p), Piece(_plane([0, 0, 1], 0.0), f)],
+                        points, PARAMS)
+    assert [k.model.shape for k in kept] == ["cylinder", "plane"]
+    np.testing.assert_array_equal(kept[0].members, p)

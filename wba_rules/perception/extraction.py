@@ -132,13 +132,20 @@ def _check_not_degenerate(points: np.ndarray, source: str) -> None:
         raise DegenerateGeometryError("all points lie on one line: no surface can be fitted", source=source)
 
 
+def _refitted(model: Model, members: np.ndarray, points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
+              rng: np.random.Generator) -> Model:
+    """The model refitted to ``members``, or as it was when that fails or leaves the radius bounds."""
+    fitted = refit(model, points[members], normals[members], rng)
+    return fitted if fitted is not None and SHAPE_REGISTRY[model.shape].radius_ok(fitted, params) else model
+
+
 def _final_model(model: Model, members: np.ndarray, points: np.ndarray, normals: np.ndarray, sensor: np.ndarray,
                  cells: Cells, params: ExtractionParams, rng: np.random.Generator) -> Model:
     """The model refitted to all of a primitive's inliers (along the rays, where :func:`_along_the_rays` says)."""
     shape = SHAPE_REGISTRY[model.shape]
     member_points = points[members]
-    fitted = refit(model, member_points, normals[members], rng)
-    if fitted is None or not shape.radius_ok(fitted, params):
+    fitted = _refitted(model, members, points, normals, params, rng)
+    if fitted is model:
         return model
     if fitted.shape != "plane" and _along_the_rays(params, cells.level[members]):
         along = _along_rays(fitted, member_points, sensor, rng)
@@ -449,7 +456,10 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     merged = []
     for group in merge_pieces(pieces, points, normals, params, rng, sensor, tol.distance_m, work.cells):
         largest = pieces[max(group, key=lambda k: len(pieces[k].members))]
-        merged.append(Piece(largest.model, np.sort(np.concatenate([pieces[k].members for k in group])),
+        members = np.sort(np.concatenate([pieces[k].members for k in group]))
+        # refitted to the whole group before the edge strips are tested against it: a round's model
+        # comes from a sample of what the round found, and a face's piece can lean by 15 degrees
+        merged.append(Piece(_refitted(largest.model, members, points, normals, params, rng), members,
                             largest.segment))
     final = [replace(piece, model=_final_model(piece.model, piece.members, points, normals, sensor, work.cells,
                                                params, rng))

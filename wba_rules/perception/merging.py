@@ -291,6 +291,11 @@ def merge_pieces(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, p
     return sorted(sorted(members) for members in group.values())
 
 
+def _simpler(surface: Piece, piece: Piece) -> bool:
+    """A plane beside a cylinder or sphere: it may take the curved piece whatever their sizes."""
+    return surface.model.shape == "plane" and piece.model.shape != "plane"
+
+
 def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionParams,
                  tolerance: np.ndarray | None = None, level: np.ndarray | None = None) -> list[Piece]:
     """Pieces made of the points along an edge given back to the surfaces that meet there.
@@ -301,6 +306,13 @@ def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionPara
     pieces and at least 80% of its points lie within the distance threshold of one of their
     surfaces; each of its points then joins the nearest of them. A book on a table (its top
     2 cm above) or a handle on a door stays: its points are farther than the threshold.
+    A cylinder or sphere may also go to touching planes smaller than itself, the simpler
+    model: in Kinect-like noise a box's top and front, whose normals blend over a 5 cm
+    radius, came out as a 26 cm cylinder over the half of each face nearer the edge (3,900
+    points) and two planes over the other halves (1,600 and 2,000), and 90% of the
+    cylinder's points lie within a centimetre and a half of those planes. The pieces' models
+    should be fitted to their members (a round's model is fitted to a sample, before
+    merging; tilted 15 degrees there, those two planes held 40% of the cylinder).
     Touching is within ``cluster_eps_m``, widened by the points' ``level`` (their cells' size,
     :func:`~wba_rules.perception.cells.link_m`). Returns the pieces left, larger ones with the
     points they took in, in their order.
@@ -315,8 +327,8 @@ def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionPara
     tree = cKDTree(points[held], balanced_tree=False)
     absorbed: set[int] = set()
     # the neighbours of every point of the smaller pieces in one query: the tree does not change,
-    # only who owns its points does
-    smaller = order[:-1]
+    # only who owns its points does; the largest has no larger piece to go to, but if curved it may go to planes
+    smaller = order[:-1] + [k for k in order[-1:] if pieces[k].model.shape != "plane"]
     queried = np.concatenate([members[k] for k in smaller]) if smaller else np.zeros(0, dtype=np.int64)
     reach = link_m(params.cluster_eps_m, None if level is None else level[queried])
     gap, nearest = tree.query(points[queried], k=8, distance_upper_bound=float(np.max(reach, initial=0.0)),
@@ -327,7 +339,8 @@ def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionPara
         rows = slice(start[position], start[position + 1])
         own = points[members[k]]
         near = np.unique(owner[held[nearest[rows][np.isfinite(gap[rows])]]])
-        touching = [int(j) for j in near if j != k and j not in absorbed and rank[int(j)] > rank[k]]
+        touching = [int(j) for j in near if j != k and j not in absorbed
+                    and (rank[int(j)] > rank[k] or _simpler(pieces[int(j)], pieces[k]))]
         if not touching:
             continue
         distance = np.stack([residuals_of(pieces[j].model, own, np.zeros_like(own))[0][0] for j in touching])
