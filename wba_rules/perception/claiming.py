@@ -44,18 +44,16 @@ _NEIGHBOURS = 8
 _MAX_HOPS = 20
 
 
-def _measure(touching: np.ndarray, rows: np.ndarray, measured: np.ndarray, distance: np.ndarray,
-             pieces: list[Piece], points: np.ndarray, normals: np.ndarray, near_enough: np.ndarray,
-             cosine: float) -> None:
-    """Fill ``distance`` (pieces, free points) for the pairs of a piece and a free point that ``touching`` holds
-    and ``measured`` does not yet; ``touching`` gives, for the free points ``rows``, the piece owning each of
-    their neighbours (-1 for none). ``measured`` is updated."""
+def _measure(touching: np.ndarray, rows: np.ndarray, distance: np.ndarray, pieces: list[Piece], points: np.ndarray,
+             normals: np.ndarray, near_enough: np.ndarray, cosine: float) -> None:
+    """Fill ``distance`` (pieces, free points; NaN where not measured yet) for the pairs of a piece and a free
+    point that ``touching`` holds: for the free points ``rows``, the piece owning each of their neighbours (-1
+    for none)."""
     row, slot = np.nonzero(touching >= 0)
     pairs = np.unique(touching[row, slot] * len(points) + rows[row])  # sorted by piece, then point
     piece_of, point_of = np.divmod(pairs, len(points))
-    fresh = ~measured[piece_of, point_of]
+    fresh = np.isnan(distance[piece_of, point_of])
     piece_of, point_of = piece_of[fresh], point_of[fresh]
-    measured[piece_of, point_of] = True
     bounds = np.flatnonzero(np.diff(piece_of, prepend=-1, append=len(pieces) + 1))
     for start, stop in zip(bounds[:-1], bounds[1:]):
         at = point_of[start:stop]
@@ -84,19 +82,18 @@ def claim_free_points(pieces: list[Piece], points: np.ndarray, normals: np.ndarr
     linked = np.isfinite(gap) & (gap <= reach[:, None])
     neighbour = np.where(linked, neighbour, 0)
     # each surface's distance to each free point, inf where it may not take the point; measured for the
-    # pairs the claim reaches, as it reaches them
-    distance = np.full((len(pieces), len(free)), np.inf, dtype=np.float32)
+    # pairs the claim reaches, as it reaches them (NaN until then)
+    distance = np.full((len(pieces), len(free)), np.nan, dtype=np.float32)
     near_enough = np.broadcast_to(inlier_distance(params, None if tolerance is None else tolerance[free]),
                                   free.shape)
     cosine = np.cos(np.deg2rad(min(90.0, _NORMAL_FACTOR * params.normal_threshold_deg)))
-    measured = np.zeros((len(pieces), len(free)), dtype=bool)
     waiting = np.ones(len(free), dtype=bool)
     just_taken = np.zeros(len(points), dtype=bool)
     free_points, free_normals = points[free], normals[free]
     active = np.arange(len(free))  # the free points whose neighbours' owners changed: the others' claims cannot
     for _ in range(_MAX_HOPS):
         touching = np.where(linked[active], owner[neighbour[active]], -1)  # the owner of each neighbour
-        _measure(touching, active, measured, distance, pieces, free_points, free_normals, near_enough, cosine)
+        _measure(touching, active, distance, pieces, free_points, free_normals, near_enough, cosine)
         # the nearest surface among the primitives each point touches
         offered = np.where(touching >= 0, distance[np.maximum(touching, 0), active[:, None]], np.inf)
         slot = np.argmin(offered, axis=1)

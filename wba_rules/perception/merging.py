@@ -326,16 +326,16 @@ def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionPara
     held = np.flatnonzero(owner >= 0)
     tree = cKDTree(points[held], balanced_tree=False)
     absorbed: set[int] = set()
-    # the neighbours of every point of the smaller pieces in one query: the tree does not change,
+    # the neighbours of every point of the pieces that may go in one query: the tree does not change,
     # only who owns its points does; the largest has no larger piece to go to, but if curved it may go to planes
-    smaller = order[:-1] + [k for k in order[-1:] if pieces[k].model.shape != "plane"]
-    queried = np.concatenate([members[k] for k in smaller]) if smaller else np.zeros(0, dtype=np.int64)
+    movable = order[:-1] + [k for k in order[-1:] if pieces[k].model.shape != "plane"]
+    queried = np.concatenate([members[k] for k in movable]) if movable else np.zeros(0, dtype=np.int64)
     reach = link_m(params.cluster_eps_m, None if level is None else level[queried])
     gap, nearest = tree.query(points[queried], k=8, distance_upper_bound=float(np.max(reach, initial=0.0)),
                               workers=-1)
     gap = np.where(gap <= np.reshape(reach, (-1, 1)), gap, np.inf)
-    start = np.cumsum([0] + [len(members[k]) for k in smaller])
-    for position, k in enumerate(smaller):
+    start = np.cumsum([0] + [len(members[k]) for k in movable])
+    for position, k in enumerate(movable):
         rows = slice(start[position], start[position + 1])
         own = points[members[k]]
         near = np.unique(owner[held[nearest[rows][np.isfinite(gap[rows])]]])
