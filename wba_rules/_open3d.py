@@ -94,8 +94,21 @@ def read_point_cloud(path: str, file_format: str, expected_points: int) -> tuple
     return points, colors
 
 
-def estimate_normals(points: np.ndarray, radius_m: float, max_nn: int, sensor_m: np.ndarray) -> np.ndarray:
-    """Unit normals from local PCA, each oriented toward ``sensor_m``; ``(N, 3)`` float64."""
+def estimate_normals(points: np.ndarray, radius_m: float, max_nn: int, sensor_m: np.ndarray,
+                     at: np.ndarray | None = None) -> np.ndarray:
+    """Unit normals from local PCA, each oriented toward ``sensor_m``; ``(N, 3)`` float64.
+
+    With ``at`` (indices), the normals of those points only, ``(len(at), 3)``, from neighbours
+    among all the points.
+    """
+    if at is not None:
+        # a neighbour, even in the wider search of a sparse point, lies in the shell of ranges the points span
+        ranges = np.linalg.norm(points - sensor_m, axis=1)
+        reach = _SPARSE_RADIUS_FACTOR * radius_m
+        near = np.flatnonzero((ranges >= ranges[at].min() - reach) & (ranges <= ranges[at].max() + reach))
+        position = np.empty(len(points), dtype=np.int64)
+        position[near] = np.arange(len(near))
+        return estimate_normals(points[near], radius_m, max_nn, sensor_m)[position[at]]
     o3d = _o3d()
     # The tensor API's hybrid search gives the same normals as the legacy PointCloud's
     # (to 1e-15 in |cos|, degenerate cases included) in less than half the time from about

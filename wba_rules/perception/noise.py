@@ -42,6 +42,7 @@ noise model existed.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from itertools import chain
 
 import numpy as np
 
@@ -198,37 +199,45 @@ class _Thinned:
             self._trees[level] = cKDTree(self.points[subset], balanced_tree=False), subset
         return self._trees[level]
 
-    def balls(self, queries: np.ndarray, radius_m: np.ndarray, expected: np.ndarray | None = None) -> list[np.ndarray]:
+    def balls(self, queries: np.ndarray, radius_m: np.ndarray,
+              expected: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The points within ``radius_m`` of each of ``queries`` (indices into the points), from the fraction
-        that ``expected`` (about how many points each ball holds) allows; all of them without it."""
+        that ``expected`` (about how many points each ball holds) allows; all of them without it. The balls
+        come one after the other in one flat array of indices, with each ball's length."""
         level = np.zeros(len(queries), dtype=np.int64) if expected is None else \
             np.clip(np.floor(np.log(np.maximum(expected, 1.0) / _THINNED_MIN) / np.log(4.0)), 0, _THINNED_LEVELS)
-        balls: list[np.ndarray] = [np.zeros(0, dtype=np.int64)] * len(queries)
+        found: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        lengths = np.zeros(len(queries), dtype=np.int64)
         for value in np.unique(level).astype(int):
             rows = np.flatnonzero(level == value)
             tree, subset = self._tree(value)
-            found = tree.query_ball_point(self.points[queries[rows]], radius_m[rows], workers=-1)
-            for row, ball in zip(rows, found):
-                balls[row] = subset[np.asarray(ball, dtype=np.int64)]
-        return balls
+            lists = tree.query_ball_point(self.points[queries[rows]], radius_m[rows], workers=-1)
+            lengths[rows] = np.fromiter(map(len, lists), dtype=np.int64, count=len(lists))
+            flat = np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(lengths[rows].sum()))
+            found.append((rows, subset[flat], lengths[rows]))
+        starts = np.cumsum(lengths) - lengths
+        balls = np.empty(int(lengths.sum()), dtype=np.int64)
+        for rows, flat, length in found:
+            within = np.arange(len(flat)) - np.repeat(np.cumsum(length) - length, length)
+            balls[np.repeat(starts[rows], length) + within] = flat
+        return balls, lengths
 
 
-def _spreads(points: np.ndarray, balls: list[np.ndarray], rng: np.random.Generator) -> np.ndarray:
-    """The spread about its least-squares plane of each ball's patch (NaN with too few points).
+def _spreads(points: np.ndarray, balls: np.ndarray, lengths: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """The spread about its least-squares plane of each ball's patch (NaN with too few points); the balls
+    as :meth:`_Thinned.balls` gives them.
 
     Up to ``_MAX_NEIGHBOURS`` points of a ball are used, not the nearest ones, whose ball would
     shrink into the slab of a noisy surface and see less than its depth: an evenly strided
     sample of the ball from a random start, which the search's spatial order spreads over it.
     """
-    lengths = np.array([len(ball) for ball in balls], dtype=np.int64)
-    flat = np.concatenate([np.zeros(0, dtype=np.int64), *balls])
-    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64)
+    starts = np.cumsum(lengths) - lengths
     slots = np.arange(_MAX_NEIGHBOURS)
     found = slots[None, :] < np.minimum(lengths, _MAX_NEIGHBOURS)[:, None]
     stride = np.maximum(lengths, _MAX_NEIGHBOURS) / _MAX_NEIGHBOURS
-    at = np.floor((slots[None, :] + rng.random((len(balls), 1))) * stride[:, None]).astype(np.int64)
+    at = np.floor((slots[None, :] + rng.random((len(lengths), 1))) * stride[:, None]).astype(np.int64)
     at = np.where(lengths[:, None] > _MAX_NEIGHBOURS, at, slots[None, :])
-    chosen = np.where(found, flat[np.minimum(starts[:, None] + at, max(len(flat) - 1, 0))] if len(flat) else 0, 0)
+    chosen = np.where(found, balls[np.minimum(starts[:, None] + at, max(len(balls) - 1, 0))] if len(balls) else 0, 0)
     weight = found[..., None].astype(np.float64)
     count = np.maximum(weight.sum(axis=1), 1.0)
     patch = points[chosen]
@@ -257,15 +266,15 @@ def estimate_noise(points: np.ndarray, sensor: np.ndarray, rng: np.random.Genera
     queries = rng.choice(len(points), min(_PATCHES, len(points)), replace=False)
     search = _Thinned(points, rng)
     radius = np.full(len(queries), _PATCH_M)
-    balls = search.balls(queries, radius)
-    density = np.array([len(ball) for ball in balls], dtype=np.float64) / _PATCH_M**2  # points per m^2 of patch
-    spread = _spreads(points, balls, rng)
+    balls, lengths = search.balls(queries, radius)
+    density = lengths / _PATCH_M**2  # points per m^2 of patch
+    spread = _spreads(points, balls, lengths, rng)
     for _ in range(2):
         wide = np.flatnonzero(spread > radius / 10)
         if not len(wide):
             break
         radius[wide] = np.minimum(10 * spread[wide], _MAX_PATCH_M)
-        spread[wide] = _spreads(points, search.balls(queries[wide], radius[wide], density[wide] * radius[wide] ** 2),
+        spread[wide] = _spreads(points, *search.balls(queries[wide], radius[wide], density[wide] * radius[wide] ** 2),
                                 rng)
     measured = np.isfinite(spread)
     if measured.sum() < _RANGE_BANDS:

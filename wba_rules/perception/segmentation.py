@@ -113,7 +113,7 @@ def estimate_normals(points: np.ndarray, tol: Tolerances, params: ExtractionPara
         at = np.flatnonzero(steps == step)
         radius = params.normal_radius_m * np.sqrt(2.0) ** step
         if step == 0:
-            normals[at] = _open3d.estimate_normals(points, radius, int(tol.normal_max_nn[at].max()), sensor)[at]
+            normals[at] = _open3d.estimate_normals(points, radius, int(tol.normal_max_nn[at].max()), sensor, at)
             continue
         # the step's points lie in a shell of ranges; its neighbours within the radius of it
         near = np.flatnonzero((ranges >= ranges[at].min() - radius) & (ranges <= ranges[at].max() + radius))
