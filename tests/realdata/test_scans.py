@@ -121,8 +121,13 @@ def test_the_milk_carton_has_a_vertical_face(floor_scene):
     assert faces  # a flat vertical side at the carton, not at one of the bottles
 
 
-def test_the_staircase_has_treads_at_rising_heights_and_risers(data_dir):
-    result = _extract(data_dir / "stair-perception" / "0000_cloud.pcd")
+@pytest.mark.parametrize("frame", ["0000", "0001"])
+def test_the_staircase_has_treads_at_rising_heights_and_risers(data_dir, frame):
+    """Frame 0001 was 20 degrees off before --up auto asked a plane's points to be a surface of it: a band
+    along the stair's pitch, through every nosing, held more points than the floor."""
+    result = _extract(data_dir / "stair-perception" / f"{frame}_cloud.pcd")
+    floor = max((p for p in result.primitives if p.type == "plane"), key=lambda p: p.area)
+    assert _upward(floor, 5.0), floor.normal  # the floor is level
     treads = [p for p in result.primitives if _upward(p) and p.extent[0] > 0.5]
     heights = np.sort([p.centroid[2] for p in treads])
     levels = [heights[0]]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -155,3 +157,28 @@ def test_auto_up_in_a_ray_cast_room_seen_from_its_camera():
     frame = world_frame(cloud, up="auto", rng=0)
     up_in_camera = scene.world_from_camera[:3, :3].T @ [0.0, 0.0, 1.0]
     assert np.degrees(np.arccos(frame.up_in_input @ up_in_camera)) < 2
+
+
+def _staircase(rng, steps=6, rise=0.17, run=0.28, width=1.0, noise=0.002, per_m2=20000):
+    """A straight staircase rising along +y, z up, its treads and risers sampled uniformly, no floor. A plane
+    along its pitch, through every nosing, crosses each tread and riser in a strip, and those strips hold more
+    points than any one tread."""
+    faces = []
+    for k in range(steps):
+        n = int(per_m2 * width * run)
+        faces.append(np.column_stack([rng.uniform(0, width, n), k * run + rng.uniform(0, run, n),
+                                      np.full(n, (k + 1) * rise)]))  # tread k, at the top of riser k
+        n = int(per_m2 * width * rise)
+        faces.append(np.column_stack([rng.uniform(0, width, n), np.full(n, k * run),
+                                      k * rise + rng.uniform(0, rise, n)]))  # riser k, facing -y
+    points = np.vstack(faces)
+    return points + rng.normal(0.0, noise, points.shape)
+
+
+def test_auto_up_on_a_staircase_is_the_treads_normal_not_its_pitch():
+    rng = np.random.default_rng(3)
+    cloud = cloud_from_array(_staircase(rng), sensor_origin=[0.5, -1.0, 2.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FrameWarning)
+        frame = world_frame(cloud, up="auto", rng=0)
+    assert np.degrees(np.arccos(abs(frame.up_in_input @ [0.0, 0.0, 1.0]))) < 2, frame.detail

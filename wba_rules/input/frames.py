@@ -15,6 +15,7 @@ import numpy as np
 
 from wba_rules.errors import CloudError, FrameError, FrameWarning, ParameterError
 from wba_rules.input.cloud import Cloud
+from wba_rules.input.quantisation import depth_step
 from wba_rules.params import as_rng
 
 __all__ = ["WorldFrame", "parse_up", "load_pose", "rotation_between", "world_frame", "estimate_up"]
@@ -31,6 +32,12 @@ _CAMERA_VIEW_DEG = 45.0   # a cloud whose median point is this close to +z is ta
 _CAMERA_PRIOR_DEG = 35.0  # spread of up about the camera's -y for a roughly level sensor
 _HEAD_ON_DEG = 20.0       # a plane this close to facing the sensor is likely a wall it looks at
 _AUTO_SURE = 0.7          # below this share of the two best directions' weight, --up auto warns
+# A plane's inliers must be a surface of that plane: the local normals of this many of them, each from its
+# nearest sample points, lie within this angle of the plane's normal (their median).
+_SURFACE_PROBES = 200
+_SURFACE_NEIGHBOURS = 48
+_SURFACE_DEG = 15.0
+_SURFACE_TESTED = 0.5  # a new direction is tested when its weight is at least this share of the best one's
 _RIGID_TOLERANCE = 1e-4
 
 
@@ -153,7 +160,10 @@ def estimate_up(cloud: Cloud, rng: np.random.Generator, prior: np.ndarray | None
     that writes y up (the SICK time-of-flight scan). Each direction's support is weighted by
     ``exp(-a**2 / (2 * 35deg**2))`` for the angle a between its normal and the y axis, so the
     far wall a camera faces (whose normal is the viewing axis) loses to a smaller floor or
-    table. In other frames the largest direction wins. The detail says how far ahead the
+    table. In other frames the largest direction wins. A new direction that may lead (half the
+    weight of the best so far) must be a surface (:func:`_is_surface`), not a band across the
+    steps of a staircase; one that is not keeps its points and is taken only if nothing else is.
+    The detail says how far ahead the
     winner is; a :class:`~wba_rules.errors.FrameWarning` says when the second direction comes
     close, or when, with no camera frame to go by, the winner faces the sensor head-on.
 
@@ -168,31 +178,43 @@ def estimate_up(cloud: Cloud, rng: np.random.Generator, prior: np.ndarray | None
     camera = prior is not None or _looks_like_camera_frame(cloud, points)
     axis = np.array([0.0, 1.0, 0.0]) if prior is None else check_up_vector(prior)
     candidates = []  # (score, support, normal, angle from -y)
+    strips = []  # the same, of planes whose points are no surface of theirs (_is_surface)
+    # quantised depths make a surface seen obliquely a stack of slabs, each a strip facing the sensor
+    tree = _sample_tree(points) if depth_step(cloud.points[:, 2]) == 0 else None
     left = np.arange(len(points))
     for _ in range(_AUTO_ROUNDS):
         if len(left) < 3:
             break
         try:
-            normal, inliers = _dominant_plane(points[left], rng)
+            normal, inliers = _dominant_plane(points[left], rng, np.array([c[2] for c in strips]).reshape(-1, 3))
         except CloudError as exc:
-            if candidates:
+            if candidates or strips:
                 break
             raise CloudError(exc.message, source=cloud.source) from None
         support = len(inliers) / len(points)
-        if support < _AUTO_MIN_PLANE and candidates:
+        if support < _AUTO_MIN_PLANE and (candidates or strips):
             break
         centroid = points[left[inliers]].mean(axis=0)
         if np.dot(normal, cloud.sensor_origin_m - centroid) < 0:
             normal = -normal
-        left = np.delete(left, inliers)
         twin = next((k for k, c in enumerate(candidates) if abs(float(np.dot(c[2], normal))) > _PARALLEL_COS), None)
         if twin is not None:  # a parallel plane (a depth step of the same wall, a second table): one direction
             score, total, kept, angle = candidates[twin]
             candidates[twin] = (score * (total + support) / total, total + support, kept, angle)
+            left = np.delete(left, inliers)
             continue
         angle = float(np.degrees(np.arccos(np.clip(abs(float(np.dot(normal, axis))), 0.0, 1.0))))
         weight = float(np.exp(-angle**2 / (2 * _CAMERA_PRIOR_DEG**2))) if camera else 1.0
+        # a new direction that may lead: its points must be a surface of it
+        leads = support * weight >= _SURFACE_TESTED * max((c[0] for c in candidates), default=0.0)
+        if tree is not None and leads and not _is_surface(points, left[inliers], normal, tree):
+            # strips of the surfaces one band crosses: a direction only if nothing else is; its points
+            # stay, for the planes they lie on, and the planes after it are sought in other directions
+            strips.append((support * weight, support, normal, angle))
+            continue
+        left = np.delete(left, inliers)
         candidates.append((support * weight, support, normal, angle))
+    candidates = candidates or strips
     best = max(candidates, key=lambda c: c[0])
     if best[1] < _AUTO_MIN_FRACTION:
         raise CloudError(f"--up auto found no dominant plane (best has {best[1]:.1%} of the points); "
@@ -213,8 +235,37 @@ def estimate_up(cloud: Cloud, rng: np.random.Generator, prior: np.ndarray | None
     return best[2], detail
 
 
-def _dominant_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Seeded plane RANSAC on raw points (no normals needed): unit normal and inlier indices.
+def _sample_tree(points: np.ndarray):
+    from scipy.spatial import cKDTree
+
+    return cKDTree(points)
+
+
+def _is_surface(points: np.ndarray, inliers: np.ndarray, normal: np.ndarray, tree) -> bool:
+    """Whether the points within the distance of a plane lie on a surface of that plane.
+
+    A band 2 * ``_AUTO_DISTANCE_M`` thick that cuts a staircase along its pitch, through every
+    nosing, holds the front strip of each tread and the top of each riser: more points than the
+    floor itself when the steps fill the view (the stair-perception frame 0001: 51% against 16%).
+    Those strips face up or forward, not along the band's normal: their local normals (from the
+    ``_SURFACE_NEIGHBOURS`` nearest points) lie 21-28 degrees from it there (the median over evenly
+    spaced inliers), those of the shared scans' floors, walls and table tops 3-9 degrees. The
+    median must be within ``_SURFACE_DEG``.
+    """
+    if len(inliers) < _SURFACE_NEIGHBOURS:
+        return True
+    probes = inliers[np.linspace(0, len(inliers) - 1, min(_SURFACE_PROBES, len(inliers))).astype(np.int64)]
+    _, near = tree.query(points[probes], k=_SURFACE_NEIGHBOURS)
+    patches = points[near] - points[near].mean(axis=1, keepdims=True)
+    local = np.linalg.eigh(np.matmul(patches.transpose(0, 2, 1), patches))[1][:, :, 0]
+    cosine = np.abs(local @ normal)
+    return bool(np.median(cosine) >= np.cos(np.deg2rad(_SURFACE_DEG)))
+
+
+def _dominant_plane(points: np.ndarray, rng: np.random.Generator,
+                    excluded: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Seeded plane RANSAC on raw points (no normals needed): unit normal and inlier indices;
+    no hypothesis within 10 degrees of a direction of ``excluded`` (K, 3) is taken.
 
     Open3D's segment_plane is not used here: it returns slightly different planes from call
     to call with the same seed, and a different up moves every voxel of the extraction.
@@ -226,6 +277,10 @@ def _dominant_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[np.nd
     if not valid.any():
         raise CloudError("--up auto found no plane: the points are collinear or coincide", source="cloud")
     normals = normals / np.where(valid, length, 1.0)[:, None]
+    if excluded is not None and len(excluded):
+        valid &= (np.abs(normals @ excluded.T) <= _PARALLEL_COS).all(axis=1)
+        if not valid.any():
+            raise CloudError("--up auto found no plane in another direction", source="cloud")
     offsets = np.einsum("ij,ij->i", normals, triples[:, 0])
     subset = points[rng.choice(len(points), min(len(points), _AUTO_SCORE_POINTS), replace=False)]
     counts = (np.abs(subset @ normals.T - offsets) < _AUTO_DISTANCE_M).sum(axis=0)

@@ -46,6 +46,7 @@ from itertools import chain
 
 import numpy as np
 
+from wba_rules.input.quantisation import depth_step
 from wba_rules.perception.params import ExtractionParams
 
 __all__ = ["NoiseModel", "KINECT_QUADRATIC_PER_M", "KINECT_STEP_PER_M", "REFERENCE_SIGMA_M", "noise_model",
@@ -73,10 +74,6 @@ _MAX_NEIGHBOURS = 200
 # A wide patch's ball is searched among a fraction of the points that leaves it at least this many, down to 1/64.
 _THINNED_MIN = 2 * _MAX_NEIGHBOURS
 _THINNED_LEVELS = 3
-# Quantised depths: at least this many distinct values, and at most one per this many points.
-_MIN_LEVELS = 8
-_POINTS_PER_LEVEL = 100
-_DEPTH_DECIMALS = 6  # metres: a micrometre
 _CELLS_PER_RADIUS = 2.5
 
 
@@ -136,25 +133,6 @@ def noise_model(spec: str | float, points: np.ndarray, sensor: np.ndarray,
         return replace(estimate_noise(points, sensor, step_per_m=step, dithered=dithered), step_per_m=step,
                        dithered=dithered)
     return NoiseModel(float(spec), 0.0, "fixed")
-
-
-def depth_step(depths: np.ndarray) -> float:
-    """q of a depth quantisation step(z) = q z^2 in ``depths``, or 0 when they are not so quantised.
-
-    Quantised means at most one distinct value per hundred points, and gaps between
-    consecutive distinct values that, divided by z^2, agree within 25% (their quartiles).
-    Values are told apart to the micrometre, finer than any depth sensor resolves, so that
-    depths that went through a rotation and back (float rounding) still count as one.
-    """
-    depths = np.asarray(depths, dtype=np.float64)
-    depths = depths[np.isfinite(depths) & (depths > 0)]
-    values = np.unique(np.round(depths, _DEPTH_DECIMALS))
-    if len(values) < _MIN_LEVELS or len(values) > len(depths) / _POINTS_PER_LEVEL:
-        return 0.0
-    middle = 0.5 * (values[1:] + values[:-1])
-    ratio = np.diff(values) / middle**2
-    low, q, high = np.quantile(ratio, [0.25, 0.5, 0.75])
-    return float(q) if high - low <= 0.25 * q else 0.0
 
 
 def dequantise(points: np.ndarray, sensor: np.ndarray, depths: np.ndarray, step_per_m: float,
