@@ -128,7 +128,7 @@ def test_the_staircase_has_treads_at_rising_heights_and_risers(data_dir, frame):
     result = _extract(data_dir / "stair-perception" / f"{frame}_cloud.pcd")
     floor = max((p for p in result.primitives if p.type == "plane"), key=lambda p: p.area)
     assert _upward(floor, 5.0), floor.normal  # the floor is level
-    treads = [p for p in result.primitives if _upward(p) and p.extent[0] > 0.5]
+    treads = [p for p in result.primitives if _upward(p) and p.extent[0] > 0.5 and p.area > 0.05]
     heights = np.sort([p.centroid[2] for p in treads])
     levels = [heights[0]]
     for h in heights[1:]:
@@ -137,12 +137,12 @@ def test_the_staircase_has_treads_at_rising_heights_and_risers(data_dir, frame):
     rises = np.diff(levels)
     assert len(levels) >= 3, heights  # the floor and at least two steps
     assert np.all((rises > 0.05) & (rises < 0.25)), levels
-    # Between consecutive treads stands a riser with its carpeted, rounded nosing: a surface
-    # spanning the stair's width, fitted as a vertical plane or (the nosing) a cylinder.
-    spanning = [p for p in result.primitives if p.extent[0] > 0.5 and not _upward(p, 30)]
-    risers = [p for p in spanning if levels[0] + 0.02 < p.centroid[2] < levels[-1] + 0.15]
-    assert len(risers) >= 2, levels
-    assert any(_vertical_plane(p) for p in risers)
+    # Between consecutive treads stands a riser, carpeted, with a rounded nosing: a vertical plane spanning
+    # the stair's width (a cylinder bent round the nosing took the riser and strips of both treads, before
+    # a curved winner lying mostly on a plane candidate was taken for that plane)
+    for low, high in zip(levels, levels[1:]):
+        assert any(_vertical_plane(p) and p.extent[0] > 0.5 and low < p.centroid[2] < high
+                   for p in result.primitives), (low, high, levels)
 
 
 def _normal_of(points: np.ndarray) -> np.ndarray:

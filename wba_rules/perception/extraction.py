@@ -58,6 +58,10 @@ _BEND_FRACTION = 0.5
 # within the noise) show no curvature at all: a curved fit to them is decided by normals alone.
 _SLAB_FRACTION = 1.0 / 3.0
 _EXACT_M = 1e-9  # fits of exact points differ by rounding alone
+# A curved winner with at least this share of its inliers on one of the plane search's candidates is that
+# plane and a fringe, unless its radius is under this many inlier distances (a thin pole in heavy noise).
+_PLANE_SHARE = 0.75
+_SHARE_RADIUS = 5.0
 _RAY_FIT_POINTS = 2000  # the fit along rays has numerical derivatives: a sample is enough for a radius
 # A fit along the rays that leaves the points farther from its surface than this ratio of the
 # orthogonal fit's rms has not found their surface (a refinement gone astray): the orthogonal fit stays.
@@ -290,6 +294,23 @@ def sagitta(model: Model, points: np.ndarray) -> float:
     return radius * (1.0 - max(float(np.quantile(cosine, 1.0 - _FLAT_QUANTILE)), 0.0))
 
 
+def _flat_or(model: Model, points: np.ndarray, normals: np.ndarray, distance: np.ndarray, params: ExtractionParams,
+             rng: np.random.Generator) -> Model:
+    """``model``, or the plane through ``points`` when the model is curved and the plane explains them as well.
+
+    A round's curved winner is tested for flatness over all its inliers, but its inliers fall apart
+    into clusters: a cylinder tangent to a pipe's end disc reaches the disc's middle and a few points of
+    the rim and the floor beyond it, which make the whole look curved; the disc's own cluster is flat.
+    """
+    if model.shape == "plane" or "plane" not in params.shape_list:
+        return model
+    flat = _flat_plane(points, rng)
+    if flat is not None and flat[1] <= float(np.median(distance)) * _FLAT_FRACTION \
+            and _fits_as_well(flat[0], model, points, normals, params, rng):
+        return flat[0]
+    return model
+
+
 def _shows_its_shape(model: Model, points: np.ndarray, distance: np.ndarray) -> bool:
     """A plane always; a cylinder or sphere when it bends by more than the noise over ``points``."""
     return model.shape == "plane" or sagitta(model, points) >= float(np.median(distance)) * _SLAB_FRACTION
@@ -313,7 +334,8 @@ def _one_round(alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.n
     obliquely: the points lie on the slab, the normals, estimated across several slabs,
     follow the surface, and only the normals decide which curved model fits. No shape can be
     told from such points, so they are set aside rather than given a sphere or a cylinder of
-    any radius.
+    any radius. A curved winner most of whose inliers one of the plane search's candidates holds
+    is that plane (:func:`_plane_under`).
     """
     pts, nrm, tol = points[alive], normals[alive], tolerance[alive]
     found = {}
@@ -328,19 +350,10 @@ def _one_round(alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.n
     mask = inlier_mask(model, pts, nrm, params, tol)[0]
     if mask.sum() < params.min_inliers:
         return None
-    # Local optimisation: refit on the inliers while that explains more of them (a hypothesis
-    # from a small neighbourhood reaches only part of a noisy surface).
-    for _ in range(_LOCAL_STEPS):
-        fitted = refit(model, pts[mask], nrm[mask], rng, max_points=_LOCAL_REFIT_POINTS)
-        if fitted is None or not SHAPE_REGISTRY[winner].radius_ok(fitted, params):
-            break
-        refitted_mask = inlier_mask(fitted, pts, nrm, params, tol)[0]
-        if refitted_mask.sum() < mask.sum():
-            break
-        grew = refitted_mask.sum() > mask.sum() * 1.01
-        model, mask = fitted, refitted_mask
-        if not grew:
-            break
+    model, mask = _optimised(model, mask, pts, nrm, tol, params, rng)
+    plane = _plane_under(model, mask, searches, pts, nrm, tol, params)
+    if plane is not None:
+        return _optimised(plane, inlier_mask(plane, pts, nrm, params, tol)[0], pts, nrm, tol, params, rng)
     if model.shape != "plane":
         # A cylinder or sphere of large radius seen over a small patch (a stair riser, a box
         # face) explains the points as well as a plane; the simpler model is the truer one.
@@ -358,6 +371,45 @@ def _one_round(alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.n
                 return None, mask  # on one plane within the noise, yet refused by it: a slab
         if not _shows_its_shape(model, pts[mask], tol[mask]):
             return None, mask  # it bends less than the noise over the points: any radius would do
+    return model, mask
+
+
+def _plane_under(model: Model, mask: np.ndarray, searches: dict[str, ShapeSearch], points: np.ndarray,
+                 normals: np.ndarray, tolerance: np.ndarray, params: ExtractionParams) -> Model | None:
+    """The plane candidate that holds ``_PLANE_SHARE`` of a curved winner's inliers, if one does.
+
+    A cylinder bent around the edge of a stair's riser takes the riser and strips of its nosing
+    and tread: more points than the riser's plane, most of them the plane's. The plane search
+    keeps its best candidates; the one on most of the winner's inliers is asked. Not for a
+    winner whose radius is under ``_SHARE_RADIUS`` inlier distances: a thin pole in noise as large
+    as its radius lies mostly within a plane's distance too, but is the pole.
+    """
+    pool = searches["plane"].pool if model.shape != "plane" and "plane" in searches else None
+    if pool is None or not len(pool.valid) or \
+            float(model.scalar("radius")) < _SHARE_RADIUS * float(np.median(tolerance[mask])):
+        return None
+    held = inlier_mask(pool, points[mask], normals[mask], params, tolerance[mask]).sum(axis=1)
+    best = int(np.argmax(held))
+    if held[best] < _PLANE_SHARE * mask.sum() or held[best] < params.min_inliers:
+        return None
+    return Model("plane", {k: v[best:best + 1] for k, v in pool.arrays.items()}, pool.valid[best:best + 1])
+
+
+def _optimised(model: Model, mask: np.ndarray, points: np.ndarray, normals: np.ndarray, tolerance: np.ndarray,
+               params: ExtractionParams, rng: np.random.Generator) -> tuple[Model, np.ndarray]:
+    """Local optimisation: refit on the inliers while that explains more of them (a hypothesis
+    from a small neighbourhood reaches only part of a noisy surface)."""
+    for _ in range(_LOCAL_STEPS):
+        fitted = refit(model, points[mask], normals[mask], rng, max_points=_LOCAL_REFIT_POINTS)
+        if fitted is None or not SHAPE_REGISTRY[model.shape].radius_ok(fitted, params):
+            break
+        refitted_mask = inlier_mask(fitted, points, normals, params, tolerance)[0]
+        if refitted_mask.sum() < mask.sum():
+            break
+        grew = refitted_mask.sum() > mask.sum() * 1.01
+        model, mask = fitted, refitted_mask
+        if not grew:
+            break
     return model, mask
 
 
@@ -441,9 +493,11 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
             clusters = euclidean_clusters(points[inliers], params.cluster_eps_m, level[inliers])
             for cluster in range(int(clusters.max(initial=-1)) + 1):
                 members = inliers[clusters == cluster]
-                if len(members) >= params.min_inliers and _shows_its_shape(model, points[members],
-                                                                            tol.distance_m[members]):
-                    pieces.append(Piece(model, members, int(segment)))
+                if len(members) < params.min_inliers:
+                    continue
+                own_model = _flat_or(model, points[members], normals[members], tol.distance_m[members], params, rng)
+                if _shows_its_shape(own_model, points[members], tol.distance_m[members]):
+                    pieces.append(Piece(own_model, members, int(segment)))
             alive[live[mask]] = False
         for name, search in searches.items():
             hypotheses[name] = hypotheses.get(name, 0) + search.draws.total

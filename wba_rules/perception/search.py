@@ -57,6 +57,11 @@ class ShapeSearch:
         self.capped_rounds = 0  # rounds stopped by max_hypotheses, not by the stopping rule
         self._pool: Model | None = None
 
+    @property
+    def pool(self) -> Model | None:
+        """The candidates kept between rounds (up to ``_POOL``), or None before any was found."""
+        return self._pool
+
     def _score(self, model: Model, live: np.ndarray, size: int, rng: np.random.Generator) -> np.ndarray:
         """Inlier counts of ``model``'s hypotheses on ``size`` random live points, scaled to all of them."""
         subset = live[rng.choice(len(live), min(len(live), max(size, 20)), replace=False)]

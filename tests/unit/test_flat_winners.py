@@ -1,0 +1,136 @@
+"""A curved RANSAC winner that is a plane's points: a flat cluster of it (``_flat_or``), or a winner lying
+mostly on one of the plane search's candidates (``_plane_under``); and the staircase that needs both."""
+
+from __future__ import annotations
+
+import warnings
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from wba_rules.input import cloud_from_array, world_frame
+from wba_rules.perception.extraction import _flat_or, _plane_under, extract_primitives
+from wba_rules.perception.params import ExtractionParams
+from wba_rules.perception.ransac import Model
+
+PARAMS = ExtractionParams()
+
+
+def _cylinder(point, axis, radius) -> Model:
+    return Model("cylinder", {"point": np.array([point], float), "axis": np.array([axis], float),
+                              "radius": np.array([radius])}, np.array([True]))
+
+
+def _planes(normals, offsets) -> Model:
+    normals = np.asarray(normals, float)
+    return Model("plane", {"normal": normals, "offset": np.asarray(offsets, float)}, np.ones(len(normals), bool))
+
+
+def _disc(rng, n=2000, radius=0.07, noise=0.002):
+    """A pipe's end: a disc in the plane x = 0, facing -x."""
+    r, a = radius * np.sqrt(rng.random(n)), rng.uniform(0, 2 * np.pi, n)
+    points = np.column_stack([rng.normal(0.0, noise, n), r * np.cos(a), r * np.sin(a)])
+    return points, np.tile([-1.0, 0.0, 0.0], (n, 1))
+
+
+def test_a_flat_cluster_of_a_cylinder_tangent_to_it_is_the_plane():
+    rng = np.random.default_rng(0)
+    points, normals = _disc(rng)
+    # a 17 cm cylinder touching the disc along the line x = 0, z = 0: within 1 cm of it over most of the disc
+    tangent = _cylinder([-0.17, 0.0, 0.0], [0.0, 1.0, 0.0], 0.17)
+    model = _flat_or(tangent, points, normals, np.full(len(points), 0.01), PARAMS, rng)
+    assert model.shape == "plane"
+    assert abs(model.arrays["normal"][0] @ [1.0, 0.0, 0.0]) > 0.999
+
+
+def test_a_cylinder_s_own_points_keep_the_cylinder():
+    rng = np.random.default_rng(1)
+    angle, along = rng.uniform(-np.pi / 2, np.pi / 2, 3000), rng.uniform(-0.3, 0.3, 3000)
+    normals = np.column_stack([np.zeros(3000), np.sin(angle), -np.cos(angle)])  # the half facing -z
+    points = np.column_stack([along, 0.05 * np.sin(angle), -0.05 * np.cos(angle)])
+    points += rng.normal(0.0, 0.002, points.shape)
+    pipe = _cylinder([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.05)
+    assert _flat_or(pipe, points, normals, np.full(3000, 0.006), PARAMS, rng) is pipe
+
+
+def test_a_curved_model_needs_planes_to_be_sought_to_become_one():
+    rng = np.random.default_rng(2)
+    points, normals = _disc(rng)
+    tangent = _cylinder([-0.17, 0.0, 0.0], [0.0, 1.0, 0.0], 0.17)
+    no_planes = ExtractionParams(shapes="cylinder,sphere")
+    assert _flat_or(tangent, points, normals, np.full(len(points), 0.01), no_planes, rng) is tangent
+
+
+def _riser_and_tread(rng, riser=3000, tread=700):
+    """The winner's inliers: a riser (y = 0, facing -y) and a strip of the tread above it (z = 0.17, facing +z)."""
+    a = np.column_stack([rng.uniform(0, 1, riser), np.zeros(riser), rng.uniform(0, 0.17, riser)])
+    b = np.column_stack([rng.uniform(0, 1, tread), rng.uniform(0, 0.05, tread), np.full(tread, 0.17)])
+    normals = np.vstack([np.tile([0.0, -1.0, 0.0], (riser, 1)), np.tile([0.0, 0.0, 1.0], (tread, 1))])
+    return np.vstack([a, b]), normals
+
+
+@pytest.mark.parametrize("riser, found", [(3000, True), (1000, False)])
+def test_a_winner_lying_mostly_on_a_plane_candidate_is_that_plane(riser, found):
+    """3000 of 3700 inliers (81%) on the riser's plane: the riser; 1000 of 1700 (59%): the winner stays."""
+    rng = np.random.default_rng(3)
+    points, normals = _riser_and_tread(rng, riser=riser)
+    # the plane search's pool: the floor, the riser (-y . p = 0), another riser 28 cm behind
+    pool = _planes([[0, 0, 1], [0, -1, 0], [0, -1, 0]], [0.0, 0.0, 0.28])
+    searches = {"plane": SimpleNamespace(pool=pool)}
+    winner = _cylinder([0.5, 0.1, 0.07], [1.0, 0.0, 0.0], 0.1)
+    mask = np.ones(len(points), bool)
+    plane = _plane_under(winner, mask, searches, points, normals, np.full(len(points), 0.01), PARAMS)
+    if found:
+        assert plane is not None and np.allclose(plane.arrays["normal"][0], [0, -1, 0])
+        assert plane.arrays["offset"][0] == 0.0
+    else:
+        assert plane is None
+
+
+def test_without_plane_candidates_the_winner_stays():
+    rng = np.random.default_rng(4)
+    points, normals = _riser_and_tread(rng)
+    winner = _cylinder([0.5, 0.1, 0.07], [1.0, 0.0, 0.0], 0.1)
+    mask = np.ones(len(points), bool)
+    tolerance = np.full(len(points), 0.01)
+    assert _plane_under(winner, mask, {}, points, normals, tolerance, PARAMS) is None
+    assert _plane_under(winner, mask, {"plane": SimpleNamespace(pool=None)}, points, normals, tolerance,
+                        PARAMS) is None
+
+
+def _stairs(rng, steps=4, rise=0.17, run=0.28, width=0.9, nosing=0.05, noise=0.006, per_m2=40_000):
+    """Carpeted stairs with nosings rounded over 5 cm and a floor in front, seen from above and in front with
+    6 mm of noise along the rays."""
+    faces = []
+    for k in range(steps):
+        y, z = k * run, k * rise
+        n = int(per_m2 * width * (rise - nosing))
+        faces.append(np.column_stack([rng.uniform(0, width, n), np.full(n, y), z + rng.uniform(0, rise - nosing, n)]))
+        n = int(per_m2 * width * np.pi / 2 * nosing)
+        a = rng.uniform(0, np.pi / 2, n)
+        faces.append(np.column_stack([rng.uniform(0, width, n), y + nosing * (1 - np.cos(a)),
+                                      z + rise - nosing + nosing * np.sin(a)]))
+        n = int(per_m2 * width * (run - nosing))
+        faces.append(np.column_stack([rng.uniform(0, width, n), y + nosing + rng.uniform(0, run - nosing, n),
+                                      np.full(n, z + rise)]))
+    n = int(per_m2 * width * 0.6)
+    faces.append(np.column_stack([rng.uniform(0, width, n), rng.uniform(-0.6, 0, n), np.zeros(n)]))
+    points = np.vstack(faces)
+    sensor = np.array([0.45, -1.2, 1.4])
+    rays = (points - sensor) / np.linalg.norm(points - sensor, axis=1, keepdims=True)
+    return points + rays * rng.normal(0.0, noise, (len(points), 1)), sensor
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_each_riser_of_rounded_stairs_is_a_vertical_plane_and_no_cylinder_spans_them(seed):
+    """Seeds 1 and 2 gave cylinders of 10 and 45 cm across a riser or a tread before both rules."""
+    points, sensor = _stairs(np.random.default_rng(seed))
+    cloud = cloud_from_array(points, sensor_origin=sensor)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        found = extract_primitives(cloud, ExtractionParams(noise="auto"), frame=world_frame(cloud, up=[0, 0, 1]),
+                                   rng=0)
+    risers = [p for p in found.primitives if p.type == "plane" and abs(p.normal[2]) < 0.1 and p.extent[0] > 0.5]
+    assert sorted(round(float(p.centroid[1]) / 0.28) for p in risers) == [0, 1, 2, 3]
+    assert not [p for p in found.primitives if p.type != "plane" and p.extent[0] > 0.5 and p.radius > 0.06]
