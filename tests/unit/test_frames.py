@@ -182,3 +182,15 @@ def test_auto_up_on_a_staircase_is_the_treads_normal_not_its_pitch():
         warnings.simplefilter("ignore", FrameWarning)
         frame = world_frame(cloud, up="auto", rng=0)
     assert np.degrees(np.arccos(abs(frame.up_in_input @ [0.0, 0.0, 1.0]))) < 2, frame.detail
+
+
+def test_auto_up_takes_a_band_that_is_no_surface_when_nothing_else_is_found():
+    """Points filling a slab 3 cm thick and 30 cm wide, densely: the nearest points of each are a ball, not a
+    patch, so no plane found is a surface; the slab's plane, with the most points, is still the best guess."""
+    rng = np.random.default_rng(5)
+    points = rng.uniform([-0.15, -0.15, -0.015], [0.15, 0.15, 0.015], (40_000, 3))
+    cloud = cloud_from_array(points, sensor_origin=[0.0, -2.0, 1.5])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FrameWarning)
+        frame = world_frame(cloud, up="auto", rng=0)
+    assert np.degrees(np.arccos(abs(frame.up_in_input @ [0.0, 0.0, 1.0]))) < 2, frame.detail
