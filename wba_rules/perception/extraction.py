@@ -392,7 +392,7 @@ def _plane_under(model: Model, mask: np.ndarray, searches: dict[str, ShapeSearch
     best = int(np.argmax(held))
     if held[best] < _PLANE_SHARE * mask.sum() or held[best] < params.min_inliers:
         return None
-    return Model("plane", {k: v[best:best + 1] for k, v in pool.arrays.items()}, pool.valid[best:best + 1])
+    return pool.take(best)
 
 
 def _optimised(model: Model, mask: np.ndarray, points: np.ndarray, normals: np.ndarray, tolerance: np.ndarray,

@@ -178,30 +178,29 @@ class _Thinned:
         return self._trees[level]
 
     def balls(self, queries: np.ndarray, radius_m: np.ndarray,
-              expected: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+              expected: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The points within ``radius_m`` of each of ``queries`` (indices into the points), from the fraction
         that ``expected`` (about how many points each ball holds) allows; all of them without it. The balls
-        come one after the other in one flat array of indices, with each ball's length."""
+        lie in one flat array of indices: each query's ball starts at its start and has its length."""
         level = np.zeros(len(queries), dtype=np.int64) if expected is None else \
             np.clip(np.floor(np.log(np.maximum(expected, 1.0) / _THINNED_MIN) / np.log(4.0)), 0, _THINNED_LEVELS)
-        found: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        flats: list[np.ndarray] = []
+        starts = np.zeros(len(queries), dtype=np.int64)
         lengths = np.zeros(len(queries), dtype=np.int64)
+        offset = 0
         for value in np.unique(level).astype(int):
             rows = np.flatnonzero(level == value)
             tree, subset = self._tree(value)
             lists = tree.query_ball_point(self.points[queries[rows]], radius_m[rows], workers=-1)
             lengths[rows] = np.fromiter(map(len, lists), dtype=np.int64, count=len(lists))
-            flat = np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(lengths[rows].sum()))
-            found.append((rows, subset[flat], lengths[rows]))
-        starts = np.cumsum(lengths) - lengths
-        balls = np.empty(int(lengths.sum()), dtype=np.int64)
-        for rows, flat, length in found:
-            within = np.arange(len(flat)) - np.repeat(np.cumsum(length) - length, length)
-            balls[np.repeat(starts[rows], length) + within] = flat
-        return balls, lengths
+            starts[rows] = offset + np.cumsum(lengths[rows]) - lengths[rows]
+            offset += int(lengths[rows].sum())
+            flats.append(subset[np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(lengths[rows].sum()))])
+        return np.concatenate([np.zeros(0, dtype=np.int64), *flats]), starts, lengths
 
 
-def _spreads(points: np.ndarray, balls: np.ndarray, lengths: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+def _spreads(points: np.ndarray, balls: np.ndarray, starts: np.ndarray, lengths: np.ndarray,
+             rng: np.random.Generator) -> np.ndarray:
     """The spread about its least-squares plane of each ball's patch (NaN with too few points); the balls
     as :meth:`_Thinned.balls` gives them.
 
@@ -209,7 +208,6 @@ def _spreads(points: np.ndarray, balls: np.ndarray, lengths: np.ndarray, rng: np
     shrink into the slab of a noisy surface and see less than its depth: an evenly strided
     sample of the ball from a random start, which the search's spatial order spreads over it.
     """
-    starts = np.cumsum(lengths) - lengths
     slots = np.arange(_MAX_NEIGHBOURS)
     found = slots[None, :] < np.minimum(lengths, _MAX_NEIGHBOURS)[:, None]
     stride = np.maximum(lengths, _MAX_NEIGHBOURS) / _MAX_NEIGHBOURS
@@ -245,9 +243,9 @@ def estimate_noise(points: np.ndarray, sensor: np.ndarray, rng: np.random.Genera
     queries = rng.choice(len(points), min(_PATCHES, len(points)), replace=False)
     search = _Thinned(points, rng)
     radius = np.full(len(queries), _PATCH_M)
-    balls, lengths = search.balls(queries, radius)
+    balls, starts, lengths = search.balls(queries, radius)
     density = lengths / _PATCH_M**2  # points per m^2 of patch
-    spread = _spreads(points, balls, lengths, rng)
+    spread = _spreads(points, balls, starts, lengths, rng)
     for _ in range(2):
         wide = np.flatnonzero(spread > radius / 10)
         if not len(wide):
