@@ -216,9 +216,10 @@ def _spreads(points: np.ndarray, balls: np.ndarray, starts: np.ndarray, lengths:
     chosen = np.where(found, balls[np.minimum(starts[:, None] + at, max(len(balls) - 1, 0))] if len(balls) else 0, 0)
     weight = found.astype(np.float64)
     count = np.maximum(weight.sum(axis=1), 1.0)
-    patch = points[chosen]
+    patch = np.take(points, chosen, axis=0)
     mean = np.einsum("kn,kni->ki", weight, patch) / count[:, None]
-    centred = (patch - mean[:, None]) * weight[..., None]
+    # in place: a fresh array of this size costs more to allocate than to compute
+    centred = np.multiply(np.subtract(patch, mean[:, None], out=patch), weight[..., None], out=patch)
     # a batched matrix product: five times faster than the same sum as an einsum
     covariance = np.matmul(centred.transpose(0, 2, 1), centred) / count[:, None, None]
     spread = np.sqrt(np.maximum(np.linalg.eigvalsh(covariance)[:, 0], 0.0))
