@@ -128,6 +128,9 @@ def test_the_staircase_has_treads_at_rising_heights_and_risers(data_dir, frame):
     result = _extract(data_dir / "stair-perception" / f"{frame}_cloud.pcd")
     floor = max((p for p in result.primitives if p.type == "plane"), key=lambda p: p.area)
     assert _upward(floor, 5.0), floor.normal  # the floor is level
+    # and heights are measured from it: frame 0000's floor droops at the image's edge, 5% of the points more
+    # than 3 cm below its plane, which once counted as something under it
+    assert "z = 0 at the floor" in result.frame.detail and abs(floor.centroid[2]) < 0.02
     treads = [p for p in result.primitives if _upward(p) and p.extent[0] > 0.5 and p.area > 0.05]
     heights = np.sort([p.centroid[2] for p in treads])
     levels = [heights[0]]

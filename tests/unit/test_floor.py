@@ -63,3 +63,47 @@ def test_origin_sensor_and_a_pose_keep_the_frame_they_are_given(room_from_the_se
     assert posed.sensor_position[2] == 5.0
     moved = extract_primitives(cloud, ExtractionParams(origin="floor"), frame=world_frame(cloud, pose=pose), rng=0)
     assert moved.sensor_position[2] == pytest.approx(posed.sensor_position[2] - 5.0 + 1.5, abs=0.15)
+
+
+def _sheet(rng, u, v, spacing=0.01):
+    """Points on a regular grid over u x v (ranges in metres), jittered within a cell."""
+    uu, vv = np.meshgrid(np.arange(u[0], u[1], spacing), np.arange(v[0], v[1], spacing))
+    return np.column_stack([uu.ravel(), vv.ravel()]) + rng.uniform(0, spacing, (uu.size, 2))
+
+
+def _extract_z_up(points, sensor):
+    cloud = cloud_from_array(points, sensor_origin=sensor)
+    return extract_primitives(cloud, frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
+
+
+def test_a_floor_that_droops_at_the_frames_edge_is_still_the_floor():
+    """A 2 x 2 m floor seen from 1.2 m whose last 40 cm bend down by up to 8 cm, as the
+    stair-perception frame 0000's floor does at the image's edge: 7.8% of the points lie more
+    than 3 cm below the floor's plane, none more than 10 cm. It is the floor."""
+    rng = np.random.default_rng(3)
+    xy = _sheet(rng, (-1.0, 1.0), (-1.0, 1.0))
+    droop = 0.08 * (np.clip(-0.6 - xy[:, 0], 0.0, None) / 0.4) ** 2
+    floor = np.column_stack([xy, -droop + rng.normal(0, 0.002, len(xy))])
+    assert 0.06 < np.mean(droop > 0.03) < 0.09  # the old 3 cm margin counted them as something below
+    result = _extract_z_up(floor, np.array([0.0, -1.5, 1.2]))
+    assert "z = 0 at the floor" in result.frame.detail
+    assert result.sensor_position[2] == pytest.approx(1.2, abs=0.01)
+
+
+def test_a_desk_seen_from_above_with_its_front_below_it_is_no_floor():
+    """A 1.2 x 0.8 m desk top 0.75 m up, its front down to a strip of floor too small to fit
+    (0.3 x 0.1 m): the desk is the lowest upward plane of 0.25 m^2, and its front lies up to 75 cm
+    below it. Heights stay measured from the sensor."""
+    rng = np.random.default_rng(4)
+    top = _sheet(rng, (-0.6, 0.6), (-0.4, 0.4))
+    desk = np.column_stack([top, np.full(len(top), 0.75)])
+    xz = _sheet(rng, (-0.6, 0.6), (0.0, 0.75))
+    front = np.column_stack([xz[:, 0], np.full(len(xz), -0.4), xz[:, 1]])
+    strip = _sheet(rng, (-0.15, 0.15), (-0.5, -0.4))
+    ground = np.column_stack([strip, np.zeros(len(strip))])
+    points = np.vstack([desk, front, ground])
+    points = points + rng.normal(0, 0.002, points.shape)
+    result = _extract_z_up(points, np.array([0.0, -1.2, 1.6]))
+    desks = [p for p in result.primitives if p.type == "plane" and p.normal[2] > 0.98 and p.area >= 0.25]
+    assert len(desks) == 1 and desks[0].centroid[2] == pytest.approx(0.75, abs=0.01)  # the candidate is there
+    assert "z = 0 at the floor" not in result.frame.detail and result.sensor_position[2] == pytest.approx(1.6)

@@ -4,9 +4,12 @@ Heights measured from the sensor make a rule about height depend on where the ca
 held. When the scene shows a floor, the world frame's origin is moved down (or up) onto it,
 so that a height is a height above the floor. The floor is the lowest upward plane (normal
 within 10 degrees of up) of at least 0.25 m^2, provided that almost nothing is below it:
-fewer than 5% of the working points lie more than its inlier distance (at least 3 cm) below
+fewer than 5% of the working points lie more than 10 cm (or twice the inlier distance) below
 it. A desk seen from above, with the floor beside it out of view or too small to fit, is no
-floor: the points of its front and of the floor below it lie under it.
+floor: its front and the floor below it reach tens of centimetres under it. A floor's own
+artefacts stay within a few centimetres: on the stair-perception frame 0000 the floor droops
+by up to 10 cm at the image's edge (5.0% of the points more than 3 cm below it, 0.2% more than
+10 cm), and the shared scans' other floors have at most 1.5% more than 3 cm below them.
 """
 
 from __future__ import annotations
@@ -22,7 +25,8 @@ __all__ = ["find_floor", "translated", "FLOOR_MIN_AREA_M2"]
 FLOOR_MIN_AREA_M2 = 0.25
 _FLOOR_MAX_TILT_DEG = 10.0
 _BELOW_FRACTION = 0.05
-_BELOW_MIN_M = 0.03
+_BELOW_MIN_M = 0.10
+_BELOW_TOLERANCES = 2.0
 
 
 def plane_height(p: Primitive) -> float:
@@ -40,7 +44,7 @@ def find_floor(primitives, points: np.ndarray, tolerance: np.ndarray) -> Primiti
     if not upward:
         return None
     lowest = min(upward, key=plane_height)
-    margin = max(_BELOW_MIN_M, float(np.median(tolerance)))
+    margin = max(_BELOW_MIN_M, _BELOW_TOLERANCES * float(np.median(tolerance)))
     below = np.mean(points[:, 2] < plane_height(lowest) - margin)
     return lowest if below < _BELOW_FRACTION else None
 
