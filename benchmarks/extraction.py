@@ -46,6 +46,7 @@ import wba_rules
 from wba_rules.input import cloud_from_array, world_frame
 from wba_rules.perception import fitting
 from wba_rules.perception.evaluation import Score, match_primitives
+from wba_rules.perception.extraction import STAGES
 from wba_rules.perception.synthetic import scaled_scene
 from wba_rules.perception.voxels import VoxelGrid, voxelize
 
@@ -248,6 +249,7 @@ class Run:
     found: int
     types: str                # e.g. "12p 3c 1s"
     score: Score | None = None
+    stages: dict[str, float] | None = None  # ours: the median of each stage (Extraction.timings_s)
 
 
 def type_counts(types: list[str]) -> str:
@@ -256,12 +258,19 @@ def type_counts(types: list[str]) -> str:
 
 def run_ours(cloud: wba_rules.Cloud, frame: wba_rules.WorldFrame | None, repeat: int,
              truth=None) -> tuple[Run, wba_rules.Extraction]:
-    seconds, extraction = timed(lambda: wba_rules.extract_primitives(cloud, params=PARAMS, frame=frame, rng=0),
-                                repeat)
+    timings: list[dict[str, float]] = []
+
+    def run() -> wba_rules.Extraction:
+        result = wba_rules.extract_primitives(cloud, params=PARAMS, frame=frame, rng=0)
+        timings.append(result.timings_s)
+        return result
+
+    seconds, extraction = timed(run, repeat)
     score = match_primitives(extraction.primitives, truth.truths, truth.labels, truth.parts, truth.part_labels) \
         if truth is not None else None
     types = [p.type for p in extraction.primitives]
-    return Run(seconds, seconds, len(types), type_counts(types), score), extraction
+    stages = {name: statistics.median(t[name] for t in timings) for name in STAGES}
+    return Run(seconds, seconds, len(types), type_counts(types), score, stages), extraction
 
 
 def open3d_planes(points: np.ndarray) -> int:
@@ -428,11 +437,12 @@ def ratio(ours: Run, cgal: Run) -> float:
     return ours.seconds / cgal.seconds
 
 
-def bench_real(quick: bool, repeat: int, log: Callable[[str], None]) -> tuple[Table, list[float], list[float]]:
+def bench_real(quick: bool, repeat: int,
+               log: Callable[[str], None]) -> tuple[Table, Table, list[float], list[float]]:
     root, paths = real_frame_paths(quick)
     headers = ["frame", "points", "voxels", "ours s", "ours pts/s", "ours found", "open3d s", "open3d planes",
                "CGAL s", "CGAL RANSAC s", "CGAL found", "ours/CGAL"]
-    rows, frame_times, ratios = [], [], []
+    rows, stage_rows, frame_times, ratios = [], [], [], []
     notes = [f"frames from {root}" if paths else f"no PCD frames found under {root}", TIMES_NOTE]
     for path in paths:
         cloud = wba_rules.load_cloud(path)
@@ -452,7 +462,13 @@ def bench_real(quick: bool, repeat: int, log: Callable[[str], None]) -> tuple[Ta
                      f"{o3d_run.seconds:.2f}", str(o3d_run.found), f"{cgal_run.seconds:.2f}",
                      f"{cgal_run.core_seconds:.2f}", f"{cgal_run.found} ({cgal_run.types})",
                      f"{ratios[-1]:.2f}"])
-    return Table("Real 640x480 frames", headers, rows, notes), frame_times, ratios
+        stage_rows.append([path.name[:24], *(f"{ours.stages[name]:.3f}" for name in STAGES),
+                           f"{ours.seconds:.2f}", f"{cgal_run.core_seconds:.2f}", f"{cgal_run.seconds:.2f}"])
+    stages = Table("Real 640x480 frames: our stages beside CGAL", ["frame", *(f"{name} s" for name in STAGES),
+                                                                   "ours s", "CGAL RANSAC s", "CGAL s"],
+                   stage_rows, ["each stage's median over the runs (Extraction.timings_s); CGAL runs on our world "
+                                "frame and voxels, and estimates no noise, merges nothing and places no grasp points"])
+    return Table("Real 640x480 frames", headers, rows, notes), stages, frame_times, ratios
 
 
 def bench_synthetic(quick: bool, repeat: int, log: Callable[[str], None]) -> tuple[Table, Table, list[str]]:
@@ -578,8 +594,9 @@ def main(argv: list[str] | None = None) -> int:
     started, share = time.perf_counter(), CpuShare()
     warm_up()
     log("real frames")
-    real, frame_times, ratios = bench_real(args.quick, args.repeat, log)
+    real, stages, frame_times, ratios = bench_real(args.quick, args.repeat, log)
     print(text_table(real), end="\n\n", flush=True)
+    print(text_table(stages), end="\n\n", flush=True)
     log("synthetic scenes")
     speed, accuracy, verdicts = bench_synthetic(args.quick, args.repeat, log)
     print(text_table(speed), end="\n\n")
@@ -591,7 +608,7 @@ def main(argv: list[str] | None = None) -> int:
     print(share.summary())
     if args.markdown:
         sections = ["### Machine", "", *(f"- {m}" for m in machine), "",
-                    *(markdown_table(t) + "\n" for t in (real, speed, accuracy)),
+                    *(markdown_table(t) + "\n" for t in (real, stages, speed, accuracy)),
                     "### Targets", "", *(f"- {t}" for t in targets), "",
                     f"`--repeat {args.repeat}{' --quick' if args.quick else ''}`; "
                     f"total benchmark time {elapsed:.0f} s.", "",

@@ -65,6 +65,19 @@ def test_extract_prints_a_table_without_output(scene_file, capsys):
     assert "plane" in table and "cylinder" not in table
 
 
+def test_extract_verbose_gives_the_time_of_each_stage_in_order(scene_file, capsys):
+    from wba_rules.perception.extraction import STAGES
+
+    assert main(["-v", "extract", str(scene_file), "--up", "0,0,1", "--shapes", "plane"]) == 0
+    captured = capsys.readouterr()
+    line = next(x for x in captured.err.splitlines() if x.startswith("time per stage: "))
+    stages = dict(re.findall(r"(\w+) ([0-9.]+) s", line))
+    # every stage, in the order they run: a clock entry missed or moved gives a missing or negative time
+    assert list(stages) == list(STAGES) and all(float(v) >= 0 for v in stages.values())
+    assert main(["extract", str(scene_file), "--up", "0,0,1", "--shapes", "plane"]) == 0
+    assert "time per stage" not in capsys.readouterr().err  # only with -v
+
+
 def test_parameters_are_settable_from_the_cli(scene_file, tmp_path):
     out = tmp_path / "p.json"
     main(["extract", str(scene_file), "--up", "0,0,1", "--voxel-size-m", "0.01", "--distance-threshold-m", "0.015",

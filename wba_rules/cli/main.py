@@ -17,7 +17,7 @@ from wba_rules.cli.common import (EXIT_BAD_INPUT, EXIT_OK, add_extraction_option
 from wba_rules.errors import WbaError
 from wba_rules.files import STDOUT, check_writable
 
-from wba_rules.cli.output import RESULT_FORMATS, info, print_rows, set_verbosity
+from wba_rules.cli.output import RESULT_FORMATS, detail, info, print_rows, set_verbosity
 
 __all__ = ["main", "build_parser"]
 
@@ -109,6 +109,7 @@ def _extract(args: argparse.Namespace) -> int:
     if args.output:
         check_writable(args.output)  # before minutes of extraction, not after
     extraction = extraction_from_args(args)
+    detail("time per stage: " + ", ".join(f"{name} {seconds:.3f} s" for name, seconds in extraction.timings_s.items()))
     if args.output:
         write_primitives(extraction, args.output)
         where = "stdout" if args.output == STDOUT else args.output

@@ -38,7 +38,10 @@ from wba_rules.perception.sampling import CellIndex
 from wba_rules.perception.segmentation import segment_labels, working_cloud
 from wba_rules.perception.search import ShapeSearch
 
-__all__ = ["Extraction", "SkippedSegment", "extract_primitives"]
+__all__ = ["Extraction", "SkippedSegment", "STAGES", "extract_primitives"]
+
+# the stages of an extraction, in order, as Extraction.timings_s names them
+STAGES = ("frame", "noise", "cells", "normals", "segments", "ransac", "merge", "grasp")
 
 # Ties in inlier count go to the model with fewer parameters.
 _SHAPE_PREFERENCE = ("plane", "sphere", "cylinder")
@@ -97,7 +100,10 @@ class Extraction:
     skipped_segments : tuple of SkippedSegment
         Segments Algorithm 1 did not decompose (more than tau_max points).
     timings_s : dict
-        Wall time of each stage, in seconds.
+        Wall time of each stage of :data:`STAGES`, in seconds: ``frame`` the world frame (``--up
+        auto``), ``noise`` the voxel grid and the noise estimate, ``cells`` the cells over the voxels,
+        ``normals``, ``segments``, ``ransac`` Algorithm 1's rounds, ``merge`` the merged fragments,
+        claimed points and records, ``grasp`` the grasp points (Eq. 5).
     hypotheses : dict
         RANSAC hypotheses drawn, per shape, over all segments.
     capped_rounds : int
@@ -456,6 +462,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     # an int seed gives the frame its own stream, as `wba extract --seed` does, so that the
     # library and the command line find the same primitives
     frame = frame or world_frame(cloud, up="auto", rng=seed if seed is not None else rng)
+    clock["frame"] = time.perf_counter()
     world = frame.apply(cloud.points)
     sensor = frame.apply(cloud.sensor_origin_m[None])[0]
     work = working_cloud(world, sensor, params, depths=cloud.points[:, 2], clock=clock)
@@ -541,7 +548,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
             frame = frame.translated(shift, f"z = 0 at the floor, {-height:.3f} m below the sensor")
             sensor = sensor + shift
     named = tuple(replace(p, id=f"P{k:03d}") for k, p in enumerate(primitives))
-    stages = ["start", "voxels", "normals", "segments", "ransac", "merge", "grasp"]
+    stages = ["start", *STAGES]
     timings = {b: clock[b] - clock[a] for a, b in zip(stages, stages[1:])}
     return Extraction(named, frame, cloud, params, seed, sensor, len(points), tuple(skipped), timings, hypotheses,
                       capped, noise, labels[grid.point_voxel])

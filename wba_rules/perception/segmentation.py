@@ -72,7 +72,7 @@ def working_cloud(points: np.ndarray, sensor: np.ndarray, params: ExtractionPara
     that grow with the noise (:mod:`wba_rules.perception.cells`); the noise is measured on the voxels.
 
     ``depths`` (the input's z, for a camera-frame cloud) is where ``noise = auto`` looks for
-    depth quantisation; ``clock`` gets the times after the voxels and after the normals.
+    depth quantisation; ``clock`` gets the times after the noise estimate, the cells and the normals.
     With a noise model that knows depth steps (``auto``, ``kinect``) and depths that show
     them, each point first moves along its ray by a seeded uniform draw within half its step
     (:func:`~wba_rules.perception.noise.dequantise`), so that normals follow the surface
@@ -84,12 +84,13 @@ def working_cloud(points: np.ndarray, sensor: np.ndarray, params: ExtractionPara
         points = dequantise(points, sensor, depths, step, np.random.default_rng(_DITHER_SEED))
     voxels = voxelize(points, params.voxel_size_m)
     noise = noise_model(params.noise, voxels.centers, sensor, depths=depths, step_per_m=step, dithered=step > 0)
+    clock["noise"] = time.perf_counter()
     if params.cells == "noise":
         sigma = tolerances(noise, voxels.centers, sensor, params).sigma_m
         cells = noise_cells(points, voxels, sigma, sensor, params.voxel_size_m)
     else:
         cells = Cells.of_voxels(voxels)
-    clock["voxels"] = time.perf_counter()
+    clock["cells"] = time.perf_counter()
     tol = tolerances(noise, cells.grid.centers, sensor, params, level=cells.level)
     normals = estimate_normals(cells.grid.centers, tol, params, sensor)
     clock["normals"] = time.perf_counter()
