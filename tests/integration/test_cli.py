@@ -34,7 +34,10 @@ def test_extract_writes_the_documented_json(scene_file, tmp_path, capsys):
     assert main(["extract", str(scene_file), "--up", "0,0,1", "-o", str(out)]) == 0
     data = json.loads(out.read_text())
     assert data["format"] == "wba-rules/primitives" and data["format_version"] == 3
-    assert np.allclose(data["world_from_input"], np.eye(4))
+    # z up already, and z = 0 moved onto the floor, which the scene puts 1.4 m below its sensor
+    expected = np.eye(4)
+    expected[2, 3] = 1.4
+    assert np.allclose(data["world_from_input"], expected, atol=0.01)
     assert data["parameters"]["voxel_size_m"] == 0.005 and data["seed"] == 0
     assert {r["type"] for r in data["primitives"]} == {"plane", "cylinder", "sphere"}
     for record in data["primitives"]:
