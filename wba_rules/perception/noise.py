@@ -195,7 +195,8 @@ class _Thinned:
             lengths[rows] = np.fromiter(map(len, lists), dtype=np.int64, count=len(lists))
             starts[rows] = offset + np.cumsum(lengths[rows]) - lengths[rows]
             offset += int(lengths[rows].sum())
-            flats.append(subset[np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(lengths[rows].sum()))])
+            found = np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(lengths[rows].sum()))
+            flats.append(subset[found])
         return np.concatenate([np.zeros(0, dtype=np.int64), *flats]), starts, lengths
 
 
