@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
+
+from wba_rules.input.quantisation import depth_step
 
 __all__ = ["Cloud"]
 
@@ -57,3 +60,10 @@ class Cloud:
 
     def __len__(self) -> int:
         return len(self.points)
+
+    @cached_property
+    def depth_step(self) -> float:
+        """q of the depth quantisation step(z) = q z^2 in the points' z (the sensor's depths in a camera
+        frame), 0 when they are not so quantised (:func:`~wba_rules.input.quantisation.depth_step`).
+        Computed once: the world frame and the noise model both ask."""
+        return depth_step(self.points[:, 2])

@@ -15,7 +15,6 @@ import numpy as np
 
 from wba_rules.errors import CloudError, FrameError, FrameWarning, ParameterError
 from wba_rules.input.cloud import Cloud
-from wba_rules.input.quantisation import depth_step
 from wba_rules.params import as_rng
 
 __all__ = ["WorldFrame", "parse_up", "load_pose", "rotation_between", "world_frame", "estimate_up"]
@@ -180,7 +179,7 @@ def estimate_up(cloud: Cloud, rng: np.random.Generator, prior: np.ndarray | None
     candidates = []  # (score, support, normal, angle from -y)
     strips = []  # the same, of planes whose points are no surface of theirs (_is_surface)
     # quantised depths make a surface seen obliquely a stack of slabs, each a strip facing the sensor
-    tree = _sample_tree(points) if depth_step(cloud.points[:, 2]) == 0 else None
+    tree = _sample_tree(points) if cloud.depth_step == 0 else None
     left = np.arange(len(points))
     for _ in range(_AUTO_ROUNDS):
         if len(left) < 3:

@@ -465,7 +465,8 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     clock["frame"] = time.perf_counter()
     world = frame.apply(cloud.points)
     sensor = frame.apply(cloud.sensor_origin_m[None])[0]
-    work = working_cloud(world, sensor, params, depths=cloud.points[:, 2], clock=clock)
+    work = working_cloud(world, sensor, params, depths=cloud.points[:, 2], depth_step_per_m=cloud.depth_step,
+                         clock=clock)
     grid, points, normals, noise, tol, level = work.grid, work.points, work.normals, work.noise, work.tolerances, \
         work.level
     labels = segment_labels(work, params)

@@ -65,21 +65,26 @@ class WorkingCloud:
 
 
 def working_cloud(points: np.ndarray, sensor: np.ndarray, params: ExtractionParams, *,
-                  depths: np.ndarray | None = None, clock: dict | None = None) -> WorkingCloud:
+                  depths: np.ndarray | None = None, depth_step_per_m: float | None = None,
+                  clock: dict | None = None) -> WorkingCloud:
     """Working points, noise model, thresholds and normals of ``points`` seen from ``sensor``.
 
     The points are averaged on voxels, and with ``params.cells = "noise"`` the voxels on cells
     that grow with the noise (:mod:`wba_rules.perception.cells`); the noise is measured on the voxels.
 
     ``depths`` (the input's z, for a camera-frame cloud) is where ``noise = auto`` looks for
-    depth quantisation; ``clock`` gets the times after the noise estimate, the cells and the normals.
+    depth quantisation (``depth_step_per_m`` when it is known already:
+    :attr:`~wba_rules.input.cloud.Cloud.depth_step`); ``clock`` gets the times after the noise
+    estimate, the cells and the normals.
     With a noise model that knows depth steps (``auto``, ``kinect``) and depths that show
     them, each point first moves along its ray by a seeded uniform draw within half its step
     (:func:`~wba_rules.perception.noise.dequantise`), so that normals follow the surface
     rather than the slab of one step.
     """
     clock = {} if clock is None else clock
-    step = depth_step(depths) if depths is not None and params.noise in ("auto", "kinect") else 0.0
+    step = 0.0
+    if depths is not None and params.noise in ("auto", "kinect"):
+        step = depth_step(depths) if depth_step_per_m is None else depth_step_per_m
     if step > 0:
         points = dequantise(points, sensor, depths, step, np.random.default_rng(_DITHER_SEED))
     voxels = voxelize(points, params.voxel_size_m)
@@ -228,7 +233,8 @@ class Segmentation:
 def segment_cloud(cloud: Cloud, params: ExtractionParams | None = None) -> Segmentation:
     """The segments Algorithm 1 would decompose, in the cloud's own frame, one label per point of the file."""
     params = params or ExtractionParams()
-    work = working_cloud(cloud.points, cloud.sensor_origin_m, params, depths=cloud.points[:, 2])
+    work = working_cloud(cloud.points, cloud.sensor_origin_m, params, depths=cloud.points[:, 2],
+                         depth_step_per_m=cloud.depth_step)
     voxel_labels = segment_labels(work, params)
     labels = np.full(cloud.n_source_points, -1, dtype=np.int64)
     labels[cloud.source_indices] = voxel_labels[work.grid.point_voxel]
