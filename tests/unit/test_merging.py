@@ -130,6 +130,34 @@ def test_the_occupancy_finds_a_point_in_each_occupied_cell_and_none_elsewhere(rn
             assert cell(points[k]) == cell(q)
 
 
+def test_the_points_asked_for_neighbours_are_all_that_have_another_pieces_point_within_reach(rng):
+    # against a brute-force ball search: a point left out of the search has no other piece's point within
+    # reach, and every other piece's point within reach of a point asked is among those the search gets
+    from scipy.spatial import cKDTree
+
+    from wba_rules.perception.merging import _near_others
+
+    points = rng.uniform(0.0, 0.3, (4000, 3)) * [1.0, 1.0, 0.2]
+    owner = np.where(points[:, 0] < 0.1, 0, np.where(points[:, 1] < 0.15, 1, 2))
+    owner[rng.random(len(points)) < 0.05] = -1  # points no piece holds
+    owner[:40] = 3  # a few scattered points of a piece of their own
+    queried = np.flatnonzero(owner >= 0)
+    piece = owner[queried].copy()
+    piece[::7] = (piece[::7] + 1) % 4  # queries for a piece that does not own the point (pieces overlap)
+    reach = 0.012
+    asked, searched = _near_others(points, owner, queried, piece, reach)
+    balls = cKDTree(points).query_ball_point(points[queried], reach)
+    for row, ball in enumerate(balls):
+        others = [j for j in ball if owner[j] >= 0 and owner[j] != piece[row]]
+        if others:
+            assert asked[row], row
+            assert np.isin(others, searched).all(), row
+        if asked[row]:
+            assert np.isin([j for j in ball if owner[j] >= 0], searched).all(), row
+    assert 0 < asked.mean() < 0.9  # the inside of a large piece is not asked
+    assert np.all(owner[searched] >= 0)
+
+
 def test_a_gap_is_hidden_when_at_least_nine_tenths_of_its_lines_of_sight_are(rng):
     # the early exit (a few lines of sight first) decides as all twelve would
     from wba_rules.perception.merging import _GAP_SAMPLES, _HIDDEN, _hidden, _lines_hidden, _Occupancy

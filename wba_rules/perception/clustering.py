@@ -19,7 +19,7 @@ __all__ = ["euclidean_clusters"]
 # Half of the 26 neighbour offsets: each touching pair is found once.
 _FORWARD = np.array([o for o in itertools.product((-1, 0, 1), repeat=3) if o > (0, 0, 0)], dtype=np.int64)
 # All 27: a cube and those around it.
-_AROUND = np.array(list(itertools.product((-1, 0, 1), repeat=3)), dtype=np.int64)
+AROUND = np.array(list(itertools.product((-1, 0, 1), repeat=3)), dtype=np.int64)
 
 
 def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | None = None) -> np.ndarray:
@@ -61,7 +61,7 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
         for coarser in range(int(value) + 1, top + 1):
             # the cube of the coarser level this one lies in (coordinates shifted by the 1 of the margin)
             inside = ((cell_xyz[at] - 1) >> (coarser - int(value))) + 1
-            link(at, inside, coarser, _AROUND)
+            link(at, inside, coarser, AROUND)
     rows_all, cols_all = np.concatenate(rows), np.concatenate(cols)
     graph = coo_matrix((np.ones(len(rows_all), dtype=np.int8), (rows_all, cols_all)),
                        shape=(len(unique_keys), len(unique_keys)))

@@ -31,6 +31,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from wba_rules.perception.cells import Cells, link_m
+from wba_rules.perception.clustering import AROUND
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.ransac import Model, inlier_distance, refit, residuals_of
 
@@ -291,6 +292,48 @@ def merge_pieces(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, p
     return sorted(sorted(members) for members in group.values())
 
 
+def _near_others(points: np.ndarray, owner: np.ndarray, queried: np.ndarray, piece: np.ndarray,
+                 reach_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Which of the ``queried`` points (of pieces ``piece``) have a point another piece owns (``owner``, -1
+    for none) in their cube of edge ``reach_m`` or the 26 around it, and the owned points in the cubes around
+    those: only they can be within ``reach_m`` of them.
+
+    Only those queried points can have another piece's point within ``reach_m``: the points inside a large
+    surface need no neighbour search. Returns a mask over ``queried`` and the indices of the owned points.
+    """
+    held = np.flatnonzero(owner >= 0)
+    if not len(queried) or not len(held):
+        return np.zeros(len(queried), dtype=bool), held
+    origin = points[held].min(axis=0) - reach_m
+    cubes = np.floor((points[held] - origin) / reach_m).astype(np.int64)
+    dims = cubes.max(axis=0) + 2
+    keys, cube_of = np.unique((cubes[:, 0] * dims[1] + cubes[:, 1]) * dims[2] + cubes[:, 2], return_inverse=True)
+    cube_of = cube_of.reshape(-1)
+    # each cube's lowest and highest owner: one owner when they agree
+    lowest = np.full(len(keys), np.iinfo(np.int64).max)
+    highest = np.full(len(keys), -1)
+    np.minimum.at(lowest, cube_of, owner[held])
+    np.maximum.at(highest, cube_of, owner[held])
+    asked = np.floor((points[queried] - origin) / reach_m).astype(np.int64)
+    asked_keys, asked_cube = np.unique((asked[:, 0] * dims[1] + asked[:, 1]) * dims[2] + asked[:, 2],
+                                       return_inverse=True)
+    asked_cube = asked_cube.reshape(-1)
+    around = np.full((len(AROUND), len(asked_keys)), -1, dtype=np.int64)  # each asked cube's neighbours, -1: empty
+    for row, (dx, dy, dz) in enumerate(AROUND):
+        neighbour = asked_keys + (dx * dims[1] + dy) * dims[2] + dz
+        at = np.minimum(np.searchsorted(keys, neighbour), len(keys) - 1)
+        around[row] = np.where(keys[at] == neighbour, at, -1)
+    found = around >= 0
+    low = np.where(found, lowest[around], np.iinfo(np.int64).max).min(axis=0)
+    high = np.where(found, highest[around], -1).max(axis=0)
+    mask = (low[asked_cube] != piece) | (high[asked_cube] != piece)
+    needed = np.zeros(len(keys), dtype=bool)
+    used = np.zeros(len(asked_keys), dtype=bool)
+    used[asked_cube[mask]] = True
+    needed[around[:, used][found[:, used]]] = True
+    return mask, held[needed[cube_of]]
+
+
 def _simpler(surface: Piece, piece: Piece) -> bool:
     """A plane beside a cylinder or sphere: it may take the curved piece whatever their sizes."""
     return surface.model.shape == "plane" and piece.model.shape != "plane"
@@ -323,20 +366,24 @@ def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionPara
     owner = np.full(len(points), -1, dtype=np.int64)  # which piece holds each working point
     for k in order[::-1]:
         owner[members[k]] = k
-    held = np.flatnonzero(owner >= 0)
-    tree = cKDTree(points[held], balanced_tree=False)
     absorbed: set[int] = set()
-    # the neighbours of every point of the pieces that may go in one query: the tree does not change,
-    # only who owns its points does; the largest has no larger piece to go to, but if curved it may go to planes
+    # the neighbours of the points of the pieces that may go, in one query: the tree does not change, only
+    # who owns its points does; the largest has no larger piece to go to, but if curved it may go to planes
     movable = order[:-1] + [k for k in order[-1:] if pieces[k].model.shape != "plane"]
     queried = np.concatenate([members[k] for k in movable]) if movable else np.zeros(0, dtype=np.int64)
+    # the position in movable of the piece each query is for
+    position_of = np.repeat(np.arange(len(movable)), [len(members[k]) for k in movable])
     reach = link_m(params.cluster_eps_m, None if level is None else level[queried])
-    gap, nearest = tree.query(points[queried], k=8, distance_upper_bound=float(np.max(reach, initial=0.0)),
-                              workers=-1)
+    reach_m = float(np.max(reach, initial=0.0))
+    # a point with no other piece's point in the cells around it has none among its neighbours: not asked
+    asked, held = _near_others(points, owner, queried, np.array(movable, dtype=np.int64)[position_of], reach_m)
+    queried, reach = queried[asked], np.broadcast_to(reach, asked.shape)[asked]
+    tree = cKDTree(points[held], balanced_tree=False)
+    gap, nearest = tree.query(points[queried], k=8, distance_upper_bound=reach_m, workers=-1)
     gap = np.where(gap <= np.reshape(reach, (-1, 1)), gap, np.inf)
-    start = np.cumsum([0] + [len(members[k]) for k in movable])
+    bounds = np.searchsorted(position_of[asked], np.arange(len(movable) + 1))
     for position, k in enumerate(movable):
-        rows = slice(start[position], start[position + 1])
+        rows = slice(bounds[position], bounds[position + 1])
         own = points[members[k]]
         near = np.unique(owner[held[nearest[rows][np.isfinite(gap[rows])]]])
         touching = [int(j) for j in near if j != k and j not in absorbed
