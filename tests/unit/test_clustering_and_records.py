@@ -97,3 +97,24 @@ def test_voxels_are_numbered_by_cell_and_hold_the_points_of_their_cell(rng):
         np.testing.assert_array_equal(members, groups[cell])
         np.testing.assert_allclose(grid.centers[voxel], points[groups[cell]].mean(axis=0))
     np.testing.assert_array_equal(grid.sizes, [len(groups[c]) for c in sorted(groups)])
+
+
+@pytest.mark.parametrize("span", [7, 3000, 10**12])  # a counting sort below the keys' count, a stable sort above
+def test_points_grouped_by_key_keep_their_order_within_each_group(rng, span):
+    # against a dictionary of keys: groups numbered in the keys' order, each holding its points in index order,
+    # which is what a draw from a group picks by
+    from wba_rules.perception.voxels import group_points
+
+    keys = rng.integers(0, span, 4000)
+    points = rng.normal(size=(4000, 3))
+    grid = group_points(points, keys)
+    groups: dict[int, list[int]] = {}
+    for k, key in enumerate(keys.tolist()):
+        groups.setdefault(key, []).append(k)
+    assert len(grid.centers) == len(groups)
+    for number, key in enumerate(sorted(groups)):
+        np.testing.assert_array_equal(np.flatnonzero(grid.point_voxel == number), groups[key])
+        members = groups[key]
+        u = (np.arange(len(members)) + 0.5) / len(members)  # one draw in each member's share of [0, 1)
+        np.testing.assert_array_equal(grid.draw(np.array([number]), u[None, :])[0], members)
+        np.testing.assert_allclose(grid.centers[number], points[members].mean(axis=0))

@@ -5,8 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import csr_matrix
 
 __all__ = ["VoxelGrid", "voxelize", "group_points"]
+
+# Keys below this many times their count are grouped by a counting sort.
+_COUNTING_SPAN = 1
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,7 +70,25 @@ def voxelize(points: np.ndarray, voxel_size_m: float) -> VoxelGrid:
 
 def group_points(points: np.ndarray, keys: np.ndarray) -> VoxelGrid:
     """The points grouped by an int64 key each, groups numbered in the keys' order, as means."""
-    # one stable sort gives the groups (numbered by key, as np.unique would) and the points of each
+    order, point_voxel, starts = _grouped(keys)
+    counts = np.diff(starts)
+    centers = np.column_stack([np.bincount(point_voxel, weights=points[:, k]) for k in range(3)]) / counts[:, None]
+    return VoxelGrid(centers, point_voxel, order, starts)
+
+
+def _grouped(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The keys' stable order, each key's group (numbered by key, as np.unique would) and where each group
+    starts in that order (and the end)."""
+    if len(keys) and keys.min() >= 0 and keys.max() < _COUNTING_SPAN * len(keys):
+        # keys from a small range: a counting sort (the row-wise order of a sparse matrix's entries,
+        # which keeps each row's entries in the order given), several times faster than a stable sort
+        span = int(keys.max()) + 1
+        rows = csr_matrix((np.ones(len(keys), dtype=np.int8), (keys, np.arange(len(keys)))), shape=(span, len(keys)))
+        order = rows.indices.astype(np.int64)
+        occupied = np.diff(rows.indptr) > 0
+        point_voxel = (np.cumsum(occupied) - 1)[keys]
+        return order, point_voxel, np.append(rows.indptr[:-1][occupied], len(keys)).astype(np.int64)
+    # one stable sort gives the groups and the points of each
     order = np.argsort(keys, kind="stable")
     ordered = keys[order]
     new_voxel = np.empty(len(keys), dtype=bool)
@@ -74,7 +96,4 @@ def group_points(points: np.ndarray, keys: np.ndarray) -> VoxelGrid:
     np.not_equal(ordered[1:], ordered[:-1], out=new_voxel[1:])
     point_voxel = np.empty(len(keys), dtype=np.int64)
     point_voxel[order] = np.cumsum(new_voxel) - 1
-    starts = np.append(np.flatnonzero(new_voxel), len(keys))
-    counts = np.diff(starts)
-    centers = np.column_stack([np.bincount(point_voxel, weights=points[:, k]) for k in range(3)]) / counts[:, None]
-    return VoxelGrid(centers, point_voxel, order, starts)
+    return order, point_voxel, np.append(np.flatnonzero(new_voxel), len(keys))
