@@ -3,7 +3,7 @@
 Each scene is ``make_room(seed, noise_m=...)``: a 4 x 3 m floor, two walls, a box, a lying
 pipe, a pole, a ball and a mug on the box, seen by one Kinect-like 640x480 camera (about
 300k points). The extraction gets the known world frame (the points are already z up, so
-the transform is the identity), default parameters and ``rng=0``; the time is that call's
+the transform is the identity), default parameters and ``rng=0`` (``--rng``: each of several seeds); the time is that call's
 wall time. Scores are from ``wba_rules.perception.evaluation.match_primitives``: a truth is
 found when its best match by inlier IoU has its type and IoU >= 0.5; recall = found truths /
 truths, precision = primitives that are some truth's found match / primitives, leaving out the
@@ -33,7 +33,7 @@ from wba_rules.perception.evaluation import Score, match_primitives
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.synthetic import KINECT, NOISE_MODELS, PinholeCamera, make_room, points_in_camera
 
-HEADERS = ["noise", "segments", "cells", "seed", "noise mm", "points", "truths", "primitives", "found", "recall",
+HEADERS = ["noise", "segments", "cells", "seed", "rng", "noise mm", "points", "truths", "primitives", "found", "recall",
            "precision", "strict", "on parts", "radius err %", "time s"]
 
 
@@ -79,14 +79,15 @@ def room_cloud(seed: int, noise_m: float, noise_model: str, depth_step_per_m: fl
 
 def run_scene(seed: int, noise_m: float, noise_model: str, setting: str, segmentation: str,
               depth_step_per_m: float = 0.0, camera: PinholeCamera = KINECT,
-              curved_fit: str = "auto", cells: str = "noise") -> tuple[list[str], Score]:
-    scene, cloud, frame = room_cloud(seed, noise_m, noise_model, depth_step_per_m, camera)
+              curved_fit: str = "auto", cells: str = "noise", rng: int = 0, room=None) -> tuple[list[str], Score]:
+    """One extraction of one room (``room``: what :func:`room_cloud` gave for it, to reuse), scored."""
+    scene, cloud, frame = room or room_cloud(seed, noise_m, noise_model, depth_step_per_m, camera)
     start = time.perf_counter()
     params = ExtractionParams(noise=setting, segmentation=segmentation, curved_fit=curved_fit, cells=cells)
-    extraction = wba_rules.extract_primitives(cloud, params, frame=frame, rng=0)
+    extraction = wba_rules.extract_primitives(cloud, params, frame=frame, rng=rng)
     seconds = time.perf_counter() - start
     score = match_primitives(extraction.primitives, scene.truths, scene.labels, scene.parts, scene.part_labels)
-    row = [setting, segmentation, cells, str(seed), f"{noise_m * 1e3:g}", f"{len(scene.points):,}",
+    row = [setting, segmentation, cells, str(seed), str(rng), f"{noise_m * 1e3:g}", f"{len(scene.points):,}",
            str(len(scene.truths)), str(len(extraction.primitives)), str(score.truths_found), f"{score.recall:.2f}",
            f"{score.precision:.2f}", f"{strict_precision(score):.2f}", str(score.on_parts),
            radius_error_percent(score, scene), f"{seconds:.1f}"]
@@ -103,6 +104,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3], metavar="SEED",
                         help="room seeds (default 0 1 2 3)")
+    parser.add_argument("--rng", type=int, nargs="+", default=[0], metavar="SEED",
+                        help="extraction seeds (extract_primitives' rng), each run on every room (default 0): "
+                             "a truth found with some seeds and not others is a toss-up, which the misses show")
     parser.add_argument("--noise-mm", type=float, nargs="+", default=[2.0, 5.0], metavar="MM",
                         help="range noise sigma in millimetres (default 2 5)")
     parser.add_argument("--noise-model", choices=NOISE_MODELS, default="constant",
@@ -125,6 +129,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if any(s < 0 for s in args.seeds):
         parser.error("--seeds must be non-negative integers")
+    if any(s < 0 for s in args.rng):
+        parser.error("--rng must be non-negative integers")
     if any(not np.isfinite(n) or n < 0 for n in args.noise_mm):
         parser.error("--noise-mm must be finite and >= 0")
     try:
@@ -136,18 +142,26 @@ def main(argv: list[str] | None = None) -> int:
     print("\n".join(machine_lines()))
     print(f"scene noise: {args.noise_model}, depth step {args.depth_step_per_m:g} z^2; curved fit "
           f"{args.curved_fit}; extract_primitives defaults but noise, frame given (identity, or the camera's "
-          "pose when quantised), rng = 0\n", flush=True)
+          f"pose when quantised), rng {' '.join(map(str, args.rng))}\n", flush=True)
     rows, scores = [], {}
+    missed: dict[str, dict[str, list[str]]] = {}  # per setting, per truth: the scenes that missed it
     started = time.perf_counter()
     for setting, segmentation, cells in itertools.product(args.noise, args.segmentation, args.cells):
+        name = f"noise={setting}, segmentation={segmentation}, cells={cells}"
         for noise_mm in args.noise_mm:
             for seed in args.seeds:
-                print(f"  noise={setting}, {segmentation}, cells={cells}, seed {seed}, {noise_mm:g} mm ...",
-                      file=sys.stderr, flush=True)
-                row, score = run_scene(seed, noise_mm / 1e3, args.noise_model, setting, segmentation,
-                                       args.depth_step_per_m, camera, args.curved_fit, cells)
-                rows.append(row)
-                scores.setdefault(f"noise={setting}, segmentation={segmentation}, cells={cells}", []).append(score)
+                room = room_cloud(seed, noise_mm / 1e3, args.noise_model, args.depth_step_per_m, camera)
+                for rng in args.rng:
+                    print(f"  noise={setting}, {segmentation}, cells={cells}, seed {seed}, rng {rng}, {noise_mm:g} mm"
+                          " ...", file=sys.stderr, flush=True)
+                    row, score = run_scene(seed, noise_mm / 1e3, args.noise_model, setting, segmentation,
+                                           args.depth_step_per_m, camera, args.curved_fit, cells, rng, room)
+                    rows.append(row)
+                    scores.setdefault(name, []).append(score)
+                    for match in score.matches:
+                        if not match.found:
+                            missed.setdefault(name, {}).setdefault(room[0].truths[match.truth].name, []).append(
+                                f"{seed}/{rng}/{noise_mm:g}")
     if args.cgal:
         sys.path.insert(0, str(Path(__file__).resolve().parent))
         import extraction as baseline  # benchmarks/extraction.py: the CGAL runner, GPL, never imported by the library
@@ -160,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
                                                  camera)
                 work = baseline.working_cloud(cloud, frame, 1)
                 run = baseline.run_cgal(work, 1, truth=scene)
-                rows.append(["CGAL", "-", "-", str(seed), f"{noise_mm:g}", f"{len(scene.points):,}",
+                rows.append(["CGAL", "-", "-", str(seed), "-", f"{noise_mm:g}", f"{len(scene.points):,}",
                              str(len(scene.truths)),
                              str(run.found), str(run.score.truths_found), f"{run.score.recall:.2f}",
                              f"{run.score.precision:.2f}", f"{strict_precision(run.score):.2f}",
@@ -171,7 +185,9 @@ def main(argv: list[str] | None = None) -> int:
     print()
     for setting, found in scores.items():
         print(f"{setting}: mean recall {statistics.mean(s.recall for s in found):.2f}, mean precision "
-              f"{statistics.mean(s.precision for s in found):.2f} over {len(found)} scenes")
+              f"{statistics.mean(s.precision for s in found):.2f} over {len(found)} runs (rooms x extraction seeds)")
+        for truth, runs in sorted(missed.get(setting, {}).items(), key=lambda kv: (-len(kv[1]), kv[0])):
+            print(f"  missed {truth}: {len(runs)} of {len(found)} runs (seed/rng/mm: {', '.join(runs)})")
     print("radius err %: the median relative radius error of the cylinders and spheres found in a scene")
     print("'on parts': primitives fitted to a part of the scene (a pipe's end, the mug's top), not scored; 'strict': "
           "the precision with them counted as errors")
