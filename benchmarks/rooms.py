@@ -3,9 +3,10 @@
 Each scene is ``make_room(seed, noise_m=...)``: a 4 x 3 m floor, two walls, a box, a lying
 pipe, a pole, a ball and a mug on the box, seen by one Kinect-like 640x480 camera (about
 300k points). The extraction gets the known world frame (the points are already z up, so
-the transform is the identity), default parameters and ``rng=0`` (``--rng``: each of several seeds); the time is that call's
-wall time. Scores are from ``wba_rules.perception.evaluation.match_primitives``: a truth is
-found when its best match by inlier IoU has its type and IoU >= 0.5; recall = found truths /
+the transform is the identity), default parameters and ``rng=0`` (``--rng``: each of several
+seeds); the time is that call's wall time. Scores are from
+``wba_rules.perception.evaluation.match_primitives``: a truth is found when its best match by
+inlier IoU has its type and IoU >= 0.5; recall = found truths /
 truths, precision = primitives that are some truth's found match / primitives, leaving out the
 fits to the scene's parts (a pipe's end disks, the mug's top: surfaces that are there but are no
 truths); the "strict" column counts those as errors.
