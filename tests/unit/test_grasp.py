@@ -230,3 +230,37 @@ def test_moving_a_primitive_moves_its_grasp_points_not_their_approach(rng):
     positions, approaches = _arrays(moved.grasp_points)
     assert np.allclose(positions, _arrays(grasps)[0] + [0, 0, -0.7])
     assert np.array_equal(approaches, _arrays(grasps)[1])
+
+
+@pytest.mark.parametrize("kind", ["normal", "uniform", "rounded", "ring", "few", "line"])
+def test_the_points_screened_for_a_hull_hold_all_its_vertices(rng, kind):
+    # qhull over all the points against the screen: every vertex of the hull is among the points kept
+    from scipy.spatial import ConvexHull
+
+    from wba_rules.perception.grasp import _hull_candidates
+
+    for _ in range(20):
+        n = 40 if kind == "few" else int(rng.integers(500, 3000))
+        if kind == "normal":
+            uv = rng.normal(size=(n, 2))
+        elif kind == "uniform":
+            uv = rng.uniform(-1.0, 1.0, (n, 2))
+        elif kind == "rounded":  # ties in every direction, points on the hull's edges
+            uv = np.round(rng.uniform(-1.0, 1.0, (n, 2)), 1)
+        elif kind == "ring":  # almost every point a vertex
+            angle = rng.uniform(0.0, 2.0 * np.pi, n)
+            uv = np.column_stack([np.cos(angle), np.sin(angle)]) * rng.uniform(0.9999, 1.0, (n, 1))
+        elif kind == "few":
+            uv = rng.normal(size=(n, 2))
+        else:  # collinear: no polygon to screen with, all kept
+            uv = np.outer(rng.uniform(-1.0, 1.0, n), [0.6, 0.8])
+            assert len(_hull_candidates(uv)) == n
+            continue
+        kept = _hull_candidates(uv)
+        vertices = ConvexHull(uv).vertices
+        assert np.isin(vertices, kept).all()
+        assert {tuple(p) for p in uv[kept][ConvexHull(uv[kept]).vertices]} == {tuple(p) for p in uv[vertices]}
+        if kind in ("normal", "uniform"):
+            assert len(kept) < n / 5  # the inside is screened out
+        if kind == "few":
+            assert len(kept) == n

@@ -61,7 +61,9 @@ it never averages (but for the middle of a silhouette span shorter than the spac
 on the line too).
 
 **Deterministic.** The inliers are sorted (lexicographically) before anything else, so the
-result does not depend on their order, to the last bit; no randomness is involved.
+result does not depend on their order, to the last bit; no randomness is involved. A plane's
+inliers are first screened for the hull's vertices (those inside the polygon of the extremes
+in eight directions go, whatever their order), and only the rest are sorted.
 """
 
 from __future__ import annotations
@@ -79,6 +81,10 @@ GRASP_SPACING_M = 0.02
 MAX_GRASP_POINTS = 16
 # An inlier this close (relative to the radius) to a circle's axis has no direction to the circle.
 _ON_AXIS = 1e-9
+# A plane's inliers are screened for hull vertices from this many on; a point this close (relative to
+# the extent) to the screening polygon's edge counts as on it.
+_FEW_FOR_HULL = 64
+_HULL_MARGIN = 1e-9
 
 
 def grasp_points(primitive: Primitive, points: np.ndarray, viewer: np.ndarray, *,
@@ -125,10 +131,10 @@ def grasp_points(primitive: Primitive, points: np.ndarray, viewer: np.ndarray, *
         raise ParameterError(f"expected three finite numbers, got {viewer.tolist()!r}", source="viewer")
     if not len(points):
         return ()
-    # One order whatever the inliers' order: qhull and every sum below then see the same input.
-    points = points[np.lexsort(points.T[::-1])]
     if primitive.type == "plane":
         return _plane(primitive, points, spacing_m, int(max_points))
+    # One order whatever the inliers' order: qhull and every sum below then see the same input.
+    points = points[np.lexsort(points.T[::-1])]
     if primitive.type == "cylinder":
         return _cylinder(primitive, points, viewer, spacing_m, int(max_points))
     return _sphere(primitive, points, viewer, spacing_m, int(max_points))
@@ -259,12 +265,43 @@ def _plane_hull(uv: np.ndarray) -> np.ndarray:
     return np.roll(vertices, -first)
 
 
+def _hull_candidates(uv: np.ndarray) -> np.ndarray:
+    """Indices of the 2-D points that may be vertices of their convex hull: all but those strictly inside
+    the polygon of the extreme points in eight directions (Akl and Toussaint 1978), which is inside the hull.
+
+    Most of a plane's inliers lie inside it, so qhull and the sort before it see a few of them. A point
+    within rounding of the polygon's edge is kept.
+    """
+    if len(uv) < _FEW_FOR_HULL:
+        return np.arange(len(uv))
+    u, v = np.ascontiguousarray(uv[:, 0]), np.ascontiguousarray(uv[:, 1])
+    # the extremes along (1, 0), (1, 1), (0, 1), (-1, 1) and their opposites: counter-clockwise around the hull
+    extreme = np.array([f(x) for f in (np.argmax, np.argmin) for x in (u, u + v, v, v - u)])
+    keep = np.ones(len(extreme), dtype=bool)
+    keep[1:] = extreme[1:] != extreme[:-1]
+    extreme = extreme[keep]
+    if len(extreme) > 1 and extreme[-1] == extreme[0]:
+        extreme = extreme[:-1]
+    if len(extreme) < 3:
+        return np.arange(len(uv))
+    corners = uv[extreme]
+    edges = np.roll(corners, -1, axis=0) - corners
+    margin = _HULL_MARGIN * float(np.ptp(uv, axis=0).max()) * np.hypot(edges[:, 0], edges[:, 1])
+    inside = np.ones(len(uv), dtype=bool)
+    for corner, edge, tolerance in zip(corners, edges, margin):
+        inside &= edge[0] * (v - corner[1]) - edge[1] * (u - corner[0]) > tolerance
+    return np.flatnonzero(~inside)
+
+
 def _plane(primitive: Primitive, points: np.ndarray, spacing: float, max_points: int) -> tuple[GraspPoint, ...]:
     normal = np.asarray(primitive.normal, dtype=np.float64)
     origin = -float(primitive.offset) * normal  # the plane's point nearest the world origin
     u, v = orthonormal_basis(normal)  # (u, v, normal) right-handed: counter-clockwise about the normal
     relative = points - origin
     uv = np.column_stack([_dot(relative, u), _dot(relative, v)])
+    # only the points that may be hull vertices, in one order whatever the inliers' order, go to qhull
+    candidates = _hull_candidates(uv)
+    uv = uv[candidates[np.lexsort(points[candidates].T[::-1])]]
     ring = _plane_hull(uv)
     if len(ring) < 2:
         return ()
