@@ -10,6 +10,8 @@ What is measured (see docs/benchmarks.md for the discussion and the latest figur
     with normals estimated by open3d.
 * Synthetic scenes from ``scaled_scene`` of about 1e4, 1e5 and 1e6 points, with the same
   three methods, and the accuracy of ours and CGAL's against the ground truth.
+* A registered scene: slambook2's five dining-room frames (bundled in examples/data) placed by
+  the dataset's poses, about 10^6 points; ours and CGAL (once: it takes minutes).
 
 Both baselines get exactly the points our extraction works on: the input in the world
 frame averaged on our 5 mm voxel grid (``wba_rules.perception.voxels.voxelize``). Their
@@ -44,17 +46,21 @@ import open3d as o3d
 
 import wba_rules
 from wba_rules.input import cloud_from_array, world_frame
+from wba_rules.input.sequence import read_frames
 from wba_rules.perception import fitting
 from wba_rules.perception.evaluation import Score, match_primitives
 from wba_rules.perception.extraction import STAGES
 from wba_rules.perception.synthetic import scaled_scene
 from wba_rules.perception.voxels import VoxelGrid, voxelize
+from wba_rules.registration import read_trajectory
 
 REPO = Path(__file__).resolve().parents[1]
 REAL_FRAMES = ("table_scene_mug_stereo_textured.pcd", "milk_cartoon_all_small_clorox.pcd", "office1.pcd",
                "grabber_sequence/*.pcd")
 FRAME_SHAPE = (640, 480)
 SYNTHETIC_SIZES = (10_000, 100_000, 1_000_000)
+REGISTERED = REPO / "examples" / "data" / "slambook2-rgbd"
+REGISTERED_INTRINSICS = "518,519,325.5,253.5"  # the dataset's (its README and the pipeline's example)
 SYNTHETIC_SEED = 0
 SYNTHETIC_NOISE_M = 0.003
 
@@ -471,6 +477,42 @@ def bench_real(quick: bool, repeat: int,
     return Table("Real 640x480 frames", headers, rows, notes), stages, frame_times, ratios
 
 
+def registered_scene() -> tuple[wba_rules.Cloud, np.ndarray]:
+    """slambook2's five dining-room frames (bundled) placed by the dataset's poses: one cloud of
+    about 10^6 points, its sensor the mean camera centre; and the cameras' mean up (their -y), the
+    prior the pipeline gives ``--up auto`` (:func:`wba_rules.pipeline.run_pipeline`)."""
+    frames = read_frames(REGISTERED / "depth" / "*.pgm", color=REGISTERED / "color" / "*.png",
+                         intrinsics=REGISTERED_INTRINSICS, depth_scale=1000)
+    poses = read_trajectory(REGISTERED / "pose.txt", frames=len(frames)).poses
+    points = np.concatenate([f.cloud().points @ pose[:3, :3].T + pose[:3, 3] for f, pose in zip(frames, poses)])
+    cloud = cloud_from_array(points, sensor_origin=poses[:, :3, 3].mean(axis=0), source="slambook2, 5 frames")
+    return cloud, -poses[:, :3, 1].mean(axis=0)
+
+
+def bench_registered(repeat: int, log: Callable[[str], None]) -> tuple[Table, list[str]]:
+    """Ours (up estimated, then the extraction) and CGAL, once (it takes minutes), on the registered scene."""
+    log("  slambook2's five frames, registered by the dataset's poses ...")
+    cloud, prior = registered_scene()
+    frame_s, frame = timed(lambda: world_frame(cloud, up="auto", rng=0, up_prior=prior), repeat)
+    ours, extraction = run_ours(cloud, frame, repeat)
+    work = working_cloud(cloud, extraction.frame, 1)
+    log("  ... and CGAL on it, once")
+    cgal_run = run_cgal(work, 1)
+    seconds = frame_s + ours.seconds
+    table = Table("Registered scene", ["scene", "points", "voxels", "ours s", "ours found", "CGAL s",
+                                       "CGAL RANSAC s", "CGAL found", "ours/CGAL"],
+                  [["slambook2 dining room, 5 frames", f"{len(cloud):,}", f"{extraction.voxels:,}", f"{seconds:.2f}",
+                    f"{ours.found} ({ours.types})", f"{cgal_run.seconds:.2f}", f"{cgal_run.core_seconds:.2f}",
+                    f"{cgal_run.found} ({cgal_run.types})", f"{seconds / cgal_run.seconds:.2f}"]],
+                  [f"frames from {REGISTERED.relative_to(REPO)}, placed by its pose.txt; ours s: up estimated with the "
+                   f"cameras' mean up as the prior ({frame_s:.2f} s) and the extract_primitives call, median of "
+                   f"{repeat}; CGAL s: one run (voxel grid + open3d normals toward the mean camera centre + "
+                   "efficient_RANSAC)"])
+    met = "met" if seconds < cgal_run.seconds else "MISSED"
+    return table, [f"a registered 10^6-point scene in less time than CGAL: {met} (ours {seconds:.1f} s, CGAL "
+                   f"{cgal_run.seconds:.1f} s, {len(cloud):,} points)"]
+
+
 def bench_synthetic(quick: bool, repeat: int, log: Callable[[str], None]) -> tuple[Table, Table, list[str]]:
     sizes = SYNTHETIC_SIZES[:2] if quick else SYNTHETIC_SIZES
     speed = Table("Synthetic scenes: speed", ["target", "points", "voxels", "ours s", "ours pts/s", "open3d s",
@@ -576,7 +618,8 @@ def target_lines(frame_times: list[float], ratios: list[float], verdicts: list[s
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="1e4 and 1e5 synthetic points and two real frames")
+    parser.add_argument("--quick", action="store_true", help="1e4 and 1e5 synthetic points and two real frames, "
+                        "no registered scene")
     parser.add_argument("--repeat", type=int, default=1, metavar="N", help="runs per measurement; the median is "
                         "reported (default 1)")
     parser.add_argument("--markdown", type=Path, metavar="FILE", help="also write the tables as Markdown")
@@ -600,15 +643,18 @@ def main(argv: list[str] | None = None) -> int:
     log("synthetic scenes")
     speed, accuracy, verdicts = bench_synthetic(args.quick, args.repeat, log)
     print(text_table(speed), end="\n\n")
-    print(text_table(accuracy), end="\n\n")
-    targets = target_lines(frame_times, ratios, verdicts)
+    print(text_table(accuracy), end="\n\n", flush=True)
+    registered, registered_targets = (None, []) if args.quick else bench_registered(args.repeat, log)
+    if registered is not None:
+        print(text_table(registered), end="\n\n")
+    targets = target_lines(frame_times, ratios, verdicts) + registered_targets
     print("Targets\n" + "\n".join(f"  {t}" for t in targets))
     elapsed = time.perf_counter() - started
     print(f"\nrepeat {args.repeat} (median), total benchmark time {elapsed:.0f} s")
     print(share.summary())
     if args.markdown:
         sections = ["### Machine", "", *(f"- {m}" for m in machine), "",
-                    *(markdown_table(t) + "\n" for t in (real, stages, speed, accuracy)),
+                    *(markdown_table(t) + "\n" for t in (real, stages, speed, accuracy, registered) if t is not None),
                     "### Targets", "", *(f"- {t}" for t in targets), "",
                     f"`--repeat {args.repeat}{' --quick' if args.quick else ''}`; "
                     f"total benchmark time {elapsed:.0f} s.", "",
