@@ -253,3 +253,60 @@ def test_a_cylinder_larger_than_the_plane_it_touches_stays_when_it_does_not_lie_
                         points, PARAMS)
     assert [k.model.shape for k in kept] == ["cylinder", "plane"]
     np.testing.assert_array_equal(kept[0].members, p)
+
+
+def _on_sphere(rng, center, radius, n, cap_deg=60.0):
+    """n points on the cap of a sphere facing +x (within cap_deg of it)."""
+    polar = np.radians(rng.uniform(0.0, cap_deg, n))
+    azimuth = rng.uniform(0.0, 2.0 * np.pi, n)
+    direction = np.column_stack([np.cos(polar), np.sin(polar) * np.cos(azimuth), np.sin(polar) * np.sin(azimuth)])
+    return np.asarray(center) + radius * direction
+
+
+def _sphere_piece(center, radius, members):
+    model = Model("sphere", {"center": np.array([center], dtype=float), "radius": np.array([radius])},
+                  np.array([True]))
+    return Piece(model, members)
+
+
+def test_a_small_curved_piece_whose_own_model_is_off_is_compared_when_its_points_lie_on_the_larger_surface(rng):
+    # 55 points of a 13 cm ball, 1 cm inside its surface (noise its inlier test turned away), whose own fit
+    # is 2 cm off-centre: its parameters are not close to the ball's, its points are
+    from wba_rules.perception.merging import _candidate_pairs
+
+    params = ExtractionParams()
+    ball = _on_sphere(rng, [0.0, 0.0, 0.0], 0.13, 3000)
+    fragment = _on_sphere(rng, [0.0, 0.0, 0.0], 0.12, 55, cap_deg=45.0)
+    elsewhere = _on_sphere(rng, [0.0, 0.25, 0.0], 0.12, 55, cap_deg=45.0)  # a ball of its own, touching it
+    points = np.vstack([ball, fragment, elsewhere])
+    pieces = [_sphere_piece([0.0, 0.0, 0.0], 0.13, np.arange(3000)),
+              _sphere_piece([0.005, 0.02, 0.007], 0.14, np.arange(3000, 3055)),
+              _sphere_piece([0.005, 0.27, 0.007], 0.14, np.arange(3055, 3110))]
+    # the fragment's centre is farther from the ball's than twice the inlier distance: the parameters alone
+    # would not pair them
+    assert np.linalg.norm([0.005, 0.02, 0.007]) > 2 * params.distance_threshold_m
+    assert _candidate_pairs(pieces, points, params) == [(0, 1)]
+
+
+def test_a_small_cylinder_piece_with_a_tilted_axis_is_compared_with_the_cylinder_it_lies_on(rng):
+    from wba_rules.perception.merging import _candidate_pairs
+
+    params = ExtractionParams()
+
+    def on_cylinder(x0, n, height):
+        angle = rng.uniform(-1.2, 1.2, n)
+        return np.column_stack([x0 + 0.05 * np.cos(angle), 0.05 * np.sin(angle), rng.uniform(0.0, height, n)])
+
+    pipe, strip, other = on_cylinder(0.0, 3000, 1.0), on_cylinder(0.0, 60, 0.1), on_cylinder(0.1, 60, 0.1)
+    points = np.vstack([pipe, strip, other])
+
+    def piece(point, axis, radius, members):
+        axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+        return Piece(Model("cylinder", {"point": np.array([point], dtype=float), "axis": axis[None],
+                                        "radius": np.array([radius])}, np.array([True])), members)
+
+    tilted = [np.sin(np.radians(35)), 0.0, np.cos(np.radians(35))]  # a short strip's axis, 35 degrees off
+    pieces = [piece([0.0, 0.0, 0.5], [0, 0, 1], 0.05, np.arange(3000)),
+              piece([0.0, 0.0, 0.05], tilted, 0.06, np.arange(3000, 3060)),
+              piece([0.1, 0.0, 0.05], tilted, 0.06, np.arange(3060, 3120))]  # on a parallel pipe touching it
+    assert _candidate_pairs(pieces, points, params) == [(0, 1)]

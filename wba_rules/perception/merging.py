@@ -50,6 +50,8 @@ _FIRST_STRIDE = 4
 _BEYOND_M = 3.0
 # Points compared per piece: enough for the fractions, bounded for large pieces.
 _MAX_COMPARED = 2000
+# Points of a smaller curved piece whose distances to a larger one's surface decide whether the two are compared.
+_SURFACE_SAMPLES = 64
 _THREADED_QUERIES = 20_000
 # The occupancy's coarse grid: cells this many fine cells wide (doubled until it has at most _MAX_COARSE_CELLS).
 _COARSE_FACTOR = 8
@@ -215,9 +217,22 @@ def _touch(a: Piece, b: Piece, points: np.ndarray, tree_a: cKDTree, sensor: np.n
                    tolerance)
 
 
+def _surface_distances(shape: str, arrays: dict[str, np.ndarray], samples: np.ndarray) -> np.ndarray:
+    """(K, P, S) distances of each piece's ``samples`` (P, S, 3) from each of K cylinders or spheres."""
+    if shape == "sphere":
+        offset = samples[None] - arrays["center"][:, None, None, :]
+        return np.abs(np.linalg.norm(offset, axis=3) - arrays["radius"][:, None, None])
+    axis = arrays["axis"] / np.linalg.norm(arrays["axis"], axis=1, keepdims=True)
+    offset = samples[None] - arrays["point"][:, None, None, :]
+    along = np.einsum("kpsi,ki->kps", offset, axis)
+    across = np.sqrt(np.maximum(np.einsum("kpsi,kpsi->kps", offset, offset) - along**2, 0.0))
+    return np.abs(across - arrays["radius"][:, None, None])
+
+
 def _candidate_pairs(pieces: list[Piece], points: np.ndarray, params: ExtractionParams,
                      tolerance: np.ndarray | None = None) -> list[tuple[int, int]]:
-    """Pairs of pieces whose models are close enough to be compared point by point (a cheap test on parameters)."""
+    """Pairs of pieces whose models are close enough to be compared point by point (a cheap test on parameters,
+    or, for a curved piece smaller than the other, on where its points lie)."""
     typical = np.array([float(np.median(_limit(tolerance, p.members, params))) for p in pieces])
     cos_limit = np.cos(np.deg2rad(params.normal_threshold_deg))
     pairs = []
@@ -242,6 +257,17 @@ def _candidate_pairs(pieces: list[Piece], points: np.ndarray, params: Extraction
             close = ((np.linalg.norm(center[:, None] - center[None], axis=2) <= tolerance_ij)
                      & (np.abs(radius[:, None] - radius[None]) <= tolerance_ij))
         close = close & close.T
+        if shape != "plane":
+            # a small piece's own model is fitted to a few points and can be centimetres off (a sphere's centre
+            # 2 cm away for 55 points of a 13 cm ball): it is compared when most of its points lie on the larger
+            # piece's surface; the point-by-point tests decide
+            sizes = np.array([len(pieces[i].members) for i in rows])
+            samples = points[np.stack([pieces[i].members[np.linspace(0, len(pieces[i].members) - 1,
+                                                                     _SURFACE_SAMPLES).astype(np.int64)]
+                                       for i in rows])]  # (pieces, samples, 3)
+            distance = _surface_distances(shape, arrays, samples)  # (model, piece, sample)
+            on_surface = (np.median(distance, axis=2) <= tolerance_ij) & (sizes[None, :] < sizes[:, None])
+            close = close | on_surface | on_surface.T
         for a, b in zip(*np.nonzero(np.triu(close, k=1))):
             pairs.append((rows[a], rows[b]))
     return sorted(pairs)
