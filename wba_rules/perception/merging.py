@@ -52,6 +52,7 @@ _BEYOND_M = 3.0
 _MAX_COMPARED = 2000
 # Points of a smaller curved piece whose distances to a larger one's surface decide whether the two are compared.
 _SURFACE_SAMPLES = 64
+_MODELS_AT_ONCE = 32
 _THREADED_QUERIES = 20_000
 # The occupancy's coarse grid: cells this many fine cells wide (doubled until it has at most _MAX_COARSE_CELLS).
 _COARSE_FACTOR = 8
@@ -217,16 +218,23 @@ def _touch(a: Piece, b: Piece, points: np.ndarray, tree_a: cKDTree, sensor: np.n
                    tolerance)
 
 
-def _surface_distances(shape: str, arrays: dict[str, np.ndarray], samples: np.ndarray) -> np.ndarray:
-    """(K, P, S) distances of each piece's ``samples`` (P, S, 3) from each of K cylinders or spheres."""
-    if shape == "sphere":
-        offset = samples[None] - arrays["center"][:, None, None, :]
-        return np.abs(np.linalg.norm(offset, axis=3) - arrays["radius"][:, None, None])
-    axis = arrays["axis"] / np.linalg.norm(arrays["axis"], axis=1, keepdims=True)
-    offset = samples[None] - arrays["point"][:, None, None, :]
-    along = np.einsum("kpsi,ki->kps", offset, axis)
-    across = np.sqrt(np.maximum(np.einsum("kpsi,kpsi->kps", offset, offset) - along**2, 0.0))
-    return np.abs(across - arrays["radius"][:, None, None])
+def _median_distances(shape: str, arrays: dict[str, np.ndarray], samples: np.ndarray) -> np.ndarray:
+    """(K, P): the median distance of each piece's ``samples`` (P, S, 3) from each of K cylinders or spheres,
+    ``_MODELS_AT_ONCE`` models at a time (all at once, hundreds of pieces would take gigabytes)."""
+    median = np.empty((len(arrays["radius"]), len(samples)))
+    for start in range(0, len(median), _MODELS_AT_ONCE):
+        rows = slice(start, start + _MODELS_AT_ONCE)
+        radius = arrays["radius"][rows, None, None]
+        if shape == "sphere":
+            distance = np.abs(np.linalg.norm(samples[None] - arrays["center"][rows, None, None, :], axis=3) - radius)
+        else:
+            axis = arrays["axis"][rows] / np.linalg.norm(arrays["axis"][rows], axis=1, keepdims=True)
+            offset = samples[None] - arrays["point"][rows, None, None, :]
+            along = np.einsum("kpsi,ki->kps", offset, axis)
+            distance = np.abs(np.sqrt(np.maximum(np.einsum("kpsi,kpsi->kps", offset, offset) - along**2, 0.0))
+                              - radius)
+        median[rows] = np.median(distance, axis=2)
+    return median
 
 
 def _candidate_pairs(pieces: list[Piece], points: np.ndarray, params: ExtractionParams,
@@ -265,8 +273,7 @@ def _candidate_pairs(pieces: list[Piece], points: np.ndarray, params: Extraction
             samples = points[np.stack([pieces[i].members[np.linspace(0, len(pieces[i].members) - 1,
                                                                      _SURFACE_SAMPLES).astype(np.int64)]
                                        for i in rows])]  # (pieces, samples, 3)
-            distance = _surface_distances(shape, arrays, samples)  # (model, piece, sample)
-            on_surface = (np.median(distance, axis=2) <= tolerance_ij) & (sizes[None, :] < sizes[:, None])
+            on_surface = (_median_distances(shape, arrays, samples) <= tolerance_ij) & (sizes[None, :] < sizes[:, None])
             close = close | on_surface | on_surface.T
         for a, b in zip(*np.nonzero(np.triu(close, k=1))):
             pairs.append((rows[a], rows[b]))
