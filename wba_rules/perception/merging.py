@@ -218,22 +218,16 @@ def _touch(a: Piece, b: Piece, points: np.ndarray, tree_a: cKDTree, sensor: np.n
                    tolerance)
 
 
-def _median_distances(shape: str, arrays: dict[str, np.ndarray], samples: np.ndarray) -> np.ndarray:
-    """(K, P): the median distance of each piece's ``samples`` (P, S, 3) from each of K cylinders or spheres,
+def _median_distances(models: Model, samples: np.ndarray) -> np.ndarray:
+    """(K, P): the median distance of each piece's ``samples`` (P, S, 3) from each of the K ``models``,
     ``_MODELS_AT_ONCE`` models at a time (all at once, hundreds of pieces would take gigabytes)."""
-    median = np.empty((len(arrays["radius"]), len(samples)))
+    flat = samples.reshape(-1, 3)
+    median = np.empty((len(models.valid), len(samples)))
     for start in range(0, len(median), _MODELS_AT_ONCE):
         rows = slice(start, start + _MODELS_AT_ONCE)
-        radius = arrays["radius"][rows, None, None]
-        if shape == "sphere":
-            distance = np.abs(np.linalg.norm(samples[None] - arrays["center"][rows, None, None, :], axis=3) - radius)
-        else:
-            axis = arrays["axis"][rows] / np.linalg.norm(arrays["axis"][rows], axis=1, keepdims=True)
-            offset = samples[None] - arrays["point"][rows, None, None, :]
-            along = np.einsum("kpsi,ki->kps", offset, axis)
-            distance = np.abs(np.sqrt(np.maximum(np.einsum("kpsi,kpsi->kps", offset, offset) - along**2, 0.0))
-                              - radius)
-        median[rows] = np.median(distance, axis=2)
+        some = Model(models.shape, {k: v[rows] for k, v in models.arrays.items()}, models.valid[rows])
+        distance = residuals_of(some, flat, np.zeros_like(flat))[0]
+        median[rows] = np.median(distance.reshape(len(some.valid), *samples.shape[:2]), axis=2)
     return median
 
 
@@ -273,7 +267,8 @@ def _candidate_pairs(pieces: list[Piece], points: np.ndarray, params: Extraction
             samples = points[np.stack([pieces[i].members[np.linspace(0, len(pieces[i].members) - 1,
                                                                      _SURFACE_SAMPLES).astype(np.int64)]
                                        for i in rows])]  # (pieces, samples, 3)
-            on_surface = (_median_distances(shape, arrays, samples) <= tolerance_ij) & (sizes[None, :] < sizes[:, None])
+            models = Model(shape, arrays, np.ones(len(rows), dtype=bool))
+            on_surface = (_median_distances(models, samples) <= tolerance_ij) & (sizes[None, :] < sizes[:, None])
             close = close | on_surface | on_surface.T
         for a, b in zip(*np.nonzero(np.triu(close, k=1))):
             pairs.append((rows[a], rows[b]))
