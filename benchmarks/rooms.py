@@ -123,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--pixels", default="640x480", metavar="WxH",
                         help="the camera's image size, the Kinect's field of view (default 640x480: about 3e5 points; "
                              "366x274: 1e5; 1280x800: 1e6); min_truth_points scales with it")
-    parser.add_argument("--curved-fit", choices=["auto", "orthogonal", "rays"], default="auto",
+    parser.add_argument("--curved-fit", choices=["auto", "orthogonal", "rays", "debiased"], default="auto",
                         help="ExtractionParams.curved_fit of our runs (default auto, the default)")
     parser.add_argument("--cgal", action="store_true", help="also run CGAL's efficient_RANSAC (benchmarks/"
                         "extraction.py's baseline, the 'bench' extra) on each scene, side by side")

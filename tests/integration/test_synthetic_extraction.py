@@ -11,7 +11,7 @@ from wba_rules import CloudError, DegenerateGeometryError, ExtractionParams, ext
 from wba_rules.input import cloud_from_array, world_frame
 from wba_rules.perception.evaluation import match_primitives
 from wba_rules.perception.records import PrimitivesDocument
-from wba_rules.perception.synthetic import make_room, make_scene
+from wba_rules.perception.synthetic import KINECT, PinholeCamera, make_room, make_scene
 
 SPACING_M = 0.006  # about 150k points a scene: dense enough, quick enough
 
@@ -87,6 +87,31 @@ def test_along_the_rays_the_pole_in_10_mm_of_noise_keeps_its_radius():
     assert errors["noise", "rays"] <= 0.03 < 0.06 <= errors["voxels", "orthogonal"], errors
     assert errors["noise", "orthogonal"] <= min(0.04, errors["voxels", "orthogonal"] / 2)
     assert errors["noise", "auto"] == errors["noise", "rays"]
+
+
+@pytest.mark.parametrize("seed", [0, 2])
+def test_on_a_sparse_room_the_debiased_fit_gives_the_pole_its_radius_back(seed):
+    # 10^5 points (a 366x274 camera): too sparse for cells, so the default fits the pole orthogonally on its
+    # voxels, and the 10 mm of noise along the rays makes it 10-14% thin. "debiased" takes out the bias that
+    # noise gives the orthogonal fit, simulated from the noise model (wba_rules.perception.fit_bias).
+    camera = PinholeCamera(366, 274, KINECT.fx * 366 / 640, KINECT.fy * 366 / 640, 182.5, 136.5)
+    scene = make_room(seed, noise_m=0.010, camera=camera, min_truth_points=33)
+    cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
+    frame = world_frame(cloud, up=[0, 0, 1])
+    found = {fit: extract_primitives(cloud, ExtractionParams(curved_fit=fit), frame=frame, rng=0)
+             for fit in ("orthogonal", "debiased", "auto")}
+    errors = {}
+    for fit, extraction in found.items():
+        matches = match_primitives(extraction.primitives, scene.truths, scene.labels).matches
+        for name in ("pole", "ball"):
+            k = next(k for k, t in enumerate(scene.truths) if t.name == name)
+            assert matches[k].found, (fit, name, matches[k])
+            errors[fit, name] = matches[k].radius_error_m / scene.truths[k].model["radius"]
+    assert errors["debiased", "pole"] <= 0.03 < 0.08 <= errors["orthogonal", "pole"], errors
+    assert errors["debiased", "ball"] <= errors["orthogonal", "ball"], errors
+    # the default leaves the voxels' fits orthogonal
+    assert PrimitivesDocument.from_extraction(found["auto"]).to_json()["primitives"] == \
+        PrimitivesDocument.from_extraction(found["orthogonal"]).to_json()["primitives"]
 
 
 def test_a_fit_along_the_rays_that_leaves_its_points_is_refused(monkeypatch):

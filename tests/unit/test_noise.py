@@ -48,6 +48,34 @@ def test_a_noise_growing_with_the_square_of_the_range_is_estimated_so():
     assert model.sigma(np.array([4.0]))[0] > 4 * model.sigma(np.array([1.5]))[0]  # 7.1x in truth
 
 
+def turned_wall(sigma: float, rng, n: int = 60_000) -> np.ndarray:
+    """A wall crossing the sensor's view 2.5 m ahead, turned 50 degrees about the vertical, in a narrow view:
+    every ray meets it 44-56 degrees from head-on. Each point is the hit of a ray from the sensor moved along
+    the ray by ``sigma``, as a depth sensor measures, about one a voxel."""
+    rays = np.column_stack([rng.uniform(-0.1, 0.1, n), np.ones(n), rng.uniform(-0.3, 0.3, n)])
+    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+    normal = np.array([np.sin(np.deg2rad(50.0)), -np.cos(np.deg2rad(50.0)), 0.0])
+    t = (np.array([0.0, 2.5, 0.0]) @ normal) / (rays @ normal)
+    return voxelize((t + rng.normal(0.0, sigma, n))[:, None] * rays, 0.005).centers
+
+
+@pytest.mark.parametrize("sigma", [0.005, 0.010])
+def test_the_noise_along_the_rays_is_told_from_the_spread_across_a_turned_surface(sigma):
+    # Seen 50 degrees from head-on, the wall spreads its ray noise by cos 50 = 0.64 across itself, which is
+    # what sigma measures; divided by each patch's cosine, the spreads measure the noise along the rays.
+    model = estimate_noise(turned_wall(sigma, np.random.default_rng(3)), SENSOR)
+    across = model.sigma(np.array([2.6]))[0]
+    assert across < 0.8 * sigma
+    assert model.along_rays(np.array([2.6]))[0] == pytest.approx(sigma, rel=0.15)
+    assert model.along_rays(np.array([2.6]))[0] == pytest.approx(model.ray_factor * across)
+    assert model.as_parameters()["noise_ray_factor"] == model.ray_factor
+
+
+def test_a_noise_given_is_the_noise_along_the_rays():
+    assert NoiseModel(0.004, 0.0, "fixed").ray_factor == 1.0
+    assert noise_model("kinect", np.zeros((10, 3)), SENSOR).ray_factor == 1.0
+
+
 def test_a_noiseless_cloud_has_no_noise():
     points = facing_patches([1.0, 2.0, 3.0], lambda d: 0.0, np.random.default_rng(0))
     assert estimate_noise(points, SENSOR).sigma(np.array([3.0]))[0] < 1e-4

@@ -23,6 +23,7 @@ from wba_rules.input.frames import WorldFrame, world_frame
 from wba_rules.perception.cells import Cells
 from wba_rules.perception.claiming import claim_free_points
 from wba_rules.perception.clustering import euclidean_clusters
+from wba_rules.perception.fit_bias import debiased_cylinder, debiased_sphere
 from wba_rules.perception.fitting import CylinderFit, SphereFit, check_points, fit_plane
 from wba_rules.perception.floor import find_floor, plane_height, translated
 from wba_rules.perception.grasp import grasp_points
@@ -150,18 +151,27 @@ def _refitted(model: Model, members: np.ndarray, points: np.ndarray, normals: np
 
 
 def _final_model(model: Model, members: np.ndarray, points: np.ndarray, normals: np.ndarray, sensor: np.ndarray,
-                 cells: Cells, params: ExtractionParams, rng: np.random.Generator) -> Model:
-    """The model refitted to all of a primitive's inliers (along the rays, where :func:`_along_the_rays` says)."""
+                 cells: Cells, params: ExtractionParams, rng: np.random.Generator, sigma: np.ndarray,
+                 distance: np.ndarray) -> Model:
+    """The model refitted to all of a primitive's inliers: along the rays where :func:`_along_the_rays` says,
+    else orthogonally, with ``debiased`` less a cylinder's or sphere's bias under range noise (``sigma`` along
+    the rays, inliers within ``distance``)."""
     shape = SHAPE_REGISTRY[model.shape]
     member_points = points[members]
     fitted = _refitted(model, members, points, normals, params, rng)
-    if fitted is model:
-        return model
-    if fitted.shape != "plane" and _along_the_rays(params, cells.level[members]):
+    if fitted is model or fitted.shape == "plane":
+        return fitted
+    if _along_the_rays(params, cells.level[members]):
         along = _along_rays(fitted, member_points, sensor, rng)
         if shape.radius_ok(along, params) and \
                 _rms(along, member_points) <= _RAY_RMS_RATIO * _rms(fitted, member_points) + _EXACT_M:
             return along
+        return fitted
+    if params.curved_fit == "debiased":
+        debiased = _debiased(fitted, member_points, sensor, sigma[members], distance[members])
+        if shape.radius_ok(debiased, params) and \
+                _rms(debiased, member_points) <= _RAY_RMS_RATIO * _rms(fitted, member_points) + _EXACT_M:
+            return debiased
     return fitted
 
 
@@ -220,7 +230,7 @@ def _along_the_rays(params: ExtractionParams, level: np.ndarray) -> bool:
     (the bundled table top's mug: 3.92 cm orthogonally, 3.54 cm along the rays, 3.96 cm in PCL's
     example).
     """
-    if params.curved_fit == "auto":
+    if params.curved_fit in ("auto", "debiased"):
         return bool(np.median(level) > 0) if len(level) else False
     return params.curved_fit == "rays"
 
@@ -241,6 +251,24 @@ def _along_rays(model: Model, points: np.ndarray, sensor: np.ndarray, rng: np.ra
         return model
     return Model("cylinder", {"point": fit.point[None], "axis": fit.axis[None], "radius": np.array([fit.radius_m])},
                  np.array([True]))
+
+
+def _debiased(model: Model, points: np.ndarray, sensor: np.ndarray, sigma: np.ndarray,
+              distance: np.ndarray) -> Model:
+    """An orthogonal cylinder or sphere fit of ``points`` less its bias under range noise of ``sigma``, the
+    points within ``distance`` of it (:mod:`wba_rules.perception.fit_bias`)."""
+    if not (sigma > 0).any():
+        return model
+    if model.shape == "sphere":
+        sphere = debiased_sphere(SphereFit(model.scalar("center"), float(model.scalar("radius")), 0.0), points,
+                                 sensor, sigma, distance)
+        return Model("sphere", {"center": sphere.center[None], "radius": np.array([sphere.radius_m])},
+                     np.array([True]))
+    cylinder = debiased_cylinder(CylinderFit(model.scalar("point"), model.scalar("axis"),
+                                             float(model.scalar("radius")), 0.0), points, sensor, sigma,
+                                    distance)
+    return Model("cylinder", {"point": cylinder.point[None], "axis": cylinder.axis[None],
+                              "radius": np.array([cylinder.radius_m])}, np.array([True]))
 
 
 def _flat_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[Model, float] | None:
@@ -515,6 +543,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
             skipped.append(SkippedSegment(int(segment), left,
                                           f"{left} points left, not fewer than tau_max = {params.tau_max}"))
     clock["ransac"] = time.perf_counter()
+    along_rays = noise.along_rays(np.linalg.norm(points - sensor, axis=1))
     merged = []
     for group in merge_pieces(pieces, points, normals, params, rng, sensor, tol.distance_m, work.cells):
         largest = pieces[max(group, key=lambda k: len(pieces[k].members))]
@@ -524,7 +553,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
         merged.append(Piece(_refitted(largest.model, members, points, normals, params, rng), members,
                             largest.segment))
     final = [replace(piece, model=_final_model(piece.model, piece.members, points, normals, sensor, work.cells,
-                                               params, rng))
+                                               params, rng, along_rays, tol.distance_m))
              for piece in absorb_edges(merged, points, params, tol.distance_m, level)]
     final = claim_free_points(final, points, normals, params, tol.distance_m, level)
     for piece in final:

@@ -35,6 +35,13 @@ From sigma at a point's range follow, point by point:
   over. Quantisation counts as noise of step / sqrt(12) (a uniform error over one step), and
   step / sqrt(6) once :func:`dequantise` has added its own uniform draw over the step.
 
+The spread across a surface is not the noise along the rays: a surface seen at an angle phi
+from head-on shows the ray noise times cos phi, and the lower quartile falls on the surfaces
+seen most obliquely. ``auto`` also measures the ratio of the two (``ray_factor``, from the
+patches seen within 60 degrees of head-on, each divided by its cosine), which
+:meth:`NoiseModel.along_rays` applies where a fit simulates the sensor's noise
+(:mod:`wba_rules.perception.fit_bias`); the thresholds stay on sigma.
+
 With ``noise = "none"`` sigma is 0 and every threshold is the fixed parameter, as before a
 noise model existed.
 """
@@ -75,6 +82,11 @@ _MAX_NEIGHBOURS = 200
 _THINNED_MIN = 2 * _MAX_NEIGHBOURS
 _THINNED_LEVELS = 3
 _CELLS_PER_RADIUS = 2.5
+# The patches that measure the noise along the rays: seen within 60 degrees of head-on, at least this
+# many in a range band; and the factor is at most 2 (a patch seen at 60 degrees shows half of it).
+_HEAD_ON_COS = 0.5
+_MIN_HEAD_ON = 10
+_MAX_RAY_FACTOR = 2.0
 
 
 @dataclass(frozen=True)
@@ -83,7 +95,10 @@ class NoiseModel:
     sensor, and the depth step step(r) = step_per_m r^2 (0: depths are not quantised).
 
     ``source`` says where it came from: ``none``, ``fixed`` (given in metres), ``kinect``
-    (the published model) or ``auto`` (estimated from the cloud).
+    (the published model) or ``auto`` (estimated from the cloud). ``ray_factor`` is the noise
+    along the rays over sigma: ``auto`` measures the spread across surfaces, and a surface seen
+    obliquely shows less of its noise along the rays than one seen head-on (1 when the model
+    is the noise along the rays already).
     """
 
     sigma0_m: float
@@ -91,6 +106,7 @@ class NoiseModel:
     source: str
     step_per_m: float = 0.0
     dithered: bool = False
+    ray_factor: float = 1.0
 
     def sigma(self, range_m: np.ndarray) -> np.ndarray:
         return np.sqrt(self.sigma0_m**2 + (self.quadratic_per_m * np.asarray(range_m, dtype=np.float64) ** 2) ** 2)
@@ -103,10 +119,15 @@ class NoiseModel:
         step), twice that once :func:`dequantise` has added its own uniform draw over the step."""
         return _quantisation_variance(self.step_per_m, self.dithered, range_m)
 
+    def along_rays(self, range_m: np.ndarray) -> np.ndarray:
+        """The noise along the rays at ``range_m``: sigma times ``ray_factor``, and the depth steps' share."""
+        return np.sqrt((self.ray_factor * self.sigma(range_m)) ** 2 + self.quantisation_variance(range_m))
+
     def as_parameters(self) -> dict[str, float | str | bool]:
         """The values used, as the output's parameters record them."""
         return {"noise_sigma0_m": self.sigma0_m, "noise_quadratic_per_m": self.quadratic_per_m,
-                "noise_step_per_m": self.step_per_m, "noise_source": self.source, "noise_dithered": self.dithered}
+                "noise_step_per_m": self.step_per_m, "noise_source": self.source, "noise_dithered": self.dithered,
+                "noise_ray_factor": self.ray_factor}
 
 
 def _quantisation_variance(step_per_m: float, dithered: bool, range_m: np.ndarray) -> np.ndarray:
@@ -201,9 +222,9 @@ class _Thinned:
 
 
 def _spreads(points: np.ndarray, balls: np.ndarray, starts: np.ndarray, lengths: np.ndarray,
-             rng: np.random.Generator) -> np.ndarray:
-    """The spread about its least-squares plane of each ball's patch (NaN with too few points); the balls
-    as :meth:`_Thinned.balls` gives them.
+             rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """The spread about its least-squares plane of each ball's patch (NaN with too few points), and that
+    plane's unit normal; the balls as :meth:`_Thinned.balls` gives them.
 
     Up to ``_MAX_NEIGHBOURS`` points of a ball are used, not the nearest ones, whose ball would
     shrink into the slab of a noisy surface and see less than its depth: an evenly strided
@@ -224,7 +245,9 @@ def _spreads(points: np.ndarray, balls: np.ndarray, starts: np.ndarray, lengths:
     # a batched matrix product: five times faster than the same sum as an einsum
     covariance = np.matmul(centred.transpose(0, 2, 1), centred) / count[:, None, None]
     spread = np.sqrt(np.maximum(np.linalg.eigvalsh(covariance)[:, 0], 0.0))
-    return np.where(found.sum(axis=1) >= _MIN_PATCH_POINTS, spread, np.nan)
+    # the normals from their own call: eigh's eigenvalues can differ from eigvalsh's in the last bit
+    normal = np.linalg.eigh(covariance)[1][:, :, 0]
+    return np.where(found.sum(axis=1) >= _MIN_PATCH_POINTS, spread, np.nan), normal
 
 
 def estimate_noise(points: np.ndarray, sensor: np.ndarray, rng: np.random.Generator | None = None, *,
@@ -247,23 +270,26 @@ def estimate_noise(points: np.ndarray, sensor: np.ndarray, rng: np.random.Genera
     radius = np.full(len(queries), _PATCH_M)
     balls, starts, lengths = search.balls(queries, radius)
     density = lengths / _PATCH_M**2  # points per m^2 of patch
-    spread = _spreads(points, balls, starts, lengths, rng)
+    spread, normal = _spreads(points, balls, starts, lengths, rng)
     for _ in range(2):
         wide = np.flatnonzero(spread > radius / 10)
         if not len(wide):
             break
         radius[wide] = np.minimum(10 * spread[wide], _MAX_PATCH_M)
-        spread[wide] = _spreads(points, *search.balls(queries[wide], radius[wide], density[wide] * radius[wide] ** 2),
-                                rng)
+        spread[wide], normal[wide] = _spreads(points, *search.balls(queries[wide], radius[wide],
+                                                                    density[wide] * radius[wide] ** 2), rng)
     measured = np.isfinite(spread)
     if measured.sum() < _RANGE_BANDS:
         return NoiseModel(0.0, 0.0, "auto")
-    spread, queries = spread[measured], queries[measured]
-    ranges = np.linalg.norm(points[queries] - sensor, axis=1)
+    spread, queries, normal = spread[measured], queries[measured], normal[measured]
+    rays = points[queries] - sensor
+    ranges = np.linalg.norm(rays, axis=1)
+    facing = np.abs(np.einsum("ij,ij->i", normal, rays)) / np.maximum(ranges, 1e-12)
     edges = np.quantile(ranges, np.linspace(0.0, 1.0, _RANGE_BANDS + 1))
     band = np.clip(np.searchsorted(edges, ranges, side="right") - 1, 0, _RANGE_BANDS - 1)
     r = np.array([np.median(ranges[band == b]) for b in range(_RANGE_BANDS) if (band == b).any()])
     s = np.array([np.quantile(spread[band == b], _BAND_QUANTILE) for b in range(_RANGE_BANDS) if (band == b).any()])
+    factor = _ray_factor(spread, facing, band, step_per_m, dithered, ranges)
     # sigma^2 = a + b r^4, both terms non-negative: least squares, then the better of the
     # one-term fits when a coefficient comes out negative
     variance = np.maximum(s**2 - _quantisation_variance(step_per_m, dithered, r), 0.0)
@@ -274,7 +300,32 @@ def estimate_noise(points: np.ndarray, sensor: np.ndarray, rng: np.random.Genera
         only_a = (float(np.mean(s**2)), 0.0)
         only_b = (0.0, float(max((r**4) @ s**2 / max((r**4) @ (r**4), 1e-300), 0.0)))
         a, b = min((only_a, only_b), key=lambda ab: float(np.sum((ab[0] + ab[1] * r**4 - s**2) ** 2)))
-    return NoiseModel(float(np.sqrt(a)), float(np.sqrt(b)), "auto")
+    return NoiseModel(float(np.sqrt(a)), float(np.sqrt(b)), "auto", ray_factor=factor)
+
+
+def _ray_factor(spread: np.ndarray, facing: np.ndarray, band: np.ndarray, step_per_m: float, dithered: bool,
+                ranges: np.ndarray) -> float:
+    """The noise along the rays over the noise across the surfaces, as the patches measure them.
+
+    A depth sensor's noise is along its rays, so a patch whose normal makes an angle phi with
+    its ray spreads by sigma cos phi across its plane: the band's lower quartile, which sigma
+    is fitted to, falls on the patches seen most obliquely (a floor toward the horizon). Divided
+    by cos phi, the patches seen within 60 degrees of head-on measure the noise along the rays;
+    the factor is the median over the bands of the ratio of the two lower quartiles, between 1
+    and 2. The depth steps' share is taken out of both first.
+    """
+    quantisation = _quantisation_variance(step_per_m, dithered, ranges)
+    across = np.sqrt(np.maximum(spread**2 - quantisation, 0.0))
+    along = across / np.maximum(facing, 1e-12)
+    ratios = []
+    for b in np.unique(band):
+        head_on = (band == b) & (facing >= _HEAD_ON_COS)
+        if head_on.sum() < _MIN_HEAD_ON:
+            continue
+        base = float(np.quantile(across[band == b], _BAND_QUANTILE))
+        if base > 0:
+            ratios.append(float(np.quantile(along[head_on], _BAND_QUANTILE)) / base)
+    return float(np.clip(np.median(ratios), 1.0, _MAX_RAY_FACTOR)) if ratios else 1.0
 
 
 @dataclass(frozen=True, eq=False)

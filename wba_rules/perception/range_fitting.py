@@ -39,7 +39,7 @@ from scipy.optimize import least_squares
 
 from wba_rules.perception.fitting import CylinderFit, SphereFit, axis_distances, check_points, cylinder_pose
 
-__all__ = ["sphere_along_rays", "cylinder_along_rays"]
+__all__ = ["sphere_along_rays", "cylinder_along_rays", "sphere_ranges", "cylinder_ranges"]
 
 _TOLERANCES = {"xtol": 1e-8, "ftol": 1e-8, "gtol": 1e-8, "max_nfev": 200}
 _MAX_RADIUS_CHANGE = 2.0
@@ -62,6 +62,35 @@ def _near_root(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     """The smaller root t of a t^2 + b t + c = 0, its discriminant clipped at zero (a ray that
     misses: the t of its closest approach)."""
     return (-b - np.sqrt(np.maximum(b * b - 4.0 * a * c, 0.0))) / (2.0 * np.maximum(a, 1e-300))
+
+
+def _sphere_quadratic(center: np.ndarray, radius: float, eye: np.ndarray, rays: np.ndarray):
+    w = eye - center
+    return np.ones(len(rays)), 2.0 * rays @ w, w @ w - radius * radius
+
+
+def _cylinder_quadratic(point: np.ndarray, axis: np.ndarray, radius: float, eye: np.ndarray, rays: np.ndarray):
+    across = rays - np.outer(rays @ axis, axis)
+    w = eye - point
+    w = w - (w @ axis) * axis
+    return np.einsum("ij,ij->i", across, across), 2.0 * across @ w, w @ w - radius * radius
+
+
+def _ranges(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return _near_root(a, b, c), b * b - 4.0 * a * c > 0.0
+
+
+def sphere_ranges(center: np.ndarray, radius: float, eye: np.ndarray,
+                  rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The range along each unit ray from ``eye`` to the sphere's near surface (where a ray misses,
+    to its closest approach), and whether the ray meets the sphere."""
+    return _ranges(*_sphere_quadratic(center, radius, eye, rays))
+
+
+def cylinder_ranges(point: np.ndarray, axis: np.ndarray, radius: float, eye: np.ndarray,
+                    rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """As :func:`sphere_ranges`, for the cylinder through ``point`` along unit ``axis``."""
+    return _ranges(*_cylinder_quadratic(point, axis, radius, eye, rays))
 
 
 def _noise_scale(orthogonal: np.ndarray) -> float:
@@ -103,9 +132,7 @@ def sphere_along_rays(points: np.ndarray, sensor: np.ndarray, start: SphereFit) 
     points, origin, rays, ranges, eye = prepared
 
     def residual(x: np.ndarray) -> np.ndarray:
-        center, radius = x[:3], x[3]
-        w = eye - center
-        return ranges - _near_root(np.ones(len(rays)), 2.0 * rays @ w, w @ w - radius * radius)
+        return ranges - _near_root(*_sphere_quadratic(x[:3], x[3], eye, rays))
 
     x = _refine(residual, np.append(start.center - origin, start.radius_m), np.full(4, max(start.radius_m, 1e-6)),
                 np.linalg.norm(points - start.center, axis=1) - start.radius_m)
@@ -130,11 +157,7 @@ def cylinder_along_rays(points: np.ndarray, sensor: np.ndarray, start: CylinderF
 
     def residual(x: np.ndarray) -> np.ndarray:
         point, axis = model(x)
-        radius = x[4]
-        across = rays - np.outer(rays @ axis, axis)
-        w = eye - point
-        w = w - (w @ axis) * axis
-        return ranges - _near_root(np.einsum("ij,ij->i", across, across), 2.0 * across @ w, w @ w - radius * radius)
+        return ranges - _near_root(*_cylinder_quadratic(point, axis, x[4], eye, rays))
 
     size = max(start.radius_m, 1e-6)
     x = _refine(residual, np.array([0.0, 0.0, 0.0, 0.0, start.radius_m]), np.array([0.1, 0.1, size, size, size]),
