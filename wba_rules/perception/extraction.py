@@ -151,11 +151,11 @@ def _refitted(model: Model, members: np.ndarray, points: np.ndarray, normals: np
 
 
 def _final_model(model: Model, members: np.ndarray, points: np.ndarray, normals: np.ndarray, sensor: np.ndarray,
-                 cells: Cells, params: ExtractionParams, rng: np.random.Generator, sigma: np.ndarray,
+                 cells: Cells, params: ExtractionParams, rng: np.random.Generator, sigma: np.ndarray | None,
                  distance: np.ndarray) -> Model:
     """The model refitted to all of a primitive's inliers: along the rays where :func:`_along_the_rays` says,
-    else orthogonally, with ``debiased`` less a cylinder's or sphere's bias under range noise (``sigma`` along
-    the rays, inliers within ``distance``)."""
+    else orthogonally, less a cylinder's or sphere's bias under range noise where ``sigma`` gives the noise
+    along the rays (``curved_fit="debiased"``; the inliers within ``distance``)."""
     shape = SHAPE_REGISTRY[model.shape]
     member_points = points[members]
     fitted = _refitted(model, members, points, normals, params, rng)
@@ -167,7 +167,7 @@ def _final_model(model: Model, members: np.ndarray, points: np.ndarray, normals:
                 _rms(along, member_points) <= _RAY_RMS_RATIO * _rms(fitted, member_points) + _EXACT_M:
             return along
         return fitted
-    if params.curved_fit == "debiased":
+    if sigma is not None:
         debiased = _debiased(fitted, member_points, sensor, sigma[members], distance[members])
         if shape.radius_ok(debiased, params) and \
                 _rms(debiased, member_points) <= _RAY_RMS_RATIO * _rms(fitted, member_points) + _EXACT_M:
@@ -543,7 +543,9 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
             skipped.append(SkippedSegment(int(segment), left,
                                           f"{left} points left, not fewer than tau_max = {params.tau_max}"))
     clock["ransac"] = time.perf_counter()
-    along_rays = noise.along_rays(np.linalg.norm(points - sensor, axis=1))
+    # the noise along each ray, for the debiased fits only
+    along_rays = noise.along_rays(np.linalg.norm(points - sensor, axis=1)) if params.curved_fit == "debiased" \
+        else None
     merged = []
     for group in merge_pieces(pieces, points, normals, params, rng, sensor, tol.distance_m, work.cells):
         largest = pieces[max(group, key=lambda k: len(pieces[k].members))]
