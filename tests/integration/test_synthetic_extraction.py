@@ -10,6 +10,7 @@ import pytest
 from wba_rules import CloudError, DegenerateGeometryError, ExtractionParams, extract_primitives
 from wba_rules.input import cloud_from_array, world_frame
 from wba_rules.perception.evaluation import match_primitives
+from wba_rules.perception.fitting import fit_cylinder
 from wba_rules.perception.records import PrimitivesDocument
 from wba_rules.perception.synthetic import KINECT, PinholeCamera, make_room, make_scene
 
@@ -112,6 +113,30 @@ def test_on_a_sparse_room_the_debiased_fit_gives_the_pole_its_radius_back(seed):
     # the default leaves the voxels' fits orthogonal
     assert PrimitivesDocument.from_extraction(found["auto"]).to_json()["primitives"] == \
         PrimitivesDocument.from_extraction(found["orthogonal"]).to_json()["primitives"]
+
+
+@pytest.mark.parametrize("seed", [1, 3])
+def test_a_pipe_against_a_box_is_debiased_without_the_box_front_points_it_took(seed):
+    # The pipe lies on the floor against the box front; along the contact lines the surfaces are tangent, so
+    # points of the box front and the floor lie on the pipe within the noise and its round takes some. They
+    # sit at the edge of its visible arc and make its orthogonal fit 3-7% larger than that of its own points;
+    # the debiased fit, which models range noise alone, is fitted without them, and comes within 2%.
+    camera = PinholeCamera(366, 274, KINECT.fx * 366 / 640, KINECT.fy * 366 / 640, 182.5, 136.5)
+    scene = make_room(seed, noise_m=0.010, camera=camera, min_truth_points=33)
+    cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
+    found = extract_primitives(cloud, ExtractionParams(curved_fit="debiased"),
+                               frame=world_frame(cloud, up=[0, 0, 1]), rng=0)
+    pipe = next(k for k, t in enumerate(scene.truths) if t.name == "pipe")
+    match = match_primitives(found.primitives, scene.truths, scene.labels).matches[pipe]
+    primitive = next(p for p in found.primitives if p.id == match.primitive)
+    inliers = np.asarray(primitive.inlier_indices)
+    truth = scene.truths[pipe].model
+    start = (truth["point"], truth["axis"], truth["radius"])
+    own = fit_cylinder(scene.points[inliers[scene.labels[inliers] == pipe]], init=start)
+    everything = fit_cylinder(scene.points[inliers], init=start)
+    assert (scene.labels[inliers] != pipe).sum() >= 20  # the contact lines' points are among its inliers,
+    assert everything.radius_m > own.radius_m * 1.03  # and they move an orthogonal fit
+    assert primitive.radius == pytest.approx(truth["radius"], rel=0.02)
 
 
 def test_a_fit_along_the_rays_that_leaves_its_points_is_refused(monkeypatch):

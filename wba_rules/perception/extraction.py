@@ -23,6 +23,7 @@ from wba_rules.input.frames import WorldFrame, world_frame
 from wba_rules.perception.cells import Cells
 from wba_rules.perception.claiming import claim_free_points
 from wba_rules.perception.clustering import euclidean_clusters
+from wba_rules.perception.contact import fitted_members
 from wba_rules.perception.fit_bias import debiased_cylinder, debiased_sphere
 from wba_rules.perception.fitting import CylinderFit, SphereFit, check_points, fit_plane
 from wba_rules.perception.floor import find_floor, plane_height, translated
@@ -153,7 +154,8 @@ def _refitted(model: Model, members: np.ndarray, points: np.ndarray, normals: np
 def _final_model(model: Model, members: np.ndarray, points: np.ndarray, normals: np.ndarray, sensor: np.ndarray,
                  cells: Cells, params: ExtractionParams, rng: np.random.Generator, sigma: np.ndarray | None,
                  distance: np.ndarray) -> Model:
-    """The model refitted to all of a primitive's inliers: along the rays where :func:`_along_the_rays` says,
+    """The model refitted to ``members`` (a primitive's inliers; for the debiased fits, less those a curved one
+    shares with a plane it touches): along the rays where :func:`_along_the_rays` says,
     else orthogonally, less a cylinder's or sphere's bias under range noise where ``sigma`` gives the noise
     along the rays (``curved_fit="debiased"``; the inliers within ``distance``)."""
     shape = SHAPE_REGISTRY[model.shape]
@@ -554,9 +556,14 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
         # comes from a sample of what the round found, and a face's piece can lean by 15 degrees
         merged.append(Piece(_refitted(largest.model, members, points, normals, params, rng), members,
                             largest.segment))
-    final = [replace(piece, model=_final_model(piece.model, piece.members, points, normals, sensor, work.cells,
+    kept = absorb_edges(merged, points, params, tol.distance_m, level)
+    # the debiased fits model range noise alone: a curved model is fitted there without the points it shares
+    # with a plane it touches (wba_rules.perception.contact), which are no range noise
+    fitted_to = fitted_members(kept, points, params, tol.distance_m, level) if along_rays is not None else \
+        [piece.members for piece in kept]
+    final = [replace(piece, model=_final_model(piece.model, fit_on, points, normals, sensor, work.cells,
                                                params, rng, along_rays, tol.distance_m))
-             for piece in absorb_edges(merged, points, params, tol.distance_m, level)]
+             for piece, fit_on in zip(kept, fitted_to)]
     final = claim_free_points(final, points, normals, params, tol.distance_m, level)
     for piece in final:
         primitives.append(_build_primitive(piece.model, piece.members, points, normals, sensor, work.cells, cloud,
