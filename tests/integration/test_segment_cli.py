@@ -102,3 +102,29 @@ def test_extract_records_the_noise_model_it_used(room, tmp_path):
     parameters = json.loads(fixed.read_text())["parameters"]
     assert (parameters["noise_sigma0_m"], parameters["noise_quadratic_per_m"], parameters["noise_source"]) == \
         (0.004, 0.0, "fixed")
+
+
+def test_extract_with_debiased_fits_records_them_and_the_noise_along_the_rays(room, tmp_path):
+    _, path = room
+    default, debiased = tmp_path / "default.json", tmp_path / "debiased.json"
+    assert main(["extract", str(path), "--up", "0,0,1", "-o", str(default)]) == 0
+    assert main(["extract", str(path), "--up", "0,0,1", "--curved-fit", "debiased", "-o", str(debiased)]) == 0
+    first, second = json.loads(default.read_text()), json.loads(debiased.read_text())
+    assert second["parameters"]["curved_fit"] == "debiased"
+    # the room's noise is along the rays: seen obliquely, its floor spreads less across itself than that
+    assert 1.0 < second["parameters"]["noise_ray_factor"] <= 2.0
+    assert second["parameters"]["noise_ray_factor"] == first["parameters"]["noise_ray_factor"]
+    radii = [(a["radius"], b["radius"]) for a, b in zip(first["primitives"], second["primitives"])
+             if a["type"] != "plane" and a["type"] == b["type"]]
+    assert radii and any(abs(a - b) > 1e-6 for a, b in radii)
+    # planes are fitted the same way either way
+    assert [p for p in first["primitives"] if p["type"] == "plane"] == \
+        [p for p in second["primitives"] if p["type"] == "plane"]
+
+
+def test_an_unknown_curved_fit_exits_2_with_one_line(room, tmp_path, capsys):
+    _, path = room
+    assert main(["extract", str(path), "--curved-fit", "unbiased", "-o", str(tmp_path / "p.json")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "curved" in err[0]
+    assert list(tmp_path.iterdir()) == []

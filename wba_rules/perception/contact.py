@@ -11,8 +11,10 @@ floor with its 1,053, and its orthogonal fit came 5.50 cm, against 5.13 cm from 
 A member of a curved primitive is *shared* when it lies within the inlier distance of the
 surface of a plane primitive it touches, and is linked to a point of that plane (within the
 clustering's link distance) through members that lie on that surface too: the band along a
-contact line can be wider than one link. The shared points stay members (they are on the primitive too); the model is fitted to
-the others, as long as they are at least half of the members.
+contact line can be wider than one link. The shared points stay members (they are on the
+primitive too); the model is fitted to the others, as long as they are at least half of the
+members. :func:`~wba_rules.perception.extraction.extract_primitives` does this for the debiased
+fits (``curved_fit="debiased"``), whose bias model is range noise alone.
 """
 
 from __future__ import annotations

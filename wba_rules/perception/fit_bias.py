@@ -161,10 +161,10 @@ def _fit_cylinder(points: np.ndarray, start: _Surface) -> _Surface:
     return _Surface(point, fit.radius_m, start.axis)
 
 
-_SPHERE = _Shape(_sphere_rays, lambda s, sensor, rays: sphere_ranges(s.center, s.radius, sensor, rays)[0], _fit_sphere,
+_SPHERE = _Shape(_sphere_rays, lambda s, sensor, rays: sphere_ranges(s.center, s.radius, sensor, rays), _fit_sphere,
                  lambda s, p: np.abs(np.linalg.norm(p - s.center, axis=1) - s.radius), _sphere_silhouette)
 _CYLINDER = _Shape(_cylinder_rays,
-                   lambda s, sensor, rays: cylinder_ranges(s.center, s.axis, s.radius, sensor, rays)[0],
+                   lambda s, sensor, rays: cylinder_ranges(s.center, s.axis, s.radius, sensor, rays),
                    _fit_cylinder, lambda s, p: np.abs(axis_distances(p, s.center, s.axis) - s.radius),
                    _cylinder_silhouette)
 

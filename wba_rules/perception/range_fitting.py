@@ -76,21 +76,16 @@ def _cylinder_quadratic(point: np.ndarray, axis: np.ndarray, radius: float, eye:
     return np.einsum("ij,ij->i", across, across), 2.0 * across @ w, w @ w - radius * radius
 
 
-def _ranges(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    return _near_root(a, b, c), b * b - 4.0 * a * c > 0.0
-
-
-def sphere_ranges(center: np.ndarray, radius: float, eye: np.ndarray,
-                  rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def sphere_ranges(center: np.ndarray, radius: float, eye: np.ndarray, rays: np.ndarray) -> np.ndarray:
     """The range along each unit ray from ``eye`` to the sphere's near surface (where a ray misses,
-    to its closest approach), and whether the ray meets the sphere."""
-    return _ranges(*_sphere_quadratic(center, radius, eye, rays))
+    to its closest approach)."""
+    return _near_root(*_sphere_quadratic(center, radius, eye, rays))
 
 
 def cylinder_ranges(point: np.ndarray, axis: np.ndarray, radius: float, eye: np.ndarray,
-                    rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                    rays: np.ndarray) -> np.ndarray:
     """As :func:`sphere_ranges`, for the cylinder through ``point`` along unit ``axis``."""
-    return _ranges(*_cylinder_quadratic(point, axis, radius, eye, rays))
+    return _near_root(*_cylinder_quadratic(point, axis, radius, eye, rays))
 
 
 def _noise_scale(orthogonal: np.ndarray) -> float:
