@@ -149,3 +149,15 @@ def test_the_rays_are_turned_to_the_silhouette_only_on_a_side_that_reaches_it():
     bearing = np.arctan2(turned[free, 0], turned[free, 1])
     assert -bearing.min() == pytest.approx(silhouette, rel=1e-9)
     assert np.allclose(np.linalg.norm(turned, axis=1), 1.0) and np.allclose(turned[:, 2], rays[:, 2])
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_noise_given_twice_too_large_is_scaled_down_to_the_points_spread(seed):
+    # The simulated points then spread about their fit twice as far as the data about theirs, and the next
+    # round's noise is scaled down to match: the correction comes out near the true noise's, not four times it
+    # (without the scaling, 2.4-4.2% larger here).
+    points, _, _ = seen_cylinder(np.random.default_rng(seed), 0.035, 2.5, 0.010)
+    fit = fit_cylinder(points, init=(*POLE, 0.035))
+    true_noise = debiased_cylinder(fit, points, SENSOR, 0.010).radius_m
+    overstated = debiased_cylinder(fit, points, SENSOR, 0.020).radius_m
+    assert true_noise <= overstated < true_noise + 0.025 * 0.035
