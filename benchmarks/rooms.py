@@ -31,9 +31,13 @@ import numpy as np
 import wba_rules
 from wba_rules.input import cloud_from_array, world_frame
 from wba_rules.perception.evaluation import Score, match_primitives
+from wba_rules.params import describe_params
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.synthetic import KINECT, NOISE_MODELS, PinholeCamera, make_room, points_in_camera
 
+# ExtractionParams.curved_fit's values, from the parameter itself
+CURVED_FITS = next(spec["constraint"].values for spec in describe_params(ExtractionParams)
+                   if spec["name"] == "curved_fit")
 HEADERS = ["noise", "segments", "cells", "seed", "rng", "noise mm", "points", "truths", "primitives", "found", "recall",
            "precision", "strict", "on parts", "radius err %", "time s"]
 
@@ -123,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--pixels", default="640x480", metavar="WxH",
                         help="the camera's image size, the Kinect's field of view (default 640x480: about 3e5 points; "
                              "366x274: 1e5; 1280x800: 1e6); min_truth_points scales with it")
-    parser.add_argument("--curved-fit", choices=["auto", "orthogonal", "rays", "debiased"], default="auto",
+    parser.add_argument("--curved-fit", choices=CURVED_FITS, default="auto",
                         help="ExtractionParams.curved_fit of our runs (default auto, the default)")
     parser.add_argument("--cgal", action="store_true", help="also run CGAL's efficient_RANSAC (benchmarks/"
                         "extraction.py's baseline, the 'bench' extra) on each scene, side by side")

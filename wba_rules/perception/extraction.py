@@ -164,16 +164,16 @@ def _final_model(model: Model, members: np.ndarray, points: np.ndarray, normals:
     if fitted is model or fitted.shape == "plane":
         return fitted
     if _along_the_rays(params, cells.level[members]):
-        along = _along_rays(fitted, member_points, sensor, rng)
-        if shape.radius_ok(along, params) and \
-                _rms(along, member_points) <= _RAY_RMS_RATIO * _rms(fitted, member_points) + _EXACT_M:
-            return along
+        refined = _along_rays(fitted, member_points, sensor, rng)
+    elif sigma is not None:
+        refined = _debiased(fitted, member_points, sensor, sigma[members], distance[members])
+    else:
         return fitted
-    if sigma is not None:
-        debiased = _debiased(fitted, member_points, sensor, sigma[members], distance[members])
-        if shape.radius_ok(debiased, params) and \
-                _rms(debiased, member_points) <= _RAY_RMS_RATIO * _rms(fitted, member_points) + _EXACT_M:
-            return debiased
+    # a refinement that leaves the radius bounds, or the points farther from its surface than the
+    # orthogonal fit by more than _RAY_RMS_RATIO, has not found their surface
+    if shape.radius_ok(refined, params) and \
+            _rms(refined, member_points) <= _RAY_RMS_RATIO * _rms(fitted, member_points) + _EXACT_M:
+        return refined
     return fitted
 
 
@@ -237,22 +237,31 @@ def _along_the_rays(params: ExtractionParams, level: np.ndarray) -> bool:
     return params.curved_fit == "rays"
 
 
+def _curved_fit(model: Model) -> SphereFit | CylinderFit:
+    """A sphere or cylinder model as the fitting modules take it (rms unknown: 0)."""
+    if model.shape == "sphere":
+        return SphereFit(model.scalar("center"), float(model.scalar("radius")), 0.0)
+    return CylinderFit(model.scalar("point"), model.scalar("axis"), float(model.scalar("radius")), 0.0)
+
+
+def _curved_model(fit: SphereFit | CylinderFit) -> Model:
+    """The model of a sphere or cylinder fit."""
+    if isinstance(fit, SphereFit):
+        return Model("sphere", {"center": fit.center[None], "radius": np.array([fit.radius_m])}, np.array([True]))
+    return Model("cylinder", {"point": fit.point[None], "axis": fit.axis[None], "radius": np.array([fit.radius_m])},
+                 np.array([True]))
+
+
 def _along_rays(model: Model, points: np.ndarray, sensor: np.ndarray, rng: np.random.Generator) -> Model:
     """A cylinder or sphere refitted to (a random ``_RAY_FIT_POINTS`` of) ``points`` by their range
     errors along the rays from ``sensor`` (:mod:`wba_rules.perception.range_fitting`)."""
     if len(points) > _RAY_FIT_POINTS:
         points = points[rng.choice(len(points), _RAY_FIT_POINTS, replace=False)]
+    along = sphere_along_rays if model.shape == "sphere" else cylinder_along_rays
     try:
-        if model.shape == "sphere":
-            start = SphereFit(model.scalar("center"), float(model.scalar("radius")), 0.0)
-            fit = sphere_along_rays(points, sensor, start)
-            return Model("sphere", {"center": fit.center[None], "radius": np.array([fit.radius_m])}, np.array([True]))
-        start = CylinderFit(model.scalar("point"), model.scalar("axis"), float(model.scalar("radius")), 0.0)
-        fit = cylinder_along_rays(points, sensor, start)
+        return _curved_model(along(points, sensor, _curved_fit(model)))
     except DegenerateGeometryError:
         return model
-    return Model("cylinder", {"point": fit.point[None], "axis": fit.axis[None], "radius": np.array([fit.radius_m])},
-                 np.array([True]))
 
 
 def _debiased(model: Model, points: np.ndarray, sensor: np.ndarray, sigma: np.ndarray,
@@ -261,16 +270,8 @@ def _debiased(model: Model, points: np.ndarray, sensor: np.ndarray, sigma: np.nd
     points within ``distance`` of it (:mod:`wba_rules.perception.fit_bias`)."""
     if not (sigma > 0).any():
         return model
-    if model.shape == "sphere":
-        sphere = debiased_sphere(SphereFit(model.scalar("center"), float(model.scalar("radius")), 0.0), points,
-                                 sensor, sigma, distance)
-        return Model("sphere", {"center": sphere.center[None], "radius": np.array([sphere.radius_m])},
-                     np.array([True]))
-    cylinder = debiased_cylinder(CylinderFit(model.scalar("point"), model.scalar("axis"),
-                                             float(model.scalar("radius")), 0.0), points, sensor, sigma,
-                                    distance)
-    return Model("cylinder", {"point": cylinder.point[None], "axis": cylinder.axis[None],
-                              "radius": np.array([cylinder.radius_m])}, np.array([True]))
+    debiased = debiased_sphere if model.shape == "sphere" else debiased_cylinder
+    return _curved_model(debiased(_curved_fit(model), points, sensor, sigma, distance))
 
 
 def _flat_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[Model, float] | None:
