@@ -110,7 +110,8 @@ def main(argv: list[str] | None = None) -> int:
             for row in rounds_on(seed, args.noise_mm / 1e3, args.pixels, rng, args.truth):
                 rows.append(row)
                 print(f"| {row['seed']} | {row['rng']} | {row['winner']} "
-                      f"| {row['radius_cm']:.1f} ({row['truth_cm']:.1f}) | {row['inliers']} | {row['within']} | {row['true_inliers']} | {row['true_within']} "
+                      f"| {row['radius_cm']:.1f} ({row['truth_cm']:.1f}) | {row['inliers']} | {row['within']} "
+                      f"| {row['true_inliers']} | {row['true_within']} "
                       f"| {row['cost_ratio']:.2f} |")
     for shape in ("sphere", "cylinder"):
         won = [r for r in rows if r["winner"] == shape]
