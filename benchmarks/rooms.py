@@ -99,6 +99,32 @@ def run_scene(seed: int, noise_m: float, noise_model: str, setting: str, segment
     return row, score
 
 
+def radius_errors(runs: list[tuple[object, Score]]) -> dict[str, list[float]]:
+    """The relative radius error of each cylinder and sphere found over ``runs`` ((scene, score) pairs), by the
+    truth's name."""
+    errors: dict[str, list[float]] = {}
+    for scene, score in runs:
+        for m in score.matches:
+            if m.found and m.radius_error_m is not None:
+                truth = scene.truths[m.truth]
+                errors.setdefault(truth.name, []).append(m.radius_error_m / truth.model["radius"])
+    return errors
+
+
+def noise_summary(runs: list[tuple[object, Score]]) -> str:
+    """Recall, precision and the pooled median radius error of one setting at one noise level."""
+    errors = radius_errors(runs)
+    pooled = [e for values in errors.values() for e in values]
+    line = (f"mean recall {statistics.mean(s.recall for _, s in runs):.2f}, mean precision "
+            f"{statistics.mean(s.precision for _, s in runs):.2f}")
+    if pooled:
+        by_truth = ", ".join(f"{name} {100 * statistics.median(v):.1f}% (max {100 * max(v):.1f}%)"
+                             for name, v in sorted(errors.items()))
+        line += (f"; median radius error over the {len(pooled)} cylinders and spheres found "
+                 f"{100 * statistics.median(pooled):.1f}% (by truth: {by_truth})")
+    return line
+
+
 def text_table(rows: list[list[str]]) -> str:
     widths = [max(len(h), *(len(r[k]) for r in rows)) for k, h in enumerate(HEADERS)]
     lines = [HEADERS, ["-" * w for w in widths], *rows]
@@ -149,6 +175,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{args.curved_fit}; extract_primitives defaults but noise, frame given (identity, or the camera's "
           f"pose when quantised), rng {' '.join(map(str, args.rng))}\n", flush=True)
     rows, scores = [], {}
+    by_noise: dict[str, dict[float, list[tuple[object, Score]]]] = {}  # per setting, per noise: (scene, score)
     missed: dict[str, dict[str, list[str]]] = {}  # per setting, per truth: the scenes that missed it
     started = time.perf_counter()
     for setting, segmentation, cells in itertools.product(args.noise, args.segmentation, args.cells):
@@ -163,6 +190,7 @@ def main(argv: list[str] | None = None) -> int:
                                            args.depth_step_per_m, camera, args.curved_fit, cells, rng, room)
                     rows.append(row)
                     scores.setdefault(name, []).append(score)
+                    by_noise.setdefault(name, {}).setdefault(noise_mm, []).append((room[0], score))
                     for match in score.matches:
                         if not match.found:
                             missed.setdefault(name, {}).setdefault(room[0].truths[match.truth].name, []).append(
@@ -186,6 +214,7 @@ def main(argv: list[str] | None = None) -> int:
                              str(run.score.on_parts), radius_error_percent(run.score, scene),
                              f"{run.seconds:.1f}"])
                 scores.setdefault("CGAL efficient_RANSAC", []).append(run.score)
+                by_noise.setdefault("CGAL efficient_RANSAC", {}).setdefault(noise_mm, []).append((scene, run.score))
     print(text_table(rows))
     print()
     for setting, found in scores.items():
@@ -193,6 +222,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{statistics.mean(s.precision for s in found):.2f} over {len(found)} runs (rooms x extraction seeds)")
         for truth, runs in sorted(missed.get(setting, {}).items(), key=lambda kv: (-len(kv[1]), kv[0])):
             print(f"  missed {truth}: {len(runs)} of {len(found)} runs (seed/rng/mm: {', '.join(runs)})")
+        for noise_mm, runs in by_noise.get(setting, {}).items():
+            print(f"  at {noise_mm:g} mm ({len(runs)} runs): {noise_summary(runs)}")
     print("radius err %: the median relative radius error of the cylinders and spheres found in a scene")
     print("'on parts': primitives fitted to a part of the scene (a pipe's end, the mug's top), not scored; 'strict': "
           "the precision with them counted as errors")
