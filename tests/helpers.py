@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import importlib.util
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -186,3 +188,16 @@ def random_primitive_table(rng: np.random.Generator, kinds: np.ndarray, scene: s
             "length": np.where(cylinder, rng.uniform(0.01, length_max_m, size), np.nan),
             "area": np.exp(rng.uniform(np.log(1e-3), np.log(area_max_m2), size)), "rms": rng.uniform(0, 0.03, size),
             "coverage": rng.uniform(0, 1, size)}
+
+
+def load_benchmark(name: str):
+    """The module of ``benchmarks/NAME.py``, loaded with that folder on the path for its own imports."""
+    folder = Path(__file__).resolve().parents[1] / "benchmarks"
+    sys.path.insert(0, str(folder))
+    try:
+        spec = importlib.util.spec_from_file_location(f"{name}_benchmark", folder / f"{name}.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+    finally:
+        sys.path.remove(str(folder))

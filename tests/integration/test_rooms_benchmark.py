@@ -2,22 +2,9 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from types import SimpleNamespace
 
-from tests.conftest import REPO
-
-
-def _rooms():
-    sys.path.insert(0, str(REPO / "benchmarks"))
-    try:
-        spec = importlib.util.spec_from_file_location("rooms_benchmark", REPO / "benchmarks" / "rooms.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        return module
-    finally:
-        sys.path.remove(str(REPO / "benchmarks"))
+from tests.helpers import load_benchmark
 
 
 def _truth(name, radius=None):
@@ -29,7 +16,7 @@ def _match(truth, found, error=None):
 
 
 def test_the_radius_errors_are_relative_by_truth_and_only_of_curved_truths_found():
-    rooms = _rooms()
+    rooms = load_benchmark("rooms")
     scene = SimpleNamespace(truths=[_truth("floor"), _truth("pole", 0.04), _truth("ball", 0.10)])
     first = SimpleNamespace(recall=1.0, precision=1.0,
                             matches=[_match(0, True), _match(1, True, 0.002), _match(2, True, 0.001)])

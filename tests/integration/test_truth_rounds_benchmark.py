@@ -2,29 +2,16 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 
 import wba_rules.perception.extraction as extraction
-from tests.conftest import REPO
-
-
-def _module():
-    sys.path.insert(0, str(REPO / "benchmarks"))
-    try:
-        spec = importlib.util.spec_from_file_location("truth_rounds_benchmark", REPO / "benchmarks" / "truth_rounds.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        return module
-    finally:
-        sys.path.remove(str(REPO / "benchmarks"))
+from tests.helpers import load_benchmark
 
 
 def test_on_a_clean_room_the_ball_round_holds_what_the_true_sphere_holds():
     # At 2 mm the winning sphere is the ball to within a millimetre or two: the true sphere must hold
     # nearly the same live points and fit them about as closely. A wrong true model (a key mixed up, the
     # wrong truth) holds none; a hook that misses the round gives no row.
-    module = _module()
+    module = load_benchmark("truth_rounds")
     original = extraction._one_round
     rows = module.rounds_on(0, 0.002, "366x274", 0, "ball")
     assert extraction._one_round is original  # the private step is put back
@@ -37,7 +24,7 @@ def test_on_a_clean_room_the_ball_round_holds_what_the_true_sphere_holds():
 
 
 def test_the_script_prints_a_table_and_a_summary(capsys):
-    module = _module()
+    module = load_benchmark("truth_rounds")
     assert module.main(["--truth", "ball", "--seeds", "0", "--rng", "0", "--noise-mm", "2", "--pixels", "366x274"]) == 0
     out = capsys.readouterr().out
     assert "| 0 | 0 | sphere |" in out

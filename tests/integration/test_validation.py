@@ -10,7 +10,7 @@ import pytest
 from rdflib import URIRef
 
 from tests.conftest import REPO
-from tests.helpers import absolute_extends, random_document
+from tests.helpers import absolute_extends, load_benchmark, random_document
 from wba_rules.cli.main import main
 from wba_rules.errors import ObservationError
 from wba_rules.kb import KnowledgeBase
@@ -239,11 +239,7 @@ def test_the_sensor_models_threshold_matches_the_stored_one(kb):
 
 
 def test_the_benchmark_runs_and_the_library_agrees_with_its_numpy_baseline(capsys):
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("validation_benchmark", REPO / "benchmarks" / "validation.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_benchmark("validation")
     assert module.main(["--observations", "3000", "--recorded", "3", "--no-experiment"]) == 0
     out = capsys.readouterr().out
     assert "library and baseline agree to 1e-9: yes" in out and "Target:" in out
