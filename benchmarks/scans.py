@@ -6,8 +6,12 @@ intrinsics) and each ``--noise`` setting: the primitives found, how many are cyl
 spheres, the depth step found, and the wall time of ``extract_primitives`` (defaults but the
 noise and the segmentation, ``--up auto``, ``rng=0``). A scan that is not there is listed as missing.
 
+With several ``--curved-fit`` settings, each run's cylinders and spheres are also set beside the first
+setting's (the same primitives, in the same order, or it says they differ): how many radii moved, and by how
+much at most.
+
 Run it with ``.venv/bin/python benchmarks/scans.py [--noise none auto] [--segmentation lccp euclidean]
-[--data DIR]``.
+[--curved-fit auto debiased] [--data DIR]``.
 """
 
 from __future__ import annotations
@@ -41,8 +45,18 @@ SCANS = {
                                                    "depth_encoding": "sun"}),
     "slambook2 1": ("slambook2-rgbd/depth/1.pgm", {"intrinsics": "518,519,325.5,253.5", "depth_scale": 1000}),
 }
-HEADERS = ["scan", "noise", "segments", "cells", "primitives", "cylinders", "spheres", "depth step", "working points",
-           "time s"]
+HEADERS = ["scan", "noise", "segments", "cells", "curved fit", "primitives", "cylinders", "spheres", "depth step",
+           "working points", "time s", "radii moved"]
+
+
+def radii_moved(found, reference) -> str:
+    """How many of ``found``'s cylinder and sphere radii differ from ``reference``'s (the same primitives in the
+    same order), and the largest relative change; or that the primitives differ."""
+    if [p.type for p in found.primitives] != [p.type for p in reference.primitives]:
+        return "other primitives"
+    pairs = [(p.radius, q.radius) for p, q in zip(found.primitives, reference.primitives) if p.radius is not None]
+    moved = [abs(a / b - 1.0) for a, b in pairs if a != b]
+    return f"{len(moved)} of {len(pairs)}" + (f" (at most {100 * max(moved):.2f}%)" if moved else "")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -53,6 +67,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="ExtractionParams.segmentation methods to compare (default: the default)")
     parser.add_argument("--cells", nargs="+", default=[ExtractionParams().cells], metavar="CELLS",
                         help="ExtractionParams.cells settings to compare (default: the default)")
+    parser.add_argument("--curved-fit", nargs="+", default=[ExtractionParams().curved_fit], metavar="FIT",
+                        help="ExtractionParams.curved_fit settings to compare (default: the default); the radii of "
+                             "each are set beside the first's")
     parser.add_argument("--data", type=Path, default=REPO.parent / "shared" / "data",
                         help="the shared data folder (default ../shared/data beside the repository)")
     args = parser.parse_args(argv)
@@ -60,20 +77,27 @@ def main(argv: list[str] | None = None) -> int:
     for name, (relative, options) in SCANS.items():
         path = args.data / relative
         if not path.exists():
-            rows.append([name, "-", "-", "-", "missing", "", "", "", "", ""])
+            rows.append([name, "-", "-", "-", "-", "missing", "", "", "", "", "", ""])
             continue
         cloud = load_cloud(path, **options)
         for setting, segmentation, cells in itertools.product(args.noise, args.segmentation, args.cells):
-            print(f"  {name}, noise={setting}, {segmentation}, cells={cells} ...", file=sys.stderr, flush=True)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # FrameWarnings of the staircase and SICK: known, see the guide
-                start = time.perf_counter()
-                params = ExtractionParams(noise=setting, segmentation=segmentation, cells=cells)
-                found = wba_rules.extract_primitives(cloud, params, rng=0)
-                seconds = time.perf_counter() - start
-            types = Counter(p.type for p in found.primitives)
-            rows.append([name, setting, segmentation, cells, str(len(found.primitives)), str(types["cylinder"]),
-                         str(types["sphere"]), f"{found.noise.step_per_m:.3g}", f"{found.voxels:,}", f"{seconds:.1f}"])
+            first = None
+            for curved_fit in args.curved_fit:
+                print(f"  {name}, noise={setting}, {segmentation}, cells={cells}, {curved_fit} ...", file=sys.stderr,
+                      flush=True)
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # FrameWarnings of the staircase and SICK: known, see the guide
+                    start = time.perf_counter()
+                    params = ExtractionParams(noise=setting, segmentation=segmentation, cells=cells,
+                                              curved_fit=curved_fit)
+                    found = wba_rules.extract_primitives(cloud, params, rng=0)
+                    seconds = time.perf_counter() - start
+                first = first or found
+                types = Counter(p.type for p in found.primitives)
+                rows.append([name, setting, segmentation, cells, curved_fit, str(len(found.primitives)),
+                             str(types["cylinder"]), str(types["sphere"]), f"{found.noise.step_per_m:.3g}",
+                             f"{found.voxels:,}", f"{seconds:.1f}",
+                             "-" if found is first else radii_moved(found, first)])
     widths = [max(len(h), *(len(r[k]) for r in rows)) for k, h in enumerate(HEADERS)]
     for line in (HEADERS, ["-" * w for w in widths], *rows):
         print("  ".join(c.rjust(w) for c, w in zip(line, widths)))

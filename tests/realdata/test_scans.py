@@ -71,6 +71,17 @@ def test_the_mug_is_an_upright_cylinder_of_mug_size_on_the_table(table_scene):
     assert mug.coverage < 0.75  # one view of a mug never shows all of it
 
 
+def test_the_stereo_scan_shows_no_range_noise_so_the_debiased_fits_are_the_orthogonal_ones(data_dir, table_scene):
+    # A stereo scan's errors grow toward its silhouettes (smeared sideways), not toward the centre line as a
+    # depth sensor's range noise does; corrected for range noise, the mug came out larger than PCL's 3.96 cm.
+    # With curved_fit="debiased" a cylinder or sphere is corrected only where its points show range noise, and
+    # a primitive that is not corrected keeps the fit to all its points: every primitive is as the default's.
+    cloud = load_cloud(data_dir / "pcl" / "table_scene_mug_stereo_textured.pcd")
+    debiased = extract_primitives(cloud, ExtractionParams(curved_fit="debiased"), rng=0)
+    documents = [PrimitivesDocument.from_extraction(e).to_json()["primitives"] for e in (debiased, table_scene)]
+    assert documents[0] == documents[1]
+
+
 def test_the_wall_behind_the_table_is_vertical_and_faces_the_camera(table_scene):
     table = max((p for p in table_scene.primitives if _upward(p)), key=lambda p: p.area)
     walls = [p for p in table_scene.primitives if _vertical_plane(p) and p.area > 0.1]

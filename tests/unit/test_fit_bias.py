@@ -161,3 +161,46 @@ def test_a_noise_given_twice_too_large_is_scaled_down_to_the_points_spread(seed)
     true_noise = debiased_cylinder(fit, points, SENSOR, 0.010).radius_m
     overstated = debiased_cylinder(fit, points, SENSOR, 0.020).radius_m
     assert true_noise <= overstated < true_noise + 0.025 * 0.035
+
+
+def _pole_with(rng, along: float, across: float, falling: float = 0.0):
+    """The pole of ``seen_cylinder`` (3.5 cm at 2.5 m) with noise ``along`` its rays, ``across`` its surface (along
+    its normal), and ``falling`` across it, scaled by 1.2 - cos phi (largest toward the silhouette, as a stereo
+    scan's): its points, and each point's cos phi."""
+    points, point, axis = seen_cylinder(rng, 0.035, 2.5, along)
+    normal = points - point
+    normal[:, 2] = 0.0
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    cosine = np.abs(np.einsum("ij,ij->i", normal, points / np.linalg.norm(points, axis=1, keepdims=True)))
+    moved = rng.normal(0.0, 1.0, len(points)) * (across + falling * (1.2 - cosine))
+    return points + moved[:, None] * normal
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_range_noise_explains_the_squared_distances_only_when_it_is_there(seed):
+    # Along a ray meeting the surface at phi from its normal, range noise e moves a point e cos phi off it, so the
+    # squared distances are b cos^2 phi with b = sigma^2: near all of them. Noise across the surface leaves them
+    # a constant a; noise growing toward the silhouette makes b negative. Neither is range noise.
+    from wba_rules.perception.fit_bias import _Surface, range_noise_share
+
+    truth = _Surface(np.array([0.0, 2.5, 0.0]), 0.035, np.array([0.0, 0.0, 1.0]))
+    assert range_noise_share(truth, _pole_with(np.random.default_rng(seed), 0.010, 0.0), SENSOR) >= 0.9
+    assert range_noise_share(truth, _pole_with(np.random.default_rng(seed), 0.0, 0.010), SENSOR) == 0.0
+    assert range_noise_share(truth, _pole_with(np.random.default_rng(seed), 0.0, 0.002, 0.010), SENSOR) == 0.0
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_points_that_show_no_range_noise_keep_their_fit(seed):
+    # 3 mm of noise across the surface leaves the orthogonal fit within a percent (its bias is about
+    # sigma^2 / 2R, 0.1 mm). Told of 8 mm of range noise, which the points do not show, the correction would
+    # make the pole 5-10% too large (it does with shown=False); the fit comes back as it was.
+    points = _pole_with(np.random.default_rng(seed), 0.0, 0.003)
+    fit = fit_cylinder(points, init=(*POLE, 0.035))
+    assert fit.radius_m == pytest.approx(0.035, rel=0.01)
+    assert debiased_cylinder(fit, points, SENSOR, 0.008) is fit
+    assert debiased_cylinder(fit, points, SENSOR, 0.008, shown=False).radius_m > 0.035 * 1.04
+    ball, center = seen_sphere(np.random.default_rng(seed), 0.05, 2.0, 0.0)
+    normal = (ball - center) / np.linalg.norm(ball - center, axis=1, keepdims=True)
+    ball = ball + np.random.default_rng(seed + 5).normal(0.0, 0.003, len(ball))[:, None] * normal
+    sphere = fit_sphere(ball, init=(center, 0.05))
+    assert debiased_sphere(sphere, ball, SENSOR, 0.008) is sphere

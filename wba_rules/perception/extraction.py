@@ -45,6 +45,8 @@ __all__ = ["Extraction", "SkippedSegment", "STAGES", "extract_primitives"]
 # the stages of an extraction, in order, as Extraction.timings_s names them
 STAGES = ("frame", "noise", "cells", "normals", "segments", "ransac", "merge", "grasp")
 
+# The seed of the refit without the points a curved primitive shares with a plane (see _final_model).
+_FIT_ON_SEED = 20141230
 # Ties in inlier count go to the model with fewer parameters.
 _SHAPE_PREFERENCE = ("plane", "sphere", "cylinder")
 # The refit inside a round only steers the inlier set; the primitive's own fit uses more points.
@@ -151,28 +153,37 @@ def _refitted(model: Model, members: np.ndarray, points: np.ndarray, normals: np
     return fitted if fitted is not None and SHAPE_REGISTRY[model.shape].radius_ok(fitted, params) else model
 
 
-def _final_model(model: Model, members: np.ndarray, points: np.ndarray, normals: np.ndarray, sensor: np.ndarray,
-                 cells: Cells, params: ExtractionParams, rng: np.random.Generator, sigma: np.ndarray | None,
-                 distance: np.ndarray) -> Model:
-    """The model refitted to ``members`` (a primitive's inliers; for the debiased fits, less those a curved one
-    shares with a plane it touches): along the rays where :func:`_along_the_rays` says,
-    else orthogonally, less a cylinder's or sphere's bias under range noise where ``sigma`` gives the noise
-    along the rays (``curved_fit="debiased"``; the inliers within ``distance``)."""
+def _final_model(model: Model, members: np.ndarray, fit_on: np.ndarray, points: np.ndarray, normals: np.ndarray,
+                 sensor: np.ndarray, cells: Cells, params: ExtractionParams, rng: np.random.Generator,
+                 sigma: np.ndarray | None, distance: np.ndarray) -> Model:
+    """The model refitted to ``members`` (a primitive's inliers): along the rays where :func:`_along_the_rays`
+    says, else orthogonally. Where ``sigma`` gives the noise along the rays, a cylinder's or sphere's orthogonal
+    fit is then made to ``fit_on`` (the members less those it shares with a plane it touches) less its bias
+    under that noise, where the points show it (:mod:`wba_rules.perception.fit_bias`; the inliers within
+    ``distance``); where it is not corrected, the fit to all the members is kept."""
     shape = SHAPE_REGISTRY[model.shape]
-    member_points = points[members]
     fitted = _refitted(model, members, points, normals, params, rng)
     if fitted is model or fitted.shape == "plane":
         return fitted
     if _along_the_rays(params, cells.level[members]):
-        refined = _along_rays(fitted, member_points, sensor, rng)
+        start, on = fitted, members
+        refined = _along_rays(fitted, points[members], sensor, rng)
     elif sigma is not None:
-        refined = _debiased(fitted, member_points, sensor, sigma[members], distance[members])
+        on = fit_on
+        # its own stream: where the correction is refused, the extraction's stream is as it would have been
+        start = fitted if len(fit_on) == len(members) else \
+            _refitted(model, fit_on, points, normals, params, np.random.default_rng(_FIT_ON_SEED))
+        if start.shape == "plane":
+            return fitted
+        refined = _debiased(start, points[fit_on], sensor, sigma[fit_on], distance[fit_on])
+        if refined is start:
+            return fitted  # not corrected: the fit to all the members
     else:
         return fitted
     # a refinement that leaves the radius bounds, or the points farther from its surface than the
     # orthogonal fit by more than _RAY_RMS_RATIO, has not found their surface
     if shape.radius_ok(refined, params) and \
-            _rms(refined, member_points) <= _RAY_RMS_RATIO * _rms(fitted, member_points) + _EXACT_M:
+            _rms(refined, points[on]) <= _RAY_RMS_RATIO * _rms(start, points[on]) + _EXACT_M:
         return refined
     return fitted
 
@@ -267,11 +278,14 @@ def _along_rays(model: Model, points: np.ndarray, sensor: np.ndarray, rng: np.ra
 def _debiased(model: Model, points: np.ndarray, sensor: np.ndarray, sigma: np.ndarray,
               distance: np.ndarray) -> Model:
     """An orthogonal cylinder or sphere fit of ``points`` less its bias under range noise of ``sigma``, the
-    points within ``distance`` of it (:mod:`wba_rules.perception.fit_bias`)."""
+    points within ``distance`` of it, where the points show range noise (:mod:`wba_rules.perception.fit_bias`);
+    ``model`` itself when it is not corrected."""
     if not (sigma > 0).any():
         return model
     debiased = debiased_sphere if model.shape == "sphere" else debiased_cylinder
-    return _curved_model(debiased(_curved_fit(model), points, sensor, sigma, distance))
+    start = _curved_fit(model)
+    corrected = debiased(start, points, sensor, sigma, distance)
+    return model if corrected is start else _curved_model(corrected)
 
 
 def _flat_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[Model, float] | None:
@@ -562,8 +576,8 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     # with a plane it touches (wba_rules.perception.contact), which are no range noise
     fitted_to = fitted_members(kept, points, params, tol.distance_m, level) if along_rays is not None else \
         [piece.members for piece in kept]
-    final = [replace(piece, model=_final_model(piece.model, fit_on, points, normals, sensor, work.cells,
-                                               params, rng, along_rays, tol.distance_m))
+    final = [replace(piece, model=_final_model(piece.model, piece.members, fit_on, points, normals, sensor,
+                                               work.cells, params, rng, along_rays, tol.distance_m))
              for piece, fit_on in zip(kept, fitted_to)]
     final = claim_free_points(final, points, normals, params, tol.distance_m, level)
     for piece in final:

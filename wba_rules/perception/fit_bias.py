@@ -36,6 +36,19 @@ noise explains: a parametric bootstrap (Efron and Tibshirani 1993, ch. 10).
   the fits' first-order response to the draw cancels, and what is left is the bias, even
   from a few hundred points.
 
+The correction is made only where the points show range noise. Range noise of sigma along a
+ray that meets the surface at an angle phi from its normal moves the point sigma cos phi off
+the surface, so their squared distances grow with cos^2 phi: least squares of each point's
+squared distance as a + b cos^2 phi must give a b that is significant (``_SIGNIFICANCE``
+standard errors) and explains at least ``_MIN_RANGE_SHARE`` of the points' mean squared
+distance. On the ray-cast rooms it explains 0.5-1.0 of it; on the real Kinect and stereo
+frames the distances hardly grow toward the centre line (or shrink: a stereo scan is worst at
+its silhouettes), and the share is mostly below 0.35 or b is not significant. There the
+residuals are something else than independent range noise, and the orthogonal fit is kept.
+The test does not tell range noise from a mix of it and noise across the surface: 10 mm along
+the rays and 3-4 mm across give a share of 0.53-0.65, and a correction 18-27% of the radius too
+large (docs/benchmarks.md), which is why ``curved_fit="debiased"`` is not the default.
+
 A correction larger than that noise could cause (``_MAX_BIAS`` sigma^2 / radius) is refused
 and the orthogonal fit kept: there the residuals are not range noise (a shape that is not
 quite a cylinder, a strip too narrow to fix a radius). The axis
@@ -53,7 +66,7 @@ from wba_rules.errors import DegenerateGeometryError
 from wba_rules.perception.fitting import CylinderFit, SphereFit, axis_distances, fit_cylinder, fit_sphere
 from wba_rules.perception.range_fitting import cylinder_ranges, sphere_ranges
 
-__all__ = ["debiased_sphere", "debiased_cylinder"]
+__all__ = ["debiased_sphere", "debiased_cylinder", "range_noise_share"]
 
 _ROUNDS = 2
 _MIN_POINTS = 20
@@ -69,6 +82,10 @@ _SILHOUETTE_REACH = 0.9
 # is scaled down: the median distance of a thousand points scatters by a few percent, and the turned rays
 # meet the surface at other angles than the data's.
 _SPREAD_SLACK = 1.1
+# The least-squares b of the squared distances' a + b cos^2 phi must be this many standard errors above 0, and
+# b mean(cos^2 phi) this share of their mean, for the points to show range noise.
+_SIGNIFICANCE = 3.0
+_MIN_RANGE_SHARE = 0.4
 # The noise is drawn from its own stream, so that correcting a fit leaves the extraction's stream as it was.
 _SEED = 20140623
 
@@ -169,9 +186,34 @@ _CYLINDER = _Shape(_cylinder_rays,
                    _cylinder_silhouette)
 
 
-def _corrected(shape: _Shape, fitted: _Surface, points: np.ndarray, sensor: np.ndarray, sigma, distance) \
-        -> _Surface | None:
-    """The iterated bootstrap of the module's docstring; None when it cannot be run or is refused."""
+def range_noise_share(surface: _Surface, points: np.ndarray, sensor: np.ndarray) -> float:
+    """The share of the points' mean squared distance from ``surface`` that range noise explains: from the
+    least-squares fit of each squared distance as a + b cos^2 phi (phi between the point's ray from ``sensor``
+    and the surface's normal there), b mean(cos^2 phi) over their mean; 0 when b is not significant."""
+    radial = points - surface.center
+    if surface.axis is not None:
+        radial = radial - np.outer(radial @ surface.axis, surface.axis)
+    rho = np.maximum(np.linalg.norm(radial, axis=1), 1e-15)
+    rays = points - sensor
+    cos2 = (np.einsum("ij,ij->i", radial, rays) / (rho * np.linalg.norm(rays, axis=1))) ** 2
+    squared = (rho - surface.radius) ** 2
+    design = np.column_stack([np.ones_like(cos2), cos2])
+    normal = design.T @ design
+    if len(points) < 3 or np.linalg.cond(normal) > 1e12 or not squared.any():
+        return 0.0
+    coefficients = np.linalg.solve(normal, design.T @ squared)
+    left = squared - design @ coefficients
+    spread = float(left @ left) / (len(points) - 2)
+    b = float(coefficients[1])
+    if b <= _SIGNIFICANCE * np.sqrt(spread * np.linalg.inv(normal)[1, 1]):
+        return 0.0
+    return b * float(cos2.mean()) / float(squared.mean())
+
+
+def _corrected(shape: _Shape, fitted: _Surface, points: np.ndarray, sensor: np.ndarray, sigma, distance,
+               shown: bool) -> _Surface | None:
+    """The iterated bootstrap of the module's docstring; None when it cannot be run or is refused (with
+    ``shown``, also when the points do not show range noise)."""
     points = np.asarray(points, dtype=np.float64)
     sensor = np.asarray(sensor, dtype=np.float64)
     sigma = np.broadcast_to(np.asarray(sigma, dtype=np.float64), (len(points),))
@@ -186,6 +228,8 @@ def _corrected(shape: _Shape, fitted: _Surface, points: np.ndarray, sensor: np.n
     if len(points) < _MIN_POINTS or not (lengths > 0).all() or not np.isfinite(sigma).all() or \
             not (sigma > 0).any() or fitted.radius <= 0:
         return None
+    if shown and range_noise_share(fitted, points, sensor) < _MIN_RANGE_SHARE:
+        return None  # the points' distances do not grow toward the centre line as range noise makes them
     rays = offset / lengths[:, None]
     draw = sigma * rng.standard_normal(len(points))
     limit = _MAX_BIAS * float(np.mean(sigma**2)) / fitted.radius
@@ -221,12 +265,13 @@ def _corrected(shape: _Shape, fitted: _Surface, points: np.ndarray, sensor: np.n
 
 
 def debiased_sphere(fit: SphereFit, points: np.ndarray, sensor: np.ndarray, sigma: np.ndarray | float,
-                    distance: np.ndarray | float | None = None) -> SphereFit:
+                    distance: np.ndarray | float | None = None, *, shown: bool = True) -> SphereFit:
     """``fit`` (orthogonal, of ``points``) less the bias that range noise along the rays from ``sensor`` gives
     such a fit. ``sigma`` (per point, or one) is the noise along the rays, ``distance`` the inlier distance the
-    points were chosen by (none: all). ``fit`` itself comes back when the bias cannot be measured or is refused."""
+    points were chosen by (none: all). ``fit`` itself comes back when the bias cannot be measured or is refused,
+    and, with ``shown`` (the default), when the points do not show range noise (:func:`range_noise_share`)."""
     model = _corrected(_SPHERE, _Surface(np.asarray(fit.center, dtype=np.float64), float(fit.radius_m)), points,
-                       sensor, sigma, distance)
+                       sensor, sigma, distance, shown)
     if model is None:
         return fit
     data = np.asarray(points, dtype=np.float64)
@@ -234,11 +279,11 @@ def debiased_sphere(fit: SphereFit, points: np.ndarray, sensor: np.ndarray, sigm
 
 
 def debiased_cylinder(fit: CylinderFit, points: np.ndarray, sensor: np.ndarray, sigma: np.ndarray | float,
-                      distance: np.ndarray | float | None = None) -> CylinderFit:
+                      distance: np.ndarray | float | None = None, *, shown: bool = True) -> CylinderFit:
     """As :func:`debiased_sphere`, for a cylinder: its axis moved across itself and its radius."""
     axis = np.asarray(fit.axis, dtype=np.float64) / np.linalg.norm(fit.axis)
     model = _corrected(_CYLINDER, _Surface(np.asarray(fit.point, dtype=np.float64), float(fit.radius_m), axis),
-                       points, sensor, sigma, distance)
+                       points, sensor, sigma, distance, shown)
     if model is None:
         return fit
     data = np.asarray(points, dtype=np.float64)

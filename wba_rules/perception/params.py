@@ -102,9 +102,9 @@ class ExtractionParams:
                             "rays a primitive most of whose working points are cells coarser than the voxels (where "
                             "the noise exceeds half a voxel), orthogonally the others; 'debiased' is 'auto' with the "
                             "orthogonal fits less the bias that independent range noise of the noise model gives "
-                            "them, fitted without the points they share with a plane they touch (for noise "
-                            "independent from point to point, as in ray-cast clouds; on real Kinect frames it "
-                            "overshoots)")
+                            "them, fitted without the points they share with a plane they touch, where the points "
+                            "show range noise (their squared distances grow with the cosine squared of their rays' "
+                            "incidence): on ray-cast clouds; on the real frames tried, hardly anywhere")
     sphere_sampler: str = param("normals", Options(("normals", "four_points")),
                                 "minimal sample of a sphere: two points with normals, or four points")
     shapes: str = param(",".join(SHAPES), Subset(SHAPES), "shapes RANSAC may fit")
