@@ -181,9 +181,10 @@ def test_range_noise_explains_the_squared_distances_only_when_it_is_there(seed):
     # Along a ray meeting the surface at phi from its normal, range noise e moves a point e cos phi off it, so the
     # squared distances are b cos^2 phi with b = sigma^2: near all of them. Noise across the surface leaves them
     # a constant a; noise growing toward the silhouette makes b negative. Neither is range noise.
-    from wba_rules.perception.fit_bias import _Surface, range_noise_share
+    from wba_rules.perception.fit_bias import range_noise_share
+    from wba_rules.perception.fitting import CylinderFit
 
-    truth = _Surface(np.array([0.0, 2.5, 0.0]), 0.035, np.array([0.0, 0.0, 1.0]))
+    truth = CylinderFit(np.array([0.0, 2.5, 0.0]), np.array([0.0, 0.0, 1.0]), 0.035, 0.0)
     assert range_noise_share(truth, _pole_with(np.random.default_rng(seed), 0.010, 0.0), SENSOR) >= 0.9
     assert range_noise_share(truth, _pole_with(np.random.default_rng(seed), 0.0, 0.010), SENSOR) == 0.0
     assert range_noise_share(truth, _pole_with(np.random.default_rng(seed), 0.0, 0.002, 0.010), SENSOR) == 0.0

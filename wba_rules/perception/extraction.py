@@ -173,8 +173,6 @@ def _final_model(model: Model, members: np.ndarray, fit_on: np.ndarray, points: 
         # its own stream: where the correction is refused, the extraction's stream is as it would have been
         start = fitted if len(fit_on) == len(members) else \
             _refitted(model, fit_on, points, normals, params, np.random.default_rng(_FIT_ON_SEED))
-        if start.shape == "plane":
-            return fitted
         refined = _debiased(start, points[fit_on], sensor, sigma[fit_on], distance[fit_on])
         if refined is start:
             return fitted  # not corrected: the fit to all the members

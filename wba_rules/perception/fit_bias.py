@@ -186,10 +186,22 @@ _CYLINDER = _Shape(_cylinder_rays,
                    _cylinder_silhouette)
 
 
-def range_noise_share(surface: _Surface, points: np.ndarray, sensor: np.ndarray) -> float:
-    """The share of the points' mean squared distance from ``surface`` that range noise explains: from the
-    least-squares fit of each squared distance as a + b cos^2 phi (phi between the point's ray from ``sensor``
-    and the surface's normal there), b mean(cos^2 phi) over their mean; 0 when b is not significant."""
+def range_noise_share(fit: SphereFit | CylinderFit, points: np.ndarray, sensor: np.ndarray) -> float:
+    """The share of ``points``' mean squared distance from ``fit``'s surface that range noise along the rays
+    from ``sensor`` explains: from the least-squares fit of each squared distance as a + b cos^2 phi (phi
+    between the point's ray and the surface's normal there), b mean(cos^2 phi) over their mean; 0 when b is
+    not ``_SIGNIFICANCE`` standard errors above zero."""
+    return _share(_surface_of(fit), np.asarray(points, dtype=np.float64), np.asarray(sensor, dtype=np.float64))
+
+
+def _surface_of(fit: SphereFit | CylinderFit) -> _Surface:
+    if isinstance(fit, SphereFit):
+        return _Surface(np.asarray(fit.center, dtype=np.float64), float(fit.radius_m))
+    axis = np.asarray(fit.axis, dtype=np.float64)
+    return _Surface(np.asarray(fit.point, dtype=np.float64), float(fit.radius_m), axis / np.linalg.norm(axis))
+
+
+def _share(surface: _Surface, points: np.ndarray, sensor: np.ndarray) -> float:
     radial = points - surface.center
     if surface.axis is not None:
         radial = radial - np.outer(radial @ surface.axis, surface.axis)
@@ -228,7 +240,7 @@ def _corrected(shape: _Shape, fitted: _Surface, points: np.ndarray, sensor: np.n
     if len(points) < _MIN_POINTS or not (lengths > 0).all() or not np.isfinite(sigma).all() or \
             not (sigma > 0).any() or fitted.radius <= 0:
         return None
-    if shown and range_noise_share(fitted, points, sensor) < _MIN_RANGE_SHARE:
+    if shown and _share(fitted, points, sensor) < _MIN_RANGE_SHARE:
         return None  # the points' distances do not grow toward the centre line as range noise makes them
     rays = offset / lengths[:, None]
     draw = sigma * rng.standard_normal(len(points))
@@ -270,8 +282,7 @@ def debiased_sphere(fit: SphereFit, points: np.ndarray, sensor: np.ndarray, sigm
     such a fit. ``sigma`` (per point, or one) is the noise along the rays, ``distance`` the inlier distance the
     points were chosen by (none: all). ``fit`` itself comes back when the bias cannot be measured or is refused,
     and, with ``shown`` (the default), when the points do not show range noise (:func:`range_noise_share`)."""
-    model = _corrected(_SPHERE, _Surface(np.asarray(fit.center, dtype=np.float64), float(fit.radius_m)), points,
-                       sensor, sigma, distance, shown)
+    model = _corrected(_SPHERE, _surface_of(fit), points, sensor, sigma, distance, shown)
     if model is None:
         return fit
     data = np.asarray(points, dtype=np.float64)
@@ -281,10 +292,10 @@ def debiased_sphere(fit: SphereFit, points: np.ndarray, sensor: np.ndarray, sigm
 def debiased_cylinder(fit: CylinderFit, points: np.ndarray, sensor: np.ndarray, sigma: np.ndarray | float,
                       distance: np.ndarray | float | None = None, *, shown: bool = True) -> CylinderFit:
     """As :func:`debiased_sphere`, for a cylinder: its axis moved across itself and its radius."""
-    axis = np.asarray(fit.axis, dtype=np.float64) / np.linalg.norm(fit.axis)
-    model = _corrected(_CYLINDER, _Surface(np.asarray(fit.point, dtype=np.float64), float(fit.radius_m), axis),
-                       points, sensor, sigma, distance, shown)
+    surface = _surface_of(fit)
+    model = _corrected(_CYLINDER, surface, points, sensor, sigma, distance, shown)
     if model is None:
         return fit
     data = np.asarray(points, dtype=np.float64)
-    return CylinderFit(model.center, axis, model.radius, float(np.sqrt(np.mean(_CYLINDER.distances(model, data) ** 2))))
+    return CylinderFit(model.center, surface.axis, model.radius,
+                       float(np.sqrt(np.mean(_CYLINDER.distances(model, data) ** 2))))
