@@ -193,15 +193,62 @@ def test_range_noise_explains_the_squared_distances_only_when_it_is_there(seed):
 @pytest.mark.parametrize("seed", [0, 1])
 def test_points_that_show_no_range_noise_keep_their_fit(seed):
     # 3 mm of noise across the surface leaves the orthogonal fit within a percent (its bias is about
-    # sigma^2 / 2R, 0.1 mm). Told of 8 mm of range noise, which the points do not show, the correction would
-    # make the pole 5-10% too large (it does with shown=False); the fit comes back as it was.
+    # sigma^2 / 2R, 0.1 mm). Told of 8 mm of range noise, which the points do not show, the fit comes back as
+    # it was: their distances do not grow toward the centre line, and the noise across blurs the silhouette
+    # (either test alone refuses it: shown=False skips the first).
     points = _pole_with(np.random.default_rng(seed), 0.0, 0.003)
     fit = fit_cylinder(points, init=(*POLE, 0.035))
     assert fit.radius_m == pytest.approx(0.035, rel=0.01)
     assert debiased_cylinder(fit, points, SENSOR, 0.008) is fit
-    assert debiased_cylinder(fit, points, SENSOR, 0.008, shown=False).radius_m > 0.035 * 1.04
+    assert debiased_cylinder(fit, points, SENSOR, 0.008, shown=False) is fit
     ball, center = seen_sphere(np.random.default_rng(seed), 0.05, 2.0, 0.0)
     normal = (ball - center) / np.linalg.norm(ball - center, axis=1, keepdims=True)
     ball = ball + np.random.default_rng(seed + 5).normal(0.0, 0.003, len(ball))[:, None] * normal
     sphere = fit_sphere(ball, init=(center, 0.05))
     assert debiased_sphere(sphere, ball, SENSOR, 0.008) is sphere
+
+
+def _pole_worst_at_its_silhouette(rng, scale: float):
+    """The pole of ``seen_cylinder`` with range noise of ``scale`` (1.2 - cos phi) along each ray: largest
+    toward the silhouette, as a stereo scan's (its points stay on their rays, so the silhouette stays sharp)."""
+    points, point, _ = seen_cylinder(rng, 0.035, 2.5, 0.0)
+    normal = points - point
+    normal[:, 2] = 0.0
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    rays = (points - SENSOR) / np.linalg.norm(points - SENSOR, axis=1, keepdims=True)
+    cosine = np.abs(np.einsum("ij,ij->i", normal, rays))
+    return points + (rng.normal(0.0, 1.0, len(points)) * scale * (1.2 - cosine))[:, None] * rays
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_range_noise_worst_at_the_silhouette_keeps_its_fit(seed):
+    # Such points' distances shrink toward the centre line: they do not show the noise the correction
+    # simulates, which would make the pole 1.5% larger than its orthogonal fit (shown=False).
+    points = _pole_worst_at_its_silhouette(np.random.default_rng(seed), 0.008)
+    fit = fit_cylinder(points, init=(*POLE, 0.035))
+    assert fit.radius_m == pytest.approx(0.035, rel=0.01)
+    assert debiased_cylinder(fit, points, SENSOR, 0.008) is fit
+    assert debiased_cylinder(fit, points, SENSOR, 0.008, shown=False).radius_m > fit.radius_m + 0.01 * 0.035
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_mix_of_noise_along_the_rays_and_across_the_surface_keeps_its_fit(seed, monkeypatch):
+    # 10 mm along the rays and 3 mm across (along the normal): the distances grow toward the centre line
+    # (share 0.6), but the noise across blurs the silhouette, and the bias, which the rays near it make, hangs
+    # on where the simulation puts it: the outermost ray there gives 24-29%, the 98th percentile 12%. The
+    # orthogonal fit (5% small) is kept; without the check the pole would come 15% or more too large, and a
+    # 5 cm ball (2% small orthogonally) 10% or more.
+    import wba_rules.perception.fit_bias as fit_bias
+
+    points = _pole_with(np.random.default_rng(seed), 0.010, 0.003)
+    fit = fit_cylinder(points, init=(*POLE, 0.035))
+    assert fit_bias.range_noise_share(fit, points, SENSOR) > fit_bias._MIN_RANGE_SHARE
+    ball, center = seen_sphere(np.random.default_rng(seed), 0.05, 2.0, 0.010)
+    normal = (ball - center) / np.linalg.norm(ball - center, axis=1, keepdims=True)
+    ball = ball + np.random.default_rng(seed + 5).normal(0.0, 0.003, len(ball))[:, None] * normal
+    sphere = fit_sphere(ball, init=(center, 0.05))
+    assert debiased_cylinder(fit, points, SENSOR, 0.010, 0.030) is fit
+    assert debiased_sphere(sphere, ball, SENSOR, 0.010, 0.030) is sphere
+    monkeypatch.setattr(fit_bias, "_EDGE_AGREEMENT", np.inf)
+    assert debiased_cylinder(fit, points, SENSOR, 0.010, 0.030).radius_m > 0.035 * 1.15
+    assert debiased_sphere(sphere, ball, SENSOR, 0.010, 0.030).radius_m > 0.05 * 1.1

@@ -45,9 +45,16 @@ distance. On the ray-cast rooms it explains 0.5-1.0 of it; on the real Kinect an
 frames the distances hardly grow toward the centre line (or shrink: a stereo scan is worst at
 its silhouettes), and the share is mostly below 0.35 or b is not significant. There the
 residuals are something else than independent range noise, and the orthogonal fit is kept.
-The test does not tell range noise from a mix of it and noise across the surface: 10 mm along
-the rays and 3-4 mm across give a share of 0.53-0.65, and a correction 18-27% of the radius too
-large (docs/benchmarks.md), which is why ``curved_fit="debiased"`` is not the default.
+
+That test does not tell range noise from a mix of it and noise across the surface (10 mm along
+the rays and 3-4 mm across give a share of 0.53-0.65), and there the simulation overstates the
+bias by far (corrections 18-27% of the radius too large). Range noise keeps each point on its
+ray, so the data's outermost ray is the surface's silhouette: the bias comes out about the same
+(within ``_EDGE_AGREEMENT``) when the data's ``_EDGE_QUANTILE`` is put on the silhouette instead
+and the rays beyond it are dropped. Noise across the surface moves points off their rays and
+blurs that edge; the bias, which the rays near the silhouette make, then hangs on where the
+simulation puts it (on the mixed pole, 24-29% from the outermost ray, 12% from the 98th
+percentile), and the correction is refused.
 
 A correction larger than that noise could cause (``_MAX_BIAS`` sigma^2 / radius) is refused
 and the orthogonal fit kept: there the residuals are not range noise (a shape that is not
@@ -82,6 +89,12 @@ _SILHOUETTE_REACH = 0.9
 # is scaled down: the median distance of a thousand points scatters by a few percent, and the turned rays
 # meet the surface at other angles than the data's.
 _SPREAD_SLACK = 1.1
+# The silhouette of range noise alone is sharp: the bias comes out about the same when the data's 98th
+# percentile is put on it (the outer 2% dropped) as when its outermost ray is. Noise across the surface blurs
+# the edge, and a bias that then differs by more than this share (and this fraction of the radius) is refused.
+_EDGE_QUANTILE = 0.98
+_EDGE_AGREEMENT = 0.25
+_EDGE_FLOOR = 0.002
 # The least-squares b of the squared distances' a + b cos^2 phi must be this many standard errors above 0, and
 # b mean(cos^2 phi) this share of their mean, for the points to show range noise.
 _SIGNIFICANCE = 3.0
@@ -101,20 +114,23 @@ class _Surface:
 
 @dataclass(frozen=True)
 class _Shape:
-    turn: Callable[[np.ndarray, np.ndarray, _Surface, float], np.ndarray | None]
+    turn: Callable[[np.ndarray, np.ndarray, _Surface, float, float], np.ndarray | None]
     ranges: Callable[[_Surface, np.ndarray, np.ndarray], np.ndarray]
     fit: Callable[[np.ndarray, _Surface], _Surface]
     distances: Callable[[_Surface, np.ndarray], np.ndarray]
     silhouette: Callable[[_Surface, np.ndarray], float | None]
 
 
-def _stretch(angles: np.ndarray, silhouette: float, reach: float) -> np.ndarray:
-    """Non-negative angles from a surface's centre line, scaled so that the outermost lies on ``silhouette``
-    when it reaches ``reach`` (else as they are)."""
+def _stretch(angles: np.ndarray, silhouette: float, reach: float, quantile: float = 1.0) -> np.ndarray:
+    """Non-negative angles from a surface's centre line, scaled so that their ``quantile`` lies on ``silhouette``
+    when the outermost reaches ``reach`` (else as they are); those then beyond it are NaN."""
     extent = float(np.max(angles, initial=0.0))
     if extent <= 0.0 or extent < _SILHOUETTE_REACH * reach:
         return angles
-    return angles * (silhouette / extent)
+    if quantile >= 1.0:
+        return angles * (silhouette / extent)
+    scaled = angles * (silhouette / float(np.quantile(angles, quantile)))
+    return np.where(scaled <= silhouette, scaled, np.nan)
 
 
 def _sphere_silhouette(surface: _Surface, sensor: np.ndarray) -> float | None:
@@ -128,21 +144,23 @@ def _cylinder_silhouette(surface: _Surface, sensor: np.ndarray) -> float | None:
     return float(np.arcsin(surface.radius / distance)) if distance > surface.radius else None
 
 
-def _sphere_rays(rays: np.ndarray, sensor: np.ndarray, surface: _Surface, reach: float) -> np.ndarray | None:
+def _sphere_rays(rays: np.ndarray, sensor: np.ndarray, surface: _Surface, reach: float,
+                 quantile: float = 1.0) -> np.ndarray | None:
     """The rays turned about the sensor, each in the plane of itself and the centre's direction."""
     silhouette = _sphere_silhouette(surface, sensor)
     if silhouette is None:
         return None
     towards = (surface.center - sensor) / np.linalg.norm(surface.center - sensor)
     cos = np.clip(rays @ towards, -1.0, 1.0)
-    scaled = _stretch(np.arccos(cos), silhouette, reach)
+    scaled = _stretch(np.arccos(cos), silhouette, reach, quantile)
     across = rays - cos[:, None] * towards
     norm = np.linalg.norm(across, axis=1, keepdims=True)
     across = np.divide(across, norm, out=np.zeros_like(across), where=norm > 1e-15)
     return np.cos(scaled)[:, None] * towards + np.sin(scaled)[:, None] * across
 
 
-def _cylinder_rays(rays: np.ndarray, sensor: np.ndarray, surface: _Surface, reach: float) -> np.ndarray | None:
+def _cylinder_rays(rays: np.ndarray, sensor: np.ndarray, surface: _Surface, reach: float,
+                   quantile: float = 1.0) -> np.ndarray | None:
     """The rays turned about the axis direction, the angles on either side of the axis scaled apart."""
     silhouette = _cylinder_silhouette(surface, sensor)
     if silhouette is None:
@@ -156,7 +174,7 @@ def _cylinder_rays(rays: np.ndarray, sensor: np.ndarray, surface: _Surface, reac
     scaled = angle.copy()
     for side in (1.0, -1.0):
         on = side * angle > 0
-        scaled[on] = side * _stretch(side * angle[on], silhouette, reach)
+        scaled[on] = side * _stretch(side * angle[on], silhouette, reach, quantile)
     turn = scaled - angle
     cos, sin = np.cos(turn)[:, None], np.sin(turn)[:, None]
     along = (rays @ axis)[:, None]
@@ -250,30 +268,46 @@ def _corrected(shape: _Shape, fitted: _Surface, points: np.ndarray, sensor: np.n
     if reach is None:
         return None
     model, scale = fitted, 1.0
-    for _ in range(_ROUNDS):
-        turned = shape.turn(rays, sensor, model, reach)
-        if turned is None:
+    for round_ in range(_ROUNDS):
+        simulated = _simulated_bias(shape, model, rays, sensor, reach, scale * draw, distance)
+        if simulated is None:
             return None
-        ranges = shape.ranges(model, sensor, turned)
-        fits, spreads = [], []
-        for sign in (1.0, -1.0):
-            simulated = sensor + (ranges + sign * scale * draw)[:, None] * turned
-            kept = shape.distances(model, simulated) <= distance
-            if kept.sum() < _MIN_POINTS:
-                return None
-            try:
-                fits.append(shape.fit(simulated[kept], model))
-            except DegenerateGeometryError:
-                return None
-            spreads.append(float(np.median(shape.distances(fits[-1], simulated[kept]))))
-        grow = float(np.mean([f.radius for f in fits])) - model.radius
+        grow, shift, spreads = simulated
         if abs(grow) > limit:
             return None
-        shift = np.mean([f.center for f in fits], axis=0) - model.center
+        if round_ == 0:
+            inner = _simulated_bias(shape, model, rays, sensor, reach, scale * draw, distance, _EDGE_QUANTILE)
+            if inner is None or abs(inner[0] - grow) > _EDGE_AGREEMENT * abs(grow) + _EDGE_FLOOR * model.radius:
+                return None  # the bias hangs on where the silhouette is put: a blurred edge, no range noise's
         model = _Surface(fitted.center - shift, fitted.radius - grow, fitted.axis)
-        if np.mean(spreads) > 0:
-            scale = min(scale, scale * _SPREAD_SLACK * spread / float(np.mean(spreads)))
+        if spreads > 0:
+            scale = min(scale, scale * _SPREAD_SLACK * spread / spreads)
     return model
+
+
+def _simulated_bias(shape: _Shape, model: _Surface, rays: np.ndarray, sensor: np.ndarray, reach: float,
+                    draw: np.ndarray, distance: np.ndarray, quantile: float = 1.0
+                    ) -> tuple[float, np.ndarray, float] | None:
+    """How much the orthogonal fit of ``model`` seen along the turned ``rays`` with range errors ``draw`` (and
+    their negation) grows its radius and moves its centre, and the simulated points' median distance from
+    their fits; None when too few of them are left or the fit fails."""
+    turned = shape.turn(rays, sensor, model, reach, quantile)
+    if turned is None:
+        return None
+    ranges = shape.ranges(model, sensor, turned)
+    fits, spreads = [], []
+    for sign in (1.0, -1.0):
+        simulated = sensor + (ranges + sign * draw)[:, None] * turned
+        kept = shape.distances(model, simulated) <= distance
+        if kept.sum() < _MIN_POINTS:
+            return None
+        try:
+            fits.append(shape.fit(simulated[kept], model))
+        except DegenerateGeometryError:
+            return None
+        spreads.append(float(np.median(shape.distances(fits[-1], simulated[kept]))))
+    grow = float(np.mean([f.radius for f in fits])) - model.radius
+    return grow, np.mean([f.center for f in fits], axis=0) - model.center, float(np.mean(spreads))
 
 
 def debiased_sphere(fit: SphereFit, points: np.ndarray, sensor: np.ndarray, sigma: np.ndarray | float,
