@@ -84,7 +84,8 @@ def room_cloud(seed: int, noise_m: float, noise_model: str, depth_step_per_m: fl
 
 def run_scene(seed: int, noise_m: float, noise_model: str, setting: str, segmentation: str,
               depth_step_per_m: float = 0.0, camera: PinholeCamera = KINECT,
-              curved_fit: str = "auto", cells: str = "noise", rng: int = 0, room=None) -> tuple[list[str], Score]:
+              curved_fit: str = ExtractionParams().curved_fit, cells: str = "noise", rng: int = 0,
+              room=None) -> tuple[list[str], Score]:
     """One extraction of one room (``room``: what :func:`room_cloud` gave for it, to reuse), scored."""
     scene, cloud, frame = room or room_cloud(seed, noise_m, noise_model, depth_step_per_m, camera)
     start = time.perf_counter()
@@ -153,8 +154,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--pixels", default="640x480", metavar="WxH",
                         help="the camera's image size, the Kinect's field of view (default 640x480: about 3e5 points; "
                              "366x274: 1e5; 1280x800: 1e6); min_truth_points scales with it")
-    parser.add_argument("--curved-fit", choices=CURVED_FITS, default="auto",
-                        help="ExtractionParams.curved_fit of our runs (default auto, the default)")
+    parser.add_argument("--curved-fit", choices=CURVED_FITS, default=ExtractionParams().curved_fit,
+                        help="ExtractionParams.curved_fit of our runs (default: the default, "
+                             f"{ExtractionParams().curved_fit})")
     parser.add_argument("--cgal", action="store_true", help="also run CGAL's efficient_RANSAC (benchmarks/"
                         "extraction.py's baseline, the 'bench' extra) on each scene, side by side")
     args = parser.parse_args(argv)

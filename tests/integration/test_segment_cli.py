@@ -105,12 +105,13 @@ def test_extract_records_the_noise_model_it_used(room, tmp_path):
 
 
 def test_extract_with_debiased_fits_records_them_and_the_noise_along_the_rays(room, tmp_path):
+    # the default is debiased; auto is the same without the correction
     _, path = room
-    default, debiased = tmp_path / "default.json", tmp_path / "debiased.json"
-    assert main(["extract", str(path), "--up", "0,0,1", "-o", str(default)]) == 0
-    assert main(["extract", str(path), "--up", "0,0,1", "--curved-fit", "debiased", "-o", str(debiased)]) == 0
-    first, second = json.loads(default.read_text()), json.loads(debiased.read_text())
-    assert second["parameters"]["curved_fit"] == "debiased"
+    plain, debiased = tmp_path / "auto.json", tmp_path / "debiased.json"
+    assert main(["extract", str(path), "--up", "0,0,1", "--curved-fit", "auto", "-o", str(plain)]) == 0
+    assert main(["extract", str(path), "--up", "0,0,1", "-o", str(debiased)]) == 0
+    first, second = json.loads(plain.read_text()), json.loads(debiased.read_text())
+    assert (first["parameters"]["curved_fit"], second["parameters"]["curved_fit"]) == ("auto", "debiased")
     # the room's noise is along the rays: seen obliquely, its floor spreads less across itself than that
     assert 1.0 < second["parameters"]["noise_ray_factor"] <= 2.0
     assert second["parameters"]["noise_ray_factor"] == first["parameters"]["noise_ray_factor"]

@@ -73,7 +73,7 @@ def test_along_the_rays_the_pole_in_10_mm_of_noise_keeps_its_radius():
     # noise across the surface, and on the voxels the 3.9 cm pole comes out about 12% too thin.
     # Cells one to two sigma wide (the default) average most of that noise out of their points,
     # and the orthogonal fit's bias, which grows as sigma^2 / R, with it; the fit along the rays
-    # removes the rest, and the default (curved_fit "auto") takes it there, the pole being on cells.
+    # removes the rest, and "auto" (as the default, "debiased") takes it there, the pole being on cells.
     scene = make_room(0, noise_m=0.010)
     cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
     pole = next(k for k, t in enumerate(scene.truths) if t.name == "pole")
@@ -92,15 +92,16 @@ def test_along_the_rays_the_pole_in_10_mm_of_noise_keeps_its_radius():
 
 @pytest.mark.parametrize("seed", [0, 2])
 def test_on_a_sparse_room_the_debiased_fit_gives_the_pole_its_radius_back(seed):
-    # 10^5 points (a 366x274 camera): too sparse for cells, so the default fits the pole orthogonally on its
-    # voxels, and the 10 mm of noise along the rays makes it 10-14% thin. "debiased" takes out the bias that
-    # noise gives the orthogonal fit, simulated from the noise model (wba_rules.perception.fit_bias).
+    # 10^5 points (a 366x274 camera): too sparse for cells, so "auto" fits the pole orthogonally on its
+    # voxels, and the 10 mm of noise along the rays makes it 10-14% thin. The default, "debiased", takes out
+    # the bias that noise gives the orthogonal fit, simulated from the noise model (wba_rules.perception.fit_bias).
     camera = PinholeCamera(366, 274, KINECT.fx * 366 / 640, KINECT.fy * 366 / 640, 182.5, 136.5)
     scene = make_room(seed, noise_m=0.010, camera=camera, min_truth_points=33)
     cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
     frame = world_frame(cloud, up=[0, 0, 1])
     found = {fit: extract_primitives(cloud, ExtractionParams(curved_fit=fit), frame=frame, rng=0)
-             for fit in ("orthogonal", "debiased", "auto")}
+             for fit in ("orthogonal", "auto")}
+    found["debiased"] = extract_primitives(cloud, ExtractionParams(), frame=frame, rng=0)
     errors = {}
     for fit, extraction in found.items():
         matches = match_primitives(extraction.primitives, scene.truths, scene.labels).matches
@@ -110,7 +111,7 @@ def test_on_a_sparse_room_the_debiased_fit_gives_the_pole_its_radius_back(seed):
             errors[fit, name] = matches[k].radius_error_m / scene.truths[k].model["radius"]
     assert errors["debiased", "pole"] <= 0.03 < 0.08 <= errors["orthogonal", "pole"], errors
     assert errors["debiased", "ball"] <= errors["orthogonal", "ball"], errors
-    # the default leaves the voxels' fits orthogonal
+    # auto leaves the voxels' fits orthogonal
     assert PrimitivesDocument.from_extraction(found["auto"]).to_json()["primitives"] == \
         PrimitivesDocument.from_extraction(found["orthogonal"]).to_json()["primitives"]
 

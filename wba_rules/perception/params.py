@@ -95,16 +95,17 @@ class ExtractionParams:
                                  "splits one model's inliers into separate primitives", "m")
     area_cell_m: float = param(0.01, _LENGTH_M, "cell edge of the grid on which a primitive's "
                                "footprint area is counted", "m")
-    curved_fit: str = param("auto", Options(("auto", "orthogonal", "rays", "debiased")), "how a cylinder's or "
+    curved_fit: str = param("debiased", Options(("auto", "orthogonal", "rays", "debiased")), "how a cylinder's or "
                             "sphere's final fit measures a point's error: as its distance to the surface "
                             "('orthogonal'), or along its ray from the sensor ('rays': a depth sensor's range error, "
                             "whose noise the orthogonal fit turns into a radius too small); 'auto' fits along the "
                             "rays a primitive most of whose working points are cells coarser than the voxels (where "
-                            "the noise exceeds half a voxel), orthogonally the others; 'debiased' is 'auto' with the "
-                            "orthogonal fits less the bias that independent range noise of the noise model gives "
-                            "them, fitted without the points they share with a plane they touch, where the points "
-                            "show range noise (their squared distances grow with the cosine squared of their rays' "
-                            "incidence): on ray-cast clouds; on the real frames tried, hardly anywhere")
+                            "the noise exceeds half a voxel), orthogonally the others; 'debiased' (the default) is "
+                            "'auto' with the orthogonal fits less the bias that independent range noise of the noise "
+                            "model gives them, fitted without the points they share with a plane they touch, where "
+                            "the points show range noise (their squared distances grow with the cosine squared of "
+                            "their rays' incidence, and their silhouette is sharp): on ray-cast clouds; on the real "
+                            "frames tried, hardly anywhere")
     sphere_sampler: str = param("normals", Options(("normals", "four_points")),
                                 "minimal sample of a sphere: two points with normals, or four points")
     shapes: str = param(",".join(SHAPES), Subset(SHAPES), "shapes RANSAC may fit")

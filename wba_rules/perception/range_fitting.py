@@ -26,10 +26,11 @@ On the rooms they remove the radius bias (the pole: 0.1-0.7% small at 5 and 10 m
 bundled stereo table-top scan they make the mug 3.54 cm where the orthogonal fit gives 3.92
 and PCL's example 3.96: a real sensor's errors are not only along the ray (a stereo scan's
 silhouettes are smeared sideways), and the grazing rays this fit trusts are where they are
-worst. So the default (``curved_fit="auto"``) fits along the rays only the curved primitives
-that stand on cells coarser than the voxels, where the noise exceeds half a voxel: on the rooms
-in 10 mm of noise the median radius error falls from 2-5% to 0.5-1%, and the table top, on its
-voxels, keeps its 3.92 cm mug.
+worst. So ``curved_fit="auto"`` and the default ``"debiased"`` fit along the rays only the curved
+primitives that stand on cells coarser than the voxels, where the noise exceeds half a voxel: on
+the rooms in 10 mm of noise the median radius error falls from 2-5% to 0.5-1%, and the table top,
+on its voxels, keeps its 3.92 cm mug (on voxels, ``"debiased"`` corrects the orthogonal fit where
+the points show range noise: :mod:`wba_rules.perception.fit_bias`).
 """
 
 from __future__ import annotations
