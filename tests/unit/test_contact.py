@@ -53,6 +53,9 @@ def test_the_floor_points_a_pipe_took_along_its_contact_line_are_left_out_of_its
     own_left_out = np.intersect1d(left_out, pipe)
     assert (points[own_left_out, 2] <= TOLERANCE + 1e-12).all()
     assert len(own_left_out) < 0.1 * len(pipe)
+    # a curved piece not wanted (the extraction's fitted along the rays) is not looked at: all its members
+    unwanted = fitted_members(pieces, points, ExtractionParams(), tolerance, wanted=[True, False])
+    assert np.array_equal(unwanted[1], pieces[1].members) and np.array_equal(unwanted[0], pieces[0].members)
 
 
 def test_a_pipe_touching_no_plane_is_fitted_to_all_its_points():

@@ -36,12 +36,14 @@ _MIN_OWN_SHARE = 0.5
 
 
 def fitted_members(pieces: list[Piece], points: np.ndarray, params: ExtractionParams,
-                   tolerance: np.ndarray | None = None, level: np.ndarray | None = None) -> list[np.ndarray]:
+                   tolerance: np.ndarray | None = None, level: np.ndarray | None = None,
+                   wanted: list[bool] | None = None) -> list[np.ndarray]:
     """For each piece, the members its model is fitted to: a plane's all of them; a cylinder's or sphere's
     those it does not share with a plane it touches (see the module). ``tolerance`` is each working point's
-    inlier distance (the fixed threshold if None), ``level`` its cell's size."""
+    inlier distance (the fixed threshold if None), ``level`` its cell's size; ``wanted`` says which curved
+    pieces to look at (all by default), the others keep all their members."""
     planes = [k for k, piece in enumerate(pieces) if piece.model.shape == "plane"]
-    curved = [k for k, piece in enumerate(pieces) if piece.model.shape != "plane"]
+    curved = [k for k, piece in enumerate(pieces) if piece.model.shape != "plane" and (wanted is None or wanted[k])]
     result = [piece.members for piece in pieces]
     if not planes or not curved:
         return result

@@ -572,8 +572,10 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     kept = absorb_edges(merged, points, params, tol.distance_m, level)
     # the debiased fits model range noise alone: a curved model is fitted there without the points it shares
     # with a plane it touches (wba_rules.perception.contact), which are no range noise
-    fitted_to = fitted_members(kept, points, params, tol.distance_m, level) if along_rays is not None else \
-        [piece.members for piece in kept]
+    # only the curved primitives fitted orthogonally are corrected
+    fitted_to = fitted_members(kept, points, params, tol.distance_m, level,
+                               [not _along_the_rays(params, level[piece.members]) for piece in kept]) \
+        if along_rays is not None else [piece.members for piece in kept]
     final = [replace(piece, model=_final_model(piece.model, piece.members, fit_on, points, normals, sensor,
                                                work.cells, params, rng, along_rays, tol.distance_m))
              for piece, fit_on in zip(kept, fitted_to)]
