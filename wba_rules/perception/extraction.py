@@ -571,8 +571,8 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
                             largest.segment))
     kept = absorb_edges(merged, points, params, tol.distance_m, level)
     # the debiased fits model range noise alone: a curved model is fitted there without the points it shares
-    # with a plane it touches (wba_rules.perception.contact), which are no range noise
-    # only the curved primitives fitted orthogonally are corrected
+    # with a plane it touches (wba_rules.perception.contact), which are no range noise; those are looked for only
+    # in the curved models fitted orthogonally, since the ones fitted along the rays are never corrected
     fitted_to = fitted_members(kept, points, params, tol.distance_m, level,
                                [not _along_the_rays(params, level[piece.members]) for piece in kept]) \
         if along_rays is not None else [piece.members for piece in kept]
