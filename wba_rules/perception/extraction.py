@@ -35,7 +35,7 @@ from wba_rules.perception.noise import NoiseModel
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.primitive import Primitive
 from wba_rules.perception.range_fitting import cylinder_along_rays, sphere_along_rays
-from wba_rules.perception.ransac import SHAPE_REGISTRY, Model, inlier_mask, refit, residuals_of
+from wba_rules.perception.ransac import SHAPE_REGISTRY, Model, curved_model, inlier_mask, refit, residuals_of
 from wba_rules.perception.sampling import CellIndex
 from wba_rules.perception.segmentation import segment_labels, working_cloud
 from wba_rules.perception.search import ShapeSearch
@@ -253,14 +253,6 @@ def _curved_fit(model: Model) -> SphereFit | CylinderFit:
     return CylinderFit(model.scalar("point"), model.scalar("axis"), float(model.scalar("radius")), 0.0)
 
 
-def _curved_model(fit: SphereFit | CylinderFit) -> Model:
-    """The model of a sphere or cylinder fit."""
-    if isinstance(fit, SphereFit):
-        return Model("sphere", {"center": fit.center[None], "radius": np.array([fit.radius_m])}, np.array([True]))
-    return Model("cylinder", {"point": fit.point[None], "axis": fit.axis[None], "radius": np.array([fit.radius_m])},
-                 np.array([True]))
-
-
 def _along_rays(model: Model, points: np.ndarray, sensor: np.ndarray, rng: np.random.Generator) -> Model:
     """A cylinder or sphere refitted to (a random ``_RAY_FIT_POINTS`` of) ``points`` by their range
     errors along the rays from ``sensor`` (:mod:`wba_rules.perception.range_fitting`)."""
@@ -268,7 +260,7 @@ def _along_rays(model: Model, points: np.ndarray, sensor: np.ndarray, rng: np.ra
         points = points[rng.choice(len(points), _RAY_FIT_POINTS, replace=False)]
     along = sphere_along_rays if model.shape == "sphere" else cylinder_along_rays
     try:
-        return _curved_model(along(points, sensor, _curved_fit(model)))
+        return curved_model(along(points, sensor, _curved_fit(model)))
     except DegenerateGeometryError:
         return model
 
@@ -283,7 +275,7 @@ def _debiased(model: Model, points: np.ndarray, sensor: np.ndarray, sigma: np.nd
     debiased = debiased_sphere if model.shape == "sphere" else debiased_cylinder
     start = _curved_fit(model)
     corrected = debiased(start, points, sensor, sigma, distance)
-    return model if corrected is start else _curved_model(corrected)
+    return model if corrected is start else curved_model(corrected)
 
 
 def _flat_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[Model, float] | None:
@@ -559,7 +551,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
                                           f"{left} points left, not fewer than tau_max = {params.tau_max}"))
     clock["ransac"] = time.perf_counter()
     # the noise along each ray, for the debiased fits only
-    along_rays = noise.along_rays(np.linalg.norm(points - sensor, axis=1)) if params.curved_fit == "debiased" \
+    ray_sigma = noise.along_rays(np.linalg.norm(points - sensor, axis=1)) if params.curved_fit == "debiased" \
         else None
     merged = []
     for group in merge_pieces(pieces, points, normals, params, rng, sensor, tol.distance_m, work.cells):
@@ -575,9 +567,9 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     # in the curved models fitted orthogonally, since the ones fitted along the rays are never corrected
     fitted_to = fitted_members(kept, points, params, tol.distance_m, level,
                                [not _along_the_rays(params, level[piece.members]) for piece in kept]) \
-        if along_rays is not None else [piece.members for piece in kept]
+        if ray_sigma is not None else [piece.members for piece in kept]
     final = [replace(piece, model=_final_model(piece.model, piece.members, fit_on, points, normals, sensor,
-                                               work.cells, params, rng, along_rays, tol.distance_m))
+                                               work.cells, params, rng, ray_sigma, tol.distance_m))
              for piece, fit_on in zip(kept, fitted_to)]
     final = claim_free_points(final, points, normals, params, tol.distance_m, level)
     for piece in final:

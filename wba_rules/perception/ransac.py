@@ -15,10 +15,11 @@ from typing import Callable
 import numpy as np
 
 from wba_rules.errors import DegenerateGeometryError
-from wba_rules.perception.fitting import fit_cylinder, fit_plane, fit_sphere
+from wba_rules.perception.fitting import CylinderFit, SphereFit, fit_cylinder, fit_plane, fit_sphere
 from wba_rules.perception.params import ExtractionParams
 
-__all__ = ["Model", "Shape", "SHAPE_REGISTRY", "residuals_of", "inlier_distance", "inlier_mask", "refit"]
+__all__ = ["Model", "Shape", "SHAPE_REGISTRY", "residuals_of", "inlier_distance", "inlier_mask", "refit",
+           "curved_model"]
 
 _EPS = 1e-12
 _MAX_REFIT_POINTS = 4000
@@ -155,17 +156,23 @@ def inlier_mask(model: Model, points: np.ndarray, normals: np.ndarray, params: E
         return (distance <= inlier_distance(params, tolerance)) & (cosine >= np.cos(np.deg2rad(params.normal_threshold_deg)))
 
 
+def curved_model(fit: SphereFit | CylinderFit) -> Model:
+    """The one-model ``Model`` of a sphere or cylinder fit."""
+    if isinstance(fit, SphereFit):
+        return Model("sphere", {"center": fit.center[None], "radius": np.array([fit.radius_m])}, np.array([True]))
+    return Model("cylinder", {"point": fit.point[None], "axis": fit.axis[None], "radius": np.array([fit.radius_m])},
+                 np.array([True]))
+
+
 def _refit(model: Model, points: np.ndarray, normals: np.ndarray) -> Model:
     """Least-squares refit of one model on its inlier points, started from the model."""
     if model.shape == "plane":
         fit = fit_plane(points)
         return Model("plane", {"normal": fit.normal[None], "offset": np.array([fit.offset])}, np.array([True]))
     if model.shape == "sphere":
-        fit = fit_sphere(points, init=(model.scalar("center"), float(model.scalar("radius"))))
-        return Model("sphere", {"center": fit.center[None], "radius": np.array([fit.radius_m])}, np.array([True]))
-    fit = fit_cylinder(points, init=(model.scalar("point"), model.scalar("axis"), float(model.scalar("radius"))))
-    return Model("cylinder", {"point": fit.point[None], "axis": fit.axis[None], "radius": np.array([fit.radius_m])},
-                 np.array([True]))
+        return curved_model(fit_sphere(points, init=(model.scalar("center"), float(model.scalar("radius")))))
+    return curved_model(fit_cylinder(points, init=(model.scalar("point"), model.scalar("axis"),
+                                                   float(model.scalar("radius")))))
 
 
 def refit(model: Model, points: np.ndarray, normals: np.ndarray, rng: np.random.Generator,
