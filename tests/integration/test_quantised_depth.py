@@ -139,3 +139,18 @@ def test_no_cylinder_or_sphere_on_a_flat_face_in_kinect_noise(seed):
         if p.type != "plane":
             labels = scene.labels[p.inlier_indices]
             assert np.isin(labels, list(curved)).mean() > 0.5, (p.type, p.inlier_count, np.unique(labels))
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_pole_in_kinect_noise_as_wide_as_it_stays_a_cylinder(seed):
+    """1 cm of noise at 2 m, growing with the square of the range, and the depth steps: the 3-5 cm pole's
+    working points are cells, which average the voxels they hold and lie within the noise model's sigma of a
+    plane. A plane that leaves no more than sigma takes a curved winner only on voxels
+    (wba_rules.perception.extraction._voxel_sigma); on cells too, this pole was that plane with seeds 0-3."""
+    scene = make_room(seed, noise_m=0.01, noise_model="quadratic", depth_step_per_m=STEP_PER_M)
+    cloud = cloud_from_array(points_in_camera(scene))
+    frame = world_frame(cloud, pose=scene.world_from_camera)
+    found = extract_primitives(cloud, ExtractionParams(noise="auto"), frame=frame, rng=0)
+    pole = [t.name for t in scene.truths].index("pole")
+    assert [m for m in match_primitives(found.primitives, scene.truths, scene.labels).matches
+            if m.truth == pole and m.found]

@@ -142,21 +142,84 @@ def test_the_staircase_has_treads_at_rising_heights_and_risers(data_dir, frame):
     # and heights are measured from it: frame 0000's floor droops at the image's edge, 5% of the points more
     # than 3 cm below its plane, which once counted as something under it
     assert "z = 0 at the floor" in result.frame.detail and abs(floor.centroid[2]) < 0.02
-    treads = [p for p in result.primitives if _upward(p) and p.extent[0] > 0.5 and p.area > 0.05]
-    heights = np.sort([p.centroid[2] for p in treads])
-    levels = [heights[0]]
-    for h in heights[1:]:
-        if h - levels[-1] > 0.05:
-            levels.append(h)
-    rises = np.diff(levels)
-    assert len(levels) >= 3, heights  # the floor and at least two steps
-    assert np.all((rises > 0.05) & (rises < 0.25)), levels
-    # Between consecutive treads stands a riser, carpeted, with a rounded nosing: a vertical plane spanning
-    # the stair's width (a cylinder bent round the nosing took the riser and strips of both treads, before
-    # a curved winner lying mostly on a plane candidate was taken for that plane)
-    for low, high in zip(levels, levels[1:]):
-        assert any(_vertical_plane(p) and p.extent[0] > 0.5 and low < p.centroid[2] < high
-                   for p in result.primitives), (low, high, levels)
+    levels = _stair_levels(result)
+    assert len(levels) >= 3, levels  # the floor and at least two steps
+    heights = [float(np.median([p.centroid[2] for p in level])) for level in levels]
+    rises = np.diff(heights)
+    assert np.all((rises > 0.05) & (rises < 0.25)), heights
+    # Between consecutive treads stands a riser, carpeted, with a rounded nosing: a vertical plane across the
+    # stair at the upper tread's front edge. At least 0.3 m of it: in frame 0000 something on the floor hides all
+    # but 0.42 m of the first riser. (A cylinder bent round the nosing took the riser and strips of both
+    # treads, before a curved winner lying mostly on a plane candidate was taken for that plane; a gentler
+    # one, 19 cm, took the riser alone, before a plane within the noise of a curved winner's points was. A
+    # vertical plane 0.5 m long with its centroid between the two heights stood for the first riser then: a
+    # strip 35 cm behind it, under the second tread.)
+    assert len(_flight(result, levels)[0]) >= 3, heights  # the floor and at least two steps of one flight
+    assert not _risers_missing(result, levels), heights
+
+
+def _stair_levels(result) -> list[list[Primitive]]:
+    """The treads (level planes over 0.5 m long) grouped by height, from the floor up: a level starts more
+    than 5 cm above the one below."""
+    treads = sorted((p for p in result.primitives if _upward(p) and p.extent[0] > 0.5 and p.area > 0.05),
+                    key=lambda p: p.centroid[2])
+    levels = [[treads[0]]] if treads else []
+    for p in treads[1:]:
+        if p.centroid[2] - levels[-1][0].centroid[2] > 0.05:
+            levels.append([p])
+        else:
+            levels[-1].append(p)
+    return levels
+
+
+def _inlier_points(result, p: Primitive) -> np.ndarray:
+    """A primitive's inliers in the result's world frame."""
+    row = np.full(int(result.cloud.source_indices.max()) + 1, -1)
+    row[result.cloud.source_indices] = np.arange(len(result.cloud.source_indices))
+    return result.frame.apply(result.cloud.points[row[p.inlier_indices]])
+
+
+def _flight(result, levels) -> tuple[list[Primitive], np.ndarray]:
+    """The floor and the steps above it, the largest tread of each level, while each step's front edge meets
+    the step below's back edge (within 15 cm along the way the stair climbs): a level surface beyond the top
+    step is not one of them. Returns the treads and the way the stair climbs (a horizontal unit vector)."""
+    largest = [max(level, key=lambda p: p.area) for level in levels]
+    # across the first step's length (a step is longer across the stair than deep), toward the second step
+    across = np.asarray(largest[1].extent_axes[0][:2], dtype=float)
+    climb = np.array([-across[1], across[0]]) / np.linalg.norm(across)
+    climb *= np.sign((np.asarray(largest[2].centroid[:2]) - np.asarray(largest[1].centroid[:2])) @ climb)
+    flight = largest[:2]
+    for step in largest[2:]:
+        below = _inlier_points(result, flight[-1])[:, :2] @ climb
+        here = _inlier_points(result, step)[:, :2] @ climb
+        if abs(float(np.quantile(here, 0.02)) - float(np.quantile(below, 0.98))) > 0.15:
+            break
+        flight.append(step)
+    return flight, climb
+
+
+def _risers_missing(result, levels) -> list[tuple[float, float]]:
+    """The (lower, upper) tread heights of the flight with no riser between them: a vertical plane facing down
+    the stair (within 30 degrees, not a side of it) with inliers between the two heights, within 8 cm of the
+    upper tread's front edge along the way the stair climbs (the next riser is a tread's depth, 27 cm,
+    away), across at least 0.3 m of the stair. Its other inliers do not count: a face of something beside
+    the stair can lie in the riser's plane."""
+    flight, climb = _flight(result, levels)
+    across = np.array([-climb[1], climb[0]])
+    facing = [_inlier_points(result, p) for p in result.primitives
+              if _vertical_plane(p) and abs(np.asarray(p.normal[:2]) @ climb) > np.cos(np.deg2rad(30))]
+    missing = []
+    for low, high in zip(flight, flight[1:]):
+        front = float(np.quantile(_inlier_points(result, high)[:, :2] @ climb, 0.02))
+        spans = [0.0]
+        for points in facing:
+            there = points[(points[:, 2] > low.centroid[2]) & (points[:, 2] < high.centroid[2])
+                           & (np.abs(points[:, :2] @ climb - front) < 0.08)]
+            if len(there) >= 20:
+                spans.append(float(np.ptp(np.quantile(there[:, :2] @ across, [0.02, 0.98]))))
+        if max(spans) < 0.3:
+            missing.append((float(low.centroid[2]), float(high.centroid[2])))
+    return missing
 
 
 def _normal_of(points: np.ndarray) -> np.ndarray:

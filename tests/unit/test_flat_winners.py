@@ -134,3 +134,36 @@ def test_each_riser_of_rounded_stairs_is_a_vertical_plane_and_no_cylinder_spans_
     risers = [p for p in found.primitives if p.type == "plane" and abs(p.normal[2]) < 0.1 and p.extent[0] > 0.5]
     assert sorted(round(float(p.centroid[1]) / 0.28) for p in risers) == [0, 1, 2, 3]
     assert not [p for p in found.primitives if p.type != "plane" and p.extent[0] > 0.5 and p.radius > 0.06]
+
+
+def _gentle_arc(rng, radius=0.3, height=0.1, noise=0.001, n=3000):
+    """A riser bent over its height like a 30 cm cylinder (a sagitta of 4 mm), facing -y, 1 mm of noise; its
+    normals as a sensor's are estimated, each 20 degrees or so off the surface's."""
+    z = rng.uniform(-height / 2, height / 2, n)
+    y = radius - np.sqrt(radius**2 - z**2) + rng.normal(0.0, noise, n)
+    points = np.column_stack([rng.uniform(0.0, 0.8, n), y, z])
+    normals = np.column_stack([np.zeros(n), y - radius, z]) / radius + rng.normal(0.0, 0.25, (n, 3))
+    cylinder = _cylinder([0.0, radius, 0.0], [1.0, 0.0, 0.0], radius)
+    return points, normals / np.linalg.norm(normals, axis=1, keepdims=True), cylinder
+
+
+def test_a_curved_winner_a_plane_fits_within_the_noise_is_that_plane():
+    """As the carpeted riser of stair-perception 0000 (1.6 mm rms about its plane at 2.2 mm of noise, normals
+    bent by 14 degrees, a 19 cm cylinder fitted to 1.1 mm), which was that cylinder until the plane could be
+    judged against the noise."""
+    rng = np.random.default_rng(5)
+    points, normals, arc = _gentle_arc(rng)
+    resultant = np.linalg.norm(normals.mean(axis=0))
+    assert np.degrees(np.arccos(resultant)) > PARAMS.normal_threshold_deg / 2  # the normals alone bend
+    distance = np.full(len(points), 0.01)
+    assert _flat_or(arc, points, normals, distance, PARAMS, rng) is arc  # and the curved model fits closer
+    model = _flat_or(arc, points, normals, distance, PARAMS, rng, np.full(len(points), 0.0022))
+    assert model.shape == "plane" and abs(model.arrays["normal"][0] @ [0.0, 1.0, 0.0]) > 0.999
+
+
+def test_a_bend_the_sensor_shows_keeps_the_curved_model():
+    """The same arc from a sensor with 0.5 mm of noise: the plane leaves the arc's 1.3 mm, more than the noise."""
+    rng = np.random.default_rng(6)
+    points, normals, arc = _gentle_arc(rng, noise=0.0005)
+    assert _flat_or(arc, points, normals, np.full(len(points), 0.01), PARAMS, rng,
+                    np.full(len(points), 0.0005)) is arc

@@ -293,10 +293,14 @@ def _flat_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[Model, fl
 
 
 def _fits_as_well(plane: Model, curved: Model, points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
-                  rng: np.random.Generator) -> bool:
-    """The plane explains ``points`` as well as the curved model: its normals do not bend, or
-    the plane's rms is at most ``_FLAT_RMS_RATIO`` times the curved model's, refitted to them
-    by distance alone.
+                  rng: np.random.Generator, sigma: np.ndarray | None = None) -> bool:
+    """The plane explains ``points`` as well as the curved model: it leaves them no more than the
+    noise (``sigma``, each point's: see :func:`_voxel_sigma`), its normals do not bend, or the plane's
+    rms is at most ``_FLAT_RMS_RATIO`` times the curved model's, refitted to them by distance alone.
+
+    A carpeted riser with a rounded nosing is within 1.5-1.6 mm rms of its plane at 2.2 mm of
+    noise, but its normals bend by 14 degrees round the nosing and a 19 cm cylinder fits it to
+    1.1 mm: a bend the sensor cannot show is no reason for the curved model.
 
     A thin rail seen through noise as large as its radius lies within the distance threshold
     of a plane, but the plane leaves it more than the noise (rms 6.6 mm against the cylinder's
@@ -306,6 +310,8 @@ def _fits_as_well(plane: Model, curved: Model, points: np.ndarray, normals: np.n
     edge between two depth steps of a flat floor is fitted closer by a thin cylinder than by
     one plane, but the floor's normals there are all alike.
     """
+    if sigma is not None and len(points) and _rms(plane, points) <= float(np.sqrt(np.mean(sigma**2))):
+        return True
     resultant = float(np.linalg.norm(normals.mean(axis=0))) if len(normals) else 1.0
     if np.degrees(np.arccos(min(resultant, 1.0))) < params.normal_threshold_deg * _BEND_FRACTION:
         return True
@@ -335,9 +341,21 @@ def sagitta(model: Model, points: np.ndarray) -> float:
     return radius * (1.0 - max(float(np.quantile(cosine, 1.0 - _FLAT_QUANTILE)), 0.0))
 
 
+def _voxel_sigma(sigma: np.ndarray, level: np.ndarray) -> np.ndarray:
+    """``sigma`` where the working points are voxels, whose spread the noise model measured; 0 on coarser cells.
+
+    A cell's point averages the voxels of the surface it holds, and spreads less than sigma:
+    at 10 mm of noise, growing with the range and quantised, a 3.5 cm pole's cells lay within
+    sigma of a plane. With 0 there, :func:`_fits_as_well` never takes a plane for leaving cells
+    no more than the noise; its other two tests apply as before.
+    """
+    return np.where(np.asarray(level) == 0, sigma, 0.0)
+
+
 def _flat_or(model: Model, points: np.ndarray, normals: np.ndarray, distance: np.ndarray, params: ExtractionParams,
-             rng: np.random.Generator) -> Model:
-    """``model``, or the plane through ``points`` when the model is curved and the plane explains them as well.
+             rng: np.random.Generator, sigma: np.ndarray | None = None) -> Model:
+    """``model``, or the plane through ``points`` when the model is curved and the plane explains them as well
+    (:func:`_fits_as_well`, ``sigma`` the points' noise).
 
     A round's curved winner is tested for flatness over all its inliers, but its inliers fall apart
     into clusters: a cylinder tangent to a pipe's end disc reaches the disc's middle and a few points of
@@ -347,7 +365,7 @@ def _flat_or(model: Model, points: np.ndarray, normals: np.ndarray, distance: np
         return model
     flat = _flat_plane(points, rng)
     if flat is not None and flat[1] <= float(np.median(distance)) * _FLAT_FRACTION \
-            and _fits_as_well(flat[0], model, points, normals, params, rng):
+            and _fits_as_well(flat[0], model, points, normals, params, rng, sigma):
         return flat[0]
     return model
 
@@ -363,12 +381,13 @@ def best_shape(inlier_counts: dict[str, int]) -> str:
 
 
 def _one_round(alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.ndarray, normals: np.ndarray,
-               tolerance: np.ndarray, params: ExtractionParams,
-               rng: np.random.Generator) -> tuple[Model | None, np.ndarray] | None:
+               tolerance: np.ndarray, params: ExtractionParams, rng: np.random.Generator,
+               sigma: np.ndarray | None = None) -> tuple[Model | None, np.ndarray] | None:
     """Best-of-three on the live points of a segment: the shape whose best hypothesis has the most inliers, refitted.
 
     ``points``, ``normals`` and ``tolerance`` are the segment's; ``alive`` marks the points no
-    earlier round took. Returns the model and the mask of its inliers among the live points.
+    earlier round took; ``sigma`` is their noise (what a plane may leave a curved winner's inliers and still
+    be their shape). Returns the model and the mask of its inliers among the live points.
     The model is None when the winner is curved but its inliers show no curvature: they lie on one plane within
     the noise (a third of the distance threshold), while that plane is refused by the normal
     test. On a quantised depth image that is one depth step's slab across a surface seen
@@ -404,7 +423,8 @@ def _one_round(alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.n
         flat = _flat_plane(pts[mask], rng)
         if flat is not None and flat[1] <= limit * _FLAT_FRACTION:
             plane_mask = inlier_mask(flat[0], pts, nrm, params, tol)[0] \
-                if "plane" in params.shape_list and _fits_as_well(flat[0], model, pts[mask], nrm[mask], params, rng) \
+                if "plane" in params.shape_list and _fits_as_well(flat[0], model, pts[mask], nrm[mask], params, rng,
+                                                                  None if sigma is None else sigma[alive][mask]) \
                 else None
             if plane_mask is not None and plane_mask.sum() >= params.min_inliers:
                 return flat[0], plane_mask
@@ -513,6 +533,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     capped = 0
     # each segment's points from one sort, not one pass over the cloud per segment (LCCP gives thousands)
     order = np.argsort(labels, kind="stable")
+    voxel_sigma = _voxel_sigma(tol.sigma_m, level)
     bounds = np.searchsorted(labels[order], np.arange(int(labels.max(initial=-1)) + 2))
     for segment in range(int(labels.max(initial=-1)) + 1):  # largest first
         in_segment = order[bounds[segment]:bounds[segment + 1]]
@@ -524,7 +545,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
         rounds = 0
         while params.tau_min < alive.sum() < params.tau_max and rounds < params.max_rounds:
             rounds += 1
-            result = _one_round(alive, searches, *own, params, rng)
+            result = _one_round(alive, searches, *own, params, rng, voxel_sigma[in_segment])
             if result is None:
                 break
             model, mask = result
@@ -538,7 +559,8 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
                 members = inliers[clusters == cluster]
                 if len(members) < params.min_inliers:
                     continue
-                own_model = _flat_or(model, points[members], normals[members], tol.distance_m[members], params, rng)
+                own_model = _flat_or(model, points[members], normals[members], tol.distance_m[members], params, rng,
+                                     voxel_sigma[members])
                 if _shows_its_shape(own_model, points[members], tol.distance_m[members]):
                     pieces.append(Piece(own_model, members, int(segment)))
             alive[live[mask]] = False
