@@ -138,32 +138,53 @@ def test_each_riser_of_rounded_stairs_is_a_vertical_plane_and_no_cylinder_spans_
 
 def _gentle_arc(rng, radius=0.3, height=0.1, noise=0.001, n=3000):
     """A riser bent over its height like a 30 cm cylinder (a sagitta of 4 mm), facing -y, 1 mm of noise; its
-    normals as a sensor's are estimated, each 20 degrees or so off the surface's."""
+    normals as a sensor's are estimated, each 20 degrees or so off the surface's. With the round's model of
+    it: a 5 cm cylinder touching it along its middle (as RANSAC draws one from three of its points)."""
     z = rng.uniform(-height / 2, height / 2, n)
     y = radius - np.sqrt(radius**2 - z**2) + rng.normal(0.0, noise, n)
     points = np.column_stack([rng.uniform(0.0, 0.8, n), y, z])
     normals = np.column_stack([np.zeros(n), y - radius, z]) / radius + rng.normal(0.0, 0.25, (n, 3))
-    cylinder = _cylinder([0.0, radius, 0.0], [1.0, 0.0, 0.0], radius)
-    return points, normals / np.linalg.norm(normals, axis=1, keepdims=True), cylinder
+    tangent = _cylinder([0.0, 0.05, 0.0], [1.0, 0.0, 0.0], 0.05)
+    return points, normals / np.linalg.norm(normals, axis=1, keepdims=True), tangent
+
+
+def _rms_about(points, normal, offset=0.0):
+    return float(np.sqrt(np.mean((points @ normal + offset) ** 2)))
 
 
 def test_a_curved_winner_a_plane_fits_within_the_noise_is_that_plane():
-    """As the carpeted riser of stair-perception 0000 (1.6 mm rms about its plane at 2.2 mm of noise, normals
-    bent by 14 degrees, a 19 cm cylinder fitted to 1.1 mm), which was that cylinder until the plane could be
-    judged against the noise."""
+    """As the carpeted riser of stair-perception 0000 (1.5 mm rms about its plane at 2.2 mm of noise, normals
+    bent by 19 degrees, the round's 4.6 cm cylinder at 3.6 mm, refitted a 10.5 cm one at 1.0 mm), which was
+    that cylinder until the plane could be judged against the noise."""
     rng = np.random.default_rng(5)
-    points, normals, arc = _gentle_arc(rng)
+    points, normals, tangent = _gentle_arc(rng)
     resultant = np.linalg.norm(normals.mean(axis=0))
     assert np.degrees(np.arccos(resultant)) > PARAMS.normal_threshold_deg / 2  # the normals alone bend
     distance = np.full(len(points), 0.01)
-    assert _flat_or(arc, points, normals, distance, PARAMS, rng) is arc  # and the curved model fits closer
-    model = _flat_or(arc, points, normals, distance, PARAMS, rng, np.full(len(points), 0.0022))
+    assert _flat_or(tangent, points, normals, distance, PARAMS, rng) is tangent  # and, refitted, it fits closer
+    model = _flat_or(tangent, points, normals, distance, PARAMS, rng, np.full(len(points), 0.0022))
     assert model.shape == "plane" and abs(model.arrays["normal"][0] @ [0.0, 1.0, 0.0]) > 0.999
 
 
 def test_a_bend_the_sensor_shows_keeps_the_curved_model():
     """The same arc from a sensor with 0.5 mm of noise: the plane leaves the arc's 1.3 mm, more than the noise."""
     rng = np.random.default_rng(6)
-    points, normals, arc = _gentle_arc(rng, noise=0.0005)
-    assert _flat_or(arc, points, normals, np.full(len(points), 0.01), PARAMS, rng,
-                    np.full(len(points), 0.0005)) is arc
+    points, normals, tangent = _gentle_arc(rng, noise=0.0005)
+    assert _flat_or(tangent, points, normals, np.full(len(points), 0.01), PARAMS, rng,
+                    np.full(len(points), 0.0005)) is tangent
+
+
+def test_a_strip_of_a_pole_within_the_noise_of_a_plane_stays_the_pole_s():
+    """A cluster of a pole's round: a strip 50 degrees wide of a 4 cm pole in 2 mm of noise lies within the
+    noise model's 2.5 mm of its plane, but closer to the pole's cylinder; as a plane it would stand apart
+    from the pole (an extra primitive of 89 points on the 10^6-point room's pole, seed 0, 5 mm)."""
+    rng = np.random.default_rng(7)
+    n = 400
+    angle, along = rng.uniform(-np.radians(25), np.radians(25), n), rng.uniform(0.0, 0.3, n)
+    normals = np.column_stack([np.cos(angle), np.sin(angle), np.zeros(n)])
+    points = np.column_stack([0.04 * normals[:, 0], 0.04 * normals[:, 1], along]) + rng.normal(0.0, 0.002, (n, 3))
+    pole = _cylinder([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 0.04)
+    sigma = np.full(n, 0.0025)
+    centred = points - points.mean(axis=0)
+    assert _rms_about(centred, np.linalg.svd(centred, full_matrices=False)[2][2]) < 0.0025  # within the noise
+    assert _flat_or(pole, points, normals, np.full(n, 0.0075), PARAMS, rng, sigma) is pole

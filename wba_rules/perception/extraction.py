@@ -295,12 +295,16 @@ def _flat_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[Model, fl
 def _fits_as_well(plane: Model, curved: Model, points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
                   rng: np.random.Generator, sigma: np.ndarray | None = None) -> bool:
     """The plane explains ``points`` as well as the curved model: it leaves them no more than the
-    noise (``sigma``, each point's: see :func:`_voxel_sigma`), its normals do not bend, or the plane's
-    rms is at most ``_FLAT_RMS_RATIO`` times the curved model's, refitted to them by distance alone.
+    noise (``sigma``, each point's: see :func:`_voxel_sigma`) and no more than the curved model as
+    given does, its normals do not bend, or the plane's rms is at most ``_FLAT_RMS_RATIO`` times the
+    curved model's, refitted to them by distance alone.
 
-    A carpeted riser with a rounded nosing is within 1.5-1.6 mm rms of its plane at 2.2 mm of
-    noise, but its normals bend by 14 degrees round the nosing and a 19 cm cylinder fits it to
-    1.1 mm: a bend the sensor cannot show is no reason for the curved model.
+    A carpeted riser with a rounded nosing is within 1.5 mm rms of its plane at 2.2 mm of noise,
+    but its normals bend by 19 degrees round the nosing and, refitted, a 10.5 cm cylinder fits it
+    to 1.0 mm: a bend the sensor cannot show is no reason for the curved model. The round's own
+    model, a cylinder of 4.6 cm, leaves those points 3.6 mm; a narrow strip of a 4 cm pole, 87
+    points in 2.8 mm of noise, lies within the noise of its plane too, but closer to the pole's
+    cylinder (2.3 mm), and stays that cylinder's.
 
     A thin rail seen through noise as large as its radius lies within the distance threshold
     of a plane, but the plane leaves it more than the noise (rms 6.6 mm against the cylinder's
@@ -310,7 +314,8 @@ def _fits_as_well(plane: Model, curved: Model, points: np.ndarray, normals: np.n
     edge between two depth steps of a flat floor is fitted closer by a thin cylinder than by
     one plane, but the floor's normals there are all alike.
     """
-    if sigma is not None and len(points) and _rms(plane, points) <= float(np.sqrt(np.mean(sigma**2))):
+    if sigma is not None and len(points) and \
+            _rms(plane, points) <= min(float(np.sqrt(np.mean(sigma**2))), _rms(curved, points)):
         return True
     resultant = float(np.linalg.norm(normals.mean(axis=0))) if len(normals) else 1.0
     if np.degrees(np.arccos(min(resultant, 1.0))) < params.normal_threshold_deg * _BEND_FRACTION:
