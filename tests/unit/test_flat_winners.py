@@ -148,8 +148,8 @@ def _gentle_arc(rng, radius=0.3, height=0.1, noise=0.001, n=3000):
     return points, normals / np.linalg.norm(normals, axis=1, keepdims=True), tangent
 
 
-def _rms_about(points, normal, offset=0.0):
-    return float(np.sqrt(np.mean((points @ normal + offset) ** 2)))
+def _rms_about(points, normal):
+    return float(np.sqrt(np.mean((points @ normal) ** 2)))
 
 
 def test_a_curved_winner_a_plane_fits_within_the_noise_is_that_plane():

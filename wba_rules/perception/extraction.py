@@ -536,9 +536,9 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     pieces: list[Piece] = []
     hypotheses: dict[str, int] = {}
     capped = 0
+    voxel_sigma = _voxel_sigma(tol.sigma_m, level)
     # each segment's points from one sort, not one pass over the cloud per segment (LCCP gives thousands)
     order = np.argsort(labels, kind="stable")
-    voxel_sigma = _voxel_sigma(tol.sigma_m, level)
     bounds = np.searchsorted(labels[order], np.arange(int(labels.max(initial=-1)) + 2))
     for segment in range(int(labels.max(initial=-1)) + 1):  # largest first
         in_segment = order[bounds[segment]:bounds[segment + 1]]
