@@ -15,9 +15,9 @@ from wba_rules.perception.records import PrimitivesDocument
 pytestmark = pytest.mark.realdata
 
 
-def _extract(path, **kwargs):
+def _extract(path, rng=0, **kwargs):
     cloud = load_cloud(path, **kwargs)
-    return extract_primitives(cloud, rng=0)
+    return extract_primitives(cloud, rng=rng)
 
 
 def _upward(p: Primitive, tolerance_deg: float = 10.0) -> bool:
@@ -132,11 +132,14 @@ def test_the_milk_carton_has_a_vertical_face(floor_scene):
     assert faces  # a flat vertical side at the carton, not at one of the bottles
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
 @pytest.mark.parametrize("frame", ["0000", "0001"])
-def test_the_staircase_has_treads_at_rising_heights_and_risers(data_dir, frame):
+def test_the_staircase_has_treads_at_rising_heights_and_risers(data_dir, frame, seed):
     """Frame 0001 was 20 degrees off before --up auto asked a plane's points to be a surface of it: a band
-    along the stair's pitch, through every nosing, held more points than the floor."""
-    result = _extract(data_dir / "stair-perception" / f"{frame}_cloud.pcd")
+    along the stair's pitch, through every nosing, held more points than the floor. Over four extraction
+    seeds: frame 0000's first riser was a cylinder with seeds 0, 2 and 3 before a plane within the noise
+    could take a curved winner."""
+    result = _extract(data_dir / "stair-perception" / f"{frame}_cloud.pcd", rng=seed)
     floor = max((p for p in result.primitives if p.type == "plane"), key=lambda p: p.area)
     assert _upward(floor, 5.0), floor.normal  # the floor is level
     # and heights are measured from it: frame 0000's floor droops at the image's edge, 5% of the points more
