@@ -157,8 +157,10 @@ def test_the_staircase_has_treads_at_rising_heights_and_risers(data_dir, frame, 
     # one, 19 cm, took the riser alone, before a plane within the noise of a curved winner's points was. A
     # vertical plane 0.5 m long with its centroid between the two heights stood for the first riser then: a
     # strip 35 cm behind it, under the second tread.)
-    assert len(_flight(result, levels)[0]) >= 3, heights  # the floor and at least two steps of one flight
-    assert not _risers_missing(result, levels), heights
+    inliers = _world_inliers(result)
+    flight, climb = _flight(inliers, levels)
+    assert len(flight) >= 3, heights  # the floor and at least two steps of one flight
+    assert not _risers_missing(result.primitives, inliers, flight, climb), heights
 
 
 def _stair_levels(result) -> list[list[Primitive]]:
@@ -175,14 +177,15 @@ def _stair_levels(result) -> list[list[Primitive]]:
     return levels
 
 
-def _inlier_points(result, p: Primitive) -> np.ndarray:
-    """A primitive's inliers in the result's world frame."""
+def _world_inliers(result):
+    """A function giving a primitive's inliers in the result's world frame."""
+    world = result.frame.apply(result.cloud.points)
     row = np.full(int(result.cloud.source_indices.max()) + 1, -1)
     row[result.cloud.source_indices] = np.arange(len(result.cloud.source_indices))
-    return result.frame.apply(result.cloud.points[row[p.inlier_indices]])
+    return lambda p: world[row[p.inlier_indices]]
 
 
-def _flight(result, levels) -> tuple[list[Primitive], np.ndarray]:
+def _flight(inliers, levels) -> tuple[list[Primitive], np.ndarray]:
     """The floor and the steps above it, the largest tread of each level, while each step's front edge meets
     the step below's back edge (within 15 cm along the way the stair climbs): a level surface beyond the top
     step is not one of them. Returns the treads and the way the stair climbs (a horizontal unit vector)."""
@@ -193,27 +196,26 @@ def _flight(result, levels) -> tuple[list[Primitive], np.ndarray]:
     climb *= np.sign((np.asarray(largest[2].centroid[:2]) - np.asarray(largest[1].centroid[:2])) @ climb)
     flight = largest[:2]
     for step in largest[2:]:
-        below = _inlier_points(result, flight[-1])[:, :2] @ climb
-        here = _inlier_points(result, step)[:, :2] @ climb
+        below = inliers(flight[-1])[:, :2] @ climb
+        here = inliers(step)[:, :2] @ climb
         if abs(float(np.quantile(here, 0.02)) - float(np.quantile(below, 0.98))) > 0.15:
             break
         flight.append(step)
     return flight, climb
 
 
-def _risers_missing(result, levels) -> list[tuple[float, float]]:
+def _risers_missing(primitives, inliers, flight, climb) -> list[tuple[float, float]]:
     """The (lower, upper) tread heights of the flight with no riser between them: a vertical plane facing down
     the stair (within 30 degrees, not a side of it) with inliers between the two heights, within 8 cm of the
     upper tread's front edge along the way the stair climbs (the next riser is a tread's depth, 27 cm,
     away), across at least 0.3 m of the stair. Its other inliers do not count: a face of something beside
     the stair can lie in the riser's plane."""
-    flight, climb = _flight(result, levels)
     across = np.array([-climb[1], climb[0]])
-    facing = [_inlier_points(result, p) for p in result.primitives
+    facing = [inliers(p) for p in primitives
               if _vertical_plane(p) and abs(np.asarray(p.normal[:2]) @ climb) > np.cos(np.deg2rad(30))]
     missing = []
     for low, high in zip(flight, flight[1:]):
-        front = float(np.quantile(_inlier_points(result, high)[:, :2] @ climb, 0.02))
+        front = float(np.quantile(inliers(high)[:, :2] @ climb, 0.02))
         spans = [0.0]
         for points in facing:
             there = points[(points[:, 2] > low.centroid[2]) & (points[:, 2] < high.centroid[2])
