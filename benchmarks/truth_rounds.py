@@ -65,8 +65,8 @@ def rounds_on(seed: int, noise_m: float, pixels: str, rng: int, name: str) -> li
     rows: list[dict] = []
     original = extraction._one_round
 
-    def one_round(alive, searches, points, normals, tolerance, params, generator, sigma=None):
-        result = original(alive, searches, points, normals, tolerance, params, generator, sigma)
+    def one_round(alive, searches, points, normals, tolerance, params, generator, sigma=None, sensor=None):
+        result = original(alive, searches, points, normals, tolerance, params, generator, sigma, sensor)
         if result is None or result[0] is None or result[0].shape == "plane" or not on_truth(result[0], truth):
             return result
         model, mask = result

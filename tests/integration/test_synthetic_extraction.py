@@ -90,6 +90,26 @@ def test_along_the_rays_the_pole_in_10_mm_of_noise_keeps_its_radius():
     assert errors["noise", "auto"] == errors["noise", "rays"]
 
 
+@pytest.mark.parametrize("rng", [0, 1])
+def test_the_mug_in_10_mm_of_noise_is_an_upright_cylinder_not_the_sphere_of_its_side_and_top(rng, monkeypatch):
+    # A sphere of about the mug's radius holds its side and the disc of its top, and wins the round by count;
+    # by distance the side and the top are a cylinder and a plane, and the sphere gives way to the cylinder
+    # (wba_rules.perception.capped). Without that, room 0's mug is missed with every extraction seed.
+    import wba_rules.perception.extraction as extraction
+
+    scene = make_room(0, noise_m=0.010)
+    cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)
+    frame = world_frame(cloud, up=[0, 0, 1])
+    mug = next(k for k, t in enumerate(scene.truths) if t.name == "mug")
+    found = extract_primitives(cloud, frame=frame, rng=rng)
+    match = match_primitives(found.primitives, scene.truths, scene.labels).matches[mug]
+    assert match.found and match.type_correct, match
+    assert match.angle_error_deg < 10.0, match
+    monkeypatch.setattr(extraction, "_capped_or", lambda model, mask, *args: (model, mask))
+    without = extract_primitives(cloud, frame=frame, rng=rng)
+    assert not match_primitives(without.primitives, scene.truths, scene.labels).matches[mug].found
+
+
 @pytest.mark.parametrize("seed", [0, 2])
 def test_on_a_sparse_room_the_debiased_fit_gives_the_pole_its_radius_back(seed):
     # 10^5 points (a 366x274 camera): too sparse for cells, so "auto" fits the pole orthogonally on its

@@ -1,5 +1,6 @@
 """A real extraction survives the KB byte for byte: wba extract -> kb assert -> kb primitives, embedded and
-through an Oxigraph server, on the bundled desk scan (47 primitives, organized 640x480, long inlier ranges)."""
+through an Oxigraph server, on the bundled TUM office frame (a depth image: organized 640x480, long inlier
+ranges; planes, cylinders and the globe, a sphere)."""
 
 from __future__ import annotations
 
@@ -17,8 +18,9 @@ pytestmark = pytest.mark.realdata
 
 @pytest.fixture(scope="module")
 def extracted(tmp_path_factory, data_dir):
-    path = tmp_path_factory.mktemp("real") / "desk.json"
-    assert main(["-q", "extract", str(data_dir / "pcl" / "table_scene_mug_stereo_textured.pcd"), "-o", str(path)]) == 0
+    path = tmp_path_factory.mktemp("real") / "office.json"
+    assert main(["-q", "extract", str(data_dir / "tum-nyu-sun" / "TUM_depth.png"), "--intrinsics", "525,525,319.5,239.5",
+                 "--depth-encoding", "tum", "-o", str(path)]) == 0
     return path
 
 

@@ -20,6 +20,7 @@ from wba_rules.params import as_rng
 from wba_rules.errors import CloudError, DegenerateGeometryError, SearchCapWarning
 from wba_rules.input.cloud import Cloud
 from wba_rules.input.frames import WorldFrame, world_frame
+from wba_rules.perception.capped import capped_cylinder, truncated_cost
 from wba_rules.perception.cells import Cells
 from wba_rules.perception.claiming import claim_free_points
 from wba_rules.perception.clustering import euclidean_clusters
@@ -73,6 +74,15 @@ _RAY_FIT_POINTS = 2000  # the fit along rays has numerical derivatives: a sample
 # A fit along the rays that leaves the points farther from its surface than this ratio of the
 # orthogonal fit's rms has not found their surface (a refinement gone astray): the orthogonal fit stays.
 _RAY_RMS_RATIO = 1.25
+# A sphere winner whose inliers a capped cylinder leaves closer by this ratio of the sphere's truncated cost is
+# that cylinder (wba_rules.perception.capped), searched with its own stream (where it is refused, the
+# extraction's stream is as it would have been).
+_CAPPED_COST_RATIO = 0.9
+_CAPPED_SEED = 19760000
+_CAPPED_SIDE_SHARE = 0.5
+_CAPPED_RADIUS = 10.0  # inlier distances
+# The side's live points may have normals this many times the normal threshold off it, as claimed points may.
+_CAPPED_NORMAL_FACTOR = 2.0
 
 
 @dataclass(frozen=True)
@@ -387,12 +397,15 @@ def best_shape(inlier_counts: dict[str, int]) -> str:
 
 def _one_round(alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.ndarray, normals: np.ndarray,
                tolerance: np.ndarray, params: ExtractionParams, rng: np.random.Generator,
-               sigma: np.ndarray | None = None) -> tuple[Model | None, np.ndarray] | None:
+               sigma: np.ndarray | None = None,
+               sensor: np.ndarray | None = None) -> tuple[Model | None, np.ndarray] | None:
     """Best-of-three on the live points of a segment: the shape whose best hypothesis has the most inliers, refitted.
 
     ``points``, ``normals`` and ``tolerance`` are the segment's; ``alive`` marks the points no
     earlier round took; ``sigma`` is their noise (what a plane may leave a curved winner's inliers and still
-    be their shape). Returns the model and the mask of its inliers among the live points.
+    be their shape); ``sensor`` is where they were seen from (a sphere winner gives way to a capped cylinder
+    only if the sensor sees its side: :func:`_capped_or`). Returns the model and the mask of its inliers among
+    the live points.
     The model is None when the winner is curved but its inliers show no curvature: they lie on one plane within
     the noise (a third of the distance threshold), while that plane is refused by the normal
     test. On a quantised depth image that is one depth step's slab across a surface seen
@@ -419,6 +432,7 @@ def _one_round(alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.n
     plane = _plane_under(model, mask, searches, pts, nrm, tol, params)
     if plane is not None:
         return _optimised(plane, inlier_mask(plane, pts, nrm, params, tol)[0], pts, nrm, tol, params, rng)
+    model, mask = _capped_or(model, mask, pts, nrm, tol, params, sensor)
     if model.shape != "plane":
         # A cylinder or sphere of large radius seen over a small patch (a stair riser, a box
         # face) explains the points as well as a plane; the simpler model is the truer one.
@@ -459,6 +473,46 @@ def _plane_under(model: Model, mask: np.ndarray, searches: dict[str, ShapeSearch
     if held[best] < _PLANE_SHARE * mask.sum() or held[best] < params.min_inliers:
         return None
     return pool.take(best)
+
+
+def _capped_or(model: Model, mask: np.ndarray, points: np.ndarray, normals: np.ndarray, tolerance: np.ndarray,
+               params: ExtractionParams, sensor: np.ndarray | None = None) -> tuple[Model, np.ndarray]:
+    """A sphere winner, or the side of the capped cylinder that explains its inliers closer by distance
+    (:mod:`wba_rules.perception.capped`: a truncated cost at most ``_CAPPED_COST_RATIO`` of the sphere's).
+
+    Only for a sphere whose radius is under ``_CAPPED_RADIUS`` inlier distances: in noise that large against
+    the radius the normals cannot tell the two apart, and a larger sphere won with its normals (a 49 cm
+    sphere of 81 points in the clutter of stair-perception frame 0001 became a 49 cm cylinder of 243). The
+    rooms' 4-5 cm mugs are spheres of 5-7 cm in inlier distances of 1-2 cm.
+
+    The side's points are the live points within the inlier distance of it, between the two ends its
+    own inliers reach along the axis. The normal test is not asked again: the normals that could not
+    tell the sphere from the cylinder would now drop half the side (at 10 mm of noise, 53 of 99 cells
+    of a mug pass it), and the side would fall under ``min_inliers``. The disc of the cap stays alive
+    for the rounds that follow: a mug's top is no cylinder.
+    """
+    if model.shape != "sphere" or "cylinder" not in params.shape_list or \
+            float(model.scalar("radius")) >= _CAPPED_RADIUS * float(np.median(tolerance[mask])):
+        return model, mask
+    inliers = np.flatnonzero(mask)
+    capped = capped_cylinder(points[inliers], tolerance[inliers], np.random.default_rng(_CAPPED_SEED), sensor=sensor)
+    if capped is None:
+        return model, mask
+    sphere_distance = residuals_of(model, points[inliers], np.zeros((len(inliers), 3)))[0][0]
+    if capped.cost > _CAPPED_COST_RATIO * truncated_cost(sphere_distance, tolerance[inliers]):
+        return model, mask
+    cylinder = curved_model(CylinderFit(capped.point, capped.axis, capped.radius_m, 0.0))
+    if not SHAPE_REGISTRY["cylinder"].radius_ok(cylinder, params) or capped.side.mean() < _CAPPED_SIDE_SHARE:
+        return model, mask
+    along = (points - capped.point) @ capped.axis
+    ends = along[inliers[capped.side]]
+    distance, cosine = (r[0] for r in residuals_of(cylinder, points, normals))
+    agrees = cosine >= np.cos(np.deg2rad(min(90.0, _CAPPED_NORMAL_FACTOR * params.normal_threshold_deg)))
+    side = (distance <= tolerance) & (along >= ends.min() - tolerance) & (along <= ends.max() + tolerance) & agrees
+    side[inliers[capped.side]] = True
+    if side.sum() < params.min_inliers:
+        return model, mask
+    return cylinder, side
 
 
 def _optimised(model: Model, mask: np.ndarray, points: np.ndarray, normals: np.ndarray, tolerance: np.ndarray,
@@ -550,7 +604,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
         rounds = 0
         while params.tau_min < alive.sum() < params.tau_max and rounds < params.max_rounds:
             rounds += 1
-            result = _one_round(alive, searches, *own, params, rng, voxel_sigma[in_segment])
+            result = _one_round(alive, searches, *own, params, rng, voxel_sigma[in_segment], sensor)
             if result is None:
                 break
             model, mask = result
