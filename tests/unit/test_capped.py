@@ -8,7 +8,7 @@ import pytest
 
 from wba_rules.perception.capped import capped_cylinder, truncated_cost
 from wba_rules.perception.extraction import _capped_or
-from wba_rules.perception.fitting import fit_sphere
+from wba_rules.perception.fitting import SphereFit, fit_sphere
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.ransac import curved_model
 
@@ -161,3 +161,14 @@ def test_a_cap_must_be_a_disc_not_a_rim(seed):
         rng.normal(0.0, NOISE, (top.sum(), 3))
     found = capped_cylinder(points, np.full(len(points), TOLERANCE), np.random.default_rng(1))
     assert found is None or np.degrees(np.arccos(abs(found.axis[2]))) > 30.0
+
+
+def test_a_ball_whose_round_sphere_is_off_is_judged_by_the_sphere_its_points_fit():
+    # a round's sphere comes from a sample: 30% too large and 3 cm off, the pair would leave the ball's points
+    # closer than it does; the sphere fitted to them leaves them closer still
+    points = _ball(np.random.default_rng(6), radius=0.06)
+    sphere, mask, normals, tolerance = _round(points)
+    off = curved_model(SphereFit(sphere.scalar("center") + [0.0, 0.03, 0.0], 1.3 * float(sphere.scalar("radius")),
+                                 0.0))
+    model, _ = _capped_or(off, mask, points, normals, tolerance, ExtractionParams())
+    assert model is off

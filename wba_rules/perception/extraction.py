@@ -26,7 +26,7 @@ from wba_rules.perception.claiming import claim_free_points
 from wba_rules.perception.clustering import euclidean_clusters
 from wba_rules.perception.contact import fitted_members
 from wba_rules.perception.fit_bias import debiased_cylinder, debiased_sphere
-from wba_rules.perception.fitting import CylinderFit, SphereFit, check_points, fit_plane
+from wba_rules.perception.fitting import CylinderFit, SphereFit, check_points, fit_plane, fit_sphere
 from wba_rules.perception.floor import find_floor, plane_height, translated
 from wba_rules.perception.grasp import grasp_points
 from wba_rules.perception.merging import Piece, absorb_edges, merge_pieces
@@ -478,7 +478,8 @@ def _plane_under(model: Model, mask: np.ndarray, searches: dict[str, ShapeSearch
 def _capped_or(model: Model, mask: np.ndarray, points: np.ndarray, normals: np.ndarray, tolerance: np.ndarray,
                params: ExtractionParams, sensor: np.ndarray | None = None) -> tuple[Model, np.ndarray]:
     """A sphere winner, or the side of the capped cylinder that explains its inliers closer by distance
-    (:mod:`wba_rules.perception.capped`: a truncated cost at most ``_CAPPED_COST_RATIO`` of the sphere's).
+    (:mod:`wba_rules.perception.capped`: a truncated cost at most ``_CAPPED_COST_RATIO`` of that of the sphere
+    fitted to the same inliers; the round's sphere comes from a sample, and a poor one lost to pairs on balls).
 
     Only for a sphere whose radius is under ``_CAPPED_RADIUS`` inlier distances: in noise that large against
     the radius the normals cannot tell the two apart, and a larger sphere won with its normals (a 49 cm
@@ -498,7 +499,12 @@ def _capped_or(model: Model, mask: np.ndarray, points: np.ndarray, normals: np.n
     capped = capped_cylinder(points[inliers], tolerance[inliers], np.random.default_rng(_CAPPED_SEED), sensor=sensor)
     if capped is None:
         return model, mask
-    sphere_distance = residuals_of(model, points[inliers], np.zeros((len(inliers), 3)))[0][0]
+    # against the sphere fitted to the same points, as the pair is: a round's sphere comes from a sample
+    try:
+        sphere = fit_sphere(points[inliers], init=(model.scalar("center"), float(model.scalar("radius"))))
+    except DegenerateGeometryError:
+        return model, mask
+    sphere_distance = np.abs(np.linalg.norm(points[inliers] - sphere.center, axis=1) - sphere.radius_m)
     if capped.cost > _CAPPED_COST_RATIO * truncated_cost(sphere_distance, tolerance[inliers]):
         return model, mask
     cylinder = curved_model(CylinderFit(capped.point, capped.axis, capped.radius_m, 0.0))
