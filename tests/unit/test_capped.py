@@ -172,3 +172,16 @@ def test_a_ball_whose_round_sphere_is_off_is_judged_by_the_sphere_its_points_fit
                                  0.0))
     model, _ = _capped_or(off, mask, points, normals, tolerance, ExtractionParams())
     assert model is off
+
+
+@pytest.mark.parametrize("points", [np.zeros((40, 3)),
+                                    np.column_stack([np.linspace(0, 1, 40), np.zeros(40), np.zeros(40)]),
+                                    np.column_stack([np.random.default_rng(1).random((40, 2)), np.zeros(40)])],
+                         ids=["coincident", "collinear", "flat"])
+def test_points_that_hold_no_capped_cylinder_give_none_without_a_warning(points):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        found = capped_cylinder(points, np.full(40, 0.01), np.random.default_rng(0), sensor=np.array([0, -1, 1.0]))
+    assert found is None

@@ -17,7 +17,7 @@ inside the circle. :func:`capped_cylinder` searches such pairs:
   normal, and so the axis, comes from a patch, not from three noisy points);
 * the points off that plane, seen along its normal, give the circle (an algebraic least-squares
   circle, Kasa 1976, which needs no start);
-* the plane is refitted to the points its disc explains, and the circle again, ``refits`` times;
+* the plane is refitted to the points its disc explains, and the circle again, ``_REFITS`` times;
 * the pair with the least truncated squared distance (MSAC, Torr and Zisserman 2000) is kept.
 
 A ball is no such pair: no plane takes a cap of it, and its points seen along any axis fill a disc,

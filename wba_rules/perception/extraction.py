@@ -486,11 +486,13 @@ def _capped_or(model: Model, mask: np.ndarray, points: np.ndarray, normals: np.n
     sphere of 81 points in the clutter of stair-perception frame 0001 became a 49 cm cylinder of 243). The
     rooms' 4-5 cm mugs are spheres of 5-7 cm in inlier distances of 1-2 cm.
 
-    The side's points are the live points within the inlier distance of it, between the two ends its
-    own inliers reach along the axis. The normal test is not asked again: the normals that could not
-    tell the sphere from the cylinder would now drop half the side (at 10 mm of noise, 53 of 99 cells
-    of a mug pass it), and the side would fall under ``min_inliers``. The disc of the cap stays alive
-    for the rounds that follow: a mug's top is no cylinder.
+    The side's points are the sphere's inliers it explains, and the live points within the inlier distance
+    of it, between the two ends its own inliers reach along the axis, whose normals are within
+    ``_CAPPED_NORMAL_FACTOR`` times the normal threshold of it (as :func:`claim_free_points` asks of free
+    points). At the threshold itself the normals that could not tell the sphere from the cylinder would
+    drop half the side (at 10 mm of noise, 53 of 99 cells of a mug pass it), and the side would fall under
+    ``min_inliers``; without any normal test the side of a 45 cm pair on the TUM frame took 5,864 points.
+    The disc of the cap stays alive for the rounds that follow: a mug's top is no cylinder.
     """
     if model.shape != "sphere" or "cylinder" not in params.shape_list or \
             float(model.scalar("radius")) >= _CAPPED_RADIUS * float(np.median(tolerance[mask])):
