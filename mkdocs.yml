@@ -94,6 +94,7 @@ nav:
       - wba_rules.perception.supervoxels: api/supervoxels.md
       - wba_rules.perception.sampling: api/sampling.md
       - wba_rules.perception.search: api/search.md
+      - wba_rules.perception.capped: api/capped.md
       - wba_rules.perception.merging: api/merging.md
       - wba_rules.perception.claiming: api/claiming.md
       - wba_rules.perception.synthetic: api/synthetic.md
