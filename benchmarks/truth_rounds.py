@@ -26,6 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import wba_rules.perception.extraction as extraction  # noqa: E402
 from rooms import camera_of, room_cloud  # noqa: E402
+from wba_rules.perception.capped import truncated_cost as msac_cost  # noqa: E402
 from wba_rules.perception.params import ExtractionParams  # noqa: E402
 from wba_rules.perception.ransac import Model, inlier_mask, residuals_of  # noqa: E402
 
@@ -43,8 +44,8 @@ def true_model(truth) -> Model:
 
 
 def truncated_cost(model: Model, points: np.ndarray, tolerance: np.ndarray) -> float:
-    distance = residuals_of(model, points, np.zeros_like(points))[0][0]
-    return float(np.sum(np.minimum(distance, tolerance) ** 2))
+    """MSAC's cost of ``model`` over ``points``, as the capped-cylinder test scores a sphere."""
+    return msac_cost(residuals_of(model, points, np.zeros_like(points))[0][0], tolerance)
 
 
 def on_truth(model: Model, truth) -> bool:

@@ -34,7 +34,7 @@ from wba_rules.perception.merging import Piece
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.ransac import inlier_distance, residuals_of
 
-__all__ = ["claim_free_points"]
+__all__ = ["claim_free_points", "claim_cosine"]
 
 # A free point's normal may be this many times the normal threshold off the surface's.
 _NORMAL_FACTOR = 2.0
@@ -42,6 +42,12 @@ _NORMAL_FACTOR = 2.0
 _NEIGHBOURS = 8
 # The claim stops this many links from a primitive's inliers (40 cm at the 2 cm link).
 _MAX_HOPS = 20
+
+
+def claim_cosine(params: ExtractionParams) -> float:
+    """The least |cos| a point's normal may make with a surface that takes it without the normal test:
+    ``_NORMAL_FACTOR`` times the normal threshold off it (at most 90 degrees)."""
+    return float(np.cos(np.deg2rad(min(90.0, _NORMAL_FACTOR * params.normal_threshold_deg))))
 
 
 def _measure(touching: np.ndarray, rows: np.ndarray, distance: np.ndarray, pieces: list[Piece], points: np.ndarray,
@@ -86,7 +92,7 @@ def claim_free_points(pieces: list[Piece], points: np.ndarray, normals: np.ndarr
     distance = np.full((len(pieces), len(free)), np.nan, dtype=np.float32)
     near_enough = np.broadcast_to(inlier_distance(params, None if tolerance is None else tolerance[free]),
                                   free.shape)
-    cosine = np.cos(np.deg2rad(min(90.0, _NORMAL_FACTOR * params.normal_threshold_deg)))
+    cosine = claim_cosine(params)
     waiting = np.ones(len(free), dtype=bool)
     just_taken = np.zeros(len(points), dtype=bool)
     free_points, free_normals = points[free], normals[free]

@@ -22,7 +22,7 @@ from wba_rules.input.cloud import Cloud
 from wba_rules.input.frames import WorldFrame, world_frame
 from wba_rules.perception.capped import capped_cylinder, truncated_cost
 from wba_rules.perception.cells import Cells
-from wba_rules.perception.claiming import claim_free_points
+from wba_rules.perception.claiming import claim_cosine, claim_free_points
 from wba_rules.perception.clustering import euclidean_clusters
 from wba_rules.perception.contact import fitted_members
 from wba_rules.perception.fit_bias import debiased_cylinder, debiased_sphere
@@ -81,8 +81,6 @@ _CAPPED_COST_RATIO = 0.9
 _CAPPED_SEED = 19760000
 _CAPPED_SIDE_SHARE = 0.5
 _CAPPED_RADIUS = 10.0  # inlier distances
-# The side's live points may have normals this many times the normal threshold off it, as claimed points may.
-_CAPPED_NORMAL_FACTOR = 2.0
 
 
 @dataclass(frozen=True)
@@ -488,7 +486,7 @@ def _capped_or(model: Model, mask: np.ndarray, points: np.ndarray, normals: np.n
 
     The side's points are the sphere's inliers it explains, and the live points within the inlier distance
     of it, between the two ends its own inliers reach along the axis, whose normals are within
-    ``_CAPPED_NORMAL_FACTOR`` times the normal threshold of it (as :func:`claim_free_points` asks of free
+    twice the normal threshold of it (:func:`claim_cosine`, as :func:`claim_free_points` asks of free
     points). At the threshold itself the normals that could not tell the sphere from the cylinder would
     drop half the side (at 10 mm of noise, 53 of 99 cells of a mug pass it), and the side would fall under
     ``min_inliers``; without any normal test the side of a 45 cm pair on the TUM frame took 5,864 points.
@@ -506,7 +504,7 @@ def _capped_or(model: Model, mask: np.ndarray, points: np.ndarray, normals: np.n
         sphere = fit_sphere(points[inliers], init=(model.scalar("center"), float(model.scalar("radius"))))
     except DegenerateGeometryError:
         return model, mask
-    sphere_distance = np.abs(np.linalg.norm(points[inliers] - sphere.center, axis=1) - sphere.radius_m)
+    sphere_distance = residuals_of(curved_model(sphere), points[inliers], np.zeros((len(inliers), 3)))[0][0]
     if capped.cost > _CAPPED_COST_RATIO * truncated_cost(sphere_distance, tolerance[inliers]):
         return model, mask
     cylinder = curved_model(CylinderFit(capped.point, capped.axis, capped.radius_m, 0.0))
@@ -515,8 +513,8 @@ def _capped_or(model: Model, mask: np.ndarray, points: np.ndarray, normals: np.n
     along = (points - capped.point) @ capped.axis
     ends = along[inliers[capped.side]]
     distance, cosine = (r[0] for r in residuals_of(cylinder, points, normals))
-    agrees = cosine >= np.cos(np.deg2rad(min(90.0, _CAPPED_NORMAL_FACTOR * params.normal_threshold_deg)))
-    side = (distance <= tolerance) & (along >= ends.min() - tolerance) & (along <= ends.max() + tolerance) & agrees
+    side = (distance <= tolerance) & (along >= ends.min() - tolerance) & (along <= ends.max() + tolerance) & \
+        (cosine >= claim_cosine(params))
     side[inliers[capped.side]] = True
     if side.sum() < params.min_inliers:
         return model, mask
