@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
+from scipy.optimize import leastsq
 
 from wba_rules.errors import DegenerateGeometryError
 
@@ -19,9 +19,9 @@ __all__ = ["PlaneFit", "SphereFit", "CylinderFit", "fit_plane", "fit_sphere", "f
            "orthonormal_basis", "check_points"]
 
 _RANK_TOLERANCE = 1e-9
-# Relative tolerances; a fit that has not converged in max_nfev steps is near-degenerate
+# Relative tolerances; a fit that has not converged in maxfev evaluations is near-degenerate
 # (a cylinder turning into a plane) and is judged by the caller on its radius and inliers.
-_TOLERANCES = {"xtol": 1e-8, "ftol": 1e-8, "gtol": 1e-8, "max_nfev": 60}
+_TOLERANCES = {"xtol": 1e-8, "ftol": 1e-8, "gtol": 1e-8, "maxfev": 60}
 
 
 @dataclass(frozen=True)
@@ -56,6 +56,16 @@ def check_points(points: np.ndarray, minimum: int, what: str) -> np.ndarray:
     if not np.isfinite(points).all():
         raise DegenerateGeometryError("points contain NaN or infinity", source=what)
     return points
+
+
+def _levenberg_marquardt(residual, jacobian, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """MINPACK's lmder from ``start``, scaled by the Jacobian's columns: the solution and its residuals.
+
+    ``scipy.optimize.least_squares(method="lm", x_scale="jac")`` runs the same routine with the same
+    arguments, through wrappers that cost more than the fit on a few hundred points (a round refits
+    a cylinder in 1-2 ms)."""
+    x, _, info, _, _ = leastsq(residual, start, Dfun=jacobian, full_output=True, **_TOLERANCES)
+    return x, info["fvec"]
 
 
 def _spread(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -125,10 +135,10 @@ def fit_sphere(points: np.ndarray, init: tuple[np.ndarray, float] | None = None)
         return np.column_stack([-diff / dist, -np.ones(len(local))])
 
     start = np.append(center0 - centroid, radius0)
-    result = least_squares(residual, start, jac=jacobian, method="lm", x_scale="jac", **_TOLERANCES)
-    rms = float(np.sqrt(np.mean(result.fun**2)))
+    x, fun = _levenberg_marquardt(residual, jacobian, start)
+    rms = float(np.sqrt(np.mean(fun**2)))
     # At the optimum the radius is the mean distance to the center, so it is positive.
-    return SphereFit(result.x[:3] + centroid, abs(float(result.x[3])), rms)
+    return SphereFit(x[:3] + centroid, abs(float(x[3])), rms)
 
 
 def _circle_algebraic(uv: np.ndarray) -> tuple[np.ndarray, float]:
@@ -219,9 +229,8 @@ def fit_cylinder(points: np.ndarray, normals: np.ndarray | None = None,
         columns.append(-np.ones(len(local)))
         return np.column_stack(columns)
 
-    result = least_squares(residual, np.array([0.0, 0.0, 0.0, 0.0, radius0]), jac=jacobian, method="lm",
-                           x_scale="jac", **_TOLERANCES)
-    point, axis = model(result.x)
-    rms = float(np.sqrt(np.mean(result.fun**2)))
+    x, fun = _levenberg_marquardt(residual, jacobian, np.array([0.0, 0.0, 0.0, 0.0, radius0]))
+    point, axis = model(x)
+    rms = float(np.sqrt(np.mean(fun**2)))
     # At the optimum the radius is the mean distance to the axis, so it is positive.
-    return CylinderFit(point + centroid, axis, abs(float(result.x[4])), rms)
+    return CylinderFit(point + centroid, axis, abs(float(x[4])), rms)
