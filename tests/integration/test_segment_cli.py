@@ -118,9 +118,12 @@ def test_extract_with_debiased_fits_records_them_and_the_noise_along_the_rays(ro
     radii = [(a["radius"], b["radius"]) for a, b in zip(first["primitives"], second["primitives"])
              if a["type"] != "plane" and a["type"] == b["type"]]
     assert radii and any(abs(a - b) > 1e-6 for a, b in radii)
-    # planes are fitted the same way either way
-    assert [p for p in first["primitives"] if p["type"] == "plane"] == \
-        [p for p in second["primitives"] if p["type"] == "plane"]
+    # planes are fitted the same way either way; the free points the curved fits claim last (claim_free_points)
+    # may move a point at a border: on this room one of the box top's 4,096 went to the mug on it
+    planes = [[p for p in doc["primitives"] if p["type"] == "plane"] for doc in (first, second)]
+    assert [(p["normal"], p["offset"]) for p in planes[0]] == [(p["normal"], p["offset"]) for p in planes[1]]
+    assert all(abs(a["inlier_count"] - b["inlier_count"]) <= max(2, a["inlier_count"] // 1000)
+               for a, b in zip(*planes))
 
 
 def test_an_unknown_curved_fit_exits_2_with_one_line(room, tmp_path, capsys):

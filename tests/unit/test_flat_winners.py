@@ -1,5 +1,6 @@
 """A curved RANSAC winner that is a plane's points: a flat cluster of it (``_flat_or``), or a winner lying
-mostly on one of the plane search's candidates (``_plane_under``); and the staircase that needs both."""
+mostly on one plane (``_plane_under``: a plane search's candidate or one through the winner's own points); and
+the staircase that needs both."""
 
 from __future__ import annotations
 
@@ -62,19 +63,25 @@ def test_a_curved_model_needs_planes_to_be_sought_to_become_one():
     assert _flat_or(tangent, points, normals, np.full(len(points), 0.01), no_planes, rng) is tangent
 
 
-def _riser_and_tread(rng, riser=3000, tread=700):
-    """The winner's inliers: a riser (y = 0, facing -y) and a strip of the tread above it (z = 0.17, facing +z)."""
+def _riser_and_tread(rng, riser=3000, tread=700, nosing=0):
+    """The winner's inliers: a riser (y = 0, facing -y), a strip of the tread above it (z = 0.17, facing +z) and
+    ``nosing`` points on a rounded edge of 5 cm between them (its normals turning from -y to +z)."""
     a = np.column_stack([rng.uniform(0, 1, riser), np.zeros(riser), rng.uniform(0, 0.17, riser)])
     b = np.column_stack([rng.uniform(0, 1, tread), rng.uniform(0, 0.05, tread), np.full(tread, 0.17)])
-    normals = np.vstack([np.tile([0.0, -1.0, 0.0], (riser, 1)), np.tile([0.0, 0.0, 1.0], (tread, 1))])
-    return np.vstack([a, b]), normals
+    turn = rng.uniform(0, np.pi / 2, nosing)  # about the edge's axis at y = 0.05, z = 0.12
+    arc_normals = np.column_stack([np.zeros(nosing), -np.cos(turn), np.sin(turn)])
+    arc = np.column_stack([rng.uniform(0, 1, nosing), 0.05 + 0.05 * arc_normals[:, 1], 0.12 + 0.05 * arc_normals[:, 2]])
+    normals = np.vstack([np.tile([0.0, -1.0, 0.0], (riser, 1)), np.tile([0.0, 0.0, 1.0], (tread, 1)), arc_normals])
+    return np.vstack([a, b, arc]), normals
 
 
-@pytest.mark.parametrize("riser, found", [(3000, True), (1000, False)])
-def test_a_winner_lying_mostly_on_a_plane_candidate_is_that_plane(riser, found):
-    """3000 of 3700 inliers (81%) on the riser's plane: the riser; 1000 of 1700 (59%): the winner stays."""
+@pytest.mark.parametrize("riser, tread, found", [(3000, 700, True), (1000, 700, True), (450, 450, False)])
+def test_a_winner_lying_mostly_on_a_plane_candidate_is_that_plane(riser, tread, found):
+    """3000 of 3700 inliers (81%) on the riser's plane: the riser; 1000 of 1700 (59%): the riser (more than half
+    of them); 450 of 1200 on the riser, 450 on the tread and 300 on the rounded nosing between them: no plane
+    holds half, the winner stays."""
     rng = np.random.default_rng(3)
-    points, normals = _riser_and_tread(rng, riser=riser)
+    points, normals = _riser_and_tread(rng, riser=riser, tread=tread, nosing=0 if found else 300)
     # the plane search's pool: the floor, the riser (-y . p = 0), another riser 28 cm behind
     pool = _planes([[0, 0, 1], [0, -1, 0], [0, -1, 0]], [0.0, 0.0, 0.28])
     searches = {"plane": SimpleNamespace(pool=pool)}
@@ -82,21 +89,52 @@ def test_a_winner_lying_mostly_on_a_plane_candidate_is_that_plane(riser, found):
     mask = np.ones(len(points), bool)
     plane = _plane_under(winner, mask, searches, points, normals, np.full(len(points), 0.01), PARAMS)
     if found:
-        assert plane is not None and np.allclose(plane.arrays["normal"][0], [0, -1, 0])
-        assert plane.arrays["offset"][0] == 0.0
+        assert plane is not None and abs(plane.arrays["normal"][0] @ [0, -1, 0]) > 0.999
+        assert abs(plane.arrays["offset"][0]) < 1e-3
     else:
         assert plane is None
 
 
-def test_without_plane_candidates_the_winner_stays():
+def test_without_plane_candidates_the_riser_is_found_among_the_winner_s_own_points():
+    """The plane search need not have drawn the riser's plane by the round a cylinder bent round its nosing wins
+    (stair-perception 0001, seed 3: its best candidate held 7% of the winner's inliers); the planes through the
+    winner's own points are asked too. Without planes among the shapes sought, none is."""
     rng = np.random.default_rng(4)
     points, normals = _riser_and_tread(rng)
     winner = _cylinder([0.5, 0.1, 0.07], [1.0, 0.0, 0.0], 0.1)
     mask = np.ones(len(points), bool)
     tolerance = np.full(len(points), 0.01)
+    for pool in (None, _planes([[0, 0, 1]], [0.0])):
+        plane = _plane_under(winner, mask, {"plane": SimpleNamespace(pool=pool)}, points, normals, tolerance, PARAMS)
+        assert plane is not None and abs(plane.arrays["normal"][0] @ [0, -1, 0]) > 0.999
     assert _plane_under(winner, mask, {}, points, normals, tolerance, PARAMS) is None
-    assert _plane_under(winner, mask, {"plane": SimpleNamespace(pool=None)}, points, normals, tolerance,
-                        PARAMS) is None
+
+
+@pytest.mark.parametrize("shape", ["cylinder", "sphere"])
+def test_no_plane_holds_half_of_a_pipe_or_a_ball_seen_from_one_side(shape):
+    """A plane tangent to a cylinder or sphere holds the points whose normals are within the 25-degree threshold
+    of its own and that lie within the distance: on a 10 cm pipe seen over a half-turn, a strip of 50 degrees,
+    under half of them (sin 25 / sin 90 = 0.42 of a view's points, denser where it faces the sensor); on a ball,
+    a cap of 1 - cos 25 = 9% of a hemisphere. Noise of 2 mm, normals as a sensor's are, 10 degrees off."""
+    rng = np.random.default_rng(8)
+    n = 4000
+    if shape == "cylinder":
+        angle, along = rng.uniform(-np.pi / 2, np.pi / 2, n), rng.uniform(-0.3, 0.3, n)
+        normals = np.column_stack([np.zeros(n), np.sin(angle), -np.cos(angle)])
+        points = np.column_stack([along, 0.1 * normals[:, 1], 0.1 * normals[:, 2]])
+        winner = _cylinder([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.1)
+    else:
+        normals = rng.normal(size=(n, 3))
+        normals[:, 2] = -np.abs(normals[:, 2])
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        points = 0.1 * normals
+        winner = Model("sphere", {"center": np.zeros((1, 3)), "radius": np.array([0.1])}, np.array([True]))
+    points = points + rng.normal(0.0, 0.002, points.shape)
+    noisy = normals + rng.normal(0.0, np.tan(np.deg2rad(10)) / np.sqrt(3), normals.shape)
+    noisy /= np.linalg.norm(noisy, axis=1, keepdims=True)
+    mask = np.ones(n, bool)
+    tolerance = np.full(n, 0.01)  # the radius is ten inlier distances
+    assert _plane_under(winner, mask, {"plane": SimpleNamespace(pool=None)}, points, noisy, tolerance, PARAMS) is None
 
 
 def _stairs(rng, steps=4, rise=0.17, run=0.28, width=0.9, nosing=0.05, noise=0.006, per_m2=40_000):

@@ -181,7 +181,9 @@ def test_auto_up_on_a_staircase_is_the_treads_normal_not_its_pitch():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FrameWarning)
         frame = world_frame(cloud, up="auto", rng=0)
-    assert np.degrees(np.arccos(abs(frame.up_in_input @ [0.0, 0.0, 1.0]))) < 2, frame.detail
+    # refined with its band's points weighted down toward its edges: refined on them all alike, a tread's plane
+    # leaned 1.3-1.8 degrees toward the strips of the risers under and over it
+    assert np.degrees(np.arccos(abs(frame.up_in_input @ [0.0, 0.0, 1.0]))) < 0.5, frame.detail
 
 
 def test_auto_up_takes_a_band_that_is_no_surface_when_nothing_else_is_found():
@@ -194,3 +196,68 @@ def test_auto_up_takes_a_band_that_is_no_surface_when_nothing_else_is_found():
         warnings.simplefilter("ignore", FrameWarning)
         frame = world_frame(cloud, up="auto", rng=0)
     assert np.degrees(np.arccos(abs(frame.up_in_input @ [0.0, 0.0, 1.0]))) < 2, frame.detail
+
+
+def _far_wall_in_depth_steps(rng, slabs=12, per_slab=750, floor=600, clutter=400):
+    """A level camera (y down) facing a far wall seen as the parallel slabs of its depth steps, each a plane of
+    constant depth 5 cm behind the last and each holding more points than the strip of floor 1.2 m below, and
+    some clutter."""
+    wall = [_patch(rng, [0, 0, 3.0 + 0.05 * k], [0, 0, -1], (2.0, 1.5), per_slab) for k in range(slabs)]
+    ground = _patch(rng, [0, 1.2, 2.2], [0, -1, 0], (2.0, 1.4), floor)
+    points = np.vstack([*wall, ground, rng.uniform([-1, -0.8, 1.5], [1, 1.1, 3.5], (clutter, 3))])
+    return points + rng.normal(0.0, 0.002, points.shape)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_auto_up_finds_a_small_floor_before_the_depth_steps_of_a_far_wall(seed):
+    """Planes are ranked by their points times their nearness to the camera's y axis, as directions are chosen:
+    the floor is found first. Ranked by points alone, the 12 slabs (each 7.5% of the points) took the 12
+    rounds before the floor (6%) was found, and up was the viewing axis."""
+    import warnings
+
+    from wba_rules import FrameWarning
+
+    cloud = cloud_from_array(_far_wall_in_depth_steps(np.random.default_rng(10 + seed)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FrameWarning)
+        frame = world_frame(cloud, up="auto", rng=seed)
+    assert np.degrees(np.arccos(frame.up_in_input @ [0.0, -1.0, 0.0])) < 2, frame.detail
+
+
+def test_auto_up_takes_the_side_most_planes_of_its_direction_face_the_sensor_from():
+    """Under a shelf above the camera (its underside, facing down, the largest plane), a table and the floor below
+    it face up with more points between them: up is up, not the underside's normal turned toward the sensor."""
+    import warnings
+
+    from wba_rules import FrameWarning
+
+    rng = np.random.default_rng(20)
+    underside = _patch(rng, [0, -0.6, 2.0], [0, 1, 0], (2.0, 1.5), 3000)
+    table = _patch(rng, [0.5, 0.5, 2.2], [0, -1, 0], (1.2, 0.8), 1600)
+    floor = _patch(rng, [0, 1.2, 2.5], [0, -1, 0], (2.0, 1.5), 2000)
+    cloud = cloud_from_array(np.vstack([underside, table, floor]) + rng.normal(0.0, 0.002, (6600, 3)))
+    for seed in range(4):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FrameWarning)
+            frame = world_frame(cloud, up="auto", rng=seed)
+        assert frame.up_in_input @ [0.0, -1.0, 0.0] > np.cos(np.deg2rad(2)), (seed, frame.detail)
+
+
+def test_auto_up_takes_the_floor_s_normal_not_a_larger_tilted_desk_s():
+    """Parallel within 10 degrees, a desk top tilted by 6 degrees holds more points than the floor below it: the
+    direction's normal is its lowest plane's (of those at least half as large as its largest), the floor's."""
+    import warnings
+
+    from wba_rules import FrameWarning
+
+    rng = np.random.default_rng(21)
+    tilt = np.deg2rad(6.0)
+    desk = _patch(rng, [0, 0.5, 2.0], [np.sin(tilt), -np.cos(tilt), 0], (1.5, 1.0), 3000)
+    floor = _patch(rng, [0, 1.3, 2.5], [0, -1, 0], (2.0, 1.5), 2000)
+    wall = _patch(rng, [0, 0.0, 4.0], [0, 0, -1], (3.0, 2.5), 3000)
+    cloud = cloud_from_array(np.vstack([desk, floor, wall]) + rng.normal(0.0, 0.002, (8000, 3)))
+    for seed in range(4):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FrameWarning)
+            frame = world_frame(cloud, up="auto", rng=seed)
+        assert np.degrees(np.arccos(frame.up_in_input @ [0.0, -1.0, 0.0])) < 0.5, (seed, frame.detail)

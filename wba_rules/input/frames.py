@@ -23,6 +23,7 @@ _AUTO_SAMPLE_POINTS = 50_000
 _AUTO_DISTANCE_M = 0.02
 _AUTO_HYPOTHESES = 512
 _AUTO_SCORE_POINTS = 2000
+_AUTO_NEIGHBOURS = 16     # a hypothesis's second and third points are among the first's nearest
 _AUTO_MIN_FRACTION = 0.05
 _AUTO_ROUNDS = 12         # planes found one after another; parallel ones count as one direction
 _PARALLEL_COS = np.cos(np.deg2rad(10.0))
@@ -30,6 +31,11 @@ _AUTO_MIN_PLANE = 0.01    # smaller planes end the search (a direction needs _AU
 _CAMERA_VIEW_DEG = 45.0   # a cloud whose median point is this close to +z is taken to be in a camera frame
 _CAMERA_PRIOR_DEG = 35.0  # spread of up about the camera's -y for a roughly level sensor
 _HEAD_ON_DEG = 20.0       # a plane this close to facing the sensor is likely a wall it looks at
+_AUTO_REFINE_STEPS = 30   # weighted total least squares on the band, while it moves
+_AUTO_NEAR, _AUTO_NEAR_EVERY = 5.0, 3   # the refinement's points: within 5 band half-widths, every 3 steps
+_AUTO_SETTLED = 1e-6      # the refinement stops when the normal turns and the plane moves by less (rad, m)
+_TUKEY = 4.685            # Tukey's biweight constant, in robust spreads (95% efficiency under Gaussian noise)
+_FLOOR_SHARE = 0.5        # a direction's normal is its lowest plane's among those this share of its largest
 _AUTO_SURE = 0.7          # below this share of the two best directions' weight, --up auto warns
 # A plane's inliers must be a surface of that plane: the local normals of this many of them, each from its
 # nearest sample points, lie within this angle of the plane's normal (their median).
@@ -159,10 +165,12 @@ def estimate_up(cloud: Cloud, rng: np.random.Generator, prior: np.ndarray | None
     that writes y up (the SICK time-of-flight scan). Each direction's support is weighted by
     ``exp(-a**2 / (2 * 35deg**2))`` for the angle a between its normal and the y axis, so the
     far wall a camera faces (whose normal is the viewing axis) loses to a smaller floor or
-    table. In other frames the largest direction wins. A new direction that may lead (half the
-    weight of the best so far) must be a surface (:func:`_is_surface`), not a band across the
-    steps of a staircase; one that is not keeps its points and is taken only if nothing else is.
-    The detail says how far ahead the
+    table. In other frames the largest direction wins. A direction that may lead (half the
+    weight of the best so far), new or grown by a parallel plane, must be a surface
+    (:func:`_is_surface`), not a band across the steps of a staircase; one that is not keeps its
+    points and is taken only if nothing else is. Each plane comes from :func:`_dominant_plane`
+    (local hypotheses, ranked as directions are, refined until they stop moving); a direction's
+    normal and sign are :class:`_Direction`'s. The detail says how far ahead the
     winner is; a :class:`~wba_rules.errors.FrameWarning` says when the second direction comes
     close, or when, with no camera frame to go by, the winner faces the sensor head-on.
 
@@ -176,62 +184,118 @@ def estimate_up(cloud: Cloud, rng: np.random.Generator, prior: np.ndarray | None
         raise CloudError("too few points to estimate up (--up auto); give --up X,Y,Z", source=cloud.source)
     camera = prior is not None or _looks_like_camera_frame(cloud, points)
     axis = np.array([0.0, 1.0, 0.0]) if prior is None else check_up_vector(prior)
-    candidates = []  # (score, support, normal, angle from -y)
-    strips = []  # the same, of planes whose points are no surface of theirs (_is_surface)
-    # quantised depths make a surface seen obliquely a stack of slabs, each a strip facing the sensor
-    tree = _sample_tree(points) if cloud.depth_step == 0 else None
+
+    def weight(direction: _Direction) -> float:
+        return float(_prior_weight(direction.normal, axis)) if camera else 1.0
+
+    candidates: list[_Direction] = []
+    strips: list[_Direction] = []  # planes whose points are no surface of theirs (_is_surface)
+    tree = _sample_tree(points)
     left = np.arange(len(points))
     for _ in range(_AUTO_ROUNDS):
         if len(left) < 3:
             break
         try:
-            normal, inliers = _dominant_plane(points[left], rng, np.array([c[2] for c in strips]).reshape(-1, 3))
+            refused = np.array([d.normal for d in strips]).reshape(-1, 3)
+            normal, inliers = _dominant_plane(points, left, tree, rng, refused, axis if camera else None,
+                                              robust=cloud.depth_step == 0)
         except CloudError as exc:
             if candidates or strips:
                 break
             raise CloudError(exc.message, source=cloud.source) from None
-        support = len(inliers) / len(points)
-        if support < _AUTO_MIN_PLANE and (candidates or strips):
+        if len(inliers) / len(points) < _AUTO_MIN_PLANE and (candidates or strips):
             break
-        centroid = points[left[inliers]].mean(axis=0)
-        if np.dot(normal, cloud.sensor_origin_m - centroid) < 0:
-            normal = -normal
-        twin = next((k for k, c in enumerate(candidates) if abs(float(np.dot(c[2], normal))) > _PARALLEL_COS), None)
-        if twin is not None:  # a parallel plane (a depth step of the same wall, a second table): one direction
-            score, total, kept, angle = candidates[twin]
-            candidates[twin] = (score * (total + support) / total, total + support, kept, angle)
-            left = np.delete(left, inliers)
-            continue
-        angle = float(np.degrees(np.arccos(np.clip(abs(float(np.dot(normal, axis))), 0.0, 1.0))))
-        weight = float(np.exp(-angle**2 / (2 * _CAMERA_PRIOR_DEG**2))) if camera else 1.0
-        # a new direction that may lead: its points must be a surface of it
-        leads = support * weight >= _SURFACE_TESTED * max((c[0] for c in candidates), default=0.0)
-        if tree is not None and leads and not _is_surface(points, left[inliers], normal, tree):
+        plane = _Plane.of(points[left[inliers]], normal, cloud.sensor_origin_m, len(points))
+        # a parallel plane (a depth step of the same wall, a second table, the floor under a table) adds to
+        # its direction
+        twin = next((d for d in candidates if abs(float(d.normal @ plane.normal)) > _PARALLEL_COS), None)
+        grown = _Direction([plane]) if twin is None else twin.joined(plane)
+        best_other = max((weight(d) * d.support for d in candidates if d is not twin), default=0.0)
+        # a direction that may lead, new or grown: the plane's points must be a surface of it
+        leads = weight(grown) * grown.support >= _SURFACE_TESTED * best_other
+        # quantised depths make a surface seen obliquely a stack of slabs, each a strip facing the sensor
+        if cloud.depth_step == 0 and leads and not _is_surface(points, left[inliers], plane.normal, tree):
             # strips of the surfaces one band crosses: a direction only if nothing else is; its points
             # stay, for the planes they lie on, and the planes after it are sought in other directions
-            strips.append((support * weight, support, normal, angle))
+            strips.append(_Direction([plane]))
             continue
         left = np.delete(left, inliers)
-        candidates.append((support * weight, support, normal, angle))
+        candidates = [grown if d is twin else d for d in candidates] + ([grown] if twin is None else [])
     candidates = candidates or strips
-    best = max(candidates, key=lambda c: c[0])
-    if best[1] < _AUTO_MIN_FRACTION:
-        raise CloudError(f"--up auto found no dominant plane (best has {best[1]:.1%} of the points); "
+    scores = [weight(d) * d.support for d in candidates]
+    best = candidates[int(np.argmax(scores))]
+    if best.support < _AUTO_MIN_FRACTION:
+        raise CloudError(f"--up auto found no dominant plane (best has {best.support:.1%} of the points); "
                          "give --up X,Y,Z or --pose FILE", source=cloud.source)
-    runner = max((c[0] for c in candidates if c is not best), default=0.0)
-    margin = best[0] / (best[0] + runner)
-    detail = f"plane with {best[1]:.0%} of the points"
+    runner = max((score for d, score in zip(candidates, scores) if d is not best), default=0.0)
+    margin = max(scores) / (max(scores) + runner)
+    detail = f"plane with {best.support:.0%} of the points"
     if camera:
-        detail += f", {best[3]:.0f} deg from the " + ("cameras' mean up" if prior is not None else "camera's y axis")
+        angle = float(np.degrees(np.arccos(np.clip(abs(float(best.normal @ axis)), 0.0, 1.0))))
+        detail += f", {angle:.0f} deg from the " + ("cameras' mean up" if prior is not None else "camera's y axis")
     detail += f"; {margin:.0%} of the weight of the two best directions"
     view = np.median(points, axis=0) - cloud.sensor_origin_m
-    head_on = float(np.dot(best[2], -view / max(np.linalg.norm(view), 1e-12))) > np.cos(np.deg2rad(_HEAD_ON_DEG))
+    head_on = float(np.dot(best.normal, -view / max(np.linalg.norm(view), 1e-12))) > np.cos(np.deg2rad(_HEAD_ON_DEG))
     if margin < _AUTO_SURE or (head_on and not camera):
         why = "another direction comes close" if margin < _AUTO_SURE \
             else "the chosen plane faces the sensor head-on (it may be a wall)"
         warnings.warn(FrameWarning(f"{cloud.source}: --up auto is unsure: {why} ({detail}); "
                                    "give --up X,Y,Z or --pose FILE to be sure"), stacklevel=3)
-    return best[2], detail
+    return best.normal, detail
+
+
+@dataclass(frozen=True, eq=False)
+class _Plane:
+    """One plane :func:`estimate_up` found: its unit normal turned toward the sensor, its share of the sample, and
+    its centroid's offset from the sensor."""
+
+    normal: np.ndarray
+    support: float
+    offset: np.ndarray
+
+    @classmethod
+    def of(cls, inliers: np.ndarray, normal: np.ndarray, sensor: np.ndarray, sample: int) -> "_Plane":
+        offset = inliers.mean(axis=0) - sensor
+        return cls(normal if float(normal @ offset) <= 0 else -normal, len(inliers) / sample, offset)
+
+
+@dataclass(frozen=True, eq=False)
+class _Direction:
+    """Parallel planes, and the normal they share: that of the lowest of those at least half as large as the
+    largest (a floor, under the tables on it), whose refinement converges to the same plane whatever the seed.
+
+    A normal pooled over the planes (the least eigenvector of their scatters summed) moved with the set of
+    small planes each seed happened to add: on the NYU frame by 2.3 degrees over 16 seeds, against 0.04 for
+    the largest plane's. The largest is not always the floor: office1's desk tops, quantised at 3-4 m, lean by
+    4-10 degrees from its floor and hold as many points. Its sign is the side most of their points face the
+    sensor from: a floor and the table tops on it face up, the underside of a shelf above the sensor faces
+    down; the first plane found (which gave the sign before) can be either.
+    """
+
+    planes: list[_Plane]
+
+    @property
+    def support(self) -> float:
+        return float(sum(p.support for p in self.planes))
+
+    @property
+    def normal(self) -> np.ndarray:
+        largest = max(self.planes, key=lambda p: p.support)
+        vote = sum(p.support * np.sign(float(p.normal @ largest.normal)) for p in self.planes)
+        up = largest.normal if vote >= 0 else -largest.normal
+        large = [p for p in self.planes if p.support >= _FLOOR_SHARE * largest.support]
+        lowest = min(large, key=lambda p: float(p.offset @ up))
+        return lowest.normal if float(lowest.normal @ up) >= 0 else -lowest.normal
+
+    def joined(self, plane: _Plane) -> "_Direction":
+        return _Direction([*self.planes, plane])
+
+
+def _prior_weight(normal: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """How near a rough up ``axis`` each unit normal (3,) or (K, 3) lies: exp(-a^2 / (2 * 35deg^2)) for the angle a
+    between them, either way round."""
+    cosine = np.clip(np.abs(np.asarray(normal) @ axis), 0.0, 1.0)
+    return np.exp(-np.degrees(np.arccos(cosine)) ** 2 / (2 * _CAMERA_PRIOR_DEG**2))
 
 
 def _sample_tree(points: np.ndarray):
@@ -261,18 +325,41 @@ def _is_surface(points: np.ndarray, inliers: np.ndarray, normal: np.ndarray, tre
     return bool(np.median(cosine) >= np.cos(np.deg2rad(_SURFACE_DEG)))
 
 
-def _dominant_plane(points: np.ndarray, rng: np.random.Generator,
-                    excluded: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Seeded plane RANSAC on raw points (no normals needed): unit normal and inlier indices;
-    no hypothesis within 10 degrees of a direction of ``excluded`` (K, 3) is taken.
+def _dominant_plane(sample: np.ndarray, left: np.ndarray, tree, rng: np.random.Generator,
+                    excluded: np.ndarray | None = None, prior: np.ndarray | None = None,
+                    robust: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Seeded plane RANSAC on the ``left`` points of ``sample`` (no normals needed): unit normal and inlier
+    indices (into ``sample[left]``); no hypothesis within 10 degrees of a direction of ``excluded`` (K, 3) is taken.
+
+    Each hypothesis is the plane through a point and two of its ``_AUTO_NEIGHBOURS`` nearest (``tree`` is over
+    ``sample``), as Algorithm 1's samples are local: a surface holding a share s of the points is then drawn with
+    probability s, not s^3 (three points drawn anywhere), and a floor of 6% under the depth steps of a far wall
+    is found; drawn anywhere, a plane near the camera's y axis was a band across those steps.
+
+    With a rough up ``prior``, the hypotheses are ranked by their inliers times :func:`_prior_weight`, the
+    score :func:`estimate_up` chooses a direction by: a camera's floor is then found before the walls and
+    the depth steps of a far wall it faces (``office1``: 60 slabs), not after them. The winner is refined
+    by total least squares over its band, each point weighted by Tukey's biweight at ``_TUKEY`` robust
+    spreads of the band (``robust``; on quantised depths, whose band is slabs rather than a peak about the
+    plane, all alike), until the plane stops moving: refined once, it kept some of the tilt of the
+    hypothesis it started from, and up moved by up to 2.5 degrees with the seed.
 
     Open3D's segment_plane is not used here: it returns slightly different planes from call
     to call with the same seed, and a different up moves every voxel of the extraction.
     """
-    triples = points[rng.integers(len(points), size=(_AUTO_HYPOTHESES, 3))]
+    points = sample[left]
+    alive = np.zeros(len(sample), dtype=bool)
+    alive[left] = True
+    seeds = left[rng.integers(len(left), size=_AUTO_HYPOTHESES)]
+    _, near = tree.query(sample[seeds], k=min(_AUTO_NEIGHBOURS + 1, len(sample)))
+    near = near.reshape(len(seeds), -1)
+    usable = alive[near] & (near != seeds[:, None])
+    # two of the live neighbours at random: the largest of random keys, the dead ones keyed below any
+    pick = np.argsort(np.where(usable, rng.random(near.shape), -1.0), axis=1)[:, ::-1][:, :2]
+    triples = sample[np.column_stack([seeds, np.take_along_axis(near, pick, axis=1)])]
     normals = np.cross(triples[:, 1] - triples[:, 0], triples[:, 2] - triples[:, 0])
     length = np.linalg.norm(normals, axis=1)
-    valid = length > 1e-12
+    valid = (length > 1e-12) & (usable.sum(axis=1) >= 2)
     if not valid.any():
         raise CloudError("--up auto found no plane: the points are collinear or coincide", source="cloud")
     normals = normals / np.where(valid, length, 1.0)[:, None]
@@ -283,14 +370,40 @@ def _dominant_plane(points: np.ndarray, rng: np.random.Generator,
     offsets = np.einsum("ij,ij->i", normals, triples[:, 0])
     subset = points[rng.choice(len(points), min(len(points), _AUTO_SCORE_POINTS), replace=False)]
     counts = (np.abs(subset @ normals.T - offsets) < _AUTO_DISTANCE_M).sum(axis=0)
-    best = int(np.argmax(np.where(valid, counts, -1)))
-    inliers = np.flatnonzero(np.abs(points @ normals[best] - offsets[best]) < _AUTO_DISTANCE_M)
-    if len(inliers) < 3:
-        return normals[best], inliers
-    # Total least squares on the inliers, and the inliers of that refined plane.
-    centroid = points[inliers].mean(axis=0)
-    normal = np.linalg.svd(points[inliers] - centroid, full_matrices=False)[2][2]
-    return normal, np.flatnonzero(np.abs((points - centroid) @ normal) < _AUTO_DISTANCE_M)
+    scores = counts * _prior_weight(normals, prior) if prior is not None else counts
+    best = int(np.argmax(np.where(valid, scores, -1)))
+    normal, origin = normals[best], triples[best, 0]
+    # (refined on every fifth point, it was two to three times faster and moved stair-perception 0000's up by
+    # 3.5 degrees over the seeds)
+    refining = points
+    for step in range(_AUTO_REFINE_STEPS):
+        if step % _AUTO_NEAR_EVERY == 0:
+            # the band moves by millimetres a step: the points near it, found again every few steps, hold it
+            near_plane = refining[np.abs((refining - origin) @ normal) < _AUTO_NEAR * _AUTO_DISTANCE_M]
+        distance = (near_plane - origin) @ normal
+        near = np.abs(distance) < _AUTO_DISTANCE_M
+        if near.sum() < 3:
+            break
+        band, distance = near_plane[near], distance[near]
+        # Tukey's biweight at a few robust spreads of the band's distances: the strips of other surfaces a band
+        # cuts (a riser under a tread's front edge) lie across it, not about its middle, and count for little;
+        # on quantised depths the band is slabs, not a peak about the plane, and its points count alike
+        scale = _TUKEY * max(1.4826 * float(np.median(np.abs(distance - np.median(distance)))), 1e-6)
+        weight = np.clip(1.0 - (distance / scale) ** 2, 0.0, None) ** 2 if robust else np.ones(len(band))
+        if weight.sum() <= 0:
+            break
+        centroid = weight @ band / weight.sum()
+        centred = (band - centroid) * np.sqrt(weight)[:, None]
+        refined = np.linalg.eigh(centred.T @ centred)[1][:, 0]
+        refined = refined if refined @ normal >= 0 else -refined
+        if excluded is not None and len(excluded) and (np.abs(excluded @ refined) > _PARALLEL_COS).any():
+            break  # refined back into a direction already refused: a band across a staircase drifts to the last
+        moved = float(np.linalg.norm(refined - normal)) + abs(float((centroid - origin) @ refined))
+        normal, origin = refined, centroid
+        if moved < _AUTO_SETTLED:
+            break
+    inliers = np.flatnonzero(np.abs((points - origin) @ normal) < _AUTO_DISTANCE_M)
+    return normal, inliers
 
 
 def world_frame(cloud: Cloud, *, up: np.ndarray | str | None = "auto", pose: np.ndarray | None = None,

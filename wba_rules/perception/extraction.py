@@ -66,9 +66,11 @@ _BEND_FRACTION = 0.5
 # within the noise) show no curvature at all: a curved fit to them is decided by normals alone.
 _SLAB_FRACTION = 1.0 / 3.0
 _EXACT_M = 1e-9  # fits of exact points differ by rounding alone
-# A curved winner with at least this share of its inliers on one of the plane search's candidates is that
-# plane and a fringe, unless its radius is under this many inlier distances (a thin pole in heavy noise).
-_PLANE_SHARE = 0.75
+# A curved winner with at least this share of its inliers on one plane (a candidate of the plane search or one
+# through its own points) is that plane and a fringe, unless its radius is under this many inlier distances (a
+# thin pole in heavy noise). A plane within the normal threshold of a cylinder's or sphere's points holds a strip
+# or a cap of them: under half of a pipe's half-turn.
+_PLANE_SHARE = 0.5
 _SHARE_RADIUS = 5.0
 _RAY_FIT_POINTS = 2000  # the fit along rays has numerical derivatives: a sample is enough for a radius
 # A fit along the rays that leaves the points farther from its surface than this ratio of the
@@ -81,6 +83,10 @@ _CAPPED_COST_RATIO = 0.9
 _CAPPED_SEED = 19760000
 _CAPPED_SIDE_SHARE = 0.5
 _CAPPED_RADIUS = 10.0  # inlier distances
+# Planes through a curved winner's own inliers, asked beside the plane search's candidates (_plane_under), from
+# their own stream: where none is taken, the extraction's stream is as it would have been.
+_INSIDE_HYPOTHESES = 100
+_INSIDE_SEED = 20140623
 
 
 @dataclass(frozen=True)
@@ -454,23 +460,53 @@ def _one_round(alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.n
 
 def _plane_under(model: Model, mask: np.ndarray, searches: dict[str, ShapeSearch], points: np.ndarray,
                  normals: np.ndarray, tolerance: np.ndarray, params: ExtractionParams) -> Model | None:
-    """The plane candidate that holds ``_PLANE_SHARE`` of a curved winner's inliers, if one does.
+    """The plane that holds ``_PLANE_SHARE`` of a curved winner's inliers, if one does: one of the plane
+    search's candidates, or one through the winner's own inliers (:func:`_plane_inside`).
 
     A cylinder bent around the edge of a stair's riser takes the riser and strips of its nosing
     and tread: more points than the riser's plane, most of them the plane's. The plane search
-    keeps its best candidates; the one on most of the winner's inliers is asked. Not for a
-    winner whose radius is under ``_SHARE_RADIUS`` inlier distances: a thin pole in noise as large
+    keeps its best candidates; the one on most of the winner's inliers is asked. It need not have drawn
+    the riser's plane by then (a riser 4,072 working points wide on stair-perception frame 0001 with seed 3,
+    whose best candidate held 7% of them), so the planes through the winner's own inliers are asked too.
+    Not for a winner whose radius is under ``_SHARE_RADIUS`` inlier distances: a thin pole in noise as large
     as its radius lies mostly within a plane's distance too, but is the pole.
     """
-    pool = searches["plane"].pool if model.shape != "plane" and "plane" in searches else None
-    if pool is None or not len(pool.valid) or \
+    if model.shape == "plane" or "plane" not in searches or \
             float(model.scalar("radius")) < _SHARE_RADIUS * float(np.median(tolerance[mask])):
         return None
-    held = inlier_mask(pool, points[mask], normals[mask], params, tolerance[mask]).sum(axis=1)
-    best = int(np.argmax(held))
-    if held[best] < _PLANE_SHARE * mask.sum() or held[best] < params.min_inliers:
+    pool = searches["plane"].pool
+    best, held = None, 0
+    if pool is not None and len(pool.valid):
+        counts = inlier_mask(pool, points[mask], normals[mask], params, tolerance[mask]).sum(axis=1)
+        best, held = pool.take(int(np.argmax(counts))), int(counts.max())
+    inside = _plane_inside(mask, points, normals, tolerance, params)
+    if inside is not None and inside[1] > held:
+        best, held = inside
+    if best is None or held < _PLANE_SHARE * mask.sum() or held < params.min_inliers:
         return None
-    return pool.take(best)
+    return best
+
+
+def _plane_inside(mask: np.ndarray, points: np.ndarray, normals: np.ndarray, tolerance: np.ndarray,
+                  params: ExtractionParams) -> tuple[Model, int] | None:
+    """The plane through one of the ``mask`` points, along its normal, that holds most of them, refitted to those
+    it holds (by total least squares), and how many it then holds; None when none holds three."""
+    rng = np.random.default_rng(_INSIDE_SEED)
+    inliers = np.flatnonzero(mask)
+    seeds = rng.choice(inliers, min(_INSIDE_HYPOTHESES, len(inliers)), replace=False)
+    normal = normals[seeds] / np.maximum(np.linalg.norm(normals[seeds], axis=1, keepdims=True), 1e-12)
+    planes = Model("plane", {"normal": normal, "offset": -np.einsum("ij,ij->i", normal, points[seeds])},
+                   np.isfinite(normal).all(axis=1))
+    held = inlier_mask(planes, points[inliers], normals[inliers], params, tolerance[inliers])
+    on = inliers[held[int(np.argmax(held.sum(axis=1)))]]
+    if len(on) < 3:
+        return None
+    try:
+        fitted = fit_plane(points[on])
+    except DegenerateGeometryError:
+        return None
+    plane = Model("plane", {"normal": fitted.normal[None], "offset": np.array([fitted.offset])}, np.array([True]))
+    return plane, int(inlier_mask(plane, points[inliers], normals[inliers], params, tolerance[inliers])[0].sum())
 
 
 def _capped_or(model: Model, mask: np.ndarray, points: np.ndarray, normals: np.ndarray, tolerance: np.ndarray,
