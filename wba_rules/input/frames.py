@@ -373,13 +373,12 @@ def _dominant_plane(sample: np.ndarray, left: np.ndarray, tree, rng: np.random.G
     scores = counts * _prior_weight(normals, prior) if prior is not None else counts
     best = int(np.argmax(np.where(valid, scores, -1)))
     normal, origin = normals[best], triples[best, 0]
-    # (refined on every fifth point, it was two to three times faster and moved stair-perception 0000's up by
-    # 3.5 degrees over the seeds)
-    refining = points
+    # on all the points: refined on every fifth, it was two to three times faster and moved stair-perception
+    # 0000's up by 3.5 degrees over the seeds
     for step in range(_AUTO_REFINE_STEPS):
         if step % _AUTO_NEAR_EVERY == 0:
             # the band moves by millimetres a step: the points near it, found again every few steps, hold it
-            near_plane = refining[np.abs((refining - origin) @ normal) < _AUTO_NEAR * _AUTO_DISTANCE_M]
+            near_plane = points[np.abs((points - origin) @ normal) < _AUTO_NEAR * _AUTO_DISTANCE_M]
         distance = (near_plane - origin) @ normal
         near = np.abs(distance) < _AUTO_DISTANCE_M
         if near.sum() < 3:
