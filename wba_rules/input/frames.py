@@ -254,9 +254,10 @@ class _Plane:
     offset: np.ndarray
 
     @classmethod
-    def of(cls, inliers: np.ndarray, normal: np.ndarray, sensor: np.ndarray, sample: int) -> "_Plane":
-        offset = inliers.mean(axis=0) - sensor
-        return cls(normal if float(normal @ offset) <= 0 else -normal, len(inliers) / sample, offset)
+    def of(cls, points: np.ndarray, normal: np.ndarray, sensor: np.ndarray, sample: int) -> "_Plane":
+        """The plane of ``points`` (its inliers) along unit ``normal``, seen from ``sensor``, of a ``sample``."""
+        offset = points.mean(axis=0) - sensor
+        return cls(normal if float(normal @ offset) <= 0 else -normal, len(points) / sample, offset)
 
 
 @dataclass(frozen=True, eq=False)

@@ -36,7 +36,8 @@ from wba_rules.perception.noise import NoiseModel
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.primitive import Primitive
 from wba_rules.perception.range_fitting import cylinder_along_rays, sphere_along_rays
-from wba_rules.perception.ransac import SHAPE_REGISTRY, Model, curved_model, inlier_mask, refit, residuals_of
+from wba_rules.perception.ransac import (SHAPE_REGISTRY, Model, curved_model, inlier_mask, plane_model, refit,
+                                        residuals_of)
 from wba_rules.perception.sampling import CellIndex
 from wba_rules.perception.segmentation import segment_labels, working_cloud
 from wba_rules.perception.search import ShapeSearch
@@ -302,8 +303,7 @@ def _flat_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[Model, fl
     except DegenerateGeometryError:
         return None
     deviation = float(np.quantile(np.abs(points @ plane.normal + plane.offset), _FLAT_QUANTILE))
-    return Model("plane", {"normal": plane.normal[None], "offset": np.array([plane.offset])}, np.array([True])), \
-        deviation
+    return plane_model(plane), deviation
 
 
 def _fits_as_well(plane: Model, curved: Model, points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
@@ -502,10 +502,9 @@ def _plane_inside(mask: np.ndarray, points: np.ndarray, normals: np.ndarray, tol
     if len(on) < 3:
         return None
     try:
-        fitted = fit_plane(points[on])
+        plane = plane_model(fit_plane(points[on]))
     except DegenerateGeometryError:
         return None
-    plane = Model("plane", {"normal": fitted.normal[None], "offset": np.array([fitted.offset])}, np.array([True]))
     return plane, int(inlier_mask(plane, points[inliers], normals[inliers], params, tolerance[inliers])[0].sum())
 
 

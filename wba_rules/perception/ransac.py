@@ -15,11 +15,11 @@ from typing import Callable
 import numpy as np
 
 from wba_rules.errors import DegenerateGeometryError
-from wba_rules.perception.fitting import CylinderFit, SphereFit, fit_cylinder, fit_plane, fit_sphere
+from wba_rules.perception.fitting import CylinderFit, PlaneFit, SphereFit, fit_cylinder, fit_plane, fit_sphere
 from wba_rules.perception.params import ExtractionParams
 
 __all__ = ["Model", "Shape", "SHAPE_REGISTRY", "residuals_of", "inlier_distance", "inlier_mask", "refit",
-           "curved_model"]
+           "curved_model", "plane_model"]
 
 _EPS = 1e-12
 _MAX_REFIT_POINTS = 4000
@@ -156,6 +156,11 @@ def inlier_mask(model: Model, points: np.ndarray, normals: np.ndarray, params: E
         return (distance <= inlier_distance(params, tolerance)) & (cosine >= np.cos(np.deg2rad(params.normal_threshold_deg)))
 
 
+def plane_model(fit: PlaneFit) -> Model:
+    """The one-model ``Model`` of a plane fit."""
+    return Model("plane", {"normal": fit.normal[None], "offset": np.array([fit.offset])}, np.array([True]))
+
+
 def curved_model(fit: SphereFit | CylinderFit) -> Model:
     """The one-model ``Model`` of a sphere or cylinder fit."""
     if isinstance(fit, SphereFit):
@@ -167,8 +172,7 @@ def curved_model(fit: SphereFit | CylinderFit) -> Model:
 def _refit(model: Model, points: np.ndarray, normals: np.ndarray) -> Model:
     """Least-squares refit of one model on its inlier points, started from the model."""
     if model.shape == "plane":
-        fit = fit_plane(points)
-        return Model("plane", {"normal": fit.normal[None], "offset": np.array([fit.offset])}, np.array([True]))
+        return plane_model(fit_plane(points))
     if model.shape == "sphere":
         return curved_model(fit_sphere(points, init=(model.scalar("center"), float(model.scalar("radius")))))
     return curved_model(fit_cylinder(points, init=(model.scalar("point"), model.scalar("axis"),
