@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from wba_rules import ExtractionParams, extract_primitives
 from wba_rules.input import cloud_from_array, world_frame
@@ -310,3 +311,55 @@ def test_a_small_cylinder_piece_with_a_tilted_axis_is_compared_with_the_cylinder
               piece([0.0, 0.0, 0.05], tilted, 0.06, np.arange(3000, 3060)),
               piece([0.1, 0.0, 0.05], tilted, 0.06, np.arange(3060, 3120))]  # on a parallel pipe touching it
     assert _candidate_pairs(pieces, points, params) == [(0, 1)]
+
+
+def test_a_round_s_plane_leaning_between_a_tread_and_the_floor_is_refitted_to_each_of_its_clusters():
+    """A plane 5.7 degrees off level through the floor (z = 0) at x = 0.2 m and a step's tread (z = 0.1 m) at
+    x = 1.2 m holds a strip of each within its 1 cm: two clusters. Each piece's plane is its own strip's: level,
+    at the strip's height (stair-perception 0001 with seed 3: a round's plane leaning so between the first tread
+    and the floor kept both strips, and the merge made them one plane 5.6 degrees off level at z = 0.07 m)."""
+    from wba_rules.perception.extraction import _round_pieces
+
+    rng = np.random.default_rng(0)
+    floor, tread = _grid(0.0, 1.0, 0.0, 0.8), _grid(1.2, 1.5, 0.0, 0.8, 0.1)
+    points = np.vstack([floor, tread]) + rng.normal(0.0, 0.002, (len(floor) + len(tread), 3)) * [0, 0, 1]
+    normal = np.array([-0.1, 0.0, 1.0]) / np.linalg.norm([-0.1, 0.0, 1.0])  # rises 0.1 m over 1 m of x
+    leaning = _plane(normal, -normal @ [0.2, 0.0, 0.0])
+    inliers = np.flatnonzero(np.abs(points @ normal + leaning.arrays["offset"][0]) <= 0.01)
+    n = len(points)
+    pieces = _round_pieces(leaning, inliers, points, np.tile([0.0, 0.0, 1.0], (n, 1)), np.full(n, 0.01),
+                           np.full(n, 0.002), np.zeros(n, dtype=np.int64), PARAMS, rng)
+    assert len(pieces) == 2
+    heights = []
+    for piece in pieces:
+        fitted, offset = piece.model.arrays["normal"][0], piece.model.arrays["offset"][0]
+        # level, not the round's 5.7 degrees: within 2 (the inlier slab cuts the noise of a strip 10-20 cm wide)
+        assert abs(fitted[2]) > np.cos(np.deg2rad(2.0)), fitted
+        x, y = points[piece.members, :2].mean(axis=0)
+        heights.append(-(fitted[0] * x + fitted[1] * y + offset) / fitted[2])  # the plane's z over the strip
+    assert sorted(heights) == pytest.approx([0.0, 0.1], abs=0.003)
+
+
+def test_a_round_s_plane_whose_inliers_are_one_cluster_is_kept():
+    from wba_rules.perception.extraction import _round_pieces
+
+    points = _grid(0.0, 0.5, 0.0, 0.5)
+    n = len(points)
+    level = _plane([0.0, 0.0, 1.0], 0.0)
+    pieces = _round_pieces(level, np.arange(n), points, np.tile([0.0, 0.0, 1.0], (n, 1)), np.full(n, 0.01),
+                           np.full(n, 0.002), np.zeros(n, dtype=np.int64), PARAMS, np.random.default_rng(0))
+    assert len(pieces) == 1 and pieces[0].model is level and len(pieces[0].members) == n
+
+
+def test_a_small_piece_whose_own_plane_leans_is_compared_when_its_centroid_lies_on_the_larger_plane():
+    """A 10 x 10 cm piece beside a 1 m floor, its points on the floor's plane, its own plane (fitted to few points)
+    leaning 3 degrees: 55 cm away, at the floor's centroid, that plane is 29 mm off, beyond the 2 cm a pair's
+    planes may be apart. The smaller piece's centroid is asked of the larger plane, and the two are one floor (the
+    table top's far wall kept a 167-point piece so, once a round's clusters each had their own plane)."""
+    points, (floor, piece) = _cloud(_grid(0.0, 1.0, 0.0, 0.5), _grid(1.005, 1.1, 0.2, 0.3))
+    tilt = np.deg2rad(3.0)
+    leaning = np.array([np.sin(tilt), 0.0, np.cos(tilt)])
+    own = _plane(leaning, -leaning @ points[piece].mean(axis=0))
+    pieces = [Piece(_plane([0, 0, 1], 0.0), floor), Piece(own, piece)]
+    assert abs(leaning @ points[floor].mean(axis=0) + pieces[1].model.arrays["offset"][0]) > 0.02  # as said above
+    assert _groups(pieces, points) == [[0, 1]]

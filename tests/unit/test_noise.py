@@ -48,6 +48,33 @@ def test_a_noise_growing_with_the_square_of_the_range_is_estimated_so():
     assert model.sigma(np.array([4.0]))[0] > 4 * model.sigma(np.array([1.5]))[0]  # 7.1x in truth
 
 
+def patches_along_rays(ranges, sigma_of_range, rng, size_m=0.6, spacing_m=0.004) -> np.ndarray:
+    """Square patches facing a sensor at the origin, one per range, fanned over 80 degrees so that each
+    patch's points are at about its range; Gaussian noise along the patch's ray, voxel-averaged."""
+    g = np.arange(-size_m / 2, size_m / 2, spacing_m)
+    u, w = (a.ravel() for a in np.meshgrid(g, g))
+    clouds = []
+    for k, range_m in enumerate(ranges):
+        angle = np.deg2rad(-40.0 + 80.0 * k / max(len(ranges) - 1, 1))
+        ray, side = np.array([np.sin(angle), 0.0, np.cos(angle)]), np.array([np.cos(angle), 0.0, -np.sin(angle)])
+        along = range_m + rng.normal(0.0, sigma_of_range(range_m), u.size)
+        clouds.append(along[:, None] * ray + u[:, None] * side + w[:, None] * [0.0, 1.0, 0.0])
+    return voxelize(np.concatenate(clouds), 0.005).centers
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_noise_with_both_terms_over_a_room_s_depth_is_estimated_near_and_far(seed):
+    """sigma0 = 3 mm and k = 0.8e-3 / m from 1.5 to 7 m: 3.5 mm near, 39 mm far. Fitted without weights, the far
+    bands' variance (a hundred times the near ones') decided sigma0 alone: under 1 mm with seeds 0-7, half the
+    noise at 1.5 m (and 9-12 mm on slambook2's registered room, where 3.5 mm was measured at 1.5 m)."""
+    truth = lambda r: np.sqrt(0.003**2 + (0.8e-3 * r**2) ** 2)  # noqa: E731
+    points = patches_along_rays([1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0, 6.0, 7.0], truth, np.random.default_rng(seed))
+    model = estimate_noise(points, SENSOR)
+    for range_m in (1.5, 3.0, 7.0):
+        # as for a constant noise: the voxels average a little of it across the patch
+        assert 0.75 <= model.sigma(np.array([range_m]))[0] / truth(range_m) <= 1.15, (range_m, model)
+
+
 def turned_wall(sigma: float, rng, n: int = 60_000) -> np.ndarray:
     """A wall crossing the sensor's view 2.5 m ahead, turned 50 degrees about the vertical, in a narrow view:
     every ray meets it 44-56 degrees from head-on. Each point is the hit of a ray from the sensor moved along

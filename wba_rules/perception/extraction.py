@@ -389,6 +389,34 @@ def _flat_or(model: Model, points: np.ndarray, normals: np.ndarray, distance: np
     return model
 
 
+def _round_pieces(model: Model, inliers: np.ndarray, points: np.ndarray, normals: np.ndarray, distance: np.ndarray,
+                 sigma: np.ndarray, level: np.ndarray, params: ExtractionParams, rng: np.random.Generator,
+                 segment: int = -1) -> list[Piece]:
+    """The pieces a round's ``model`` leaves: its ``inliers`` (indices into the working ``points``) cut into
+    euclidean clusters, each of at least ``min_inliers`` with its own model; ``distance``, ``sigma`` and
+    ``level`` are the working points' inlier distances, noise and cell levels.
+
+    A curved model is kept, or becomes the plane of a flat cluster (:func:`_flat_or`), if the cluster shows its
+    shape. A plane is refitted to each cluster, on all its points, when the inliers fall apart: fitted to all of
+    them, it can lean between two parallel surfaces. On a staircase a round's plane leaned 5.6 degrees between a
+    tread and a strip of the floor 10 cm below it, within 10 mm of both; each cluster keeping that plane, the
+    merge took the tread and the floor's strip for one surface. Refitted, each is level at its own height.
+    """
+    clusters = euclidean_clusters(points[inliers], params.cluster_eps_m, level[inliers])
+    pieces = []
+    for cluster in range(int(clusters.max(initial=-1)) + 1):
+        members = inliers[clusters == cluster]
+        if len(members) < params.min_inliers:
+            continue
+        if model.shape == "plane" and len(members) < len(inliers):
+            own = refit(model, points[members], normals[members], rng, max_points=len(members)) or model
+        else:
+            own = _flat_or(model, points[members], normals[members], distance[members], params, rng, sigma[members])
+        if _shows_its_shape(own, points[members], distance[members]):
+            pieces.append(Piece(own, members, segment))
+    return pieces
+
+
 def _shows_its_shape(model: Model, points: np.ndarray, distance: np.ndarray) -> bool:
     """A plane always; a cylinder or sphere when it bends by more than the noise over ``points``."""
     return model.shape == "plane" or sagitta(model, points) >= float(np.median(distance)) * _SLAB_FRACTION
@@ -653,16 +681,8 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
             if model is None:
                 alive[live[mask]] = False
                 continue
-            inliers = in_segment[live[mask]]
-            clusters = euclidean_clusters(points[inliers], params.cluster_eps_m, level[inliers])
-            for cluster in range(int(clusters.max(initial=-1)) + 1):
-                members = inliers[clusters == cluster]
-                if len(members) < params.min_inliers:
-                    continue
-                own_model = _flat_or(model, points[members], normals[members], tol.distance_m[members], params, rng,
-                                     voxel_sigma[members])
-                if _shows_its_shape(own_model, points[members], tol.distance_m[members]):
-                    pieces.append(Piece(own_model, members, int(segment)))
+            pieces += _round_pieces(model, in_segment[live[mask]], points, normals, tol.distance_m, voxel_sigma, level,
+                                   params, rng, int(segment))
             alive[live[mask]] = False
         for name, search in searches.items():
             hypotheses[name] = hypotheses.get(name, 0) + search.draws.total

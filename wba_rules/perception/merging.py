@@ -245,9 +245,14 @@ def _candidate_pairs(pieces: list[Piece], points: np.ndarray, params: Extraction
         arrays = {k: np.concatenate([pieces[i].model.arrays[k] for i in rows]) for k in pieces[rows[0]].model.arrays}
         centroid = np.array([points[pieces[i].members].mean(axis=0) for i in rows])
         tolerance_ij = 2 * np.maximum(typical[rows][:, None], typical[rows][None, :])
+        sizes = np.array([len(pieces[i].members) for i in rows])
         if shape == "plane":
+            # the smaller piece's centroid on the larger one's plane: a small piece's own plane, fitted to a few
+            # hundred points, can lean by degrees, which 30 cm away is a centimetre (the larger's centroid off it)
             n, d = arrays["normal"], arrays["offset"]
-            close = (np.abs(n @ n.T) >= cos_limit) & (np.abs(n @ centroid.T + d[:, None]) <= tolerance_ij)
+            off = np.abs(n @ centroid.T + d[:, None])  # (i, j): piece j's centroid from piece i's plane
+            off = np.where(sizes[:, None] >= sizes[None, :], off, off.T)
+            close = (np.abs(n @ n.T) >= cos_limit) & (off <= tolerance_ij)
         elif shape == "cylinder":
             axis, point, radius = arrays["axis"], arrays["point"], arrays["radius"]
             offset = point[None, :, :] - point[:, None, :]
@@ -263,7 +268,6 @@ def _candidate_pairs(pieces: list[Piece], points: np.ndarray, params: Extraction
             # a small piece's own model is fitted to a few points and can be centimetres off (a sphere's centre
             # 2 cm away for 55 points of a 13 cm ball): it is compared when most of its points lie on the larger
             # piece's surface; the point-by-point tests decide
-            sizes = np.array([len(pieces[i].members) for i in rows])
             samples = points[np.stack([pieces[i].members[np.linspace(0, len(pieces[i].members) - 1,
                                                                      _SURFACE_SAMPLES).astype(np.int64)]
                                        for i in rows])]  # (pieces, samples, 3)

@@ -13,7 +13,7 @@ time-of-flight or laser scanner, or a synthetic cloud with constant noise) and `
 quadratic coefficient. It is given (``--noise METRES``: sigma0 alone; ``--noise kinect``:
 k = 1.6e-3 / m, the figure above), or estimated from the cloud (``--noise auto``): the spread
 of the points about a plane fitted to a 5 cm patch, the lower quartile of each range band, fitted by
-least squares.
+least squares weighted by the inverse of the fitted variance (:func:`_fit_bands`).
 
 A disparity sensor also quantises depth: its depths take discrete values whose step grows
 with the square of the depth, step(z) = q z^2 (Khoshelham and Elberink: about 7 cm at 5 m).
@@ -87,6 +87,11 @@ _CELLS_PER_RADIUS = 2.5
 _HEAD_ON_COS = 0.5
 _MIN_HEAD_ON = 10
 _MAX_RAY_FACTOR = 2.0
+# The band fit's reweighting: at most this many steps, until sigma0^2 and k^2 r^4 move by less than this share of
+# the largest fitted variance; no band's weight counts a variance below _FIT_FLOOR times the largest.
+_FIT_STEPS = 50
+_FIT_SETTLED = 1e-9
+_FIT_FLOOR = 1e-3
 
 
 @dataclass(frozen=True)
@@ -290,17 +295,36 @@ def estimate_noise(points: np.ndarray, sensor: np.ndarray, rng: np.random.Genera
     r = np.array([np.median(ranges[band == b]) for b in range(_RANGE_BANDS) if (band == b).any()])
     s = np.array([np.quantile(spread[band == b], _BAND_QUANTILE) for b in range(_RANGE_BANDS) if (band == b).any()])
     factor = _ray_factor(spread, facing, band, step_per_m, dithered, ranges)
-    # sigma^2 = a + b r^4, both terms non-negative: least squares, then the better of the
-    # one-term fits when a coefficient comes out negative
-    variance = np.maximum(s**2 - _quantisation_variance(step_per_m, dithered, r), 0.0)
-    s = np.sqrt(variance)
+    sigma0, quadratic = _fit_bands(r, np.maximum(s**2 - _quantisation_variance(step_per_m, dithered, r), 0.0))
+    return NoiseModel(sigma0, quadratic, "auto", ray_factor=factor)
+
+
+def _fit_bands(r: np.ndarray, variance: np.ndarray) -> tuple[float, float]:
+    """sigma0 and k of sigma^2 = sigma0^2 + k^2 r^4 fitted to the bands' ``variance`` at ranges ``r``.
+
+    Both terms non-negative, each band's squared residual divided by the variance the fit gives there
+    (Pearson's chi-square), refitted until the weights settle. Unweighted, the far bands' variance, a hundred
+    times the near ones' across a room, decides sigma0 alone: on slambook2's five registered frames it jumped
+    between 0 and 12 mm under a tenth of a degree's turn of the voxel grid, against 3.5 mm measured at 1.5 m
+    (now 3.6-4.6 mm). Residuals relative to the variance itself (divided by its square) weigh the near bands
+    most, and the near bands are where the depth steps' variance, taken out, leaves the least: on
+    stair-perception 0000, whose bands cover 0.9-1.3 m, k went from 1.4e-3 to 2.4e-3 with the seed.
+    """
+    from scipy.optimize import nnls
+
     design = np.column_stack([np.ones_like(r), r**4])
-    (a, b), *_ = np.linalg.lstsq(design, s**2, rcond=None)
-    if a < 0 or b < 0:
-        only_a = (float(np.mean(s**2)), 0.0)
-        only_b = (0.0, float(max((r**4) @ s**2 / max((r**4) @ (r**4), 1e-300), 0.0)))
-        a, b = min((only_a, only_b), key=lambda ab: float(np.sum((ab[0] + ab[1] * r**4 - s**2) ** 2)))
-    return NoiseModel(float(np.sqrt(a)), float(np.sqrt(b)), "auto", ray_factor=factor)
+    (a, b), _ = nnls(design, variance)
+    for _ in range(_FIT_STEPS):
+        model = a + b * r**4
+        if not model.max() > 0:
+            break
+        weight = 1.0 / np.sqrt(np.maximum(model, _FIT_FLOOR * model.max()))
+        (a_next, b_next), _ = nnls(design * weight[:, None], variance * weight)
+        moved = max(abs(a_next - a), abs(b_next - b) * r.max() ** 4)
+        a, b = a_next, b_next
+        if moved <= _FIT_SETTLED * model.max():
+            break
+    return float(np.sqrt(a)), float(np.sqrt(b))
 
 
 def _ray_factor(spread: np.ndarray, facing: np.ndarray, band: np.ndarray, step_per_m: float, dithered: bool,
