@@ -304,11 +304,12 @@ def _fit_bands(r: np.ndarray, variance: np.ndarray) -> tuple[float, float]:
 
     Both terms non-negative, each band's squared residual divided by the variance the fit gives there
     (Pearson's chi-square), refitted until the weights settle. Unweighted, the far bands' variance, a hundred
-    times the near ones' across a room, decides sigma0 alone: on slambook2's five registered frames it jumped
-    between 0 and 12 mm under a tenth of a degree's turn of the voxel grid, against 3.5 mm measured at 1.5 m
-    (now 3.6-4.6 mm). Residuals relative to the variance itself (divided by its square) weigh the near bands
-    most, and the near bands are where the depth steps' variance, taken out, leaves the least: on
-    stair-perception 0000, whose bands cover 0.9-1.3 m, k went from 1.4e-3 to 2.4e-3 with the seed.
+    times the near ones' across a room, decides sigma0 alone: on slambook2's five registered frames it was 7 to
+    12 mm as the voxel grid turned by tenths of a degree (0 with the up of an earlier version), against 3.5 mm
+    measured at 1.5 m; weighted, 3.6-4.6 mm. Residuals relative to the variance itself (divided by its square)
+    weigh the near bands most: on stair-perception 0000, whose bands over 0.9-1.3 m are not monotone in range,
+    k then went from 1.4e-3 to 2.4e-3 with the seed. A band whose variance is all depth steps (0 once they are
+    taken out) counts with the weight the fit gives it, not an infinite one.
     """
     from scipy.optimize import nnls
 
