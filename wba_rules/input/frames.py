@@ -370,7 +370,11 @@ def _dominant_plane(sample: np.ndarray, left: np.ndarray, tree, rng: np.random.G
             raise CloudError("--up auto found no plane in another direction", source="cloud")
     offsets = np.einsum("ij,ij->i", normals, triples[:, 0])
     subset = points[rng.choice(len(points), min(len(points), _AUTO_SCORE_POINTS), replace=False)]
-    counts = (np.abs(subset @ normals.T - offsets) < _AUTO_DISTANCE_M).sum(axis=0)
+    # in place: the (points, hypotheses) distances are the stage's largest array, and allocating it three times
+    # cost more than the arithmetic
+    distances = subset @ normals.T
+    distances -= offsets
+    counts = (np.abs(distances, out=distances) < _AUTO_DISTANCE_M).sum(axis=0)
     scores = counts * _prior_weight(normals, prior) if prior is not None else counts
     best = int(np.argmax(np.where(valid, scores, -1)))
     normal, origin = normals[best], triples[best, 0]
@@ -388,8 +392,11 @@ def _dominant_plane(sample: np.ndarray, left: np.ndarray, tree, rng: np.random.G
         # Tukey's biweight at a few robust spreads of the band's distances: the strips of other surfaces a band
         # cuts (a riser under a tread's front edge) lie across it, not about its middle, and count for little;
         # on quantised depths the band is slabs, not a peak about the plane, and its points count alike
-        scale = _TUKEY * max(1.4826 * float(np.median(np.abs(distance - np.median(distance)))), 1e-6)
-        weight = np.clip(1.0 - (distance / scale) ** 2, 0.0, None) ** 2 if robust else np.ones(len(band))
+        if robust:
+            scale = _TUKEY * max(1.4826 * float(np.median(np.abs(distance - np.median(distance)))), 1e-6)
+            weight = np.clip(1.0 - (distance / scale) ** 2, 0.0, None) ** 2
+        else:
+            weight = np.ones(len(band))
         if weight.sum() <= 0:
             break
         centroid = weight @ band / weight.sum()
