@@ -131,9 +131,9 @@ def test_with_the_noise_measured_the_nyu_box_front_is_a_vertical_plane_on_the_fl
     a vertical face a few centimetres above the floor. With ``--noise none`` the box comes as slabs of
     constant depth, planes facing the camera 14 degrees off vertical, not its face. The box stands on
     the floor with clutter in it: LCCP's segments, cut at the concave edges, find its front. Not with
-    every seed (open in issue 10): on the default cells (1 cm there) LCCP finds it with seed 0 of 0-3
-    and the euclidean segments, which join it to the floor, with seed 2 (checked again on 2026-12-16,
-    after curved winners lying on a plane became planes); the other seeds give a plane tilted 10-28
+    every seed (open in issue 10): of seeds 0-7, LCCP finds it with 7 and the euclidean segments, which join
+    it to the floor, with 3 (2026-12-17; 6 and 5 at 4784575, before the noise bands were weighted; 1 and 1
+    of seeds 0-3 in an earlier check on 2026-12-16); the other seeds gave a plane tilted 10-28
     degrees, a sphere of 36-50 cm over the front and what is in the box, or cylinders of 6-31 cm along
     the front (on the voxels, every seed found it)."""
     found = nyu_runs["auto, lccp"]
