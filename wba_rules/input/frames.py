@@ -231,8 +231,7 @@ def estimate_up(cloud: Cloud, rng: np.random.Generator, prior: np.ndarray | None
     margin = max(scores) / (max(scores) + runner)
     detail = f"plane with {best.support:.0%} of the points"
     if camera:
-        angle = float(np.degrees(np.arccos(np.clip(abs(float(best.normal @ axis)), 0.0, 1.0))))
-        detail += f", {angle:.0f} deg from the " + ("cameras' mean up" if prior is not None else "camera's y axis")
+        detail += f", {float(_angle_deg(best.normal, axis)):.0f} deg from the " + ("cameras' mean up" if prior is not None else "camera's y axis")
     detail += f"; {margin:.0%} of the weight of the two best directions"
     view = np.median(points, axis=0) - cloud.sensor_origin_m
     head_on = float(np.dot(best.normal, -view / max(np.linalg.norm(view), 1e-12))) > np.cos(np.deg2rad(_HEAD_ON_DEG))
@@ -294,9 +293,13 @@ class _Direction:
 
 def _prior_weight(normal: np.ndarray, axis: np.ndarray) -> np.ndarray:
     """How near a rough up ``axis`` each unit normal (3,) or (K, 3) lies: exp(-a^2 / (2 * 35deg^2)) for the angle a
-    between them, either way round."""
-    cosine = np.clip(np.abs(np.asarray(normal) @ axis), 0.0, 1.0)
-    return np.exp(-np.degrees(np.arccos(cosine)) ** 2 / (2 * _CAMERA_PRIOR_DEG**2))
+    between them (:func:`_angle_deg`)."""
+    return np.exp(-_angle_deg(normal, axis) ** 2 / (2 * _CAMERA_PRIOR_DEG**2))
+
+
+def _angle_deg(normal: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """The angle in degrees between each unit normal (3,) or (K, 3) and ``axis``, either way round."""
+    return np.degrees(np.arccos(np.clip(np.abs(np.asarray(normal) @ axis), 0.0, 1.0)))
 
 
 def _sample_tree(points: np.ndarray):

@@ -527,11 +527,9 @@ def _plane_inside(mask: np.ndarray, points: np.ndarray, normals: np.ndarray, tol
                    np.isfinite(normal).all(axis=1))
     held = inlier_mask(planes, points[inliers], normals[inliers], params, tolerance[inliers])
     on = inliers[held[int(np.argmax(held.sum(axis=1)))]]
-    if len(on) < 3:
-        return None
-    try:
-        plane = plane_model(fit_plane(points[on]))
-    except DegenerateGeometryError:
+    # on all of them: no random subset
+    plane = refit(planes, points[on], normals[on], rng, max_points=len(on)) if len(on) >= 3 else None
+    if plane is None:
         return None
     return plane, int(inlier_mask(plane, points[inliers], normals[inliers], params, tolerance[inliers])[0].sum())
 
