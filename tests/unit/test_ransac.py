@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from wba_rules.perception import ExtractionParams
-from wba_rules.perception.ransac import SHAPE_REGISTRY, inlier_mask
+from wba_rules.perception.ransac import SHAPE_REGISTRY, Model, inlier_mask, residuals_of
 
 PARAMS = ExtractionParams()
 
@@ -87,3 +87,42 @@ def test_inliers_need_both_distance_and_normal_agreement():
     points = np.array([[0.2, 0.2, 1.005], [0.2, 0.2, 1.005], [0.2, 0.2, 1.05]])
     normals = np.array([[0, 0, 1.0], [1.0, 0, 0], [0, 0, 1.0]])  # good, wrong normal, too far
     np.testing.assert_array_equal(inlier_mask(model, points, normals, PARAMS)[0], [True, False, False])
+
+
+def _unit(v):
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _one_by_one(shape, arrays, point, normal):
+    """Distance and |cos| of one point against one model, from the surface's foot point: an independent
+    computation of what residuals_of gives for all at once."""
+    if shape == "plane":
+        return abs(arrays["normal"] @ point + arrays["offset"]), abs(arrays["normal"] @ normal)
+    if shape == "sphere":
+        radial = point - arrays["center"]
+    else:
+        offset = point - arrays["point"]
+        radial = offset - (offset @ arrays["axis"]) * arrays["axis"]
+    rho = np.linalg.norm(radial)
+    return abs(rho - arrays["radius"]), abs(normal @ radial) / rho
+
+
+@pytest.mark.parametrize("shape", ["plane", "sphere", "cylinder"])
+def test_residuals_of_a_batch_are_each_point_s_against_each_model(shape):
+    """Several models and points at once, as RANSAC scores them, against the distance and angle of each pair
+    computed alone (catches one model's row or one point's column mixed with another's, or an intermediate
+    reused after it was overwritten in place)."""
+    rng = np.random.default_rng(7)
+    points, normals = rng.normal(size=(40, 3)), _unit(rng.normal(size=(40, 3)))
+    k = 5
+    arrays = {"plane": {"normal": _unit(rng.normal(size=(k, 3))), "offset": rng.normal(size=k)},
+              "sphere": {"center": rng.normal(size=(k, 3)), "radius": rng.uniform(0.1, 1.0, k)},
+              "cylinder": {"point": rng.normal(size=(k, 3)), "axis": _unit(rng.normal(size=(k, 3))),
+                           "radius": rng.uniform(0.1, 1.0, k)}}[shape]
+    distance, cosine = residuals_of(Model(shape, arrays, np.ones(k, dtype=bool)), points, normals)
+    assert distance.shape == cosine.shape == (k, len(points))
+    for i in range(k):
+        one = {name: values[i] for name, values in arrays.items()}
+        for j in range(len(points)):
+            expected = _one_by_one(shape, one, points[j], normals[j])
+            np.testing.assert_allclose([distance[i, j], cosine[i, j]], expected, rtol=1e-9, atol=1e-12)

@@ -123,23 +123,36 @@ def residuals_of(model: Model, points: np.ndarray, normals: np.ndarray) -> tuple
     """Distances (K, M) in metres and |cos| (K, M) of the angle between each point's normal
     and the model's surface normal at that point (NaN normals give NaN)."""
     a = model.arrays
+    # in place throughout: the (K, M) arrays are RANSAC's largest, and allocating each intermediate anew cost a
+    # third of a curved model's time; the operations and their order are those of the plain expressions
     if model.shape == "plane":
-        distance = np.abs(a["normal"] @ points.T + a["offset"][:, None])
-        return distance, np.abs(a["normal"] @ normals.T)
+        distance = np.matmul(a["normal"], points.T)
+        distance += a["offset"][:, None]
+        cosine = np.matmul(a["normal"], normals.T)
+        return np.abs(distance, out=distance), np.abs(cosine, out=cosine)
     xx = _dot_rows(points, points)[None, :]
     nx = _dot_rows(normals, points)[None, :]
-    if model.shape == "sphere":
-        c = a["center"]
-        rho = np.sqrt(np.maximum(xx - 2.0 * (c @ points.T) + _dot_rows(c, c)[:, None], 0.0))
-        radial = nx - c @ normals.T
-    else:
-        c, axis = a["point"], a["axis"]
-        along = axis @ points.T - _dot_rows(c, axis)[:, None]
-        squared = xx - 2.0 * (c @ points.T) + _dot_rows(c, c)[:, None]
-        rho = np.sqrt(np.maximum(squared - along**2, 0.0))
-        radial = nx - c @ normals.T - along * (axis @ normals.T)
-    distance = np.abs(rho - a["radius"][:, None])
-    return distance, np.abs(radial) / np.maximum(rho, _EPS)
+    c = a["center"] if model.shape == "sphere" else a["point"]
+    # rho: the distance from the centre, or from the axis: |x|^2 - 2 c.x + |c|^2, less (axis.x - axis.c)^2
+    rho = np.matmul(c, points.T)
+    rho *= 2.0
+    np.subtract(xx, rho, out=rho)
+    rho += _dot_rows(c, c)[:, None]
+    radial = np.matmul(c, normals.T)
+    np.subtract(nx, radial, out=radial)
+    if model.shape == "cylinder":
+        axis = a["axis"]
+        along = np.matmul(axis, points.T)
+        along -= _dot_rows(c, axis)[:, None]
+        rho -= np.square(along)
+        tilt = np.matmul(axis, normals.T)
+        tilt *= along
+        radial -= tilt
+    np.sqrt(np.maximum(rho, 0.0, out=rho), out=rho)
+    distance = np.subtract(rho, a["radius"][:, None])
+    np.abs(radial, out=radial)
+    radial /= np.maximum(rho, _EPS, out=rho)
+    return np.abs(distance, out=distance), radial
 
 
 def inlier_distance(params: ExtractionParams, tolerance: np.ndarray | None) -> float | np.ndarray:
