@@ -116,14 +116,30 @@ def test_the_nyu_floor_is_a_large_upward_plane_at_the_bottom(nyu):
     assert 1.0 <= nyu.sensor_position[2] - floor.centroid[2] <= 2.0
 
 
-def test_the_nyu_pole_is_a_thin_vertical_cylinder_at_the_left_edge(nyu):
-    # The pole stands at the left edge of the depth image, columns 0-60 from row 190 down.
-    upright = [p for p in nyu.primitives if p.type == "cylinder" and abs(p.axis[2]) > np.cos(np.deg2rad(15))
+def _nyu_pole(extraction) -> Primitive | None:
+    """The pole: it stands at the left edge of the depth image, columns 0-60 from row 190 down, a steel post a
+    few centimetres thick; None when no upright cylinder half a metre long is there."""
+    upright = [p for p in extraction.primitives if p.type == "cylinder" and abs(p.axis[2]) > np.cos(np.deg2rad(15))
                and p.length >= 0.5]
     on_the_left = [p for p in upright if np.median(_pixels(p)[0]) < 100]
-    assert on_the_left, [(p.id, round(p.radius, 3), round(p.length, 2)) for p in upright]
-    pole = max(on_the_left, key=lambda p: p.inlier_count)
-    assert 0.015 <= pole.radius <= 0.08  # a steel post a few centimetres thick
+    pole = max(on_the_left, key=lambda p: p.inlier_count, default=None)
+    return pole if pole is not None and 0.015 <= pole.radius <= 0.08 else None
+
+
+def test_the_nyu_pole_is_a_thin_vertical_cylinder_at_the_left_edge(nyu):
+    """With the noise measured, the pole is found with seed 0 (and with each of seeds 0-7 in a check on
+    2026-12-17). With the fixed thresholds (``--noise none``) the depth steps, 2 to 2.5 cm apart along the rays
+    at the pole's 2-3 m, are neither spread over their steps nor in the model, and a 2 cm cluster distance
+    stands against them: the pole is found or not with RANSAC's draws (7 of seeds 0-7 while the clustering
+    linked whole cubes, which joined points up to 7 cm apart; 5 since it links them when their points come
+    within the distance, and that follows the rays' spacing: seeds 2, 5 and 6 miss it). There the test asks
+    most of seeds 0-7."""
+    if nyu.params.noise != "none":
+        assert _nyu_pole(nyu) is not None, [(p.id, p.type) for p in nyu.primitives if np.median(_pixels(p)[0]) < 100]
+        return
+    found = [seed for seed in range(8)
+             if _nyu_pole(nyu if seed == 0 else extract_primitives(nyu.cloud, nyu.params, rng=seed)) is not None]
+    assert len(found) > 4, found
 
 
 def test_with_the_noise_measured_the_nyu_box_front_is_a_vertical_plane_on_the_floor(nyu_runs):
@@ -132,10 +148,13 @@ def test_with_the_noise_measured_the_nyu_box_front_is_a_vertical_plane_on_the_fl
     constant depth, planes facing the camera 14 degrees off vertical, not its face. The box stands on
     the floor with clutter in it: LCCP's segments, cut at the concave edges, find its front. Not with
     every seed (open in issue 10): of seeds 0-7, LCCP finds it with 7 and the euclidean segments, which join
-    it to the floor, with 3 (2026-12-17; 6 and 5 at 4784575, before the noise bands were weighted; 1 and 1
-    of seeds 0-3 in an earlier check on 2026-12-16); the other seeds gave a plane tilted 10-28
-    degrees, a sphere of 36-50 cm over the front and what is in the box, or cylinders of 6-31 cm along
-    the front (on the voxels, every seed found it)."""
+    it to the floor, with 6 (2026-12-17). The face is the box's right side, columns 400-427; with the
+    euclidean segments it was found with 3 while the clustering linked whole cubes: the others joined it to a
+    pillar's face flush with it in one plane 8 cm behind, columns 435-455 up to row 0 (6 and 5 at 4784575,
+    before the noise bands were weighted; 1 and 1 of seeds 0-3 in an earlier check on 2026-12-16). The seeds
+    that miss it now give a cylinder of 21 cm over it, or join it to that pillar through the merge; earlier
+    ones gave a plane tilted 10-28 degrees, a sphere of 36-50 cm over the front and what is in the box, or
+    cylinders of 6-31 cm along the front (on the voxels, every seed found it)."""
     found = nyu_runs["auto, lccp"]
     floor = max((p for p in found.primitives if _upward(p)), key=lambda p: p.area)
 

@@ -108,11 +108,46 @@ def test_clusters_across_levels_join_every_pair_closer_than_the_coarser_distance
 
 
 def test_clusters_at_level_zero_are_as_at_one_distance():
+    # two blobs of 3 points per cm^3: each is one cluster at 2 cm (300 points in a 10 cm cube left some a point
+    # alone farther than that from all the others, which single linkage leaves alone too)
     rng = np.random.default_rng(5)
-    points = np.concatenate([rng.uniform(0, 0.1, (300, 3)), rng.uniform(0.5, 0.6, (200, 3))])
+    points = np.concatenate([rng.uniform(0, 0.1, (3000, 3)), rng.uniform(0.5, 0.6, (2000, 3))])
     np.testing.assert_array_equal(euclidean_clusters(points, 0.02, np.zeros(len(points), dtype=np.int64)),
                                   euclidean_clusters(points, 0.02))
     assert euclidean_clusters(points, 0.02).max() == 1
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_points_along_an_axis_are_clustered_as_single_linkage_wherever_the_grid_falls(seed):
+    """Gaps of 0.9 and 1.1 times the distance along x, shifted off the grid at random: the clusters are single
+    linkage's, pairs 0.9 apart (the closed form). Touching cubes hold points up to twice their edge apart along an
+    axis; linked as cubes, each gap of 1.1 that two touching cubes straddle was closed."""
+    rng = np.random.default_rng(seed)
+    eps = 0.02
+    x = np.concatenate([[0.0], np.cumsum(np.tile([0.9, 1.1], 20))[:-1]]) * eps
+    points = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)]) + rng.uniform(-1.0, 1.0, 3)
+    labels = euclidean_clusters(points, eps)
+    assert labels.max() + 1 == 20
+    assert (labels[0::2] == labels[1::2]).all()
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_two_sheets_in_one_plane_a_gap_apart_stay_two_wherever_the_grid_falls(seed):
+    """Two 30 x 30 cm sheets of points 5 mm apart in one plane, their corners 3 cm apart across a diagonal (one
+    and a half times the distance), turned and shifted at random: each sheet is one cluster and the two stay two.
+    A box's side and a pillar's face behind it, flush in one plane 8 cm apart at NYU's 8 cm distance, were one
+    cluster with some seeds: cubes that touch at a corner hold points 2 sqrt(3) edges apart."""
+    rng = np.random.default_rng(seed)
+    eps = 0.02
+    u, v = np.meshgrid(np.arange(0.0, 0.3, 0.005), np.arange(0.0, 0.3, 0.005))
+    sheet = np.column_stack([u.ravel(), v.ravel()])
+    corner = 0.3 - 0.005 + 1.5 * eps / np.sqrt(2.0)
+    flat = np.concatenate([sheet, sheet + corner])
+    turn = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    points = np.column_stack([flat, np.zeros(len(flat))]) @ turn.T + rng.uniform(-1.0, 1.0, 3)
+    labels = euclidean_clusters(points, eps)
+    assert len(set(labels[:len(sheet)].tolist())) == 1 and len(set(labels[len(sheet):].tolist())) == 1
+    assert labels[0] != labels[-1]
 
 
 def test_points_a_coarse_cell_apart_are_one_cluster_only_at_that_cells_level():

@@ -2,8 +2,14 @@
 
 Open3D's DBSCAN took 1.4 s of a 5 s extraction on a 200k-point synthetic scene (14 calls);
 this takes a few milliseconds per call. Points are binned in cubes of edge ``eps_m``; two
-occupied cubes that touch (26-neighbourhood) are connected. Points closer than ``eps_m``
-always share a cluster; points farther than ``2 * sqrt(3) * eps_m`` are never joined directly.
+occupied cubes that touch (26-neighbourhood) are connected when the boxes bounding their points
+come within ``eps_m`` of each other. Points closer than ``eps_m`` always share a cluster (their
+boxes are no farther apart than they are). Touching cubes alone hold points up to
+``2 * sqrt(3) * eps_m`` apart, and linked as cubes they joined whatever faced each other across
+a gap the grid happened to straddle: on the NYU frame a box's side and the face of a pillar
+behind it, flush in one plane 8 cm apart, were one cluster with some seeds and two with others.
+The boxes leave single linkage's clusters along a line of points, whatever the grid's offset.
+Exact single linkage (a k-d tree's pairs within ``eps_m``) took 10 to 16 times as long.
 """
 
 from __future__ import annotations
@@ -28,7 +34,8 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
     ``level`` (N,) lets the distance grow point by point: a point of level L is binned in
     cubes of ``eps_m * 2**L`` (the working cells of :mod:`wba_rules.perception.cells`, 2**L
     voxels wide, are as much farther apart). A cube touches the cubes of its own level around
-    it and the cubes of any coarser level around the one it lies in.
+    it and the cubes of any coarser level around the one it lies in, when their points' boxes come within the
+    larger of the two distances.
     """
     if len(points) == 0:
         return np.zeros(0, dtype=np.int64)
@@ -43,6 +50,8 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
     point_cell = point_cell.reshape(-1)
     cell_level, rest = np.divmod(unique_keys, dims[0] * dims[1] * dims[2])
     cell_xyz = np.stack(np.unravel_index(rest, tuple(dims)), axis=1)
+    low, high = _bounds(points, point_cell, len(unique_keys))
+    reach = eps_m * 2.0 ** cell_level.astype(np.float64)
     rows, cols = [], []
 
     def link(at: np.ndarray, xyz: np.ndarray, to_level: int, offsets: np.ndarray) -> None:
@@ -52,8 +61,13 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
                 + neighbour[:, 2]
             position = np.minimum(np.searchsorted(unique_keys, neighbour_keys), len(unique_keys) - 1)
             found = unique_keys[position] == neighbour_keys
-            rows.append(at[found])
-            cols.append(position[found])
+            a, b = at[found], position[found]
+            # touching cubes hold points up to 2 sqrt(3) of their edge apart: only those whose points' boxes come
+            # within the distance are linked (a pair of points that close always is)
+            gap = np.maximum(np.maximum(low[b] - high[a], low[a] - high[b]), 0.0)
+            near = np.einsum("ij,ij->i", gap, gap) <= np.maximum(reach[a], reach[b]) ** 2
+            rows.append(a[near])
+            cols.append(b[near])
 
     for value in np.unique(cell_level):
         at = np.flatnonzero(cell_level == value)
@@ -75,3 +89,11 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))
     return rank[labels].astype(np.int64)
+
+
+def _bounds(points: np.ndarray, point_cell: np.ndarray, cells: int) -> tuple[np.ndarray, np.ndarray]:
+    """The corners (cells, 3) of the box bounding each cell's points."""
+    order = np.argsort(point_cell, kind="stable")
+    starts = np.searchsorted(point_cell[order], np.arange(cells))
+    ordered = points[order]
+    return np.minimum.reduceat(ordered, starts, axis=0), np.maximum.reduceat(ordered, starts, axis=0)

@@ -39,6 +39,7 @@ from wba_rules.perception.range_fitting import cylinder_along_rays, sphere_along
 from wba_rules.perception.ransac import (SHAPE_REGISTRY, Model, curved_model, inlier_mask, plane_model, refit,
                                         residuals_of)
 from wba_rules.perception.sampling import CellIndex
+from wba_rules.perception.linking import linking
 from wba_rules.perception.segmentation import segment_labels, working_cloud
 from wba_rules.perception.search import ShapeSearch
 
@@ -650,7 +651,9 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
                          clock=clock)
     grid, points, normals, noise, tol, level = work.grid, work.points, work.normals, work.noise, work.tolerances, \
         work.level
-    labels = segment_labels(work, params)
+    # the clustering distances as far as the sampling asks: the values used are the result's parameters
+    params, link_level = linking(params, work, cloud)
+    labels = segment_labels(work, params, link_level)
     clock["segments"] = time.perf_counter()
     primitives: list[Primitive] = []
     skipped: list[SkippedSegment] = []
@@ -679,8 +682,8 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
             if model is None:
                 alive[live[mask]] = False
                 continue
-            pieces += _round_pieces(model, in_segment[live[mask]], points, normals, tol.distance_m, voxel_sigma, level,
-                                   params, rng, int(segment))
+            pieces += _round_pieces(model, in_segment[live[mask]], points, normals, tol.distance_m, voxel_sigma,
+                                   link_level, params, rng, int(segment))
             alive[live[mask]] = False
         for name, search in searches.items():
             hypotheses[name] = hypotheses.get(name, 0) + search.draws.total

@@ -23,6 +23,7 @@ from wba_rules.input.cloud import Cloud
 from wba_rules.perception.cells import Cells, noise_cells
 from wba_rules.perception.clustering import euclidean_clusters
 from wba_rules.perception.lccp import LCCPParams, lccp_segments, median_spacing
+from wba_rules.perception.linking import linking
 from wba_rules.perception.noise import NoiseModel, Tolerances, depth_step, dequantise, noise_model, tolerances
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.voxels import VoxelGrid, voxelize
@@ -131,13 +132,15 @@ def estimate_normals(points: np.ndarray, tol: Tolerances, params: ExtractionPara
     return normals
 
 
-def segment_labels(work: WorkingCloud, params: ExtractionParams) -> np.ndarray:
-    """The segment of each working point, 0.. largest first, -1 for none (``params.segmentation``)."""
+def segment_labels(work: WorkingCloud, params: ExtractionParams, link_level: np.ndarray | None = None) -> np.ndarray:
+    """The segment of each working point, 0.. largest first, -1 for none (``params.segmentation``); the euclidean
+    segments link points at ``segment_eps_m`` scaled by ``link_level`` (:mod:`wba_rules.perception.linking`),
+    by their cells' level without it."""
     points = work.points
     if params.segmentation == "none":
         return np.zeros(len(points), dtype=np.int64)
     if params.segmentation == "euclidean":
-        return euclidean_clusters(points, params.segment_eps_m, work.level)
+        return euclidean_clusters(points, params.segment_eps_m, work.level if link_level is None else link_level)
     cells = work.cells
     if len(cells.voxels.centers) == len(points):  # each voxel its own cell
         return _pool_small_parts(points, _lccp_labels(points, work.normals, work.sensor, params), params)
@@ -235,7 +238,8 @@ def segment_cloud(cloud: Cloud, params: ExtractionParams | None = None) -> Segme
     params = params or ExtractionParams()
     work = working_cloud(cloud.points, cloud.sensor_origin_m, params, depths=cloud.points[:, 2],
                          depth_step_per_m=cloud.depth_step)
-    voxel_labels = segment_labels(work, params)
+    params, link_level = linking(params, work, cloud)
+    voxel_labels = segment_labels(work, params, link_level)
     labels = np.full(cloud.n_source_points, -1, dtype=np.int64)
     labels[cloud.source_indices] = voxel_labels[work.grid.point_voxel]
     return Segmentation(labels, cloud, params.segmentation, work.noise)

@@ -1,0 +1,108 @@
+"""How far apart two points may lie and still be one surface: the clustering distances, from how the points were
+sampled (issue 10, point 2).
+
+:func:`~wba_rules.perception.clustering.euclidean_clusters` links points within a distance, ``segment_eps_m``
+or ``cluster_eps_m``, scaled per point by a level (``2 ** level`` times). The working cells' level grows with
+the noise (:mod:`wba_rules.perception.cells`). Two things make the points of one surface farther apart than the
+default 2 cm where the noise does not:
+
+* a cloud sparser than the voxels: the distances are raised to the median distance from a voxel to its sixth
+  nearest. Points on a surface are one cluster when each has on average more than 4.5 neighbours within the
+  distance (continuum percolation in the plane; Quintanilla, Torquato and Ziff 2000): the sixth nearest gives a
+  random sample 5.7, and a grid its diagonal neighbours. 2000 random points on a square metre are 3 cm from
+  their sixth nearest, and many clusters at 2 cm;
+* a surface seen obliquely: a sensor's neighbouring rays are an angle apart, measured from the cloud
+  (:func:`ray_spacing`), and where they meet a surface at incidence phi at range r their points lie
+  ``r angle / cos(phi)`` apart across the rows. A point's level is raised until its distance reaches
+  ``_SAMPLING_SPACINGS`` of those (:func:`sampling_levels`). A floor seen from 1.2 m up is sampled in rows
+  2.5 cm apart at 4 m: in the clear-path simulation, without noise, it fell apart into strips at 2 cm.
+
+On the shared scans and the rooms the voxels' sixth nearest lies 6-14 mm away, under the default.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from wba_rules.input.cloud import Cloud
+from wba_rules.perception.cells import MAX_LEVEL
+from wba_rules.perception.params import ExtractionParams
+
+if TYPE_CHECKING:
+    from wba_rules.perception.segmentation import WorkingCloud
+
+__all__ = ["linking", "ray_spacing", "sampling_levels"]
+
+_LINK_NEIGHBOURS = 6
+# Spacings are medians over up to this many evenly strided points.
+_SAMPLES = 2000
+# Rays of an unorganized cloud searched for their nearest: at most this many, a random subset beyond that, whose
+# nearest lie sqrt(n / m) times as far apart as in all n.
+_MAX_RAYS = 250_000
+# A surface stays one cluster across one missing row: twice the rows' spacing.
+_SAMPLING_SPACINGS = 2.0
+# Beyond 80 degrees of incidence the rows' spacing is taken as at 80.
+_GRAZING_COS = float(np.cos(np.deg2rad(80.0)))
+
+
+def linking(params: ExtractionParams, work: WorkingCloud, cloud: Cloud) -> tuple[ExtractionParams, np.ndarray]:
+    """``params`` with the clustering distances at least the voxels' sixth-nearest spacing, and each working point's
+    linking level: at least its cell's, and as high as the sampling of ``cloud``'s sensor asks there."""
+    params = _spaced(params, work)
+    angle = ray_spacing(cloud.points, cloud.sensor_origin_m, cloud.source_indices, cloud.width,
+                        np.random.default_rng(0))
+    return params, np.maximum(work.level, sampling_levels(work.points, work.normals, work.sensor, angle,
+                                                          params.cluster_eps_m))
+
+
+def _spaced(params: ExtractionParams, work: WorkingCloud) -> ExtractionParams:
+    """``params`` with ``segment_eps_m`` and ``cluster_eps_m`` at least the median distance from a voxel that is a
+    cell of its own to its sixth nearest (coarser cells' distances grow with their size already)."""
+    fine = work.points[work.level == 0]
+    if len(fine) <= _LINK_NEIGHBOURS:
+        return params
+    queries = fine[::max(1, len(fine) // _SAMPLES)]
+    distance, _ = cKDTree(fine, balanced_tree=False).query(queries, k=_LINK_NEIGHBOURS + 1)
+    least = float(np.median(distance[:, _LINK_NEIGHBOURS]))
+    if least <= min(params.cluster_eps_m, params.segment_eps_m):
+        return params
+    return replace(params, cluster_eps_m=max(params.cluster_eps_m, least),
+                   segment_eps_m=max(params.segment_eps_m, least))
+
+
+def ray_spacing(points: np.ndarray, sensor: np.ndarray, source_indices: np.ndarray, width: int | None,
+                rng: np.random.Generator) -> float:
+    """The angle (radians) between neighbouring rays from ``sensor``: for an organized cloud of ``width`` (its
+    points' ``source_indices`` are pixels), the median between horizontally adjacent pixels; else the median from
+    a ray to its nearest. 0 for fewer than two points."""
+    if len(points) < 2:
+        return 0.0
+    rays = points - sensor
+    rays = rays / np.maximum(np.linalg.norm(rays, axis=1, keepdims=True), 1e-12)
+    if width:
+        adjacent = np.flatnonzero((np.diff(source_indices) == 1) & (source_indices[1:] % width != 0))
+        if not len(adjacent):
+            return 0.0
+        cosine = np.einsum("ij,ij->i", rays[adjacent], rays[adjacent + 1])
+        return float(np.median(np.arccos(np.clip(cosine, -1.0, 1.0))))
+    searched = rays if len(rays) <= _MAX_RAYS else rays[rng.choice(len(rays), _MAX_RAYS, replace=False)]
+    distance, _ = cKDTree(searched, balanced_tree=False).query(searched[::max(1, len(searched) // _SAMPLES)], k=2)
+    return float(np.median(distance[:, 1])) * np.sqrt(len(searched) / len(rays))
+
+
+def sampling_levels(points: np.ndarray, normals: np.ndarray, sensor: np.ndarray, angle: float,
+                    eps_m: float) -> np.ndarray:
+    """The smallest level L per point with ``eps_m * 2**L`` at least ``_SAMPLING_SPACINGS`` times the spacing of the
+    rows of rays ``angle`` apart on its surface there: ``r angle / cos(incidence)`` (up to :data:`MAX_LEVEL`)."""
+    if not angle > 0:
+        return np.zeros(len(points), dtype=np.int64)
+    rays = points - sensor
+    ranges = np.maximum(np.linalg.norm(rays, axis=1), 1e-12)
+    incidence = np.abs(np.einsum("ij,ij->i", np.nan_to_num(normals), rays)) / ranges
+    spacing = ranges * angle / np.maximum(incidence, _GRAZING_COS)
+    needed = np.log2(np.maximum(_SAMPLING_SPACINGS * spacing / eps_m, 1.0))
+    return np.clip(np.ceil(needed - 1e-9), 0, MAX_LEVEL).astype(np.int64)
