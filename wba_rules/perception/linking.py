@@ -7,7 +7,7 @@ the noise (:mod:`wba_rules.perception.cells`). Two things make the points of one
 default 2 cm where the noise does not:
 
 * a cloud sparser than the voxels: the distances are raised to the median distance from a voxel to its sixth
-  nearest. Points on a surface are one cluster when each has on average more than 4.5 neighbours within the
+  nearest (among a random 20,000 of them, scaled as the sample thins). Points on a surface are one cluster when each has on average more than 4.5 neighbours within the
   distance (continuum percolation in the plane; Quintanilla, Torquato and Ziff 2000): the sixth nearest gives a
   random sample 5.7, and a grid its diagonal neighbours. 2000 random points on a square metre are 3 cm from
   their sixth nearest, and many clusters at 2 cm;
@@ -40,8 +40,10 @@ __all__ = ["linking", "ray_spacing", "sampling_levels"]
 _LINK_NEIGHBOURS = 6
 # Spacings are medians over up to this many evenly strided points.
 _SAMPLES = 2000
-# Rays of an unorganized cloud searched for their nearest: at most this many, a random subset beyond that, whose
-# nearest lie sqrt(n / m) times as far apart as in all n.
+# Points searched for their neighbours: at most this many, a random subset beyond that. A random m of n points on
+# a surface lie sqrt(n / m) times as far apart as all of them (exactly so for a random sample, within 5% at the
+# sixth nearest for a grid).
+_MAX_VOXELS = 20_000
 _MAX_RAYS = 250_000
 # A surface stays one cluster across one missing row: twice the rows' spacing.
 _SAMPLING_SPACINGS = 2.0
@@ -65,9 +67,10 @@ def _spaced(params: ExtractionParams, work: WorkingCloud) -> ExtractionParams:
     fine = work.points[work.level == 0]
     if len(fine) <= _LINK_NEIGHBOURS:
         return params
-    queries = fine[::max(1, len(fine) // _SAMPLES)]
-    distance, _ = cKDTree(fine, balanced_tree=False).query(queries, k=_LINK_NEIGHBOURS + 1)
-    least = float(np.median(distance[:, _LINK_NEIGHBOURS]))
+    searched = _subset(fine, _MAX_VOXELS)
+    queries = searched[::max(1, len(searched) // _SAMPLES)]
+    distance, _ = cKDTree(searched, balanced_tree=False).query(queries, k=_LINK_NEIGHBOURS + 1)
+    least = float(np.median(distance[:, _LINK_NEIGHBOURS])) * np.sqrt(len(searched) / len(fine))
     if least <= min(params.cluster_eps_m, params.segment_eps_m):
         return params
     return replace(params, cluster_eps_m=max(params.cluster_eps_m, least),
@@ -81,17 +84,28 @@ def ray_spacing(points: np.ndarray, sensor: np.ndarray, source_indices: np.ndarr
     a ray to its nearest. 0 for fewer than two points."""
     if len(points) < 2:
         return 0.0
-    rays = points - sensor
-    rays = rays / np.maximum(np.linalg.norm(rays, axis=1, keepdims=True), 1e-12)
     if width:
         adjacent = np.flatnonzero((np.diff(source_indices) == 1) & (source_indices[1:] % width != 0))
         if not len(adjacent):
             return 0.0
-        cosine = np.einsum("ij,ij->i", rays[adjacent], rays[adjacent + 1])
-        return float(np.median(np.arccos(np.clip(cosine, -1.0, 1.0))))
-    searched = rays if len(rays) <= _MAX_RAYS else rays[rng.choice(len(rays), _MAX_RAYS, replace=False)]
-    distance, _ = cKDTree(searched, balanced_tree=False).query(searched[::max(1, len(searched) // _SAMPLES)], k=2)
-    return float(np.median(distance[:, 1])) * np.sqrt(len(searched) / len(rays))
+        adjacent = adjacent[::max(1, len(adjacent) // _SAMPLES)]
+        first, second = _unit(points[adjacent] - sensor), _unit(points[adjacent + 1] - sensor)
+        return float(np.median(np.arccos(np.clip(np.einsum("ij,ij->i", first, second), -1.0, 1.0))))
+    rays = _unit(_subset(points, _MAX_RAYS, rng) - sensor)
+    distance, _ = cKDTree(rays, balanced_tree=False).query(rays[::max(1, len(rays) // _SAMPLES)], k=2)
+    return float(np.median(distance[:, 1])) * np.sqrt(len(rays) / len(points))
+
+
+def _unit(vectors: np.ndarray) -> np.ndarray:
+    return vectors / np.maximum(np.linalg.norm(vectors, axis=1, keepdims=True), 1e-12)
+
+
+def _subset(points: np.ndarray, most: int, rng: np.random.Generator | None = None) -> np.ndarray:
+    """``points``, or a seeded random ``most`` of them."""
+    if len(points) <= most:
+        return points
+    rng = rng if rng is not None else np.random.default_rng(0)
+    return points[np.sort(rng.choice(len(points), most, replace=False))]
 
 
 def sampling_levels(points: np.ndarray, normals: np.ndarray, sensor: np.ndarray, angle: float,
