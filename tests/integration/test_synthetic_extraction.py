@@ -148,8 +148,8 @@ def test_a_pipe_against_a_box_is_debiased_without_the_box_front_points_it_took(s
     # points of the box front and the floor lie on the pipe within the noise and its round takes some. They
     # sit at the edge of its visible arc and make its orthogonal fit 3-7% larger than that of its own points;
     # the debiased fit, which models range noise alone, is fitted without them, and comes within 2.5% (the issue's
-    # 2% is a median; this pipe was 1.84% and is 2.10% since the noise fit is weighted by the variance, which moves
-    # sigma by a few percent; over rooms 0-5 the median is 0.6-0.7% either way).
+    # 2% is a median; this pipe was 1.84%, 2.10% once the noise fit was weighted by the variance, and is 2.29% since
+    # the clustering distance follows the rays' spacing; over rooms 0-5 the median is 1.0%, 0.6-0.7% before).
     camera = PinholeCamera(366, 274, KINECT.fx * 366 / 640, KINECT.fy * 366 / 640, 182.5, 136.5)
     scene = make_room(seed, noise_m=0.010, camera=camera, min_truth_points=33)
     cloud = cloud_from_array(scene.points, sensor_origin=scene.sensor)

@@ -40,7 +40,6 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
     if len(points) == 0:
         return np.zeros(0, dtype=np.int64)
     level = np.zeros(len(points), dtype=np.int64) if level is None else np.asarray(level, dtype=np.int64)
-    top = int(level.max())
     # cube coordinates at the finest size; a coarser cube's are these halved (floor) per level
     fine = np.floor((points - points.min(axis=0)) / eps_m).astype(np.int64)
     cells = (fine >> level[:, None]) + 1
@@ -69,10 +68,11 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
             rows.append(a[near])
             cols.append(b[near])
 
-    for value in np.unique(cell_level):
+    present = np.unique(cell_level)
+    for value in present:
         at = np.flatnonzero(cell_level == value)
         link(at, cell_xyz[at], int(value), _FORWARD)
-        for coarser in range(int(value) + 1, top + 1):
+        for coarser in present[present > value]:  # a level no cube has links nothing
             # the cube of the coarser level this one lies in (coordinates shifted by the 1 of the margin)
             inside = ((cell_xyz[at] - 1) >> (coarser - int(value))) + 1
             link(at, inside, coarser, AROUND)

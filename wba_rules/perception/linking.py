@@ -88,9 +88,13 @@ def ray_spacing(points: np.ndarray, sensor: np.ndarray, source_indices: np.ndarr
         adjacent = np.flatnonzero((np.diff(source_indices) == 1) & (source_indices[1:] % width != 0))
         if not len(adjacent):
             return 0.0
-        adjacent = adjacent[::max(1, len(adjacent) // _SAMPLES)]
-        first, second = _unit(points[adjacent] - sensor), _unit(points[adjacent + 1] - sensor)
-        return float(np.median(np.arccos(np.clip(np.einsum("ij,ij->i", first, second), -1.0, 1.0))))
+        # every pair: the median over a strided 2,000 moved NYU's angle enough to change which of its seeds find the
+        # pole with the fixed thresholds. The arc cosine falls as the cosine rises: the median of the one is that of
+        # the other, taken once
+        first, second = points[adjacent] - sensor, points[adjacent + 1] - sensor
+        lengths = np.sqrt(np.einsum("ij,ij->i", first, first) * np.einsum("ij,ij->i", second, second))
+        cosine = np.einsum("ij,ij->i", first, second) / np.maximum(lengths, 1e-300)
+        return float(np.arccos(np.clip(np.median(cosine), -1.0, 1.0)))
     rays = _unit(_subset(points, _MAX_RAYS, rng) - sensor)
     distance, _ = cKDTree(rays, balanced_tree=False).query(rays[::max(1, len(rays) // _SAMPLES)], k=2)
     return float(np.median(distance[:, 1])) * np.sqrt(len(rays) / len(points))
