@@ -7,9 +7,10 @@ the noise (:mod:`wba_rules.perception.cells`). Two things make the points of one
 default 2 cm where the noise does not:
 
 * a cloud sparser than the voxels: the distances are raised to the median distance from a voxel to its sixth
-  nearest (among a random 20,000 of them, scaled as the sample thins). Points on a surface are one cluster when each has on average more than 4.5 neighbours within the
-  distance (continuum percolation in the plane; Quintanilla, Torquato and Ziff 2000): the sixth nearest gives a
-  random sample 5.7, and a grid its diagonal neighbours. 2000 random points on a square metre are 3 cm from
+  nearest (among a random 20,000 of them, scaled as the sample thins). Points on a surface are one cluster when
+  each has on average more than 4.5 neighbours within the distance (continuum percolation in the plane;
+  Quintanilla, Torquato and Ziff 2000): the sixth nearest gives a random sample 5.7, and a grid its diagonal
+  neighbours. 2000 random points on a square metre are 3 cm from
   their sixth nearest, and many clusters at 2 cm;
 * a surface seen obliquely: a sensor's neighbouring rays are an angle apart, measured from the cloud
   (:func:`ray_spacing`), and where they meet a surface at incidence phi at range r their points lie
