@@ -29,6 +29,7 @@ from wba_rules.perception.fit_bias import debiased_cylinder, debiased_sphere
 from wba_rules.perception.fitting import CylinderFit, SphereFit, check_points, fit_plane, fit_sphere
 from wba_rules.perception.floor import find_floor, plane_height, translated
 from wba_rules.perception.grasp import grasp_points
+from wba_rules.perception.linking import linking
 from wba_rules.perception.merging import Piece, absorb_edges, merge_pieces
 from wba_rules.perception.measures import (axis_span, canonical_axis, occupied_area, oriented_extent,
                                            plane_hull_area, surface_coordinates)
@@ -39,7 +40,6 @@ from wba_rules.perception.range_fitting import cylinder_along_rays, sphere_along
 from wba_rules.perception.ransac import (SHAPE_REGISTRY, Model, curved_model, inlier_mask, plane_model, refit,
                                         residuals_of)
 from wba_rules.perception.sampling import CellIndex
-from wba_rules.perception.linking import linking
 from wba_rules.perception.segmentation import segment_labels, working_cloud
 from wba_rules.perception.search import ShapeSearch
 
