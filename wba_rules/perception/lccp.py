@@ -337,18 +337,20 @@ def lccp_segments(points: np.ndarray, normals: np.ndarray | None = None, params:
     return lccp(points, normals, params, sensor=sensor, colors=colors).labels
 
 
-def median_spacing(points: np.ndarray, samples: int = 2000) -> float:
-    """Median distance from a point to its nearest neighbour, over up to ``samples`` evenly strided points, in metres.
+def median_spacing(points: np.ndarray, samples: int = 2000, neighbour: int = 1) -> float:
+    """Median distance from a point to its nearest neighbour (its ``neighbour``-th nearest), over up to ``samples``
+    evenly strided points, in metres.
 
-    For :meth:`LCCPParams.scaled_to_spacing`. The stride makes it reproducible without a random
-    generator; on an organized cloud it samples rows across the whole image.
+    For :meth:`LCCPParams.scaled_to_spacing` and :mod:`wba_rules.perception.linking`. The stride makes it
+    reproducible without a random generator; on an organized cloud it samples rows across the whole image.
     """
     points = np.asarray(points, dtype=np.float64)
-    if len(points) < 2:
-        raise CloudError(f"needs at least 2 points to measure their spacing, got {len(points)}", source="points")
+    if len(points) <= neighbour:
+        raise CloudError(f"needs more than {neighbour} points to measure their spacing, got {len(points)}",
+                         source="points")
     queries = points[::max(1, len(points) // samples)]
-    distance, _ = cKDTree(points, balanced_tree=False).query(queries, k=2)
-    return float(np.median(distance[:, 1]))
+    distance, _ = cKDTree(points, balanced_tree=False).query(queries, k=neighbour + 1)
+    return float(np.median(distance[:, neighbour]))
 
 
 def adjusted_rand_index(a: np.ndarray, b: np.ndarray) -> float:

@@ -27,10 +27,10 @@ from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from wba_rules.input.cloud import Cloud
 from wba_rules.perception.cells import MAX_LEVEL
+from wba_rules.perception.lccp import median_spacing
 from wba_rules.perception.params import ExtractionParams
 
 if TYPE_CHECKING:
@@ -69,9 +69,7 @@ def _spaced(params: ExtractionParams, work: WorkingCloud) -> ExtractionParams:
     if len(fine) <= _LINK_NEIGHBOURS:
         return params
     searched = _subset(fine, _MAX_VOXELS)
-    queries = searched[::max(1, len(searched) // _SAMPLES)]
-    distance, _ = cKDTree(searched, balanced_tree=False).query(queries, k=_LINK_NEIGHBOURS + 1)
-    least = float(np.median(distance[:, _LINK_NEIGHBOURS])) * np.sqrt(len(searched) / len(fine))
+    least = median_spacing(searched, _SAMPLES, _LINK_NEIGHBOURS) * np.sqrt(len(searched) / len(fine))
     if least <= min(params.cluster_eps_m, params.segment_eps_m):
         return params
     return replace(params, cluster_eps_m=max(params.cluster_eps_m, least),
@@ -96,13 +94,9 @@ def ray_spacing(points: np.ndarray, sensor: np.ndarray, source_indices: np.ndarr
         lengths = np.sqrt(np.einsum("ij,ij->i", first, first) * np.einsum("ij,ij->i", second, second))
         cosine = np.einsum("ij,ij->i", first, second) / np.maximum(lengths, 1e-300)
         return float(np.arccos(np.clip(np.median(cosine), -1.0, 1.0)))
-    rays = _unit(_subset(points, _MAX_RAYS, rng) - sensor)
-    distance, _ = cKDTree(rays, balanced_tree=False).query(rays[::max(1, len(rays) // _SAMPLES)], k=2)
-    return float(np.median(distance[:, 1])) * np.sqrt(len(rays) / len(points))
-
-
-def _unit(vectors: np.ndarray) -> np.ndarray:
-    return vectors / np.maximum(np.linalg.norm(vectors, axis=1, keepdims=True), 1e-12)
+    rays = _subset(points, _MAX_RAYS, rng) - sensor
+    rays /= np.maximum(np.linalg.norm(rays, axis=1, keepdims=True), 1e-12)
+    return median_spacing(rays, _SAMPLES) * np.sqrt(len(rays) / len(points))
 
 
 def _subset(points: np.ndarray, most: int, rng: np.random.Generator | None = None) -> np.ndarray:
