@@ -17,6 +17,7 @@ from typing import Iterator
 
 import numpy as np
 
+from wba_rules._columns import minus, row_norms
 from wba_rules.errors import CloudError
 
 __all__ = ["read_point_cloud", "estimate_normals"]
@@ -103,7 +104,7 @@ def estimate_normals(points: np.ndarray, radius_m: float, max_nn: int, sensor_m:
     """
     if at is not None:
         # a neighbour, even in the wider search of a sparse point, lies in the shell of ranges the points span
-        ranges = np.linalg.norm(points - sensor_m, axis=1)
+        ranges = row_norms(minus(points, sensor_m))
         reach = _SPARSE_RADIUS_FACTOR * radius_m
         near = np.flatnonzero((ranges >= ranges[at].min() - reach) & (ranges <= ranges[at].max() + reach))
         position = np.empty(len(points), dtype=np.int64)

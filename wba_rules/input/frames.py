@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from wba_rules._columns import minus
 from wba_rules.errors import CloudError, FrameError, FrameWarning, ParameterError
 from wba_rules.input.cloud import Cloud
 from wba_rules.params import as_rng
@@ -386,8 +387,8 @@ def _dominant_plane(sample: np.ndarray, left: np.ndarray, tree, rng: np.random.G
     for step in range(_AUTO_REFINE_STEPS):
         if step % _AUTO_NEAR_EVERY == 0:
             # the band moves by millimetres a step: the points near it, found again every few steps, hold it
-            near_plane = points[np.abs((points - origin) @ normal) < _AUTO_NEAR * _AUTO_DISTANCE_M]
-        distance = (near_plane - origin) @ normal
+            near_plane = points[np.abs(minus(points, origin) @ normal) < _AUTO_NEAR * _AUTO_DISTANCE_M]
+        distance = minus(near_plane, origin) @ normal
         near = np.abs(distance) < _AUTO_DISTANCE_M
         if near.sum() < 3:
             break
@@ -412,7 +413,7 @@ def _dominant_plane(sample: np.ndarray, left: np.ndarray, tree, rng: np.random.G
         normal, origin = refined, centroid
         if moved < _AUTO_SETTLED:
             break
-    inliers = np.flatnonzero(np.abs((points - origin) @ normal) < _AUTO_DISTANCE_M)
+    inliers = np.flatnonzero(np.abs(minus(points, origin) @ normal) < _AUTO_DISTANCE_M)
     return normal, inliers
 
 

@@ -27,6 +27,7 @@ from functools import cached_property
 
 import numpy as np
 
+from wba_rules._columns import column_max, column_min, minus, row_norms
 from wba_rules.perception.voxels import VoxelGrid, group_points
 
 __all__ = ["Cells", "noise_cells", "link_m", "MAX_LEVEL"]
@@ -98,8 +99,8 @@ def noise_cells(points: np.ndarray, voxels: VoxelGrid, sigma: np.ndarray, sensor
     centers = voxels.centers
     width = _WIDTH_SIGMAS * np.asarray(sigma, dtype=np.float64)
     level = np.clip(np.floor(np.log2(np.maximum(width / voxel_m, 1.0)) + 1e-9), 0, MAX_LEVEL).astype(np.int64)
-    offset = centers - sensor
-    ranges = np.maximum(np.linalg.norm(offset, axis=1), 1e-12)
+    offset = minus(centers, sensor)
+    ranges = np.maximum(row_norms(offset), 1e-12)
     voxel_cell = np.empty(len(centers), dtype=np.int64)
     coarse: list[tuple[np.ndarray, np.ndarray]] = []
     for value in range(int(level.max(initial=0)), 0, -1):  # coarsest first: a level that averages nothing steps down
@@ -130,8 +131,8 @@ def _cells_of(offset: np.ndarray, ranges: np.ndarray, edge: float) -> np.ndarray
     nearest = float(ranges.min()) * 2.0**octave
     direction = np.floor(offset / ranges[:, None] * (nearest / edge)[:, None]).astype(np.int64)
     coords = np.column_stack([octave, direction])
-    coords -= coords.min(axis=0)
-    lateral = np.ravel_multi_index(coords.T, tuple(coords.max(axis=0) + 1))
+    coords -= column_min(coords)
+    lateral = np.ravel_multi_index(coords.T, tuple(column_max(coords) + 1))
     # along each line of sight, a cell runs on while the next voxel is within the gap
     order = np.lexsort((ranges, lateral))
     new_cell = np.ones(len(ranges), dtype=bool)

@@ -20,6 +20,9 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from wba_rules._columns import column_max, column_min, minus
+from wba_rules.perception.voxels import key_groups
+
 __all__ = ["euclidean_clusters"]
 
 # Half of the 26 neighbour offsets: each touching pair is found once.
@@ -41,41 +44,43 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
         return np.zeros(0, dtype=np.int64)
     level = np.zeros(len(points), dtype=np.int64) if level is None else np.asarray(level, dtype=np.int64)
     # cube coordinates at the finest size; a coarser cube's are these halved (floor) per level
-    fine = np.floor((points - points.min(axis=0)) / eps_m).astype(np.int64)
+    fine = np.floor(minus(points, column_min(points)) / eps_m).astype(np.int64)
     cells = (fine >> level[:, None]) + 1
-    dims = fine.max(axis=0) + 3
+    dims = column_max(fine) + 3
     keys = ((level * dims[0] + cells[:, 0]) * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
-    unique_keys, point_cell = np.unique(keys, return_inverse=True)
-    point_cell = point_cell.reshape(-1)
+    # one stable sort gives the cubes (numbered in the keys' order, as np.unique would) and the points of each
+    order, point_cell, starts = key_groups(keys)
+    unique_keys = keys[order[starts[:-1]]]
     cell_level, rest = np.divmod(unique_keys, dims[0] * dims[1] * dims[2])
-    cell_xyz = np.stack(np.unravel_index(rest, tuple(dims)), axis=1)
-    low, high = _bounds(points, point_cell, len(unique_keys))
+    low, high = _bounds(points, order, starts[:-1])
     reach = eps_m * 2.0 ** cell_level.astype(np.float64)
+    # a key is linear in the coordinates: a neighbour's is the cube's plus the offset's (the margin of one cube
+    # keeps every neighbour's coordinates inside the grid)
+    strides = np.array([dims[1] * dims[2], dims[2], 1], dtype=np.int64)
     rows, cols = [], []
 
-    def link(at: np.ndarray, xyz: np.ndarray, to_level: int, offsets: np.ndarray) -> None:
-        for offset in offsets:
-            neighbour = xyz + offset
-            neighbour_keys = ((to_level * dims[0] + neighbour[:, 0]) * dims[1] + neighbour[:, 1]) * dims[2] \
-                + neighbour[:, 2]
-            position = np.minimum(np.searchsorted(unique_keys, neighbour_keys), len(unique_keys) - 1)
-            found = unique_keys[position] == neighbour_keys
-            a, b = at[found], position[found]
-            # touching cubes hold points up to 2 sqrt(3) of their edge apart: only those whose points' boxes come
-            # within the distance are linked (a pair of points that close always is)
-            gap = np.maximum(np.maximum(low[b] - high[a], low[a] - high[b]), 0.0)
-            near = np.einsum("ij,ij->i", gap, gap) <= np.maximum(reach[a], reach[b]) ** 2
-            rows.append(a[near])
-            cols.append(b[near])
+    def link(at: np.ndarray, keys_at: np.ndarray, offsets: np.ndarray) -> None:
+        # every offset at once: the cubes of a call are few, and numpy's cost per call outweighed the work
+        neighbour_keys = (keys_at[:, None] + offsets @ strides).ravel()
+        position = np.minimum(np.searchsorted(unique_keys, neighbour_keys), len(unique_keys) - 1)
+        found = np.flatnonzero(unique_keys[position] == neighbour_keys)
+        a, b = at[found // len(offsets)], position[found]
+        # touching cubes hold points up to 2 sqrt(3) of their edge apart: only those whose points' boxes come
+        # within the distance are linked (a pair of points that close always is)
+        gap = np.maximum(np.maximum(low[b] - high[a], low[a] - high[b]), 0.0)
+        near = np.einsum("ij,ij->i", gap, gap) <= np.maximum(reach[a], reach[b]) ** 2
+        rows.append(a[near])
+        cols.append(b[near])
 
     present = np.unique(cell_level)
     for value in present:
         at = np.flatnonzero(cell_level == value)
-        link(at, cell_xyz[at], int(value), _FORWARD)
+        link(at, unique_keys[at], _FORWARD)
+        xyz = np.stack(np.unravel_index(rest[at], tuple(dims)), axis=1)
         for coarser in present[present > value]:  # a level no cube has links nothing
             # the cube of the coarser level this one lies in (coordinates shifted by the 1 of the margin)
-            inside = ((cell_xyz[at] - 1) >> (coarser - int(value))) + 1
-            link(at, inside, coarser, AROUND)
+            inside = ((xyz - 1) >> (coarser - int(value))) + 1
+            link(at, ((coarser * dims[0] + inside[:, 0]) * dims[1] + inside[:, 1]) * dims[2] + inside[:, 2], AROUND)
     rows_all, cols_all = np.concatenate(rows), np.concatenate(cols)
     graph = coo_matrix((np.ones(len(rows_all), dtype=np.int8), (rows_all, cols_all)),
                        shape=(len(unique_keys), len(unique_keys)))
@@ -91,9 +96,8 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
     return rank[labels].astype(np.int64)
 
 
-def _bounds(points: np.ndarray, point_cell: np.ndarray, cells: int) -> tuple[np.ndarray, np.ndarray]:
-    """The corners (cells, 3) of the box bounding each cell's points."""
-    order = np.argsort(point_cell, kind="stable")
-    starts = np.searchsorted(point_cell[order], np.arange(cells))
+def _bounds(points: np.ndarray, order: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The corners (cells, 3) of the box bounding each cell's points: ``order`` lists the points cell by cell,
+    and each cell's start in it is in ``starts``."""
     ordered = points[order]
     return np.minimum.reduceat(ordered, starts, axis=0), np.maximum.reduceat(ordered, starts, axis=0)

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from wba_rules._columns import minus, row_norms
 from wba_rules.input.cloud import Cloud
 from wba_rules.perception.cells import MAX_LEVEL
 from wba_rules.perception.lccp import median_spacing
@@ -90,7 +91,8 @@ def ray_spacing(points: np.ndarray, sensor: np.ndarray, source_indices: np.ndarr
         # every pair: the median over a strided 2,000 moved NYU's angle enough to change which of its seeds find the
         # pole with the fixed thresholds. The arc cosine falls as the cosine rises: the median of the one is that of
         # the other, taken once
-        first, second = points[adjacent] - sensor, points[adjacent + 1] - sensor
+        rays = minus(points, sensor)
+        first, second = rays[adjacent], rays[adjacent + 1]
         lengths = np.sqrt(np.einsum("ij,ij->i", first, first) * np.einsum("ij,ij->i", second, second))
         cosine = np.einsum("ij,ij->i", first, second) / np.maximum(lengths, 1e-300)
         return float(np.arccos(np.clip(np.median(cosine), -1.0, 1.0)))
@@ -113,8 +115,8 @@ def sampling_levels(points: np.ndarray, normals: np.ndarray, sensor: np.ndarray,
     rows of rays ``angle`` apart on its surface there: ``r angle / cos(incidence)`` (up to :data:`MAX_LEVEL`)."""
     if not angle > 0:
         return np.zeros(len(points), dtype=np.int64)
-    rays = points - sensor
-    ranges = np.maximum(np.linalg.norm(rays, axis=1), 1e-12)
+    rays = minus(points, sensor)
+    ranges = np.maximum(row_norms(rays), 1e-12)
     incidence = np.abs(np.einsum("ij,ij->i", np.nan_to_num(normals), rays)) / ranges
     spacing = ranges * angle / np.maximum(incidence, _GRAZING_COS)
     needed = np.log2(np.maximum(_SAMPLING_SPACINGS * spacing / eps_m, 1.0))

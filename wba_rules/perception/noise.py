@@ -53,6 +53,7 @@ from itertools import chain
 
 import numpy as np
 
+from wba_rules._columns import minus, row_norms
 from wba_rules.input.quantisation import depth_step
 from wba_rules.perception.params import ExtractionParams
 
@@ -177,7 +178,11 @@ def dequantise(points: np.ndarray, sensor: np.ndarray, depths: np.ndarray, step_
     depths = np.asarray(depths, dtype=np.float64)
     offset = (rng.random(len(depths)) - 0.5) * step_per_m * depths**2
     scale = (depths + offset) / depths
-    return sensor + (np.asarray(points, dtype=np.float64) - sensor) * scale[:, None]
+    points = np.asarray(points, dtype=np.float64)
+    moved = np.empty_like(points)
+    for k in range(3):  # by columns: the expression sensor + (points - sensor) * scale[:, None], faster
+        np.add(sensor[k], (points[:, k] - sensor[k]) * scale, out=moved[:, k])
+    return moved
 
 
 class _Thinned:
@@ -367,7 +372,7 @@ def tolerances(model: NoiseModel, points: np.ndarray, sensor: np.ndarray, params
                level: np.ndarray | None = None) -> Tolerances:
     """The thresholds at ``points``; ``level`` gives their cells' size (:mod:`wba_rules.perception.cells`:
     ``2 ** level`` voxels wide and, above level 0, deep enough to hold a surface's slab), 0 (voxels) by default."""
-    ranges = np.linalg.norm(points - sensor, axis=1)
+    ranges = row_norms(minus(points, sensor))
     step = model.step(ranges)
     distance = np.maximum(params.distance_threshold_m, np.maximum(_INLIER_SIGMAS * model.sigma(ranges),
                                                                   _INLIER_STEPS * step))

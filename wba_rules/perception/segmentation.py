@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from wba_rules import _open3d
+from wba_rules._columns import minus, row_norms
 from wba_rules.errors import OutputError
 from wba_rules.files import STDOUT, check_writable, write_bytes_safely
 from wba_rules.input.cloud import Cloud
@@ -115,7 +116,7 @@ def estimate_normals(points: np.ndarray, tol: Tolerances, params: ExtractionPara
     """
     steps = np.ceil(np.round(2.0 * np.log2(tol.normal_radius_m / params.normal_radius_m), 6)).astype(np.int64)
     normals = np.empty_like(points)
-    ranges = np.linalg.norm(points - sensor, axis=1)
+    ranges = row_norms(minus(points, sensor))
     for step in np.unique(steps):
         at = np.flatnonzero(steps == step)
         radius = params.normal_radius_m * np.sqrt(2.0) ** step

@@ -7,7 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse import csr_matrix
 
-__all__ = ["VoxelGrid", "voxelize", "group_points"]
+from wba_rules._columns import column_max, column_min, minus
+
+__all__ = ["VoxelGrid", "voxelize", "group_points", "key_groups"]
 
 # Keys below this many times their count are grouped by a counting sort.
 _COUNTING_SPAN = 1
@@ -54,8 +56,8 @@ class VoxelGrid:
 
 def voxelize(points: np.ndarray, voxel_size_m: float) -> VoxelGrid:
     """Average ``(N, 3)`` points on a grid of ``voxel_size_m`` cubes."""
-    cells = np.floor((points - points.min(axis=0)) / voxel_size_m).astype(np.int64)
-    dims = cells.max(axis=0) + 1
+    cells = np.floor(minus(points, column_min(points)) / voxel_size_m).astype(np.int64)
+    dims = column_max(cells) + 1
     if float(np.prod(dims.astype(np.float64))) < 2.0**62:
         keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
         return group_points(points, keys)
@@ -70,13 +72,13 @@ def voxelize(points: np.ndarray, voxel_size_m: float) -> VoxelGrid:
 
 def group_points(points: np.ndarray, keys: np.ndarray) -> VoxelGrid:
     """The points grouped by an int64 key each, groups numbered in the keys' order, as means."""
-    order, point_voxel, starts = _grouped(keys)
+    order, point_voxel, starts = key_groups(keys)
     counts = np.diff(starts)
     centers = np.column_stack([np.bincount(point_voxel, weights=points[:, k]) for k in range(3)]) / counts[:, None]
     return VoxelGrid(centers, point_voxel, order, starts)
 
 
-def _grouped(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def key_groups(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The keys' stable order, each key's group (numbered by key, as np.unique would) and where each group
     starts in that order (and the end)."""
     if len(keys) and keys.min() >= 0 and keys.max() < _COUNTING_SPAN * len(keys):

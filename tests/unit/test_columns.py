@@ -1,0 +1,36 @@
+"""The column-wise operations give the plain NumPy expressions' numbers to the bit."""
+
+import numpy as np
+import pytest
+
+from wba_rules._columns import column_max, column_min, minus, row_norms
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_each_operation_equals_the_expression_it_replaces(seed):
+    rng = np.random.default_rng(seed)
+    # magnitudes over many decades, so that the order of a sum shows in its last bit
+    points = rng.standard_normal((5000, 3)) * 10.0 ** rng.uniform(-6, 6, (5000, 1))
+    vector = rng.standard_normal(3) * 100.0
+    assert np.array_equal(column_min(points), points.min(axis=0))
+    assert np.array_equal(column_max(points), points.max(axis=0))
+    assert np.array_equal(row_norms(points), np.linalg.norm(points, axis=1))
+    assert np.array_equal(minus(points, vector), points - vector)
+    assert minus(points, vector).flags.c_contiguous
+
+
+def test_integers_keep_their_type_and_nan_propagates():
+    cells = np.array([[3, -2, 7], [1, 5, -9]], dtype=np.int64)
+    assert column_min(cells).dtype == np.int64 and column_min(cells).tolist() == [1, -2, -9]
+    assert column_max(cells).tolist() == [3, 5, 7]
+    with_nan = np.array([[0.0, np.nan, 1.0], [2.0, 1.0, np.nan]])
+    assert np.array_equal(column_min(with_nan), with_nan.min(axis=0), equal_nan=True)
+    assert np.array_equal(row_norms(with_nan), np.linalg.norm(with_nan, axis=1), equal_nan=True)
+
+
+def test_no_rows_raise_as_numpy_does():
+    with pytest.raises(ValueError):
+        column_min(np.zeros((0, 3)))
+    with pytest.raises(ValueError):
+        column_max(np.zeros((0, 3)))
+    assert row_norms(np.zeros((0, 3))).shape == (0,)

@@ -1,0 +1,43 @@
+"""Operations on (N, 3) point arrays done column by column, with the results of the plain expressions.
+
+NumPy runs an operation over an array's last axis as an inner loop per row: on (N, 3) points, a
+reduction over the rows (``points.min(axis=0)``), a norm per row or a vector subtracted from each row
+calls that loop N times with three elements each. Done on the columns, the loop runs three times
+over N. Measured on 270,000 points (NumPy 2.4): ``min(axis=0)`` 11 ms against 0.6, ``norm(axis=1)``
+7.3 against 1.4, ``points - vector`` 4.0 against 1.5. Each function gives the same numbers to the bit
+as the expression it replaces: a minimum is exact, and the sums are taken in the same order.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["column_min", "column_max", "row_norms", "minus"]
+
+
+def column_min(a: np.ndarray) -> np.ndarray:
+    """``a.min(axis=0)`` of a 2-D array (ValueError when it has no rows)."""
+    return np.array([a[:, k].min() for k in range(a.shape[1])], dtype=a.dtype)
+
+
+def column_max(a: np.ndarray) -> np.ndarray:
+    """``a.max(axis=0)`` of a 2-D array (ValueError when it has no rows)."""
+    return np.array([a[:, k].max() for k in range(a.shape[1])], dtype=a.dtype)
+
+
+def row_norms(a: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(a, axis=1)`` of a 2-D float array: the squares summed left to right, as NumPy's
+    reduction over a row does."""
+    total = np.square(a[:, 0])
+    for k in range(1, a.shape[1]):
+        total += np.square(a[:, k])
+    return np.sqrt(total, out=total)
+
+
+def minus(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a - b`` for a 2-D array ``a`` and a vector ``b`` (one value per column), as a new C-ordered array."""
+    b = np.asarray(b)
+    out = np.empty(a.shape, dtype=np.result_type(a, b))
+    for k in range(a.shape[1]):
+        np.subtract(a[:, k], b[k], out=out[:, k])
+    return out
