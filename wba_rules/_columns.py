@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["column_min", "column_max", "row_norms", "minus"]
+__all__ = ["column_min", "column_max", "row_norms", "minus", "outer", "scaled", "divided"]
 
 
 def column_min(a: np.ndarray) -> np.ndarray:
@@ -40,4 +40,29 @@ def minus(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     out = np.empty(a.shape, dtype=np.result_type(a, b))
     for k in range(a.shape[1]):
         np.subtract(a[:, k], b[k], out=out[:, k])
+    return out
+
+
+def outer(s: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``s[:, None] * v`` (``np.outer(s, v)``) for a vector ``s`` of N values and ``v`` of one per column."""
+    v = np.asarray(v)
+    out = np.empty((len(s), len(v)), dtype=np.result_type(s, v))
+    for k in range(len(v)):
+        np.multiply(s, v[k], out=out[:, k])
+    return out
+
+
+def scaled(a: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``a * s[:, None]``: each row of a 2-D array times its value of ``s``."""
+    out = np.empty(a.shape, dtype=np.result_type(a, s))
+    for k in range(a.shape[1]):
+        np.multiply(a[:, k], s, out=out[:, k])
+    return out
+
+
+def divided(a: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``a / s[:, None]``: each row of a 2-D array divided by its value of ``s``."""
+    out = np.empty(a.shape, dtype=np.result_type(a, s, np.float64))
+    for k in range(a.shape[1]):
+        np.divide(a[:, k], s, out=out[:, k])
     return out

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from wba_rules._columns import column_max, column_min, minus, row_norms
+from wba_rules._columns import column_max, column_min, divided, minus, outer, row_norms, scaled
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -17,6 +17,10 @@ def test_each_operation_equals_the_expression_it_replaces(seed):
     assert np.array_equal(row_norms(points), np.linalg.norm(points, axis=1))
     assert np.array_equal(minus(points, vector), points - vector)
     assert minus(points, vector).flags.c_contiguous
+    values = rng.standard_normal(5000) * 10.0 ** rng.uniform(-3, 3, 5000)
+    assert np.array_equal(outer(values, vector), np.outer(values, vector))
+    assert np.array_equal(scaled(points, values), points * values[:, None])
+    assert np.array_equal(divided(points, values), points / values[:, None])
 
 
 def test_integers_keep_their_type_and_nan_propagates():

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from wba_rules._columns import minus
 from wba_rules.params import as_rng
 from wba_rules.errors import CloudError, DegenerateGeometryError, SearchCapWarning
 from wba_rules.input.cloud import Cloud
@@ -153,7 +154,10 @@ class Extraction:
 def _check_not_degenerate(points: np.ndarray, source: str) -> None:
     try:
         check_points(points, 3, source)
-        spread = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+        # the singular values of the centred points, from their 3 x 3 scatter: the SVD of a whole cloud took
+        # 15 ms, and the tests below are far coarser than the scatter's rounding (1e-8 of the largest)
+        centred = minus(points, np.array([points[:, k].mean() for k in range(3)]))
+        spread = np.sqrt(np.maximum(np.linalg.eigvalsh(centred.T @ centred)[::-1], 0.0))
     except DegenerateGeometryError as exc:
         raise DegenerateGeometryError(exc.message, source=source) from None
     if spread[0] < 1e-9:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import leastsq
 
+from wba_rules._columns import divided, minus, outer, row_norms, scaled
 from wba_rules.errors import DegenerateGeometryError
 
 __all__ = ["PlaneFit", "SphereFit", "CylinderFit", "fit_plane", "fit_sphere", "fit_cylinder",
@@ -153,7 +154,7 @@ def _circle_algebraic(uv: np.ndarray) -> tuple[np.ndarray, float]:
 
 def axis_distances(points: np.ndarray, point: np.ndarray, axis: np.ndarray) -> np.ndarray:
     """Each point's distance from the line through ``point`` along unit ``axis``; ``(N,)``."""
-    diff = points - point
+    diff = minus(points, point)
     along = diff @ axis
     return np.sqrt(np.maximum(np.einsum("ij,ij->i", diff, diff) - along**2, 0.0))
 
@@ -216,13 +217,13 @@ def fit_cylinder(points: np.ndarray, normals: np.ndarray | None = None,
         point, axis = model(x)
         raw = axis0 + x[0] * e1 + x[1] * e2
         raw_norm = np.linalg.norm(raw)
-        diff = local - point
+        diff = minus(local, point)
         along = diff @ axis
-        radial = diff - along[:, None] * axis
-        rho = np.maximum(np.linalg.norm(radial, axis=1), 1e-15)
-        unit = radial / rho[:, None]
+        radial = diff - outer(along, axis)
+        rho = np.maximum(row_norms(radial), 1e-15)
+        unit = divided(radial, rho)
         # d rho / d axis = -along * unit (projected on the unit sphere's tangent).
-        daxis = -(along[:, None] * unit)
+        daxis = -scaled(unit, along)
         tangent = np.eye(3) - np.outer(axis, axis)
         columns = [daxis @ (tangent @ e) / raw_norm for e in (e1, e2)]
         columns += [-(unit @ e) for e in (e1, e2)]

@@ -38,6 +38,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import least_squares
 
+from wba_rules._columns import divided, minus, outer, row_norms
 from wba_rules.perception.fitting import CylinderFit, SphereFit, axis_distances, check_points, cylinder_pose
 
 __all__ = ["sphere_along_rays", "cylinder_along_rays", "sphere_ranges", "cylinder_ranges"]
@@ -51,12 +52,12 @@ def _rays(points: np.ndarray, sensor: np.ndarray, minimum: int, what: str):
     range, and the sensor relative to the centroid; None when a point lies at the sensor (it has
     no ray)."""
     points = check_points(points, minimum, what)
-    offset = points - np.asarray(sensor, dtype=np.float64)
-    ranges = np.linalg.norm(offset, axis=1)
+    offset = minus(points, np.asarray(sensor, dtype=np.float64))
+    ranges = row_norms(offset)
     if not (ranges > 0).all():
         return None
     origin = points.mean(axis=0)
-    return points, origin, offset / ranges[:, None], ranges, np.asarray(sensor, dtype=np.float64) - origin
+    return points, origin, divided(offset, ranges), ranges, np.asarray(sensor, dtype=np.float64) - origin
 
 
 def _near_root(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -71,7 +72,7 @@ def _sphere_quadratic(center: np.ndarray, radius: float, eye: np.ndarray, rays: 
 
 
 def _cylinder_quadratic(point: np.ndarray, axis: np.ndarray, radius: float, eye: np.ndarray, rays: np.ndarray):
-    across = rays - np.outer(rays @ axis, axis)
+    across = rays - outer(rays @ axis, axis)
     w = eye - point
     w = w - (w @ axis) * axis
     return np.einsum("ij,ij->i", across, across), 2.0 * across @ w, w @ w - radius * radius

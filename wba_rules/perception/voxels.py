@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse import csr_matrix
 
-from wba_rules._columns import column_max, column_min, minus
+from wba_rules._columns import column_max, column_min, divided, minus
 
 __all__ = ["VoxelGrid", "voxelize", "group_points", "key_groups"]
 
@@ -74,7 +74,7 @@ def group_points(points: np.ndarray, keys: np.ndarray) -> VoxelGrid:
     """The points grouped by an int64 key each, groups numbered in the keys' order, as means."""
     order, point_voxel, starts = key_groups(keys)
     counts = np.diff(starts)
-    centers = np.column_stack([np.bincount(point_voxel, weights=points[:, k]) for k in range(3)]) / counts[:, None]
+    centers = divided(np.column_stack([np.bincount(point_voxel, weights=points[:, k]) for k in range(3)]), counts)
     return VoxelGrid(centers, point_voxel, order, starts)
 
 
