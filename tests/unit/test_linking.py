@@ -8,7 +8,9 @@ import pytest
 import wba_rules.perception.linking as linking_module
 from wba_rules.input import cloud_from_array, world_frame
 from wba_rules.perception import ExtractionParams, extract_primitives
-from wba_rules.perception.linking import ray_spacing, sampling_levels
+from wba_rules.perception.cells import MAX_LEVEL
+from wba_rules.perception.linking import linking, ray_spacing, sampling_levels
+from wba_rules.perception.segmentation import working_cloud
 
 FOCAL = 500.0
 
@@ -86,3 +88,23 @@ def test_a_floor_seen_obliquely_without_noise_is_one_plane(monkeypatch):
     assert far_share(extract_primitives(cloud, fixed, frame=frame, rng=0)) > 0.9
     monkeypatch.setattr(linking_module, "sampling_levels", lambda points, *args: np.zeros(len(points), dtype=int))
     assert far_share(extract_primitives(cloud, fixed, frame=frame, rng=0)) < 0.5
+
+
+def test_each_distance_gets_the_levels_it_needs():
+    """A level scales the distance it is for: with the segments' distance four times the clusters', a point's
+    segment level is two below its cluster level (2**2 = 4) down to its cell's, 0 without noise, where the cluster
+    level is under the cap. The floor's far rows need levels 1 to 4 at 2 cm. Both used to be the clusters'."""
+    points, _ = _floor_image()
+    cloud = cloud_from_array(points, image_shape=(240, 320))
+    frame = world_frame(cloud, up="auto", rng=0)
+    params = ExtractionParams(noise="none", cluster_eps_m=0.02, segment_eps_m=0.08)
+    work = working_cloud(frame.apply(cloud.points), frame.apply(cloud.sensor_origin_m[None])[0], params)
+    used, links = linking(params, work, cloud)
+    assert (used.cluster_eps_m, used.segment_eps_m) == (0.02, 0.08)  # no sparser than the voxels: as given
+    below_cap = links.cluster < MAX_LEVEL
+    assert set(np.unique(links.cluster[below_cap])) >= {0, 1, 2, 3}
+    assert np.array_equal(links.segment[below_cap], np.maximum(links.cluster[below_cap] - 2, 0))
+    same = ExtractionParams(noise="none")
+    _, equal = linking(same, working_cloud(frame.apply(cloud.points), frame.apply(cloud.sensor_origin_m[None])[0],
+                                           same), cloud)
+    assert np.array_equal(equal.segment, equal.cluster)

@@ -656,8 +656,8 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     grid, points, normals, noise, tol, level = work.grid, work.points, work.normals, work.noise, work.tolerances, \
         work.level
     # the clustering distances as far as the sampling asks: the values used are the result's parameters
-    params, link_level = linking(params, work, cloud)
-    labels = segment_labels(work, params, link_level)
+    params, links = linking(params, work, cloud)
+    labels = segment_labels(work, params, links.segment)
     clock["segments"] = time.perf_counter()
     primitives: list[Primitive] = []
     skipped: list[SkippedSegment] = []
@@ -687,7 +687,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
                 alive[live[mask]] = False
                 continue
             pieces += _round_pieces(model, in_segment[live[mask]], points, normals, tol.distance_m, voxel_sigma,
-                                   link_level, params, rng, int(segment))
+                                   links.cluster, params, rng, int(segment))
             alive[live[mask]] = False
         for name, search in searches.items():
             hypotheses[name] = hypotheses.get(name, 0) + search.draws.total

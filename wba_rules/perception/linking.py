@@ -23,7 +23,7 @@ On the shared scans and the rooms the voxels' sixth nearest lies 6-14 mm away, u
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -37,7 +37,7 @@ from wba_rules.perception.params import ExtractionParams
 if TYPE_CHECKING:
     from wba_rules.perception.segmentation import WorkingCloud
 
-__all__ = ["linking", "ray_spacing", "sampling_levels"]
+__all__ = ["Links", "linking", "ray_spacing", "sampling_levels"]
 
 _LINK_NEIGHBOURS = 6
 # Spacings are medians over up to this many evenly strided points.
@@ -53,14 +53,31 @@ _SAMPLING_SPACINGS = 2.0
 _GRAZING_COS = float(np.cos(np.deg2rad(80.0)))
 
 
-def linking(params: ExtractionParams, work: WorkingCloud, cloud: Cloud) -> tuple[ExtractionParams, np.ndarray]:
+@dataclass(frozen=True, eq=False)
+class Links:
+    """Each working point's linking level for the two distances of :func:`linking`'s parameters: ``segment`` for
+    ``segment_eps_m`` (the euclidean segments), ``cluster`` for ``cluster_eps_m`` (a round's inliers). Each is
+    the smallest level at which that distance reaches the sampling's spacing there, and at least the point's
+    cell's; the two are one array when the distances are equal (the default)."""
+
+    segment: np.ndarray
+    cluster: np.ndarray
+
+
+def linking(params: ExtractionParams, work: WorkingCloud, cloud: Cloud) -> tuple[ExtractionParams, Links]:
     """``params`` with the clustering distances at least the voxels' sixth-nearest spacing, and each working point's
-    linking level: at least its cell's, and as high as the sampling of ``cloud``'s sensor asks there."""
+    linking levels (:class:`Links`): at least its cell's, and as high as the sampling of ``cloud``'s sensor asks
+    there for each distance."""
     params = _spaced(params, work)
     angle = ray_spacing(cloud.points, cloud.sensor_origin_m, cloud.source_indices, cloud.width,
                         np.random.default_rng(0))
-    return params, np.maximum(work.level, sampling_levels(work.points, work.normals, work.sensor, angle,
-                                                          params.cluster_eps_m))
+
+    def levels(eps_m: float) -> np.ndarray:
+        return np.maximum(work.level, sampling_levels(work.points, work.normals, work.sensor, angle, eps_m))
+
+    cluster = levels(params.cluster_eps_m)
+    return params, Links(cluster if params.segment_eps_m == params.cluster_eps_m else levels(params.segment_eps_m),
+                         cluster)
 
 
 def _spaced(params: ExtractionParams, work: WorkingCloud) -> ExtractionParams:

@@ -135,8 +135,8 @@ def estimate_normals(points: np.ndarray, tol: Tolerances, params: ExtractionPara
 
 def segment_labels(work: WorkingCloud, params: ExtractionParams, link_level: np.ndarray | None = None) -> np.ndarray:
     """The segment of each working point, 0.. largest first, -1 for none (``params.segmentation``); the euclidean
-    segments link points at ``segment_eps_m`` scaled by ``link_level`` (:mod:`wba_rules.perception.linking`),
-    by their cells' level without it."""
+    segments link points at ``segment_eps_m`` scaled by ``link_level``
+    (:attr:`~wba_rules.perception.linking.Links.segment`), by their cells' level without it."""
     points = work.points
     if params.segmentation == "none":
         return np.zeros(len(points), dtype=np.int64)
@@ -239,8 +239,8 @@ def segment_cloud(cloud: Cloud, params: ExtractionParams | None = None) -> Segme
     params = params or ExtractionParams()
     work = working_cloud(cloud.points, cloud.sensor_origin_m, params, depths=cloud.points[:, 2],
                          depth_step_per_m=cloud.depth_step)
-    params, link_level = linking(params, work, cloud)
-    voxel_labels = segment_labels(work, params, link_level)
+    params, links = linking(params, work, cloud)
+    voxel_labels = segment_labels(work, params, links.segment)
     labels = np.full(cloud.n_source_points, -1, dtype=np.int64)
     labels[cloud.source_indices] = voxel_labels[work.grid.point_voxel]
     return Segmentation(labels, cloud, params.segmentation, work.noise)
