@@ -57,11 +57,31 @@ GRASP_VECTOR_PROPERTIES = {
 }
 
 
+# The measured numbers a scene's key hashes (the noise model, the world frame) differ in their last bits from one
+# CPU's BLAS kernels to another's (the README's mug scene had one key on an Intel Xeon and another on an AMD EPYC,
+# with the same primitives to the printed digit): the key takes each number to this many significant digits, and
+# any smaller than _KEY_ZERO as 0 (a rotation's zero entries come as +-1e-17).
+_KEY_DIGITS = 6
+_KEY_ZERO = 1e-9
+
+
+def _key_value(value):
+    """``value`` (a JSON value) with every float rounded as the scene key takes it."""
+    if isinstance(value, float):
+        return 0.0 if not abs(value) >= _KEY_ZERO else float(f"{value:.{_KEY_DIGITS - 1}e}")
+    if isinstance(value, dict):
+        return {k: _key_value(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_key_value(v) for v in value]
+    return value
+
+
 def scene_key(document: PrimitivesDocument) -> str:
-    """A stable key for the scene: a hash of its source, frame, parameters and seed."""
+    """A stable key for the scene: a hash of its source, frame, parameters and seed, each number to
+    ``_KEY_DIGITS`` significant digits (the same scan, settings and seed give the same key on any machine)."""
     identity = {"source": document.source, "world_from_input": document.world_from_input.tolist(),
                 "parameters": document.parameters, "seed": document.seed}
-    return hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:16]
+    return hashlib.sha256(json.dumps(_key_value(identity), sort_keys=True).encode()).hexdigest()[:16]
 
 
 def scene_iri(key: str) -> URIRef:
