@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from wba_rules._columns import column_max, column_min, minus
 from wba_rules.perception.cells import Cells, link_m
 from wba_rules.perception.clustering import AROUND
 from wba_rules.perception.params import ExtractionParams
@@ -119,9 +120,9 @@ class _Occupancy:
     def __init__(self, points: np.ndarray, cell_m: float, index: np.ndarray | None = None) -> None:
         """``index`` is what a lookup gives for each of ``points`` (their position by default)."""
         self.index = np.arange(len(points)) if index is None else index
-        self.origin, self.cell = points.min(axis=0) - cell_m, cell_m
+        self.origin, self.cell = column_min(points) - cell_m, cell_m
         cells = self._cells(points)
-        self.dims = cells.max(axis=0) + 2
+        self.dims = column_max(cells) + 2
         keys = self._keys(cells)
         self.order = np.argsort(keys, kind="stable")
         self.keys = keys[self.order]
@@ -132,7 +133,7 @@ class _Occupancy:
         self.coarse[tuple((cells // self.factor).T)] = True
 
     def _cells(self, q: np.ndarray) -> np.ndarray:
-        return np.floor((q - self.origin) / self.cell).astype(np.int64)
+        return np.floor(minus(q, self.origin) / self.cell).astype(np.int64)
 
     def _keys(self, cells: np.ndarray) -> np.ndarray:
         return (cells[:, 0] * self.dims[1] + cells[:, 1]) * self.dims[2] + cells[:, 2]
@@ -140,10 +141,14 @@ class _Occupancy:
     def lookup(self, q: np.ndarray) -> np.ndarray:
         """The index of a point in the cell of each of ``q``, or -1."""
         cells = self._cells(q)
-        inside = ((cells >= 0) & (cells < self.dims)).all(axis=1)
+        inside = np.ones(len(q), dtype=bool)
+        for k in range(3):  # by columns: a test per row of three was most of a lookup's time
+            inside &= (cells[:, k] >= 0) & (cells[:, k] < self.dims[k])
         result = np.full(len(q), -1, dtype=np.int64)
         near = np.flatnonzero(inside)
-        near = near[self.coarse[tuple((cells[near] // self.factor).T)]]
+        coarse = cells[near] // self.factor
+        shape = self.coarse.shape  # the coarse cell by its flat index: the same cell, faster than a tuple of arrays
+        near = near[self.coarse.ravel()[(coarse[:, 0] * shape[1] + coarse[:, 1]) * shape[2] + coarse[:, 2]]]
         keys = self._keys(cells[near])
         at = np.clip(np.searchsorted(self.keys, keys), 0, len(self.keys) - 1)
         result[near] = np.where(self.keys[at] == keys, self.index[self.order[at]], -1)
@@ -188,7 +193,10 @@ def _lines_hidden(gap: np.ndarray, sensor: np.ndarray, surface: Model, points: n
     directions = (gap - sensor) / ranges[:, None]
     if len(s):
         ray, depth = np.nonzero(s[None, :] < (ranges - params.cluster_eps_m)[:, None])
-        nearest = occupancy.lookup(sensor + s[depth, None] * directions[ray])
+        marched = np.empty((len(ray), 3))
+        for k in range(3):  # sensor + s[depth, None] * directions[ray], by columns
+            np.add(sensor[k], s[depth] * directions[ray, k], out=marched[:, k])
+        nearest = occupancy.lookup(marched)
         found = nearest >= 0
         ray, nearest = ray[found], nearest[found]
         if len(ray):
@@ -196,7 +204,10 @@ def _lines_hidden(gap: np.ndarray, sensor: np.ndarray, surface: Model, points: n
                 > _limit(tolerance, nearest, params)
             hidden[ray[off_surface]] = True
     beyond = np.arange(params.cluster_eps_m, _BEYOND_M, step)
-    behind = occupancy.lookup((gap[:, None, :] + beyond[None, :, None] * directions[:, None, :]).reshape(-1, 3))
+    beyond_points = np.empty((len(gap), len(beyond), 3))
+    for k in range(3):  # gap[:, None] + beyond[None, :, None] * directions[:, None], by columns
+        np.add(gap[:, None, k], beyond[None, :] * directions[:, None, k], out=beyond_points[:, :, k])
+    behind = occupancy.lookup(beyond_points.reshape(-1, 3))
     seen_through = (behind.reshape(len(gap), len(beyond)) >= 0).any(axis=1)
     return hidden | ~seen_through
 
