@@ -21,7 +21,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from wba_rules._columns import column_max, column_min, minus
-from wba_rules.perception.voxels import key_groups
+from wba_rules.perception.voxels import grid_keys, key_groups
 
 __all__ = ["euclidean_clusters"]
 
@@ -47,7 +47,7 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
     fine = np.floor(minus(points, column_min(points)) / eps_m).astype(np.int64)
     cells = (fine >> level[:, None]) + 1
     dims = column_max(fine) + 3
-    keys = ((level * dims[0] + cells[:, 0]) * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
+    keys = grid_keys(cells, dims, level)
     # one stable sort gives the cubes (numbered in the keys' order, as np.unique would) and the points of each
     order, point_cell, starts = key_groups(keys)
     unique_keys = keys[order[starts[:-1]]]
@@ -80,7 +80,7 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
         for coarser in present[present > value]:  # a level no cube has links nothing
             # the cube of the coarser level this one lies in (coordinates shifted by the 1 of the margin)
             inside = ((xyz - 1) >> (coarser - int(value))) + 1
-            link(at, ((coarser * dims[0] + inside[:, 0]) * dims[1] + inside[:, 1]) * dims[2] + inside[:, 2], AROUND)
+            link(at, grid_keys(inside, dims, coarser), AROUND)
     rows_all, cols_all = np.concatenate(rows), np.concatenate(cols)
     graph = coo_matrix((np.ones(len(rows_all), dtype=np.int8), (rows_all, cols_all)),
                        shape=(len(unique_keys), len(unique_keys)))

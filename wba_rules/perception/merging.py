@@ -35,6 +35,7 @@ from wba_rules.perception.cells import Cells, link_m
 from wba_rules.perception.clustering import AROUND
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.ransac import Model, inlier_distance, refit, residuals_of
+from wba_rules.perception.voxels import grid_keys
 
 __all__ = ["Piece", "absorb_edges", "merge_pieces"]
 
@@ -136,7 +137,7 @@ class _Occupancy:
         return np.floor(minus(q, self.origin) / self.cell).astype(np.int64)
 
     def _keys(self, cells: np.ndarray) -> np.ndarray:
-        return (cells[:, 0] * self.dims[1] + cells[:, 1]) * self.dims[2] + cells[:, 2]
+        return grid_keys(cells, self.dims)
 
     def lookup(self, q: np.ndarray) -> np.ndarray:
         """The index of a point in the cell of each of ``q``, or -1."""
@@ -146,9 +147,8 @@ class _Occupancy:
             inside &= (cells[:, k] >= 0) & (cells[:, k] < self.dims[k])
         result = np.full(len(q), -1, dtype=np.int64)
         near = np.flatnonzero(inside)
-        coarse = cells[near] // self.factor
-        shape = self.coarse.shape  # the coarse cell by its flat index: the same cell, faster than a tuple of arrays
-        near = near[self.coarse.ravel()[(coarse[:, 0] * shape[1] + coarse[:, 1]) * shape[2] + coarse[:, 2]]]
+        # the coarse cell by its flat index: the same cell, faster than a tuple of arrays
+        near = near[self.coarse.ravel()[grid_keys(cells[near] // self.factor, self.coarse.shape)]]
         keys = self._keys(cells[near])
         at = np.clip(np.searchsorted(self.keys, keys), 0, len(self.keys) - 1)
         result[near] = np.where(self.keys[at] == keys, self.index[self.order[at]], -1)
@@ -350,7 +350,7 @@ def _near_others(points: np.ndarray, owner: np.ndarray, queried: np.ndarray, pie
     origin = points[held].min(axis=0) - reach_m
     cubes = np.floor((points[held] - origin) / reach_m).astype(np.int64)
     dims = cubes.max(axis=0) + 2
-    keys, cube_of = np.unique((cubes[:, 0] * dims[1] + cubes[:, 1]) * dims[2] + cubes[:, 2], return_inverse=True)
+    keys, cube_of = np.unique(grid_keys(cubes, dims), return_inverse=True)
     cube_of = cube_of.reshape(-1)
     # each cube's lowest and highest owner: one owner when they agree
     lowest = np.full(len(keys), np.iinfo(np.int64).max)
@@ -358,8 +358,7 @@ def _near_others(points: np.ndarray, owner: np.ndarray, queried: np.ndarray, pie
     np.minimum.at(lowest, cube_of, owner[held])
     np.maximum.at(highest, cube_of, owner[held])
     asked = np.floor((points[queried] - origin) / reach_m).astype(np.int64)
-    asked_keys, asked_cube = np.unique((asked[:, 0] * dims[1] + asked[:, 1]) * dims[2] + asked[:, 2],
-                                       return_inverse=True)
+    asked_keys, asked_cube = np.unique(grid_keys(asked, dims), return_inverse=True)
     asked_cube = asked_cube.reshape(-1)
     around = np.full((len(AROUND), len(asked_keys)), -1, dtype=np.int64)  # each asked cube's neighbours, -1: empty
     for row, (dx, dy, dz) in enumerate(AROUND):

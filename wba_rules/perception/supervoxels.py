@@ -37,7 +37,7 @@ import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.spatial import cKDTree
 
-from wba_rules.perception.voxels import VoxelGrid, voxelize
+from wba_rules.perception.voxels import VoxelGrid, grid_keys, voxelize
 
 __all__ = ["Supervoxels", "supervoxels", "voxel_adjacency", "voxel_normals", "expansion_rounds"]
 
@@ -119,7 +119,7 @@ def voxel_adjacency(cells: np.ndarray) -> np.ndarray:
         return np.zeros((0, 2), dtype=np.int64)
     shifted = cells - cells.min(axis=0) + 1  # a margin of one cell: neighbour keys never wrap
     dims = shifted.max(axis=0) + 2
-    keys = (shifted[:, 0] * dims[1] + shifted[:, 1]) * dims[2] + shifted[:, 2]
+    keys = grid_keys(shifted, dims)
     order = np.argsort(keys)
     sorted_keys = keys[order]
     pairs = []

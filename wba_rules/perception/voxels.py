@@ -9,7 +9,7 @@ from scipy.sparse import csr_matrix
 
 from wba_rules._columns import column_max, column_min, divided, minus
 
-__all__ = ["VoxelGrid", "voxelize", "group_points", "key_groups"]
+__all__ = ["VoxelGrid", "voxelize", "group_points", "grid_keys", "key_groups"]
 
 # Keys below this many times their count are grouped by a counting sort.
 _COUNTING_SPAN = 1
@@ -59,7 +59,7 @@ def voxelize(points: np.ndarray, voxel_size_m: float) -> VoxelGrid:
     cells = np.floor(minus(points, column_min(points)) / voxel_size_m).astype(np.int64)
     dims = column_max(cells) + 1
     if float(np.prod(dims.astype(np.float64))) < 2.0**62:
-        keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
+        keys = grid_keys(cells, dims)
         return group_points(points, keys)
     # a grid too large for one int64 key (a huge extent at a fine voxel size)
     _, point_voxel, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
@@ -68,6 +68,13 @@ def voxelize(points: np.ndarray, voxel_size_m: float) -> VoxelGrid:
     starts = np.concatenate([[0], np.cumsum(counts)])
     centers = np.column_stack([np.bincount(point_voxel, weights=points[:, k]) for k in range(3)]) / counts[:, None]
     return VoxelGrid(centers, point_voxel, order, starts)
+
+
+def grid_keys(cells: np.ndarray, dims, first: np.ndarray | int | None = None) -> np.ndarray:
+    """The row-major int64 key of each of the (N, 3) integer ``cells`` of a grid ``dims`` cells wide; with ``first``,
+    of the cells of several such grids one after another (a level per cell): ``first`` is the most significant."""
+    key = cells[:, 0] if first is None else first * dims[0] + cells[:, 0]
+    return (key * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
 
 
 def group_points(points: np.ndarray, keys: np.ndarray) -> VoxelGrid:
