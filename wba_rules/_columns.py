@@ -6,13 +6,18 @@ calls that loop N times with three elements each. Done on the columns, the loop 
 over N. Measured on 270,000 points (NumPy 2.4): ``min(axis=0)`` 11 ms against 0.6, ``norm(axis=1)``
 7.3 against 1.4, ``points - vector`` 4.0 against 1.5. Each function gives the same numbers to the bit
 as the expression it replaces: a minimum is exact, and the sums are taken in the same order.
+
+Selecting rows is slow the same way: ``points[indices]`` and ``points[mask]`` copy a row at a time
+through NumPy's general indexing, where ``np.take`` and ``np.compress`` copy blocks. Measured on
+128,000 points: 10,000 rows by index 0.70 ms against 0.09, a mask keeping 70% 3.2 ms against 0.7
+(and 0.77 against 0.28 for a mask over a vector). :func:`take_rows` is that selection.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["column_min", "column_max", "row_norms", "minus", "outer", "scaled", "divided"]
+__all__ = ["column_min", "column_max", "row_norms", "minus", "outer", "scaled", "divided", "take_rows"]
 
 
 def column_min(a: np.ndarray) -> np.ndarray:
@@ -66,3 +71,19 @@ def divided(a: np.ndarray, s: np.ndarray) -> np.ndarray:
     for k in range(a.shape[1]):
         np.divide(a[:, k], s, out=out[:, k])
     return out
+
+
+def take_rows(a: np.ndarray, which: np.ndarray) -> np.ndarray:
+    """``a[which]`` for a boolean mask or integer indices ``which`` of ``a``'s first axis, as a new array.
+
+    A mask must have one value per row (IndexError otherwise, as for ``a[which]``); negative indices count
+    from the end and an index out of range is an IndexError, as they are in ``a[which]``.
+    """
+    which = np.asarray(which)
+    if which.dtype == bool:
+        if which.shape != a.shape[:1]:
+            raise IndexError(f"a mask of shape {which.shape} for an array of {len(a)} rows")
+        return np.compress(which, a, axis=0)
+    if which.dtype.kind not in "iu":
+        return a[which]  # NumPy's own error for anything else
+    return np.take(a, which, axis=0)

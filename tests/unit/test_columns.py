@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from wba_rules._columns import column_max, column_min, divided, minus, outer, row_norms, scaled
+from wba_rules._columns import column_max, column_min, divided, minus, outer, row_norms, scaled, take_rows
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -38,3 +38,27 @@ def test_no_rows_raise_as_numpy_does():
     with pytest.raises(ValueError):
         column_max(np.zeros((0, 3)))
     assert row_norms(np.zeros((0, 3))).shape == (0,)
+
+
+@pytest.mark.parametrize("shape", [(5000, 3), (5000,), (5000, 3, 3), (0, 3)])
+def test_rows_taken_are_those_indexing_gives(shape):
+    rng = np.random.default_rng(len(shape))
+    a = rng.standard_normal(shape)
+    n = shape[0]
+    mask = rng.random(n) < 0.3
+    indices = rng.integers(-n, n, 2000) if n else np.zeros(0, dtype=np.int64)
+    nested = rng.integers(0, n, (40, 16)) if n else np.zeros((0, 16), dtype=np.int64)
+    for which in (mask, indices, indices.astype(np.int32), nested, np.zeros(0, dtype=np.int64)):
+        taken = take_rows(a, which)
+        assert taken.shape == a[which].shape and np.array_equal(taken, a[which])
+        assert taken.flags.c_contiguous and not np.shares_memory(taken, a)
+
+
+def test_rows_refuse_what_indexing_refuses():
+    a = np.zeros((4, 3))
+    with pytest.raises(IndexError):
+        take_rows(a, np.array([4]))  # out of range
+    with pytest.raises(IndexError):
+        take_rows(a, np.array([True, False]))  # a mask of another length
+    with pytest.raises(IndexError):
+        take_rows(a, np.array([0.0, 1.0]))  # not indices

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from wba_rules._columns import minus
+from wba_rules._columns import minus, take_rows
 from wba_rules.errors import CloudError, FrameError, FrameWarning, ParameterError
 from wba_rules.input.cloud import Cloud
 from wba_rules.params import as_rng
@@ -323,8 +323,8 @@ def _is_surface(points: np.ndarray, inliers: np.ndarray, normal: np.ndarray, tre
     if len(inliers) < _SURFACE_NEIGHBOURS:
         return True
     probes = inliers[np.linspace(0, len(inliers) - 1, min(_SURFACE_PROBES, len(inliers))).astype(np.int64)]
-    _, near = tree.query(points[probes], k=_SURFACE_NEIGHBOURS)
-    patches = points[near] - points[near].mean(axis=1, keepdims=True)
+    _, near = tree.query(take_rows(points, probes), k=_SURFACE_NEIGHBOURS)
+    patches = take_rows(points, near) - take_rows(points, near).mean(axis=1, keepdims=True)
     local = np.linalg.eigh(np.matmul(patches.transpose(0, 2, 1), patches))[1][:, :, 0]
     cosine = np.abs(local @ normal)
     return bool(np.median(cosine) >= np.cos(np.deg2rad(_SURFACE_DEG)))
@@ -352,11 +352,11 @@ def _dominant_plane(sample: np.ndarray, left: np.ndarray, tree, rng: np.random.G
     Open3D's segment_plane is not used here: it returns slightly different planes from call
     to call with the same seed, and a different up moves every voxel of the extraction.
     """
-    points = sample[left]
+    points = take_rows(sample, left)
     alive = np.zeros(len(sample), dtype=bool)
     alive[left] = True
     seeds = left[rng.integers(len(left), size=_AUTO_HYPOTHESES)]
-    _, near = tree.query(sample[seeds], k=min(_AUTO_NEIGHBOURS + 1, len(sample)))
+    _, near = tree.query(take_rows(sample, seeds), k=min(_AUTO_NEIGHBOURS + 1, len(sample)))
     near = near.reshape(len(seeds), -1)
     usable = alive[near] & (near != seeds[:, None])
     # two of the live neighbours at random: the largest of random keys, the dead ones keyed below any
@@ -392,7 +392,7 @@ def _dominant_plane(sample: np.ndarray, left: np.ndarray, tree, rng: np.random.G
         near = np.abs(distance) < _AUTO_DISTANCE_M
         if near.sum() < 3:
             break
-        band, distance = near_plane[near], distance[near]
+        band, distance = near_plane[near], take_rows(distance, near)
         # Tukey's biweight at a few robust spreads of the band's distances: the strips of other surfaces a band
         # cuts (a riser under a tread's front edge) lie across it, not about its middle, and count for little;
         # on quantised depths the band is slabs, not a peak about the plane, and its points count alike

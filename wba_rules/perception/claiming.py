@@ -29,6 +29,7 @@ from dataclasses import replace
 import numpy as np
 from scipy.spatial import cKDTree
 
+from wba_rules._columns import take_rows
 from wba_rules.perception.cells import link_m
 from wba_rules.perception.merging import Piece
 from wba_rules.perception.params import ExtractionParams
@@ -63,7 +64,7 @@ def _measure(touching: np.ndarray, rows: np.ndarray, distance: np.ndarray, piece
     bounds = np.flatnonzero(np.diff(piece_of, prepend=-1, append=len(pieces) + 1))
     for start, stop in zip(bounds[:-1], bounds[1:]):
         at = point_of[start:stop]
-        d, c = residuals_of(pieces[int(piece_of[start])].model, points[at], normals[at])
+        d, c = residuals_of(pieces[int(piece_of[start])].model, take_rows(points, at), take_rows(normals, at))
         with np.errstate(invalid="ignore"):
             distance[piece_of[start], at] = np.where((d[0] <= near_enough[at]) & (c[0] >= cosine), d[0], np.inf)
 
@@ -82,20 +83,20 @@ def claim_free_points(pieces: list[Piece], points: np.ndarray, normals: np.ndarr
     free = np.flatnonzero(owner < 0)
     if not len(free) or not pieces:
         return pieces
-    reach = np.broadcast_to(link_m(params.cluster_eps_m, None if level is None else level[free]), free.shape)
+    reach = np.broadcast_to(link_m(params.cluster_eps_m, None if level is None else take_rows(level, free)), free.shape)
     gap, neighbour = cKDTree(points, balanced_tree=False).query(
-        points[free], k=_NEIGHBOURS + 1, distance_upper_bound=float(reach.max()), workers=-1)
+        take_rows(points, free), k=_NEIGHBOURS + 1, distance_upper_bound=float(reach.max()), workers=-1)
     linked = np.isfinite(gap) & (gap <= reach[:, None])
     neighbour = np.where(linked, neighbour, 0)
     # each surface's distance to each free point, inf where it may not take the point; measured for the
     # pairs the claim reaches, as it reaches them (NaN until then)
     distance = np.full((len(pieces), len(free)), np.nan, dtype=np.float32)
-    near_enough = np.broadcast_to(inlier_distance(params, None if tolerance is None else tolerance[free]),
+    near_enough = np.broadcast_to(inlier_distance(params, None if tolerance is None else take_rows(tolerance, free)),
                                   free.shape)
     cosine = claim_cosine(params)
     waiting = np.ones(len(free), dtype=bool)
     just_taken = np.zeros(len(points), dtype=bool)
-    free_points, free_normals = points[free], normals[free]
+    free_points, free_normals = take_rows(points, free), take_rows(normals, free)
     active = np.arange(len(free))  # the free points whose neighbours' owners changed: the others' claims cannot
     for _ in range(_MAX_HOPS):
         touching = np.where(linked[active], owner[neighbour[active]], -1)  # the owner of each neighbour

@@ -20,7 +20,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from wba_rules._columns import column_max, column_min, minus
+from wba_rules._columns import column_max, column_min, minus, take_rows
 from wba_rules.perception.voxels import grid_keys, key_groups
 
 __all__ = ["euclidean_clusters"]
@@ -99,5 +99,5 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
 def _bounds(points: np.ndarray, order: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The corners (cells, 3) of the box bounding each cell's points: ``order`` lists the points cell by cell,
     and each cell's start in it is in ``starts``."""
-    ordered = points[order]
+    ordered = take_rows(points, order)
     return np.minimum.reduceat(ordered, starts, axis=0), np.maximum.reduceat(ordered, starts, axis=0)

@@ -24,6 +24,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from wba_rules._columns import take_rows
 from wba_rules.perception.cells import link_m
 from wba_rules.perception.merging import Piece
 from wba_rules.perception.params import ExtractionParams
@@ -52,12 +53,12 @@ def fitted_members(pieces: list[Piece], points: np.ndarray, params: ExtractionPa
     # only the plane points within a link of the curved pieces' bounding box can touch them
     near = points[np.concatenate([pieces[k].members for k in curved])]
     margin = float(np.max(link_m(params.cluster_eps_m, None if level is None else level)))
-    inside = np.all((points[plane_points] >= near.min(axis=0) - margin) &
-                    (points[plane_points] <= near.max(axis=0) + margin), axis=1)
+    inside = np.all((take_rows(points, plane_points) >= near.min(axis=0) - margin) &
+                    (take_rows(points, plane_points) <= near.max(axis=0) + margin), axis=1)
     plane_points, plane_of = plane_points[inside], plane_of[inside]
     if not len(plane_points):
         return result
-    tree = cKDTree(points[plane_points], balanced_tree=False)
+    tree = cKDTree(take_rows(points, plane_points), balanced_tree=False)
     for k in curved:
         members = pieces[k].members
         shared = _shared(members, points, tree, plane_of, pieces, params, tolerance, level)
@@ -71,19 +72,19 @@ def _shared(members: np.ndarray, points: np.ndarray, tree: cKDTree, plane_of: np
     """Which ``members`` lie on the surface of a plane piece they touch: within its inlier distance, and
     linked to one of its points through such members (a band along the contact line is wider than a link)."""
     reach = np.broadcast_to(link_m(params.cluster_eps_m, None if level is None else level[members]), members.shape)
-    limit = np.broadcast_to(inlier_distance(params, None if tolerance is None else tolerance[members]),
+    limit = np.broadcast_to(inlier_distance(params, None if tolerance is None else take_rows(tolerance, members)),
                             members.shape)
-    gap, nearest = tree.query(points[members], distance_upper_bound=float(reach.max()), workers=-1)
+    gap, nearest = tree.query(take_rows(points, members), distance_upper_bound=float(reach.max()), workers=-1)
     touching = np.isfinite(gap) & (gap <= reach)
     shared = np.zeros(len(members), dtype=bool)
     if not touching.any():
         return shared
-    own = cKDTree(points[members], balanced_tree=False)
+    own = cKDTree(take_rows(points, members), balanced_tree=False)
     pairs = own.query_pairs(float(reach.max()), output_type="ndarray")
     pairs = pairs[np.linalg.norm(points[members[pairs[:, 0]]] - points[members[pairs[:, 1]]], axis=1)
                   <= np.minimum(reach[pairs[:, 0]], reach[pairs[:, 1]])]
     for plane in np.unique(plane_of[nearest[touching]]):
-        distance, _ = residuals_of(pieces[int(plane)].model, points[members], np.zeros((len(members), 3)))
+        distance, _ = residuals_of(pieces[int(plane)].model, take_rows(points, members), np.zeros((len(members), 3)))
         on = distance[0] <= limit
         seeds = on & touching & (plane_of[np.minimum(nearest, len(plane_of) - 1)] == plane)
         if not seeds.any():

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from wba_rules._columns import minus
+from wba_rules._columns import minus, take_rows
 from wba_rules.params import as_rng
 from wba_rules.errors import CloudError, DegenerateGeometryError, SearchCapWarning
 from wba_rules.input.cloud import Cloud
@@ -169,7 +169,7 @@ def _check_not_degenerate(points: np.ndarray, source: str) -> None:
 def _refitted(model: Model, members: np.ndarray, points: np.ndarray, normals: np.ndarray, params: ExtractionParams,
               rng: np.random.Generator) -> Model:
     """The model refitted to ``members``, or as it was when that fails or leaves the radius bounds."""
-    fitted = refit(model, points[members], normals[members], rng)
+    fitted = refit(model, take_rows(points, members), take_rows(normals, members), rng)
     return fitted if fitted is not None and SHAPE_REGISTRY[model.shape].radius_ok(fitted, params) else model
 
 
@@ -185,15 +185,16 @@ def _final_model(model: Model, members: np.ndarray, fit_on: np.ndarray, points: 
     fitted = _refitted(model, members, points, normals, params, rng)
     if fitted is model or fitted.shape == "plane":
         return fitted
-    if _along_the_rays(params, cells.level[members]):
+    if _along_the_rays(params, take_rows(cells.level, members)):
         start, on = fitted, members
-        refined = _along_rays(fitted, points[members], sensor, rng)
+        refined = _along_rays(fitted, take_rows(points, members), sensor, rng)
     elif sigma is not None:
         on = fit_on
         # its own stream: where the correction is refused, the extraction's stream is as it would have been
         start = fitted if len(fit_on) == len(members) else \
             _refitted(model, fit_on, points, normals, params, np.random.default_rng(_FIT_ON_SEED))
-        refined = _debiased(start, points[fit_on], sensor, sigma[fit_on], distance[fit_on])
+        refined = _debiased(start, take_rows(points, fit_on), sensor, take_rows(sigma, fit_on),
+                            take_rows(distance, fit_on))
         if refined is start:
             return fitted  # not corrected: the fit to all the members
     else:
@@ -201,7 +202,7 @@ def _final_model(model: Model, members: np.ndarray, fit_on: np.ndarray, points: 
     # a refinement that leaves the radius bounds, or the points farther from its surface than the
     # orthogonal fit by more than _RAY_RMS_RATIO, has not found their surface
     if shape.radius_ok(refined, params) and \
-            _rms(refined, points[on]) <= _RAY_RMS_RATIO * _rms(start, points[on]) + _EXACT_M:
+            _rms(refined, take_rows(points, on)) <= _RAY_RMS_RATIO * _rms(start, take_rows(points, on)) + _EXACT_M:
         return refined
     return fitted
 
@@ -209,11 +210,11 @@ def _final_model(model: Model, members: np.ndarray, fit_on: np.ndarray, points: 
 def _build_primitive(model: Model, members: np.ndarray, points: np.ndarray, normals: np.ndarray,
                      sensor: np.ndarray, cells: Cells, cloud: Cloud, segment: int, params: ExtractionParams,
                      sigma: np.ndarray) -> Primitive:
-    member_points = points[members]
+    member_points = take_rows(points, members)
     arrays = {k: v[0] for k, v in model.arrays.items()}
-    distance, _ = residuals_of(model, member_points, normals[members])
+    distance, _ = residuals_of(model, member_points, take_rows(normals, members))
     rms = float(np.sqrt(np.mean(distance[0] ** 2)))
-    expected_rms = float(np.sqrt(np.mean(sigma[members] ** 2)))
+    expected_rms = float(np.sqrt(np.mean(take_rows(sigma, members) ** 2)))
     centroid = member_points.mean(axis=0)
     lengths, axes = oriented_extent(member_points)
     # the area is counted on the voxels, not on the cells: a cell can be wider than the area grid's
@@ -407,17 +408,19 @@ def _round_pieces(model: Model, inliers: np.ndarray, points: np.ndarray, normals
     tread and a strip of the floor 10 cm below it, within 10 mm of both; each cluster keeping that plane, the
     merge took the tread and the floor's strip for one surface. Refitted, each is level at its own height.
     """
-    clusters = euclidean_clusters(points[inliers], params.cluster_eps_m, level[inliers])
+    clusters = euclidean_clusters(take_rows(points, inliers), params.cluster_eps_m, take_rows(level, inliers))
     pieces = []
     for cluster in range(int(clusters.max(initial=-1)) + 1):
         members = inliers[clusters == cluster]
         if len(members) < params.min_inliers:
             continue
+        own_points, own_normals = take_rows(points, members), take_rows(normals, members)
         if model.shape == "plane" and len(members) < len(inliers):
-            own = refit(model, points[members], normals[members], rng, max_points=len(members)) or model
+            own = refit(model, own_points, own_normals, rng, max_points=len(members)) or model
         else:
-            own = _flat_or(model, points[members], normals[members], distance[members], params, rng, sigma[members])
-        if _shows_its_shape(own, points[members], distance[members]):
+            own = _flat_or(model, own_points, own_normals, take_rows(distance, members), params, rng,
+                           take_rows(sigma, members))
+        if _shows_its_shape(own, own_points, take_rows(distance, members)):
             pieces.append(Piece(own, members, segment))
     return pieces
 
@@ -452,7 +455,7 @@ def _one_round(alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.n
     any radius. A curved winner most of whose inliers one of the plane search's candidates holds
     is that plane (:func:`_plane_under`).
     """
-    pts, nrm, tol = points[alive], normals[alive], tolerance[alive]
+    pts, nrm, tol = take_rows(points, alive), take_rows(normals, alive), take_rows(tolerance, alive)
     found = {}
     for name, search in searches.items():
         result = search.best(alive, rng)
@@ -475,18 +478,19 @@ def _one_round(alive: np.ndarray, searches: dict[str, ShapeSearch], points: np.n
         # face) explains the points as well as a plane; the simpler model is the truer one.
         # Not so a thin rail in noise as large as its radius: flat within the threshold, but
         # the plane leaves more than the noise.
-        limit = float(np.median(tol[mask]))
-        flat = _flat_plane(pts[mask], rng)
+        limit = float(np.median(take_rows(tol, mask)))
+        flat = _flat_plane(take_rows(pts, mask), rng)
         if flat is not None and flat[1] <= limit * _FLAT_FRACTION:
             plane_mask = inlier_mask(flat[0], pts, nrm, params, tol)[0] \
-                if "plane" in params.shape_list and _fits_as_well(flat[0], model, pts[mask], nrm[mask], params, rng,
-                                                                  None if sigma is None else sigma[alive][mask]) \
+                if "plane" in params.shape_list and _fits_as_well(
+                    flat[0], model, take_rows(pts, mask), take_rows(nrm, mask), params, rng,
+                    None if sigma is None else take_rows(take_rows(sigma, alive), mask)) \
                 else None
             if plane_mask is not None and plane_mask.sum() >= params.min_inliers:
                 return flat[0], plane_mask
             if flat[1] <= limit * _SLAB_FRACTION:
                 return None, mask  # on one plane within the noise, yet refused by it: a slab
-        if not _shows_its_shape(model, pts[mask], tol[mask]):
+        if not _shows_its_shape(model, take_rows(pts, mask), take_rows(tol, mask)):
             return None, mask  # it bends less than the noise over the points: any radius would do
     return model, mask
 
@@ -505,12 +509,13 @@ def _plane_under(model: Model, mask: np.ndarray, searches: dict[str, ShapeSearch
     as its radius lies mostly within a plane's distance too, but is the pole.
     """
     if model.shape == "plane" or "plane" not in searches or \
-            float(model.scalar("radius")) < _SHARE_RADIUS * float(np.median(tolerance[mask])):
+            float(model.scalar("radius")) < _SHARE_RADIUS * float(np.median(take_rows(tolerance, mask))):
         return None
     pool = searches["plane"].pool
     best, held = None, 0
     if pool is not None and len(pool.valid):
-        counts = inlier_mask(pool, points[mask], normals[mask], params, tolerance[mask]).sum(axis=1)
+        counts = inlier_mask(pool, take_rows(points, mask), take_rows(normals, mask), params,
+                             take_rows(tolerance, mask)).sum(axis=1)
         best, held = pool.take(int(np.argmax(counts))), int(counts.max())
     inside = _plane_inside(mask, points, normals, tolerance, params)
     if inside is not None and inside[1] > held:
@@ -530,13 +535,14 @@ def _plane_inside(mask: np.ndarray, points: np.ndarray, normals: np.ndarray, tol
     normal = normals[seeds] / np.maximum(np.linalg.norm(normals[seeds], axis=1, keepdims=True), 1e-12)
     planes = Model("plane", {"normal": normal, "offset": -np.einsum("ij,ij->i", normal, points[seeds])},
                    np.isfinite(normal).all(axis=1))
-    held = inlier_mask(planes, points[inliers], normals[inliers], params, tolerance[inliers])
+    on_points, on_normals, on_tolerance = take_rows(points, inliers), take_rows(normals, inliers), tolerance[inliers]
+    held = inlier_mask(planes, on_points, on_normals, params, on_tolerance)
     on = inliers[held[int(np.argmax(held.sum(axis=1)))]]
     # on all of them: no random subset
     plane = refit(planes, points[on], normals[on], rng, max_points=len(on)) if len(on) >= 3 else None
     if plane is None:
         return None
-    return plane, int(inlier_mask(plane, points[inliers], normals[inliers], params, tolerance[inliers])[0].sum())
+    return plane, int(inlier_mask(plane, on_points, on_normals, params, on_tolerance)[0].sum())
 
 
 def _capped_or(model: Model, mask: np.ndarray, points: np.ndarray, normals: np.ndarray, tolerance: np.ndarray,
@@ -559,19 +565,20 @@ def _capped_or(model: Model, mask: np.ndarray, points: np.ndarray, normals: np.n
     The disc of the cap stays alive for the rounds that follow: a mug's top is no cylinder.
     """
     if model.shape != "sphere" or "cylinder" not in params.shape_list or \
-            float(model.scalar("radius")) >= _CAPPED_RADIUS * float(np.median(tolerance[mask])):
+            float(model.scalar("radius")) >= _CAPPED_RADIUS * float(np.median(take_rows(tolerance, mask))):
         return model, mask
     inliers = np.flatnonzero(mask)
-    capped = capped_cylinder(points[inliers], tolerance[inliers], np.random.default_rng(_CAPPED_SEED), sensor=sensor)
+    capped = capped_cylinder(take_rows(points, inliers), tolerance[inliers], np.random.default_rng(_CAPPED_SEED),
+                             sensor=sensor)
     if capped is None:
         return model, mask
     # against the sphere fitted to the same points, as the pair is: a round's sphere comes from a sample
     try:
-        sphere = fit_sphere(points[inliers], init=(model.scalar("center"), float(model.scalar("radius"))))
+        sphere = fit_sphere(take_rows(points, inliers), init=(model.scalar("center"), float(model.scalar("radius"))))
     except DegenerateGeometryError:
         return model, mask
-    sphere_distance = residuals_of(curved_model(sphere), points[inliers], np.zeros((len(inliers), 3)))[0][0]
-    if capped.cost > _CAPPED_COST_RATIO * truncated_cost(sphere_distance, tolerance[inliers]):
+    sphere_distance = residuals_of(curved_model(sphere), take_rows(points, inliers), np.zeros((len(inliers), 3)))[0][0]
+    if capped.cost > _CAPPED_COST_RATIO * truncated_cost(sphere_distance, take_rows(tolerance, inliers)):
         return model, mask
     cylinder = curved_model(CylinderFit(capped.point, capped.axis, capped.radius_m, 0.0))
     if not SHAPE_REGISTRY["cylinder"].radius_ok(cylinder, params) or capped.side.mean() < _CAPPED_SIDE_SHARE:
@@ -592,7 +599,7 @@ def _optimised(model: Model, mask: np.ndarray, points: np.ndarray, normals: np.n
     """Local optimisation: refit on the inliers while that explains more of them (a hypothesis
     from a small neighbourhood reaches only part of a noisy surface)."""
     for _ in range(_LOCAL_STEPS):
-        fitted = refit(model, points[mask], normals[mask], rng, max_points=_LOCAL_REFIT_POINTS)
+        fitted = refit(model, take_rows(points, mask), take_rows(normals, mask), rng, max_points=_LOCAL_REFIT_POINTS)
         if fitted is None or not SHAPE_REGISTRY[model.shape].radius_ok(fitted, params):
             break
         refitted_mask = inlier_mask(fitted, points, normals, params, tolerance)[0]
@@ -673,12 +680,12 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
         if len(in_segment) <= params.tau_min:
             continue  # too small to decompose: no round would run
         alive = np.ones(len(in_segment), dtype=bool)
-        own = points[in_segment], normals[in_segment], tol.distance_m[in_segment]
+        own = take_rows(points, in_segment), take_rows(normals, in_segment), take_rows(tol.distance_m, in_segment)
         searches = _searches(*own, params) if params.tau_min < len(in_segment) < params.tau_max else {}
         rounds = 0
         while params.tau_min < alive.sum() < params.tau_max and rounds < params.max_rounds:
             rounds += 1
-            result = _one_round(alive, searches, *own, params, rng, voxel_sigma[in_segment], sensor)
+            result = _one_round(alive, searches, *own, params, rng, take_rows(voxel_sigma, in_segment), sensor)
             if result is None:
                 break
             model, mask = result
@@ -713,7 +720,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
     # with a plane it touches (wba_rules.perception.contact), which are no range noise; those are looked for only
     # in the curved models fitted orthogonally, since the ones fitted along the rays are never corrected
     fitted_to = fitted_members(kept, points, params, tol.distance_m, level,
-                               [not _along_the_rays(params, level[piece.members]) for piece in kept]) \
+                               [not _along_the_rays(params, take_rows(level, piece.members)) for piece in kept]) \
         if ray_sigma is not None else [piece.members for piece in kept]
     final = [replace(piece, model=_final_model(piece.model, piece.members, fit_on, points, normals, sensor,
                                                work.cells, params, rng, ray_sigma, tol.distance_m))
@@ -724,7 +731,7 @@ def extract_primitives(cloud: Cloud, params: ExtractionParams | None = None, *, 
                                            piece.segment, params, tol.sigma_m))
     clock["merge"] = time.perf_counter()
     # Eq. 5 on the working points, seen from the sensor; before the floor shift, which moves them with the rest
-    primitives = [replace(p, grasp_points=grasp_points(p, points[piece.members], sensor))
+    primitives = [replace(p, grasp_points=grasp_points(p, take_rows(points, piece.members), sensor))
                   for p, piece in zip(primitives, final)]
     clock["grasp"] = time.perf_counter()
     if capped:

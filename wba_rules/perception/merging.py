@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from wba_rules._columns import column_max, column_min, minus
+from wba_rules._columns import column_max, column_min, minus, take_rows
 from wba_rules.perception.cells import Cells, link_m
 from wba_rules.perception.clustering import AROUND
 from wba_rules.perception.params import ExtractionParams
@@ -72,7 +72,7 @@ class Piece:
 
 def _limit(tolerance: np.ndarray | None, idx: np.ndarray, params: ExtractionParams) -> float | np.ndarray:
     """The inlier distance of the working points ``idx`` (see :func:`~wba_rules.perception.ransac.inlier_distance`)."""
-    return inlier_distance(params, None if tolerance is None else tolerance[idx])
+    return inlier_distance(params, None if tolerance is None else take_rows(tolerance, idx))
 
 
 def _subset(members: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -91,7 +91,7 @@ def _shares_model(a: Piece, b: Piece, points: np.ndarray, params: ExtractionPara
     """
     small, large = sorted((a, b), key=lambda p: len(p.members))
     idx = _subset(small.members, rng)
-    distance = residuals_of(large.model, points[idx], np.zeros_like(points[idx]))[0][0]
+    distance = residuals_of(large.model, take_rows(points, idx), np.zeros_like(take_rows(points, idx)))[0][0]
     return bool((distance <= 2 * _limit(tolerance, idx, params)).mean() >= _SHARED)
 
 
@@ -103,8 +103,8 @@ def _one_surface(members: list[Piece], points: np.ndarray, normals: np.ndarray, 
     surface's points leave about sigma."""
     largest = max(members, key=lambda p: len(p.members))
     idx = _subset(np.concatenate([p.members for p in members]), rng)
-    model = refit(largest.model, points[idx], normals[idx], rng) or largest.model
-    distance = residuals_of(model, points[idx], np.zeros_like(points[idx]))[0][0]
+    model = refit(largest.model, take_rows(points, idx), take_rows(normals, idx), rng) or largest.model
+    distance = residuals_of(model, take_rows(points, idx), np.zeros_like(take_rows(points, idx)))[0][0]
     limit = np.broadcast_to(_limit(tolerance, idx, params), distance.shape)
     return bool((distance <= 2 * limit).mean() >= _SHARED
                 and np.sqrt(np.mean(distance**2)) <= _GROUP_RMS * np.sqrt(np.mean(limit**2)))
@@ -200,7 +200,8 @@ def _lines_hidden(gap: np.ndarray, sensor: np.ndarray, surface: Model, points: n
         found = nearest >= 0
         ray, nearest = ray[found], nearest[found]
         if len(ray):
-            off_surface = residuals_of(surface, points[nearest], np.zeros_like(points[nearest]))[0][0] \
+            met = take_rows(points, nearest)
+            off_surface = residuals_of(surface, met, np.zeros_like(met))[0][0] \
                 > _limit(tolerance, nearest, params)
             hidden[ray[off_surface]] = True
     beyond = np.arange(params.cluster_eps_m, _BEYOND_M, step)
@@ -216,7 +217,8 @@ def _touch(a: Piece, b: Piece, points: np.ndarray, tree_a: cKDTree, sensor: np.n
            occupancy: _Occupancy | None, params: ExtractionParams, tolerance: np.ndarray | None = None,
            level: np.ndarray | None = None) -> bool:
     # threads cost more than they save on a few hundred queries
-    distance, nearest = tree_a.query(points[b.members], workers=-1 if len(b.members) > _THREADED_QUERIES else 1)
+    distance, nearest = tree_a.query(take_rows(points, b.members),
+                                     workers=-1 if len(b.members) > _THREADED_QUERIES else 1)
     k = int(np.argmin(distance))
     ends = (b.members[k], a.members[nearest[k]])
     eps = params.cluster_eps_m if level is None else float(link_m(params.cluster_eps_m, level[list(ends)]).max())
@@ -317,7 +319,7 @@ def merge_pieces(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, p
         if root(i) == root(j) or not _shares_model(a, b, points, params, rng, tolerance):
             continue
         if i not in trees:
-            trees[i] = cKDTree(points[a.members], balanced_tree=False)
+            trees[i] = cKDTree(take_rows(points, a.members), balanced_tree=False)
         if occupancy is None and sensor is not None:
             # a ray stepping one voxel crosses no wall unseen
             occupancy = _Occupancy(points, 2 * params.voxel_size_m) if cells is None else \
@@ -347,8 +349,8 @@ def _near_others(points: np.ndarray, owner: np.ndarray, queried: np.ndarray, pie
     held = np.flatnonzero(owner >= 0)
     if not len(queried) or not len(held):
         return np.zeros(len(queried), dtype=bool), held
-    origin = points[held].min(axis=0) - reach_m
-    cubes = np.floor((points[held] - origin) / reach_m).astype(np.int64)
+    origin = take_rows(points, held).min(axis=0) - reach_m
+    cubes = np.floor((take_rows(points, held) - origin) / reach_m).astype(np.int64)
     dims = cubes.max(axis=0) + 2
     keys, cube_of = np.unique(grid_keys(cubes, dims), return_inverse=True)
     cube_of = cube_of.reshape(-1)
@@ -357,7 +359,7 @@ def _near_others(points: np.ndarray, owner: np.ndarray, queried: np.ndarray, pie
     highest = np.full(len(keys), -1)
     np.minimum.at(lowest, cube_of, owner[held])
     np.maximum.at(highest, cube_of, owner[held])
-    asked = np.floor((points[queried] - origin) / reach_m).astype(np.int64)
+    asked = np.floor((take_rows(points, queried) - origin) / reach_m).astype(np.int64)
     asked_keys, asked_cube = np.unique(grid_keys(asked, dims), return_inverse=True)
     asked_cube = asked_cube.reshape(-1)
     around = np.full((len(AROUND), len(asked_keys)), -1, dtype=np.int64)  # each asked cube's neighbours, -1: empty
@@ -415,13 +417,13 @@ def absorb_edges(pieces: list[Piece], points: np.ndarray, params: ExtractionPara
     queried = np.concatenate([members[k] for k in movable]) if movable else np.zeros(0, dtype=np.int64)
     # the position in movable of the piece each query is for
     position_of = np.repeat(np.arange(len(movable)), [len(members[k]) for k in movable])
-    reach = link_m(params.cluster_eps_m, None if level is None else level[queried])
+    reach = link_m(params.cluster_eps_m, None if level is None else take_rows(level, queried))
     reach_m = float(np.max(reach, initial=0.0))
     # a point with no other piece's point in the cells around it has none among its neighbours: not asked
     asked, held = _near_others(points, owner, queried, np.array(movable, dtype=np.int64)[position_of], reach_m)
     queried, reach = queried[asked], np.broadcast_to(reach, asked.shape)[asked]
-    tree = cKDTree(points[held], balanced_tree=False)
-    gap, nearest = tree.query(points[queried], k=8, distance_upper_bound=reach_m, workers=-1)
+    tree = cKDTree(take_rows(points, held), balanced_tree=False)
+    gap, nearest = tree.query(take_rows(points, queried), k=8, distance_upper_bound=reach_m, workers=-1)
     gap = np.where(gap <= np.reshape(reach, (-1, 1)), gap, np.inf)
     bounds = np.searchsorted(position_of[asked], np.arange(len(movable) + 1))
     for position, k in enumerate(movable):

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from wba_rules._columns import take_rows
 from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.ransac import Model, Shape, inlier_mask
 from wba_rules.perception.sampling import CellIndex, Draws
@@ -65,8 +66,9 @@ class ShapeSearch:
     def _score(self, model: Model, live: np.ndarray, size: int, rng: np.random.Generator) -> np.ndarray:
         """Inlier counts of ``model``'s hypotheses on ``size`` random live points, scaled to all of them."""
         subset = live[rng.choice(len(live), min(len(live), max(size, 20)), replace=False)]
-        tolerance = None if self.tolerance is None else self.tolerance[subset]
-        counts = inlier_mask(model, self.points[subset], self.normals[subset], self.params, tolerance).sum(axis=1)
+        tolerance = None if self.tolerance is None else take_rows(self.tolerance, subset)
+        points, normals = take_rows(self.points, subset), take_rows(self.normals, subset)
+        counts = inlier_mask(model, points, normals, self.params, tolerance).sum(axis=1)
         return counts * (len(live) / len(subset))
 
     def _best(self, model: Model | None, counts: np.ndarray, keep: int) -> tuple[Model | None, np.ndarray]:
@@ -79,9 +81,9 @@ class ShapeSearch:
         params = self.params
         samples, complete = self.index.samples(alive, count, self.shape.sample_size - 1, rng)
         self.draws.add(count, len(live))
-        sample_normals = self.normals[samples]
+        sample_normals = take_rows(self.normals, samples)
         tolerance = None if self.tolerance is None else self.tolerance[samples[:, 0]]
-        model = self.shape.hypothesize(self.points[samples], sample_normals, params, tolerance)
+        model = self.shape.hypothesize(take_rows(self.points, samples), sample_normals, params, tolerance)
         rows = np.flatnonzero(model.valid & complete & np.isfinite(sample_normals).all(axis=(1, 2)))
         found: Model | None = _rows(model, rows)
         for size, keep in ((params.score_sample_size // 10, max(params.refine_top, count // 5)),
