@@ -172,6 +172,24 @@ def test_clear_and_drop_of_the_whole_store_empty_it(kb_file, capsys, update):
     assert capsys.readouterr().out.strip() == "no"
 
 
+def test_a_drop_run_twice_empties_the_store_twice_and_leaves_its_parse_as_it_was(kb_file, primitives_json):
+    """Parsed updates are shared by text (``check_update``); running DROP ALL must not turn the shared parse into
+    something else (the store runs it as CLEAR DEFAULT), nor may a second DROP ALL find it changed."""
+    from wba_rules.kb import KnowledgeBase
+    from wba_rules.kb.sparql import check_update
+
+    with KnowledgeBase.open(kb_file) as kb:
+        for _ in range(2):
+            route = kb.update_route("DROP ALL")
+            kb.update("DROP ALL")
+            assert not kb.query("ASK { ?s wba:primitiveId ?id }").boolean
+            assert kb.update_route("DROP ALL") == route
+            (operation,) = check_update("DROP ALL").algebra
+            assert operation.name == "Drop" and operation["graphiri"] == "ALL"
+            kb.assert_primitives(primitives_json)
+            assert kb.query("ASK { ?s wba:primitiveId ?id }").boolean
+
+
 def test_a_query_file_that_is_not_utf8(kb_file, tmp_path, capsys):
     bad = tmp_path / "latin1.rq"
     bad.write_bytes("SELECT ?s WHERE { ?s rdfs:label \"caf\xe9\" }".encode("latin-1"))

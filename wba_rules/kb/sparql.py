@@ -78,14 +78,23 @@ def check_query(text: str, source: str = "query"):
         raise _query_error(exc, source) from None
 
 
+@functools.lru_cache(maxsize=256)
+def _prepared_update(text: str):
+    return prepareUpdate(text, initNs=PREFIXES)
+
+
 def check_update(text: str, source: str = "update"):
     """Parse a SPARQL update (prefixes predeclared); QueryError with line and column if malformed.
 
     Beyond rdflib's parser, the grammar's rules on data blocks are enforced: no variables in
     INSERT DATA or DELETE DATA, and no blank nodes in DELETE DATA or a DELETE template.
+
+    Parsed updates are cached by text, as queries are: rdflib took a third of a second to parse
+    one compiled rule, and the tests and a derivation repeated over scenes send the same text
+    again. The prepared update is shared, so it must not be changed by whoever runs it.
     """
     try:
-        prepared = prepareUpdate(text, initNs=PREFIXES)
+        prepared = _prepared_update(text)
     except Exception as exc:
         raise _query_error(exc, source) from None
     for operation in prepared.algebra:

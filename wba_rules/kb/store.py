@@ -23,6 +23,7 @@ import numpy as np
 import owlready2
 import rdflib
 from rdflib import RDF, XSD, URIRef
+from rdflib.plugins.sparql.sparql import Update
 
 from wba_rules.errors import KnowledgeBaseError, QueryError
 from wba_rules.kb.base import ONTOLOGY_FOLDER, FactStore, alignment_file
@@ -557,10 +558,10 @@ class KnowledgeBase(FactStore):
         if all(op.name in ("Modify", "DeleteWhere") for op in prepared.algebra):
             _modify_with_bindings(self._graph, prepared, {})
         else:
-            for op in prepared.algebra:  # CLEAR/DROP of DEFAULT or ALL (others are refused): the one graph
-                if op.name in ("Clear", "Drop"):  # rdflib asks a dataset for ALL and for DROP
-                    op.name, op["graphiri"] = "Clear", "DEFAULT"
-            self._graph.update(prepared)
+            # CLEAR/DROP of DEFAULT or ALL (others are refused) clear the one graph: rdflib asks a dataset for
+            # ALL and for DROP. New operations, since the prepared update is shared (kb.sparql.check_update).
+            operations = [_cleared_default(op) if op.name in ("Clear", "Drop") else op for op in prepared.algebra]
+            self._graph.update(Update(prepared.prologue, operations))
 
     def reason(self, reasoner: str = "hermit"):
         """Consistency check and classification with HermiT or Pellet (see :mod:`wba_rules.kb.reasoning`)."""
@@ -643,6 +644,13 @@ class _DefaultGraphOnly:
 
     def get_context(self, name):
         raise QueryError(f"named graphs (GRAPH {name}) are not supported by the embedded KB")
+
+
+def _cleared_default(operation):
+    """A CLEAR DEFAULT in place of a CLEAR or DROP ``operation`` of DEFAULT or ALL, which is left as it is."""
+    cleared = operation.clone()
+    cleared.name, cleared["graphiri"], cleared.prologue = "Clear", "DEFAULT", operation.prologue
+    return cleared
 
 
 def _modify_with_bindings(graph, prepared, terms: Mapping[str, Any]) -> None:
