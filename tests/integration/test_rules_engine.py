@@ -398,6 +398,29 @@ def test_derive_into_writes_the_documented_facts_of_the_ruleset_and_of_each_hypo
             f"{wba}strategy{strategies[record['rule']]}", "2024-01-01T00:00:00+00:00", record["explanation"])
 
 
+def test_a_derivation_in_the_store_parses_each_rule_once_whatever_the_scene_and_time(monkeypatch):
+    """The scene and the time reach the compiled rules as bound values, so the texts repeat and their parses are
+    reused (``kb.sparql.check_update``): with them written into the text, every derivation parsed every rule."""
+    from wba_rules.kb import sparql
+
+    parsed = []
+    original = sparql.prepareUpdate
+    monkeypatch.setattr(sparql, "prepareUpdate", lambda text, **kw: parsed.append(text) or original(text, **kw))
+    sparql._prepared_update.cache_clear()
+    armar = load_ruleset(RULESETS / "armar3.yaml")
+    documents = random_document(1, 30), random_document(2, 30)
+    with KnowledgeBase.open() as kb:
+        scenes = [str(kb.assert_primitives(d)) for d in documents]
+        derive_in_store(kb, armar, scenes[0], generated_at="2024-01-01T00:00:00+00:00")
+        rules = [text for text in parsed if "INSERT {" in text]
+        assert len(rules) == len(armar.rules)
+        derive_in_store(kb, armar, scenes[1], generated_at="2025-01-01T00:00:00+00:00")
+        assert [text for text in parsed if "INSERT {" in text] == rules
+        times = {str(t) for (t,) in kb.query("SELECT DISTINCT ?t WHERE { ?h wba:derivedWithRuleset ?rs ; "
+                                              "prov:generatedAtTime ?t }").rows}
+    assert times == {"2024-01-01T00:00:00+00:00", "2025-01-01T00:00:00+00:00"}
+
+
 def test_the_compiled_updates_bind_each_variable_once_and_carry_the_time_given(tmp_path):
     # SPARQL 1.1 forbids a BIND to a variable already in scope; lenient stores evaluate such text anyway, strict
     # ones (Jena) refuse it, so the text itself is checked.

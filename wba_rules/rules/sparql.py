@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from rdflib import URIRef
+from rdflib import XSD, Literal, URIRef
 
 from wba_rules.kb.namespace import DATA
 from wba_rules.rules.engine import MEASURE_COLUMNS, condition_terms
@@ -84,12 +84,21 @@ def _condition(c: Condition, k: int) -> tuple[list[str], list[str], list[str]]:
     return [pattern], tests, binds
 
 
-def compile_rule(ruleset: Ruleset, rule: Rule, scene: str | None = None, generated_at: str | None = None) -> str:
-    """The SPARQL Update that derives ``rule``'s hypotheses (on one scene, or all)."""
+def compile_rule(ruleset: Ruleset, rule: Rule, scene: str | None = None, generated_at: str | None = None, *,
+                 bound: bool = False) -> str:
+    """The SPARQL Update that derives ``rule``'s hypotheses (on one scene, or all).
+
+    With ``bound``, the scene (when one is given) and the time are the variables ``?scene`` and
+    ``?generatedAt``, for the caller to bind: the text is then the same for every derivation.
+    """
+    if bound:
+        scene_term, time_term = (None if scene is None else "?scene"), "?generatedAt"
+    else:
+        scene_term, time_term = (None if scene is None else f"<{scene}>"), f'"{generated_at or now()}"^^xsd:dateTime'
     base = ruleset_iri(ruleset)
     patterns = [f"?p a {_SHAPE_CLASS[rule.shape]} ; wba:rms ?rms ."]
-    if scene is not None:
-        patterns.append(f"?p wba:inScene <{scene}> .")
+    if scene_term is not None:
+        patterns.append(f"?p wba:inScene {scene_term} .")
     filters, binds = [], []
     for k, c in enumerate(rule.conditions):
         p, f, b = _condition(c, k)
@@ -103,22 +112,22 @@ def compile_rule(ruleset: Ruleset, rule: Rule, scene: str | None = None, generat
     degrees = _min([f"?d{k}" for k in range(len(rule.conditions))])
     binds += [f"BIND({quality} AS ?q)", f"BIND((({_d(rule.prior)} * {degrees}) * ?q) AS ?conf)",
               f'BIND(IRI(CONCAT("{base}/hypothesis/{rule.name}/", STRAFTER(STR(?p), "{DATA}"))) AS ?h)']
-    generated_at = generated_at or now()
     template = "\n    ".join([
         f"?h a wba:AffordanceHypothesis , <{affordance_class(ruleset, rule.affordance)}> ;",
         "wba:onPrimitive ?p ; prov:wasDerivedFrom ?p ; wba:confidence ?conf ; wba:belief ?conf ;",
         f"wba:hasStatus wba:hypothesized ; wba:derivedByRule <{base}/rule/{rule.name}> ;",
         f"wba:derivedWithRuleset <{base}> ; wba:validatedBy wba:strategy{rule.strategy} ;",
-        f'prov:wasGeneratedBy <{base}/derivation> ; prov:generatedAtTime "{generated_at}"^^xsd:dateTime .'])
+        f"prov:wasGeneratedBy <{base}/derivation> ; prov:generatedAtTime {time_term} ."])
     where = "\n  ".join([*patterns, f"FILTER({' && '.join(filters)})", *binds])
     return f"# {ruleset.name} {ruleset.version}: rule {rule.name}\nINSERT {{\n    {template}\n}}\n" \
            f"WHERE {{\n  {where}\n}}"
 
 
-def compile_ruleset(ruleset: Ruleset, scene: str | None = None, generated_at: str | None = None) -> list[str]:
+def compile_ruleset(ruleset: Ruleset, scene: str | None = None, generated_at: str | None = None, *,
+                    bound: bool = False) -> list[str]:
     """One update per rule (see :func:`compile_rule`)."""
     generated_at = generated_at or now()
-    return [compile_rule(ruleset, rule, scene, generated_at) for rule in ruleset.rules]
+    return [compile_rule(ruleset, rule, scene, generated_at, bound=bound) for rule in ruleset.rules]
 
 
 def derive_in_store(kb, ruleset: Ruleset, scene: str | None = None, *,
@@ -137,8 +146,13 @@ def derive_in_store(kb, ruleset: Ruleset, scene: str | None = None, *,
     kb.replace_derived(ruleset_iri(ruleset), scenes, facts, described)
     from wba_rules.validation.ledger import observed_hypotheses, rederived_beliefs, sync_oacs, write_beliefs
 
-    for text in compile_ruleset(ruleset, scene, generated_at):
-        kb.update(text, source=f"{ruleset.name}: compiled rule")
+    # the scene and the time bound, not written in: one text per rule for every derivation, parsed once
+    # (kb.sparql.check_update keeps parses by text; rdflib took a third of a second for each rule)
+    bindings = {"generatedAt": Literal(generated_at, datatype=XSD.dateTime)}
+    if scene:
+        bindings["scene"] = URIRef(str(scene))
+    for text in compile_ruleset(ruleset, scene or None, bound=True):
+        kb.update(text, bindings, source=f"{ruleset.name}: compiled rule")
     stored = stored_hypotheses(kb, ruleset)
     # observations outlive a re-derivation, as on the NumPy path
     observed = observed_hypotheses(kb)
