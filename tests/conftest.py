@@ -20,6 +20,21 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 
 
+# The longest files first (their tests' total seconds on a 2-core AMD EPYC, 2026-12-17: 173, 131, 115, 82,
+# 82, 80, 65, 60, 58, 54). Under `--dist loadfile` a file runs on one worker, and xdist hands the files out
+# in the order they are collected: tests/realdata, collected late, ran alone for minutes at the end of a run.
+LONGEST_FIRST = ["tests/realdata/test_scans.py", "tests/realdata/test_depth_scans.py",
+                 "tests/integration/test_synthetic_extraction.py", "tests/integration/test_rules_engine.py",
+                 "tests/conformance/test_w3c_sparql.py", "tests/property/test_query_routes.py",
+                 "tests/integration/test_ci_policy.py", "tests/integration/test_clear_path.py",
+                 "tests/integration/test_rules_check.py", "tests/integration/test_readme_walkthrough.py"]
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {REPO / name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(Path(str(item.path)), len(rank)))  # stable: the rest keep their order
+
+
 @pytest.fixture(scope="session")
 def data_dir() -> Path:
     return DATA

@@ -324,7 +324,8 @@ def _is_surface(points: np.ndarray, inliers: np.ndarray, normal: np.ndarray, tre
         return True
     probes = inliers[np.linspace(0, len(inliers) - 1, min(_SURFACE_PROBES, len(inliers))).astype(np.int64)]
     _, near = tree.query(take_rows(points, probes), k=_SURFACE_NEIGHBOURS)
-    patches = take_rows(points, near) - take_rows(points, near).mean(axis=1, keepdims=True)
+    patches = take_rows(points, near)
+    patches = patches - patches.mean(axis=1, keepdims=True)
     local = np.linalg.eigh(np.matmul(patches.transpose(0, 2, 1), patches))[1][:, :, 0]
     cosine = np.abs(local @ normal)
     return bool(np.median(cosine) >= np.cos(np.deg2rad(_SURFACE_DEG)))

@@ -91,7 +91,8 @@ def _shares_model(a: Piece, b: Piece, points: np.ndarray, params: ExtractionPara
     """
     small, large = sorted((a, b), key=lambda p: len(p.members))
     idx = _subset(small.members, rng)
-    distance = residuals_of(large.model, take_rows(points, idx), np.zeros_like(take_rows(points, idx)))[0][0]
+    sample = take_rows(points, idx)
+    distance = residuals_of(large.model, sample, np.zeros_like(sample))[0][0]
     return bool((distance <= 2 * _limit(tolerance, idx, params)).mean() >= _SHARED)
 
 
@@ -103,8 +104,9 @@ def _one_surface(members: list[Piece], points: np.ndarray, normals: np.ndarray, 
     surface's points leave about sigma."""
     largest = max(members, key=lambda p: len(p.members))
     idx = _subset(np.concatenate([p.members for p in members]), rng)
-    model = refit(largest.model, take_rows(points, idx), take_rows(normals, idx), rng) or largest.model
-    distance = residuals_of(model, take_rows(points, idx), np.zeros_like(take_rows(points, idx)))[0][0]
+    sample = take_rows(points, idx)
+    model = refit(largest.model, sample, take_rows(normals, idx), rng) or largest.model
+    distance = residuals_of(model, sample, np.zeros_like(sample))[0][0]
     limit = np.broadcast_to(_limit(tolerance, idx, params), distance.shape)
     return bool((distance <= 2 * limit).mean() >= _SHARED
                 and np.sqrt(np.mean(distance**2)) <= _GROUP_RMS * np.sqrt(np.mean(limit**2)))
