@@ -17,7 +17,7 @@ from typing import Iterator
 
 import numpy as np
 
-from wba_rules._columns import minus, row_norms
+from wba_rules._columns import minus, row_norms, take_rows
 from wba_rules.errors import CloudError
 
 __all__ = ["read_point_cloud", "estimate_normals"]
@@ -109,7 +109,7 @@ def estimate_normals(points: np.ndarray, radius_m: float, max_nn: int, sensor_m:
         near = np.flatnonzero((ranges >= ranges[at].min() - reach) & (ranges <= ranges[at].max() + reach))
         position = np.empty(len(points), dtype=np.int64)
         position[near] = np.arange(len(near))
-        return estimate_normals(points[near], radius_m, max_nn, sensor_m)[position[at]]
+        return take_rows(estimate_normals(take_rows(points, near), radius_m, max_nn, sensor_m), position[at])
     o3d = _o3d()
     # The tensor API's hybrid search gives the same normals as the legacy PointCloud's
     # (to 1e-15 in |cos|, degenerate cases included) in less than half the time from about

@@ -53,7 +53,7 @@ from itertools import chain
 
 import numpy as np
 
-from wba_rules._columns import minus, row_norms
+from wba_rules._columns import minus, row_norms, take_rows
 from wba_rules.input.quantisation import depth_step
 from wba_rules.perception.params import ExtractionParams
 
@@ -205,7 +205,7 @@ class _Thinned:
         if level not in self._trees:
             subset = np.arange(len(self.points)) if level == 0 else np.sort(self.order[:len(self.points) >> 2 * level])
             # unbalanced: half the build time of a balanced tree, the same answers
-            self._trees[level] = cKDTree(self.points[subset], balanced_tree=False), subset
+            self._trees[level] = cKDTree(take_rows(self.points, subset), balanced_tree=False), subset
         return self._trees[level]
 
     def balls(self, queries: np.ndarray, radius_m: np.ndarray,
@@ -292,7 +292,7 @@ def estimate_noise(points: np.ndarray, sensor: np.ndarray, rng: np.random.Genera
     if measured.sum() < _RANGE_BANDS:
         return NoiseModel(0.0, 0.0, "auto")
     spread, queries, normal = spread[measured], queries[measured], normal[measured]
-    rays = points[queries] - sensor
+    rays = take_rows(points, queries) - sensor
     ranges = np.linalg.norm(rays, axis=1)
     facing = np.abs(np.einsum("ij,ij->i", normal, rays)) / np.maximum(ranges, 1e-12)
     edges = np.quantile(ranges, np.linspace(0.0, 1.0, _RANGE_BANDS + 1))

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from wba_rules import _open3d
-from wba_rules._columns import minus, row_norms
+from wba_rules._columns import minus, row_norms, take_rows
 from wba_rules.errors import OutputError
 from wba_rules.files import STDOUT, check_writable, write_bytes_safely
 from wba_rules.input.cloud import Cloud
@@ -125,11 +125,11 @@ def estimate_normals(points: np.ndarray, tol: Tolerances, params: ExtractionPara
             continue
         # the step's points lie in a shell of ranges; its neighbours within the radius of it
         near = np.flatnonzero((ranges >= ranges[at].min() - radius) & (ranges <= ranges[at].max() + radius))
-        coarse = voxelize(points[near], radius / _COARSE_VOXELS_PER_RADIUS)
+        coarse = voxelize(take_rows(points, near), radius / _COARSE_VOXELS_PER_RADIUS)
         fitted = _open3d.estimate_normals(coarse.centers, radius, _COARSE_MAX_NN, sensor)
         position = np.empty(len(points), dtype=np.int64)
         position[near] = np.arange(len(near))
-        normals[at] = fitted[coarse.point_voxel[position[at]]]
+        normals[at] = take_rows(fitted, coarse.point_voxel[position[at]])
     return normals
 
 
@@ -204,7 +204,7 @@ def _pool_small_parts(points: np.ndarray, labels: np.ndarray, params: Extraction
     if not small.any():
         return labels
     pooled = labels.copy()
-    clusters = euclidean_clusters(points[small], params.segment_eps_m, None if level is None else level[small])
+    clusters = euclidean_clusters(take_rows(points, small), params.segment_eps_m, None if level is None else level[small])
     pooled[small] = np.where(clusters >= 0, clusters + int(labels.max()) + 1, -1)
     return _by_size(pooled)
 
