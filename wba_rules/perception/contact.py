@@ -24,7 +24,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from wba_rules._columns import take_rows
+from wba_rules._columns import column_max, column_min, take_rows
 from wba_rules.perception.cells import link_m
 from wba_rules.perception.merging import Piece
 from wba_rules.perception.params import ExtractionParams
@@ -51,14 +51,14 @@ def fitted_members(pieces: list[Piece], points: np.ndarray, params: ExtractionPa
     plane_points = np.concatenate([pieces[k].members for k in planes])
     plane_of = np.concatenate([np.full(len(pieces[k].members), k) for k in planes])
     # only the plane points within a link of the curved pieces' bounding box can touch them
-    near = points[np.concatenate([pieces[k].members for k in curved])]
+    near = take_rows(points, np.concatenate([pieces[k].members for k in curved]))
     margin = float(np.max(link_m(params.cluster_eps_m, None if level is None else level)))
-    inside = np.all((take_rows(points, plane_points) >= near.min(axis=0) - margin) &
-                    (take_rows(points, plane_points) <= near.max(axis=0) + margin), axis=1)
+    on_planes = take_rows(points, plane_points)
+    inside = np.all((on_planes >= column_min(near) - margin) & (on_planes <= column_max(near) + margin), axis=1)
     plane_points, plane_of = plane_points[inside], plane_of[inside]
     if not len(plane_points):
         return result
-    tree = cKDTree(take_rows(points, plane_points), balanced_tree=False)
+    tree = cKDTree(take_rows(on_planes, inside), balanced_tree=False)
     for k in curved:
         members = pieces[k].members
         shared = _shared(members, points, tree, plane_of, pieces, params, tolerance, level)

@@ -351,9 +351,10 @@ def _near_others(points: np.ndarray, owner: np.ndarray, queried: np.ndarray, pie
     held = np.flatnonzero(owner >= 0)
     if not len(queried) or not len(held):
         return np.zeros(len(queried), dtype=bool), held
-    origin = take_rows(points, held).min(axis=0) - reach_m
-    cubes = np.floor((take_rows(points, held) - origin) / reach_m).astype(np.int64)
-    dims = cubes.max(axis=0) + 2
+    held_points = take_rows(points, held)
+    origin = column_min(held_points) - reach_m
+    cubes = np.floor(minus(held_points, origin) / reach_m).astype(np.int64)
+    dims = column_max(cubes) + 2
     keys, cube_of = np.unique(grid_keys(cubes, dims), return_inverse=True)
     cube_of = cube_of.reshape(-1)
     # each cube's lowest and highest owner: one owner when they agree
@@ -361,7 +362,7 @@ def _near_others(points: np.ndarray, owner: np.ndarray, queried: np.ndarray, pie
     highest = np.full(len(keys), -1)
     np.minimum.at(lowest, cube_of, owner[held])
     np.maximum.at(highest, cube_of, owner[held])
-    asked = np.floor((take_rows(points, queried) - origin) / reach_m).astype(np.int64)
+    asked = np.floor(minus(take_rows(points, queried), origin) / reach_m).astype(np.int64)
     asked_keys, asked_cube = np.unique(grid_keys(asked, dims), return_inverse=True)
     asked_cube = asked_cube.reshape(-1)
     around = np.full((len(AROUND), len(asked_keys)), -1, dtype=np.int64)  # each asked cube's neighbours, -1: empty
