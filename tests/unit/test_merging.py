@@ -116,17 +116,25 @@ def test_in_a_room_each_wall_and_the_floor_is_one_primitive_though_the_pole_shad
         assert np.isin(points, holders[0].inlier_indices).mean() > 0.95, name
 
 
-def test_the_occupancy_finds_a_point_in_each_occupied_cell_and_none_elsewhere(rng):
+@pytest.mark.parametrize("bitset_cells", [2**28, 0], ids=["bitset", "coarse grid"])
+def test_the_occupancy_finds_a_point_in_each_occupied_cell_and_none_elsewhere(rng, monkeypatch, bitset_cells):
+    # against a set of the occupied cells, with the grid held as a bitset and, too large for one, as coarse cells
+    from wba_rules.perception import merging
     from wba_rules.perception.merging import _Occupancy
 
+    monkeypatch.setattr(merging, "_MAX_BITSET_CELLS", bitset_cells)
     points = rng.uniform(-1.0, 2.0, (3000, 3)) * [1.0, 1.0, 0.1]
     occupancy = _Occupancy(points, 0.01)
+    assert (occupancy.bits is None) == (bitset_cells == 0)
     cell = lambda q: tuple(np.floor((q - occupancy.origin) / occupancy.cell).astype(np.int64))  # noqa: E731
     occupied = {cell(p) for p in points}
     queries = np.vstack([points + rng.uniform(-0.004, 0.004, points.shape), rng.uniform(-1.5, 2.5, (3000, 3))])
     found = occupancy.lookup(queries)
+    expected = np.array([cell(q) in occupied for q in queries])
+    assert expected.any() and not expected.all()
+    assert np.array_equal(found >= 0, expected)
+    assert np.array_equal(occupancy.occupied(queries), expected)
     for q, k in zip(queries, found):
-        assert (k >= 0) == (cell(q) in occupied)
         if k >= 0:
             assert cell(points[k]) == cell(q)
 

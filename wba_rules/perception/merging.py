@@ -59,6 +59,9 @@ _THREADED_QUERIES = 20_000
 # The occupancy's coarse grid: cells this many fine cells wide (doubled until it has at most _MAX_COARSE_CELLS).
 _COARSE_FACTOR = 8
 _MAX_COARSE_CELLS = 2**24
+# A grid of at most this many cells is also held as one bit per cell (32 MiB): it answers whether a cell is
+# occupied, and sends only the occupied ones to the hash.
+_MAX_BITSET_CELLS = 2**28
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,9 +118,11 @@ def _one_surface(members: list[Piece], points: np.ndarray, normals: np.ndarray, 
 class _Occupancy:
     """Which cells of a grid hold a point of the working cloud: a sorted hash, looked up in bulk.
 
-    Lines of sight cross mostly empty space; a dense boolean grid of coarse cells (bounded in
-    size) answers those lookups by indexing, and only the samples in occupied coarse cells
-    are looked up in the hash. The answers are the same.
+    Lines of sight cross mostly empty space. A grid of up to ``_MAX_BITSET_CELLS`` cells (a room at
+    2 cm) is also held as a bitset, one bit per cell, which answers :meth:`occupied` by indexing and
+    sends :meth:`lookup` only the samples in occupied cells; a larger one has a dense boolean grid
+    of coarse cells, and only the samples in occupied coarse cells are looked up in the hash. The
+    answers are the same.
     """
 
     def __init__(self, points: np.ndarray, cell_m: float, index: np.ndarray | None = None) -> None:
@@ -134,6 +139,8 @@ class _Occupancy:
             self.factor *= 2
         self.coarse = np.zeros(tuple(-(-self.dims // self.factor)), dtype=bool)
         self.coarse[tuple((cells // self.factor).T)] = True
+        self.bits = _bitset(self.keys, int(np.prod(self.dims.astype(np.float64)))) \
+            if np.prod(self.dims.astype(np.float64)) <= _MAX_BITSET_CELLS else None
 
     def _cells(self, q: np.ndarray) -> np.ndarray:
         return np.floor(minus(q, self.origin) / self.cell).astype(np.int64)
@@ -141,20 +148,45 @@ class _Occupancy:
     def _keys(self, cells: np.ndarray) -> np.ndarray:
         return grid_keys(cells, self.dims)
 
+    def _near(self, cells: np.ndarray) -> np.ndarray:
+        """The rows of ``cells`` in the grid and in an occupied cell (the bitset's), or in an occupied coarse cell."""
+        inside = np.ones(len(cells), dtype=bool)
+        for k in range(3):  # by columns: a test per row of three was most of a lookup's time
+            inside &= (cells[:, k] >= 0) & (cells[:, k] < self.dims[k])
+        near = np.flatnonzero(inside)
+        if self.bits is not None:
+            keys = self._keys(take_rows(cells, near))
+            return near[(self.bits[keys >> 3] >> (keys & 7)) & 1 == 1]
+        # the coarse cell by its flat index: the same cell, faster than a tuple of arrays
+        return near[self.coarse.ravel()[grid_keys(cells[near] // self.factor, self.coarse.shape)]]
+
     def lookup(self, q: np.ndarray) -> np.ndarray:
         """The index of a point in the cell of each of ``q``, or -1."""
         cells = self._cells(q)
-        inside = np.ones(len(q), dtype=bool)
-        for k in range(3):  # by columns: a test per row of three was most of a lookup's time
-            inside &= (cells[:, k] >= 0) & (cells[:, k] < self.dims[k])
         result = np.full(len(q), -1, dtype=np.int64)
-        near = np.flatnonzero(inside)
-        # the coarse cell by its flat index: the same cell, faster than a tuple of arrays
-        near = near[self.coarse.ravel()[grid_keys(cells[near] // self.factor, self.coarse.shape)]]
+        near = self._near(cells)
         keys = self._keys(cells[near])
         at = np.clip(np.searchsorted(self.keys, keys), 0, len(self.keys) - 1)
         result[near] = np.where(self.keys[at] == keys, self.index[self.order[at]], -1)
         return result
+
+    def occupied(self, q: np.ndarray) -> np.ndarray:
+        """Whether the cell of each of ``q`` holds a point: ``lookup(q) >= 0``, without the hash when the bitset
+        holds the grid."""
+        if self.bits is None:
+            return self.lookup(q) >= 0
+        result = np.zeros(len(q), dtype=bool)
+        result[self._near(self._cells(q))] = True
+        return result
+
+
+def _bitset(keys: np.ndarray, cells: int) -> np.ndarray:
+    """One bit per cell of a grid of ``cells``, set for the sorted ``keys`` (bit k % 8 of byte k // 8)."""
+    bits = np.zeros((cells + 7) // 8, dtype=np.uint8)
+    byte = keys >> 3
+    starts = np.flatnonzero(np.r_[True, byte[1:] != byte[:-1]]) if len(keys) else np.zeros(0, dtype=np.int64)
+    bits[byte[starts]] = np.bitwise_or.reduceat((1 << (keys & 7)).astype(np.uint8), starts) if len(keys) else 0
+    return bits
 
 
 def _hidden(start: np.ndarray, stop: np.ndarray, sensor: np.ndarray, surface: Model, points: np.ndarray,
@@ -186,15 +218,27 @@ def _hidden(start: np.ndarray, stop: np.ndarray, sensor: np.ndarray, surface: Mo
 
 def _lines_hidden(gap: np.ndarray, sensor: np.ndarray, surface: Model, points: np.ndarray, occupancy: _Occupancy,
                   params: ExtractionParams, tolerance: np.ndarray | None = None) -> np.ndarray:
-    """For each point of ``gap``, whether its line of sight is hidden (see :func:`_hidden`)."""
+    """For each point of ``gap``, whether its line of sight is hidden (see :func:`_hidden`).
+
+    A line of sight that meets nothing behind the gap is hidden whatever lies in front of it: the
+    lines are followed beyond the gap first, and marched from the sensor only where they meet
+    something there.
+    """
     step = params.voxel_size_m
     ranges = np.linalg.norm(gap - sensor, axis=1)
-    hidden = np.zeros(len(gap), dtype=bool)
-    # every line of sight at once: ray k has the samples of s below its own range
-    s = np.arange(step, float(ranges.max()) - params.cluster_eps_m, step)
     directions = (gap - sensor) / ranges[:, None]
-    if len(s):
-        ray, depth = np.nonzero(s[None, :] < (ranges - params.cluster_eps_m)[:, None])
+    beyond = np.arange(params.cluster_eps_m, _BEYOND_M, step)
+    beyond_points = np.empty((len(gap), len(beyond), 3))
+    for k in range(3):  # gap[:, None] + beyond[None, :, None] * directions[:, None], by columns
+        np.add(gap[:, None, k], beyond[None, :] * directions[:, None, k], out=beyond_points[:, :, k])
+    seen_through = occupancy.occupied(beyond_points.reshape(-1, 3)).reshape(len(gap), len(beyond)).any(axis=1)
+    hidden = ~seen_through
+    rays = np.flatnonzero(seen_through)
+    # every line of sight left at once: ray k has the samples of s below its own range
+    s = np.arange(step, float(ranges.max()) - params.cluster_eps_m, step)
+    if len(rays) and len(s):
+        ray, depth = np.nonzero(s[None, :] < (ranges[rays] - params.cluster_eps_m)[:, None])
+        ray = rays[ray]
         marched = np.empty((len(ray), 3))
         for k in range(3):  # sensor + s[depth, None] * directions[ray], by columns
             np.add(sensor[k], s[depth] * directions[ray, k], out=marched[:, k])
@@ -206,13 +250,7 @@ def _lines_hidden(gap: np.ndarray, sensor: np.ndarray, surface: Model, points: n
             off_surface = residuals_of(surface, met, np.zeros_like(met))[0][0] \
                 > _limit(tolerance, nearest, params)
             hidden[ray[off_surface]] = True
-    beyond = np.arange(params.cluster_eps_m, _BEYOND_M, step)
-    beyond_points = np.empty((len(gap), len(beyond), 3))
-    for k in range(3):  # gap[:, None] + beyond[None, :, None] * directions[:, None], by columns
-        np.add(gap[:, None, k], beyond[None, :] * directions[:, None, k], out=beyond_points[:, :, k])
-    behind = occupancy.lookup(beyond_points.reshape(-1, 3))
-    seen_through = (behind.reshape(len(gap), len(beyond)) >= 0).any(axis=1)
-    return hidden | ~seen_through
+    return hidden
 
 
 def _touch(a: Piece, b: Piece, points: np.ndarray, tree_a: cKDTree, sensor: np.ndarray | None,
