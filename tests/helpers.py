@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import functools
 import importlib.util
 import sys
 from pathlib import Path
@@ -56,7 +58,17 @@ def plane_points(rng: np.random.Generator, n: int = 2000, noise: float = 0.001) 
 
 
 def synthetic_document(seed: int, spacing_m: float = 0.01):
-    """The primitives document of a synthetic scene (world frame given), for KB tests."""
+    """The primitives document of a synthetic scene (world frame given), for KB tests.
+
+    Extracted once per test process for each scene: the extraction is seeded, and the KB, rules and
+    validation tests take its document as data (a hundred of them, through :func:`random_document` too).
+    Each call gets its own copy, so a test that changes one changes no other test's.
+    """
+    return copy.deepcopy(_synthetic_document(int(seed), float(spacing_m)))
+
+
+@functools.lru_cache(maxsize=None)
+def _synthetic_document(seed: int, spacing_m: float):
     from wba_rules import extract_primitives
     from wba_rules.input import cloud_from_array, world_frame
     from wba_rules.perception.records import PrimitivesDocument
