@@ -11,9 +11,34 @@ from wba_rules.errors import (CloudError, CloudNotFoundError, DegenerateGeometry
                               PlausibilityWarning,
                               QueryError, QuerySyntaxError, RulesetError, SearchCapWarning, UnitsWarning,
                               UnsupportedQueryError, WbaError, WbaWarning)
-from wba_rules.input import Cloud, WorldFrame, load_cloud, load_pose, world_frame
-from wba_rules.perception import Extraction, ExtractionParams, Primitive, extract_primitives
-from wba_rules.perception.records import read_primitives, write_primitives
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from wba_rules.input import Cloud, WorldFrame, load_cloud, load_pose, world_frame
+    from wba_rules.perception import Extraction, ExtractionParams, Primitive, extract_primitives
+    from wba_rules.perception.records import read_primitives, write_primitives
+
+# The rest of the API is imported when first used: `import wba_rules` alone (the pytest plugin every pytest run of
+# an environment with wba-rules installed loads, a script that wants the errors) does not pay for the extraction
+# and Open3D (PEP 562).
+_LAZY = {**dict.fromkeys(["Cloud", "WorldFrame", "load_cloud", "load_pose", "world_frame"], "wba_rules.input"),
+         **dict.fromkeys(["Extraction", "ExtractionParams", "Primitive", "extract_primitives"], "wba_rules.perception"),
+         **dict.fromkeys(["read_primitives", "write_primitives"], "wba_rules.perception.records")}
+
+
+def __getattr__(name: str):
+    if name not in _LAZY:
+        raise AttributeError(f"module 'wba_rules' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(_LAZY[name]), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})
+
 
 __version__ = "0.1.0"
 

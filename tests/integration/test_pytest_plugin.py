@@ -57,3 +57,20 @@ def test_the_fixture_loads_the_marked_ruleset_relative_to_the_test_file(pytester
         "    assert ruleset.name == 'quadruped-arm' and 'Support' in affordances_of(ruleset, table)\n")
     result = pytester.runpytest("-p", "no:cacheprovider", "--wba-examples", "10", "-k", "floor or dead")
     result.assert_outcomes(passed=2, deselected=9)  # the author's property (with Hypothesis), and no-dead-rule
+
+
+def test_loading_the_plugin_imports_none_of_the_library_s_heavy_parts():
+    # every pytest run of an environment with wba-rules installed loads the plugin: it took 1.8 s there (the rules,
+    # the KB, the extraction, Hypothesis) before a run that checks no ruleset had any use for them
+    import subprocess
+    import sys
+
+    heavy = ["wba_rules.rules", "wba_rules.kb", "wba_rules.perception", "wba_rules.input", "hypothesis", "open3d",
+             "owlready2", "rdflib", "scipy"]
+    probe = f"import sys, wba_rules.pytest_plugin; print([m for m in {heavy!r} if m in sys.modules])"
+    loaded = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout.strip()
+    assert loaded == "[]"
+    # and the public names are there when asked for
+    probe = "from wba_rules import extract_primitives, load_cloud; print(extract_primitives.__module__)"
+    assert subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          check=True).stdout.strip() == "wba_rules.perception.extraction"

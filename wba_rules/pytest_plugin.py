@@ -1,4 +1,5 @@
-"""A pytest plugin for ruleset authors (registered as ``wba_rules`` through the ``pytest11`` entry point).
+"""A pytest plugin for ruleset authors (registered as ``wba_rules`` through the ``pytest11`` entry point; it imports
+the rules and their checks only in a run that checks a ruleset).
 
 It gives:
 
@@ -19,11 +20,15 @@ property that cannot be checked here (SWRL without Java 25) is skipped with the 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pytest
 
-from wba_rules.rules.checks import PROPERTIES, PropertyResult, check_ruleset
+if TYPE_CHECKING:
+    from wba_rules.rules.checks import PropertyResult
 
+# wba_rules.rules.checks (Hypothesis, the rules engine, the extraction: 1.8 s) is imported only by a run that checks
+# a ruleset: every pytest run of an environment with wba-rules installed loads this plugin.
 MARKER = "wba_ruleset"
 
 
@@ -82,6 +87,8 @@ class PropertyItem(pytest.Item):
         self.prop, self.scenarios, self.examples, self.seed = prop, scenarios, examples, seed
 
     def runtest(self) -> None:
+        from wba_rules.rules.checks import check_ruleset
+
         report = check_ruleset(self.path, examples=self.examples, seed=self.seed,
                                properties=() if self.prop == "scenarios" else (self.prop,),
                                scenarios=self.scenarios if self.prop == "scenarios" else None)
@@ -131,6 +138,10 @@ def pytest_collection_modifyitems(session, config, items) -> None:
             path = _marked_path(item, marker.args[0]).resolve()
             scenarios = _marked_path(item, marker.kwargs.get("scenarios"))
             targets[(path, scenarios.resolve() if scenarios else None)] = None
+    if not targets:
+        return
+    from wba_rules.rules.checks import PROPERTIES
+
     examples, seed = _examples(config), config.getoption("wba_seed")
     for path, scenarios in targets:
         parent = RulesetChecks.from_parent(session, path=path)
