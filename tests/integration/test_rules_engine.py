@@ -538,14 +538,16 @@ def test_pellet_reports_an_inconsistent_kb_as_inconsistent(kb):
 
 
 def test_the_testing_strategies_draw_one_primitive_as_the_kb_gives_it(kb):
-    from hypothesis import find
+    from hypothesis import Phase, find
     from hypothesis.errors import NoSuchExample
 
     from wba_rules.rules.testing import cylinders, planes, primitives, spheres
 
+    # the first example found: shrinking it to the simplest took most of this test's 10 s
+    first = settings(phases=(Phase.generate,), database=None)
     stored = kb.primitives()  # the columns, dtypes and NaNs of FactStore.primitives, row by row
     for strategy, kind in ((planes(), "plane"), (cylinders(), "cylinder"), (spheres(), "sphere")):
-        table = find(strategy, lambda t: True)
+        table = find(strategy, lambda t: True, settings=first)
         row = list(stored["type"]).index(kind)
         assert set(table) == set(stored)
         for key, column in table.items():
@@ -556,7 +558,7 @@ def test_the_testing_strategies_draw_one_primitive_as_the_kb_gives_it(kb):
         assert table["iri"][0] == f"{table['scene'][0]}/{table['id'][0]}"  # a primitive's IRI is under its scene's
         assert str(stored["iri"][row]) == f"{stored['scene'][row]}/{stored['id'][row]}"
     for kind in ("plane", "cylinder", "sphere"):  # primitives(): any one primitive, of any shape
-        assert find(primitives(), lambda t: t["type"][0] == kind)["type"][0] == kind
+        assert find(primitives(), lambda t: t["type"][0] == kind, settings=first)["type"][0] == kind
     with pytest.raises(NoSuchExample):  # an open-ended range still draws finite values only
         find(planes(area=(1.0, math.inf)), lambda t: not np.isfinite(t["area"][0]),
              settings=settings(max_examples=200, database=None))
