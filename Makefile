@@ -15,7 +15,8 @@ MUTATION_STAMP := $(VENV)/.wba-mutation-installed
 demo: $(STAMP)
 	$(VENV)/bin/wba demo dining-room --report wba-demo-report
 
-# On every core, each test file on one worker (its module fixtures built once): 6.5 min against 10 on two cores.
+# On every core, each test file on one worker (its module fixtures built once); docs/guide/development.md gives the
+# suite's size and time.
 test: $(STAMP) browser-deps
 	$(PY) -m pytest -n auto --dist loadfile
 

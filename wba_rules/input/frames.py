@@ -388,12 +388,12 @@ def _dominant_plane(sample: np.ndarray, left: np.ndarray, tree, rng: np.random.G
     for step in range(_AUTO_REFINE_STEPS):
         if step % _AUTO_NEAR_EVERY == 0:
             # the band moves by millimetres a step: the points near it, found again every few steps, hold it
-            near_plane = points[np.abs(minus(points, origin) @ normal) < _AUTO_NEAR * _AUTO_DISTANCE_M]
+            near_plane = take_rows(points, np.abs(minus(points, origin) @ normal) < _AUTO_NEAR * _AUTO_DISTANCE_M)
         distance = minus(near_plane, origin) @ normal
         near = np.abs(distance) < _AUTO_DISTANCE_M
         if near.sum() < 3:
             break
-        band, distance = near_plane[near], take_rows(distance, near)
+        band, distance = take_rows(near_plane, near), take_rows(distance, near)
         # Tukey's biweight at a few robust spreads of the band's distances: the strips of other surfaces a band
         # cuts (a riser under a tread's front edge) lie across it, not about its middle, and count for little;
         # on quantised depths the band is slabs, not a peak about the plane, and its points count alike
