@@ -44,6 +44,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from wba_rules._columns import take_rows
+
 __all__ = ["CappedCylinder", "capped_cylinder", "truncated_cost"]
 
 # Points of the patch a cap's first plane is fitted to: enough to tilt it less than the noise does
@@ -138,8 +140,9 @@ def capped_cylinder(points: np.ndarray, tolerance: np.ndarray, rng: np.random.Ge
     scored = rng.choice(len(points), _MAX_POINTS, replace=False) if len(points) > _MAX_POINTS else \
         np.arange(len(points))
     # centred, so that the disc's second moments lose nothing to the points' distance from the origin
-    shift = points[scored].mean(axis=0)
-    sample, reach = points[scored] - shift, tolerance[scored]
+    sample = take_rows(points, scored)
+    shift = sample.mean(axis=0)
+    sample, reach = sample - shift, tolerance[scored]
     seeds = rng.choice(len(sample), min(hypotheses, len(sample)), replace=False)
     _, patch = cKDTree(sample).query(sample[seeds], k=_CAP_NEIGHBOURS)
     origin = sample[patch].mean(axis=1)

@@ -532,14 +532,16 @@ def _plane_inside(mask: np.ndarray, points: np.ndarray, normals: np.ndarray, tol
     rng = np.random.default_rng(_INSIDE_SEED)
     inliers = np.flatnonzero(mask)
     seeds = rng.choice(inliers, min(_INSIDE_HYPOTHESES, len(inliers)), replace=False)
-    normal = normals[seeds] / np.maximum(np.linalg.norm(normals[seeds], axis=1, keepdims=True), 1e-12)
-    planes = Model("plane", {"normal": normal, "offset": -np.einsum("ij,ij->i", normal, points[seeds])},
+    normal = take_rows(normals, seeds)
+    normal = normal / np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+    planes = Model("plane", {"normal": normal, "offset": -np.einsum("ij,ij->i", normal, take_rows(points, seeds))},
                    np.isfinite(normal).all(axis=1))
     on_points, on_normals, on_tolerance = take_rows(points, inliers), take_rows(normals, inliers), tolerance[inliers]
     held = inlier_mask(planes, on_points, on_normals, params, on_tolerance)
     on = inliers[held[int(np.argmax(held.sum(axis=1)))]]
     # on all of them: no random subset
-    plane = refit(planes, points[on], normals[on], rng, max_points=len(on)) if len(on) >= 3 else None
+    plane = refit(planes, take_rows(points, on), take_rows(normals, on), rng, max_points=len(on)) if len(on) >= 3 \
+        else None
     if plane is None:
         return None
     return plane, int(inlier_mask(plane, on_points, on_normals, params, on_tolerance)[0].sum())

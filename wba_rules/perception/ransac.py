@@ -14,6 +14,7 @@ from typing import Callable
 
 import numpy as np
 
+from wba_rules._columns import take_rows
 from wba_rules.errors import DegenerateGeometryError
 from wba_rules.perception.fitting import CylinderFit, PlaneFit, SphereFit, fit_cylinder, fit_plane, fit_sphere
 from wba_rules.perception.params import ExtractionParams
@@ -197,7 +198,7 @@ def refit(model: Model, points: np.ndarray, normals: np.ndarray, rng: np.random.
     """Refit on (a random ``max_points`` of) ``points``; None if they are degenerate."""
     if len(points) > max_points:
         keep = rng.choice(len(points), max_points, replace=False)
-        points, normals = points[keep], normals[keep]
+        points, normals = take_rows(points, keep), take_rows(normals, keep)
     try:
         return _refit(model, points, normals)
     except DegenerateGeometryError:
