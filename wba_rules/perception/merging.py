@@ -56,12 +56,12 @@ _MAX_COMPARED = 2000
 _SURFACE_SAMPLES = 64
 _MODELS_AT_ONCE = 32
 _THREADED_QUERIES = 20_000
-# The occupancy's coarse grid: cells this many fine cells wide (doubled until it has at most _MAX_COARSE_CELLS).
+# A grid of at most this many cells is held as one bit per cell (32 MiB): it answers whether a cell is occupied,
+# and sends only the occupied ones to the hash. A larger one has a coarse grid: cells this many fine cells wide
+# (doubled until it has at most _MAX_COARSE_CELLS).
+_MAX_BITSET_CELLS = 2**28
 _COARSE_FACTOR = 8
 _MAX_COARSE_CELLS = 2**24
-# A grid of at most this many cells is also held as one bit per cell (32 MiB): it answers whether a cell is
-# occupied, and sends only the occupied ones to the hash.
-_MAX_BITSET_CELLS = 2**28
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,8 +121,8 @@ class _Occupancy:
     Lines of sight cross mostly empty space. A grid of up to ``_MAX_BITSET_CELLS`` cells (a room at
     2 cm) is also held as a bitset, one bit per cell, which answers :meth:`occupied` by indexing and
     sends :meth:`lookup` only the samples in occupied cells; a larger one has a dense boolean grid
-    of coarse cells, and only the samples in occupied coarse cells are looked up in the hash. The
-    answers are the same.
+    of coarse cells instead, and only the samples in occupied coarse cells are looked up in the
+    hash. The answers are the same.
     """
 
     def __init__(self, points: np.ndarray, cell_m: float, index: np.ndarray | None = None) -> None:
@@ -134,13 +134,14 @@ class _Occupancy:
         keys = self._keys(cells)
         self.order = np.argsort(keys, kind="stable")
         self.keys = keys[self.order]
-        self.factor = _COARSE_FACTOR
-        while np.prod(-(-self.dims // self.factor).astype(np.float64)) > _MAX_COARSE_CELLS:
-            self.factor *= 2
-        self.coarse = np.zeros(tuple(-(-self.dims // self.factor)), dtype=bool)
-        self.coarse[tuple((cells // self.factor).T)] = True
-        self.bits = _bitset(self.keys, int(np.prod(self.dims.astype(np.float64)))) \
-            if np.prod(self.dims.astype(np.float64)) <= _MAX_BITSET_CELLS else None
+        total = float(np.prod(self.dims.astype(np.float64)))
+        self.bits = _bitset(self.keys, int(total)) if total <= _MAX_BITSET_CELLS else None
+        if self.bits is None:
+            self.factor = _COARSE_FACTOR
+            while np.prod(-(-self.dims // self.factor).astype(np.float64)) > _MAX_COARSE_CELLS:
+                self.factor *= 2
+            self.coarse = np.zeros(tuple(-(-self.dims // self.factor)), dtype=bool)
+            self.coarse[tuple((cells // self.factor).T)] = True
 
     def _cells(self, q: np.ndarray) -> np.ndarray:
         return np.floor(minus(q, self.origin) / self.cell).astype(np.int64)
