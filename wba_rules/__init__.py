@@ -6,12 +6,13 @@ frame) -> :mod:`wba_rules.perception` (planes, cylinders, spheres) -> :mod:`wba_
 (observations, beliefs) -> OACs. The command line ``wba`` is a thin layer over these.
 """
 
+from typing import TYPE_CHECKING
+
 from wba_rules.errors import (CloudError, CloudNotFoundError, DegenerateGeometryError, FormatError, FrameError,
                               FrameWarning, KnowledgeBaseError, ObservationError, OutputError, ParameterError,
                               PlausibilityWarning,
                               QueryError, QuerySyntaxError, RulesetError, SearchCapWarning, UnitsWarning,
                               UnsupportedQueryError, WbaError, WbaWarning)
-from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from wba_rules.input import Cloud, WorldFrame, load_cloud, load_pose, world_frame
@@ -27,11 +28,15 @@ _LAZY = {**dict.fromkeys(["Cloud", "WorldFrame", "load_cloud", "load_pose", "wor
 
 
 def __getattr__(name: str):
-    if name not in _LAZY:
-        raise AttributeError(f"module 'wba_rules' has no attribute {name!r}")
     import importlib
+    import importlib.util
 
-    value = getattr(importlib.import_module(_LAZY[name]), name)
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+    elif not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        value = importlib.import_module(f"{__name__}.{name}")  # `wba_rules.perception` without importing it first
+    else:
+        raise AttributeError(f"module 'wba_rules' has no attribute {name!r}")
     globals()[name] = value
     return value
 

@@ -70,7 +70,8 @@ def test_loading_the_plugin_imports_none_of_the_library_s_heavy_parts():
     probe = f"import sys, wba_rules.pytest_plugin; print([m for m in {heavy!r} if m in sys.modules])"
     loaded = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout.strip()
     assert loaded == "[]"
-    # and the public names are there when asked for
-    probe = "from wba_rules import extract_primitives, load_cloud; print(extract_primitives.__module__)"
+    # and the public names and the subpackages are there when asked for; other names are not
+    probe = ("import wba_rules; from wba_rules import extract_primitives, load_cloud; "
+             "print(extract_primitives.__module__, wba_rules.kb.KnowledgeBase.__name__, hasattr(wba_rules, 'nope'))")
     assert subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
-                          check=True).stdout.strip() == "wba_rules.perception.extraction"
+                          check=True).stdout.split() == ["wba_rules.perception.extraction", "KnowledgeBase", "False"]
