@@ -493,7 +493,9 @@ def depth_to_cloud(depth_m: np.ndarray, intrinsics: Intrinsics | str | Path | Se
             raise CloudError(f"expected colours of shape {(height, width, 3)}, got {colors.shape}", source=source)
         scale = 255.0 if colors.dtype.kind in "ui" else 1.0
         with np.errstate(invalid="ignore"):
-            kept_colors = np.clip(np.nan_to_num(colors.reshape(-1, 3)[valid].astype(np.float64) / scale), 0.0, 1.0)
-    return Cloud(points=take_rows(points, valid), colors=kept_colors, source_indices=np.flatnonzero(valid).astype(np.int64),
+            kept_colors = np.clip(np.nan_to_num(take_rows(colors.reshape(-1, 3), valid).astype(np.float64) / scale),
+                                  0.0, 1.0)
+    return Cloud(points=take_rows(points, valid), colors=kept_colors,
+                 source_indices=np.flatnonzero(valid).astype(np.int64),
                  source=source, n_source_points=int(depth.size), width=width, height=height,
                  sensor_origin_m=np.zeros(3), input_units="m")

@@ -205,7 +205,8 @@ class _Thinned:
         if level not in self._trees:
             subset = np.arange(len(self.points)) if level == 0 else np.sort(self.order[:len(self.points) >> 2 * level])
             # unbalanced: half the build time of a balanced tree, the same answers
-            self._trees[level] = cKDTree(take_rows(self.points, subset), balanced_tree=False), subset
+            self._trees[level] = cKDTree(self.points if level == 0 else take_rows(self.points, subset),
+                                         balanced_tree=False), subset
         return self._trees[level]
 
     def balls(self, queries: np.ndarray, radius_m: np.ndarray,

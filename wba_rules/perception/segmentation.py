@@ -204,7 +204,8 @@ def _pool_small_parts(points: np.ndarray, labels: np.ndarray, params: Extraction
     if not small.any():
         return labels
     pooled = labels.copy()
-    clusters = euclidean_clusters(take_rows(points, small), params.segment_eps_m, None if level is None else level[small])
+    clusters = euclidean_clusters(take_rows(points, small), params.segment_eps_m,
+                                  None if level is None else level[small])
     pooled[small] = np.where(clusters >= 0, clusters + int(labels.max()) + 1, -1)
     return _by_size(pooled)
 
