@@ -30,6 +30,20 @@ LONGEST_FIRST = ["tests/realdata/test_scans.py", "tests/realdata/test_depth_scan
                  "tests/integration/test_rules_check.py", "tests/integration/test_readme_walkthrough.py"]
 
 
+# One thread in each xdist worker, as there is one worker per core: otherwise libgomp (Open3D's normals) and
+# OpenBLAS start a thread per core in every worker, and those threads spin waiting for cores the other workers
+# hold. On 2 cores, tests/realdata took 293 s of CPU (154 s) with them and 225 s (132 s) with one thread each
+# (2026-12-17); the primitives are the same to the bit. Set in the controller, before it starts the workers,
+# which inherit its environment; a value the user set is kept.
+ONE_THREAD_PER_WORKER = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+
+
+def pytest_configure(config):
+    if getattr(config.option, "numprocesses", None) and "PYTEST_XDIST_WORKER" not in os.environ:
+        for name in ONE_THREAD_PER_WORKER:
+            os.environ.setdefault(name, "1")
+
+
 def pytest_collection_modifyitems(config, items):
     rank = {REPO / name: k for k, name in enumerate(LONGEST_FIRST)}
     items.sort(key=lambda item: rank.get(Path(str(item.path)), len(rank)))  # stable: the rest keep their order

@@ -1,10 +1,10 @@
 """The report's PNG images, after the seed paper's Fig. 3: the cloud, its segments, the primitives, the affordances.
 
 Each image has two panels: a perspective view from three quarters above the sensor's side of
-the scene, and a top view (x, y in metres). Points are projected here with numpy and drawn as
-a 2-D scatter, nearer points over farther ones, by matplotlib's Agg renderer (no display, no
-GPU, no pyplot state): about 1.4 s an image for :data:`MAX_IMAGE_POINTS` (200,000) points, to
-which larger clouds are thinned evenly. Without a cloud, each
+the scene, and a top view (x, y in metres). Points are projected here with numpy and splatted into
+one image per panel at the panel's own pixels, nearer points over farther ones, a disc each
+(:class:`_Splat`); matplotlib's Agg renderer draws the rest (no display, no GPU, no pyplot
+state). Clouds larger than :data:`MAX_IMAGE_POINTS` (200,000) are thinned evenly. Without a cloud, each
 primitive is drawn as its surface (:func:`~wba_rules.report.scene.primitive_mesh`), shaded
 by how it faces the view.
 
@@ -24,6 +24,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from matplotlib.artist import Artist
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.colors import hsv_to_rgb, to_rgb
@@ -108,13 +109,59 @@ def _limits(ax, uv: np.ndarray, robust: bool) -> None:
     ax.autoscale_view()
 
 
+class _Splat(Artist):
+    """Points as discs of ``radius_px`` pixels in one RGBA image, made when the figure is drawn: then the axes'
+    pixels and limits are final. Where discs overlap, the point listed first (the nearest) is on top.
+
+    A scatter of as many markers took Agg about a second a panel; this is a few hundredths.
+    """
+
+    zorder = 1  # where a scatter's collection would be: over the grid, under labels and grasp points
+
+    def __init__(self, uv: np.ndarray, colors: np.ndarray, radius_px: float) -> None:
+        super().__init__()
+        self._uv, self._rgba = uv, np.round(np.column_stack([colors[:, :3], np.ones(len(uv))]) * 255).astype(np.uint8)
+        span = int(np.floor(radius_px))
+        dr, dc = np.mgrid[-span:span + 1, -span:span + 1]
+        inside = dr**2 + dc**2 <= max(radius_px, 0.0) ** 2
+        self._offsets = np.column_stack([dr[inside], dc[inside]])  # (K, 2) rows and columns of a disc
+
+    def image(self) -> tuple[np.ndarray, int, int]:
+        """(H, W, 4) uint8 RGBA, row 0 at the top, over the axes' pixels; and their left and bottom pixel."""
+        box = self.axes.bbox
+        left, bottom = int(np.floor(box.x0)), int(np.floor(box.y0))
+        width, height = int(np.ceil(box.x1)) - left, int(np.ceil(box.y1)) - bottom
+        xy = self.axes.transData.transform(self._uv) - (left, bottom)
+        finite = np.isfinite(xy).all(axis=1)
+        rows = np.where(finite, height - 1 - np.floor(np.where(finite, xy[:, 1], 0.0)), -1).astype(np.int64)
+        cols = np.where(finite, np.floor(np.where(finite, xy[:, 0], 0.0)), -1).astype(np.int64)
+        r = rows[:, None] + self._offsets[None, :, 0]  # (N, K), nearest point first
+        c = cols[:, None] + self._offsets[None, :, 1]
+        inside = finite[:, None] & (r >= 0) & (r < height) & (c >= 0) & (c < width)
+        pixels, point = (r * width + c)[inside], np.nonzero(inside)[0]
+        covered, first = np.unique(pixels, return_index=True)  # each pixel's nearest point
+        image = np.zeros((height * width, 4), dtype=np.uint8)
+        image[covered] = self._rgba[point[first]]
+        return image.reshape(height, width, 4), left, bottom
+
+    def draw(self, renderer) -> None:
+        if not self.get_visible() or not len(self._uv):
+            return
+        image, left, bottom = self.image()
+        gc = renderer.new_gc()
+        gc.set_clip_rectangle(self.axes.bbox)
+        renderer.draw_image(gc, left, bottom, image[::-1])  # Agg takes the bottom row first
+        gc.restore()
+
+
 def _scatter(ax, view: _View, points: np.ndarray, colors: np.ndarray) -> np.ndarray:
-    """Draw points farthest first; returns their image coordinates (for the axis limits)."""
+    """Draw points, nearer over farther; returns their image coordinates (for the axis limits)."""
     uv, depth = view.project(points)
-    order = np.argsort(-depth, kind="stable")
+    order = np.argsort(depth, kind="stable")
     order = order[depth[order] > 0.0] if view.eye is not None else order  # not what is behind the camera
-    size = float(np.clip(60_000 / max(len(points), 1), 0.4, 8.0))
-    ax.scatter(uv[order, 0], uv[order, 1], c=colors[order], s=size, marker="o", linewidths=0)
+    # a marker of this many square points, as a scatter would draw it: its diameter in pixels
+    size_pt2 = float(np.clip(60_000 / max(len(points), 1), 0.4, 8.0))
+    ax.add_artist(_Splat(uv[order], colors[order], np.sqrt(size_pt2) * _DPI / 72.0 / 2.0))
     return uv[order]
 
 
