@@ -28,17 +28,9 @@ _LAZY = {**dict.fromkeys(["Cloud", "WorldFrame", "load_cloud", "load_pose", "wor
 
 
 def __getattr__(name: str):
-    import importlib
-    import importlib.util
+    from wba_rules._lazy import lazy_attribute
 
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-    elif not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
-        value = importlib.import_module(f"{__name__}.{name}")  # `wba_rules.perception` without importing it first
-    else:
-        raise AttributeError(f"module 'wba_rules' has no attribute {name!r}")
-    globals()[name] = value
-    return value
+    return lazy_attribute(globals(), name, _LAZY)  # also `wba_rules.perception` without importing it first
 
 
 def __dir__() -> list[str]:

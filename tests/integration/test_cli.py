@@ -189,6 +189,18 @@ def test_usage_error_is_exit_2():
     assert _run("extract").returncode == 2
 
 
+def test_the_options_are_built_without_the_extraction_the_kb_or_the_registration():
+    # `wba --help` and a usage error took 1.4 s, importing the extraction, the store and the registration (SciPy,
+    # owlready2) for the options' choices; a command imports what it runs
+    heavy = ["wba_rules.perception.extraction", "wba_rules.kb.store", "wba_rules.registration.trajectory",
+             "wba_rules.rules.engine", "open3d", "owlready2", "scipy", "matplotlib"]
+    probe = ("import sys, contextlib, io\nfrom wba_rules.cli.main import main\n"
+             "with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):\n    main(['--help'])\n"
+             f"print([m for m in {heavy!r} if m in sys.modules])")
+    loaded = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert loaded.stdout.strip() == "[]", loaded.stdout
+
+
 # The mug's radius as PCL's own cylinder segmentation finds it (3.96 cm, quoted in issue 10; the data
 # README: 'a cylinder of radius about 4 cm'): a source other than our extraction.
 PCL_MUG_RADIUS_M = 0.0396

@@ -8,13 +8,33 @@ integration or voxel averaging (:mod:`~wba_rules.registration.merge`). Known pos
 reads and writes trajectories and measures them (ATE, RPE).
 """
 
-from wba_rules.registration.merge import MERGE_METHODS, merge_frames
-from wba_rules.registration.pairs import PairResult, PairSettings, register_pair
-from wba_rules.registration.posegraph import GraphSettings, SequencePoses, estimate_poses
-from wba_rules.registration.trajectory import (Trajectory, TrajectoryError, absolute_trajectory_error,
-                                               read_trajectory, relative_pose_error, trajectory_error,
-                                               write_trajectory)
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from wba_rules.registration.merge import MERGE_METHODS, merge_frames
+    from wba_rules.registration.pairs import PairResult, PairSettings, register_pair
+    from wba_rules.registration.posegraph import GraphSettings, SequencePoses, estimate_poses
+    from wba_rules.registration.trajectory import (Trajectory, TrajectoryError, absolute_trajectory_error,
+                                                   read_trajectory, relative_pose_error, trajectory_error,
+                                                   write_trajectory)
+
+# imported when first used (PEP 562): the command line reads MERGE_METHODS to build its options
+_LAZY = {**dict.fromkeys(["MERGE_METHODS", "merge_frames"], "merge"),
+         **dict.fromkeys(["PairResult", "PairSettings", "register_pair"], "pairs"),
+         **dict.fromkeys(["GraphSettings", "SequencePoses", "estimate_poses"], "posegraph"),
+         **dict.fromkeys(["Trajectory", "TrajectoryError", "absolute_trajectory_error", "read_trajectory",
+                          "relative_pose_error", "trajectory_error", "write_trajectory"], "trajectory")}
 
 __all__ = ["MERGE_METHODS", "merge_frames", "PairResult", "PairSettings", "register_pair", "GraphSettings",
            "SequencePoses", "estimate_poses", "Trajectory", "TrajectoryError", "absolute_trajectory_error",
            "read_trajectory", "relative_pose_error", "trajectory_error", "write_trajectory"]
+
+
+def __getattr__(name: str):
+    from wba_rules._lazy import lazy_attribute
+
+    return lazy_attribute(globals(), name, _LAZY)
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})
