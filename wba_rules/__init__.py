@@ -8,6 +8,7 @@ frame) -> :mod:`wba_rules.perception` (planes, cylinders, spheres) -> :mod:`wba_
 
 from typing import TYPE_CHECKING
 
+from wba_rules._lazy import lazy_module
 from wba_rules.errors import (CloudError, CloudNotFoundError, DegenerateGeometryError, FormatError, FrameError,
                               FrameWarning, KnowledgeBaseError, ObservationError, OutputError, ParameterError,
                               PlausibilityWarning,
@@ -27,14 +28,8 @@ _LAZY = {**dict.fromkeys(["Cloud", "WorldFrame", "load_cloud", "load_pose", "wor
          **dict.fromkeys(["read_primitives", "write_primitives"], "wba_rules.perception.records")}
 
 
-def __getattr__(name: str):
-    from wba_rules._lazy import lazy_attribute
-
-    return lazy_attribute(globals(), name, _LAZY)  # also `wba_rules.perception` without importing it first
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_LAZY})
+# also the subpackages: `wba_rules.perception` without importing it first
+__getattr__, __dir__ = lazy_module(globals(), _LAZY)
 
 
 __version__ = "0.1.0"

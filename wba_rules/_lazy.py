@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
-from typing import Any
+from typing import Any, Callable
 
 
 def lazy_attribute(namespace: dict[str, Any], name: str, lazy: dict[str, str]) -> Any:
@@ -22,3 +22,17 @@ def lazy_attribute(namespace: dict[str, Any], name: str, lazy: dict[str, str]) -
         raise AttributeError(f"module {package!r} has no attribute {name!r}")
     namespace[name] = value
     return value
+
+
+def lazy_module(namespace: dict[str, Any],
+                lazy: dict[str, str]) -> tuple[Callable[[str], Any], Callable[[], list[str]]]:
+    """The package's ``__getattr__`` (see :func:`lazy_attribute`) and ``__dir__`` (its globals and the lazy names):
+    ``__getattr__, __dir__ = lazy_module(globals(), _LAZY)``."""
+
+    def __getattr__(name: str) -> Any:
+        return lazy_attribute(namespace, name, lazy)
+
+    def __dir__() -> list[str]:
+        return sorted({*namespace, *lazy})
+
+    return __getattr__, __dir__

@@ -6,6 +6,8 @@ command line reads to build its options, then does not import the store, owlread
 
 from typing import TYPE_CHECKING
 
+from wba_rules._lazy import lazy_module
+
 if TYPE_CHECKING:
     from wba_rules.kb.namespace import DATA, ONTOLOGY_IRI, ONTOLOGY_VERSION, ONTOLOGY_VERSION_IRI, PREFIXES, WBA
     from wba_rules.kb.sparql import QueryResult
@@ -18,12 +20,4 @@ _LAZY = {**dict.fromkeys(["DATA", "ONTOLOGY_IRI", "ONTOLOGY_VERSION", "ONTOLOGY_
 __all__ = ["KnowledgeBase", "QueryResult", "WBA", "DATA", "PREFIXES", "ONTOLOGY_IRI", "ONTOLOGY_VERSION",
            "ONTOLOGY_VERSION_IRI", "KB_FORMAT_VERSION", "EXPORT_FORMATS"]
 
-
-def __getattr__(name: str):
-    from wba_rules._lazy import lazy_attribute
-
-    return lazy_attribute(globals(), name, _LAZY)
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_LAZY})
+__getattr__, __dir__ = lazy_module(globals(), _LAZY)

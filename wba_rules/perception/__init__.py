@@ -6,6 +6,8 @@ command line reads to build its options, then does not import the extraction, Sc
 
 from typing import TYPE_CHECKING
 
+from wba_rules._lazy import lazy_module
+
 if TYPE_CHECKING:
     from wba_rules.perception.extraction import Extraction, SkippedSegment, extract_primitives
     from wba_rules.perception.fitting import fit_cylinder, fit_plane, fit_sphere
@@ -26,12 +28,4 @@ __all__ = ["Extraction", "SkippedSegment", "extract_primitives", "ExtractionPara
            "GraspPoint", "PRIMITIVE_TYPES", "MODEL_KEYS", "fit_plane", "fit_sphere", "fit_cylinder", "NoiseModel",
            "Segmentation", "segment_cloud", "write_segments", "LCCPParams", "lccp_segments"]
 
-
-def __getattr__(name: str):
-    from wba_rules._lazy import lazy_attribute
-
-    return lazy_attribute(globals(), name, _LAZY)
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_LAZY})
+__getattr__, __dir__ = lazy_module(globals(), _LAZY)

@@ -10,6 +10,8 @@ reads and writes trajectories and measures them (ATE, RPE).
 
 from typing import TYPE_CHECKING
 
+from wba_rules._lazy import lazy_module
+
 if TYPE_CHECKING:
     from wba_rules.registration.merge import MERGE_METHODS, merge_frames
     from wba_rules.registration.pairs import PairResult, PairSettings, register_pair
@@ -29,12 +31,4 @@ __all__ = ["MERGE_METHODS", "merge_frames", "PairResult", "PairSettings", "regis
            "SequencePoses", "estimate_poses", "Trajectory", "TrajectoryError", "absolute_trajectory_error",
            "read_trajectory", "relative_pose_error", "trajectory_error", "write_trajectory"]
 
-
-def __getattr__(name: str):
-    from wba_rules._lazy import lazy_attribute
-
-    return lazy_attribute(globals(), name, _LAZY)
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_LAZY})
+__getattr__, __dir__ = lazy_module(globals(), _LAZY)

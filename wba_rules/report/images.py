@@ -133,8 +133,9 @@ class _Splat(Artist):
         width, height = int(np.ceil(box.x1)) - left, int(np.ceil(box.y1)) - bottom
         xy = self.axes.transData.transform(self._uv) - (left, bottom)
         finite = np.isfinite(xy).all(axis=1)
-        rows = np.where(finite, height - 1 - np.floor(np.where(finite, xy[:, 1], 0.0)), -1).astype(np.int64)
-        cols = np.where(finite, np.floor(np.where(finite, xy[:, 0], 0.0)), -1).astype(np.int64)
+        xy = np.where(finite[:, None], xy, 0.0)  # left out below; a NaN has no integer pixel
+        rows = (height - 1 - np.floor(xy[:, 1])).astype(np.int64)
+        cols = np.floor(xy[:, 0]).astype(np.int64)
         r = rows[:, None] + self._offsets[None, :, 0]  # (N, K), nearest point first
         c = cols[:, None] + self._offsets[None, :, 1]
         inside = finite[:, None] & (r >= 0) & (r < height) & (c >= 0) & (c < width)
