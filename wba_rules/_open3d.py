@@ -20,7 +20,7 @@ import numpy as np
 from wba_rules._columns import minus, row_norms, take_rows
 from wba_rules.errors import CloudError
 
-__all__ = ["read_point_cloud", "estimate_normals"]
+__all__ = ["read_point_cloud", "estimate_normals", "RadiusIndex"]
 
 
 @functools.cache
@@ -125,6 +125,39 @@ def estimate_normals(points: np.ndarray, radius_m: float, max_nn: int, sensor_m:
     if len(candidates):
         normals[candidates] = _sparse_normals(points, candidates, radius_m, sensor_m, normals[candidates])
     return normals
+
+
+class RadiusIndex:
+    """The points within a radius of each query, each query its own radius, from Open3D's KD-tree.
+
+    SciPy's ``cKDTree.query_ball_point`` answers the same with one Python list per query: on a
+    640x480 frame's 1,200 noise patches (0.5 million indices) building those lists took most of the
+    search, which Open3D's ``multi_radius_search`` does in flat arrays. Each ball comes in increasing
+    index order, as ``query_ball_point`` sorts its answers to several queries, so that a strided sample
+    of a ball is the same either way.
+    """
+
+    def __init__(self, points: np.ndarray) -> None:
+        o3d = _o3d()
+        self._count = len(points)
+        self._search = o3d.core.nns.NearestNeighborSearch(o3d.core.Tensor(np.array(points, dtype=np.float64)))
+        self._search.multi_radius_index()
+
+    def balls(self, queries: np.ndarray, radius_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The indices of the points within ``radius_m[k]`` of ``queries[k]`` (``(Q, 3)``), ball after ball,
+        and each ball's length."""
+        o3d = _o3d()
+        if not len(queries):
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        found, _, splits = self._search.multi_radius_search(
+            o3d.core.Tensor(np.array(queries, dtype=np.float64)),
+            o3d.core.Tensor(np.array(radius_m, dtype=np.float64)))
+        lengths = np.diff(splits.numpy().astype(np.int64))
+        # one sort of (ball, index) keys: Open3D gives each ball nearest first
+        key = np.repeat(np.arange(len(lengths), dtype=np.int64) * self._count, lengths)
+        key += found.numpy().astype(np.int64)
+        key.sort()
+        return key % max(self._count, 1), lengths
 
 
 _SPARSE_RADIUS_FACTOR = 3.0

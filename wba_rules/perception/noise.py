@@ -49,11 +49,11 @@ noise model existed.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from itertools import chain
 
 import numpy as np
 
 from wba_rules._columns import minus, row_norms, take_rows
+from wba_rules._open3d import RadiusIndex
 from wba_rules.input.quantisation import depth_step
 from wba_rules.perception.params import ExtractionParams
 
@@ -197,23 +197,20 @@ class _Thinned:
     def __init__(self, points: np.ndarray, rng: np.random.Generator) -> None:
         self.points = points
         self.order = rng.permutation(len(points))
-        self._trees: dict[int, tuple[object, np.ndarray]] = {}
+        self._indexes: dict[int, tuple[RadiusIndex, np.ndarray]] = {}
 
-    def _tree(self, level: int):
-        from scipy.spatial import cKDTree
-
-        if level not in self._trees:
+    def _index(self, level: int) -> tuple[RadiusIndex, np.ndarray]:
+        if level not in self._indexes:
             subset = np.arange(len(self.points)) if level == 0 else np.sort(self.order[:len(self.points) >> 2 * level])
-            # unbalanced: half the build time of a balanced tree, the same answers
-            self._trees[level] = cKDTree(self.points if level == 0 else take_rows(self.points, subset),
-                                         balanced_tree=False), subset
-        return self._trees[level]
+            self._indexes[level] = RadiusIndex(self.points if level == 0 else take_rows(self.points, subset)), subset
+        return self._indexes[level]
 
     def balls(self, queries: np.ndarray, radius_m: np.ndarray,
               expected: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The points within ``radius_m`` of each of ``queries`` (indices into the points), from the fraction
         that ``expected`` (about how many points each ball holds) allows; all of them without it. The balls
-        lie in one flat array of indices: each query's ball starts at its start and has its length."""
+        lie in one flat array of indices, each in increasing index order: each query's ball starts at its start
+        and has its length."""
         level = np.zeros(len(queries), dtype=np.int64) if expected is None else \
             np.clip(np.floor(np.log(np.maximum(expected, 1.0) / _THINNED_MIN) / np.log(4.0)), 0, _THINNED_LEVELS)
         flats: list[np.ndarray] = []
@@ -222,12 +219,10 @@ class _Thinned:
         offset = 0
         for value in np.unique(level).astype(int):
             rows = np.flatnonzero(level == value)
-            tree, subset = self._tree(value)
-            lists = tree.query_ball_point(self.points[queries[rows]], radius_m[rows], workers=-1)
-            lengths[rows] = np.fromiter(map(len, lists), dtype=np.int64, count=len(lists))
+            index, subset = self._index(value)
+            found, lengths[rows] = index.balls(take_rows(self.points, queries[rows]), radius_m[rows])
             starts[rows] = offset + np.cumsum(lengths[rows]) - lengths[rows]
-            offset += int(lengths[rows].sum())
-            found = np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(lengths[rows].sum()))
+            offset += len(found)
             flats.append(subset[found])
         return np.concatenate([np.zeros(0, dtype=np.int64), *flats]), starts, lengths
 
