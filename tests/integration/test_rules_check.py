@@ -121,8 +121,8 @@ def test_a_nondeterministic_engine_is_caught(monkeypatch):
 def test_a_compiled_form_that_drops_a_rule_is_caught(monkeypatch):
     from wba_rules.rules import sparql
 
-    real = sparql.compile_ruleset
-    monkeypatch.setattr(sparql, "compile_ruleset", lambda ruleset, *a, **k: real(ruleset, *a, **k)[:-1])
+    real = sparql.bound_ruleset
+    monkeypatch.setattr(sparql, "bound_ruleset", lambda ruleset, *a, **k: real(ruleset, *a, **k)[:-1])
     (result,) = check_ruleset(REPO / "rulesets" / "armar3.yaml", properties=("sparql",), examples=60).results
     assert result.holds is False and result.counterexample.rule == "lift_sphere"  # armar3's last rule
     assert result.counterexample.expected == "compiled SPARQL Update: the hypothesis"

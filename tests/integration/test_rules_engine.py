@@ -398,27 +398,42 @@ def test_derive_into_writes_the_documented_facts_of_the_ruleset_and_of_each_hypo
             f"{wba}strategy{strategies[record['rule']]}", "2024-01-01T00:00:00+00:00", record["explanation"])
 
 
-def test_a_derivation_in_the_store_parses_each_rule_once_whatever_the_scene_and_time(monkeypatch):
-    """The scene and the time reach the compiled rules as bound values, so the texts repeat and their parses are
-    reused (``kb.sparql.check_update``): with them written into the text, every derivation parsed every rule."""
+def _shape(rule):
+    """What a rule's compiled text depends on once its values are bound: its class of primitive, and each
+    condition's kind, subject, relation and which of its bounds it has."""
+    return rule.shape, [(c.kind, c.subject, c.relation, c.lower is None, c.upper is None) for c in rule.conditions]
+
+
+def test_rules_of_one_shape_share_a_parse_whatever_their_values_scene_and_time(monkeypatch):
+    """The rules' values, the scene and the time reach the compiled rules as bound values, so the texts repeat and
+    their parses are reused (``kb.sparql.check_update``): with them written into the text, every derivation parsed
+    every rule. small-humanoid's rules have armar3's shapes with other values: derived after armar3, it parses
+    nothing, and its confidences are still its own (the NumPy engine's)."""
     from wba_rules.kb import sparql
 
     parsed = []
     original = sparql.prepareUpdate
     monkeypatch.setattr(sparql, "prepareUpdate", lambda text, **kw: parsed.append(text) or original(text, **kw))
     sparql._prepared_update.cache_clear()
-    armar = load_ruleset(RULESETS / "armar3.yaml")
+    armar, small = load_ruleset(RULESETS / "armar3.yaml"), load_ruleset(RULESETS / "small-humanoid.yaml")
+    assert sorted(map(_shape, small.rules)) == sorted(map(_shape, armar.rules))
+    assert [r.conditions for r in small.rules] != [r.conditions for r in armar.rules]
     documents = random_document(1, 30), random_document(2, 30)
     with KnowledgeBase.open() as kb:
         scenes = [str(kb.assert_primitives(d)) for d in documents]
         derive_in_store(kb, armar, scenes[0], generated_at="2024-01-01T00:00:00+00:00")
         rules = [text for text in parsed if "INSERT {" in text]
-        assert len(rules) == len(armar.rules)
+        assert 0 < len(rules) <= len(armar.rules)
         derive_in_store(kb, armar, scenes[1], generated_at="2025-01-01T00:00:00+00:00")
+        got = derive_in_store(kb, small, scenes[1], generated_at="2025-01-01T00:00:00+00:00")
         assert [text for text in parsed if "INSERT {" in text] == rules
         times = {str(t) for (t,) in kb.query("SELECT DISTINCT ?t WHERE { ?h wba:derivedWithRuleset ?rs ; "
                                               "prov:generatedAtTime ?t }").rows}
+        expected = derive(small, kb.primitives(scenes[1])).records()
     assert times == {"2024-01-01T00:00:00+00:00", "2025-01-01T00:00:00+00:00"}
+    assert [(g["primitive"], g["rule"], g["affordance"]) for g in got] == \
+        [(e["primitive"], e["rule"], e["affordance"]) for e in expected]
+    assert len(got) > 5 and max(abs(g["confidence"] - e["confidence"]) for g, e in zip(got, expected)) <= 1e-9
 
 
 def test_the_compiled_updates_bind_each_variable_once_and_carry_the_time_given(tmp_path):
@@ -452,7 +467,8 @@ class _RefusingUpdates:
 def test_a_refused_compiled_update_names_the_ruleset():
     ruleset = load_ruleset(RULESETS / "armar3.yaml")
     with KnowledgeBase.open() as kb:
-        with pytest.raises(KnowledgeBaseError, match="^armar3: compiled rule: the store refused the update$"):
+        with pytest.raises(KnowledgeBaseError,
+                           match="^armar3: compiled rule support_plane: the store refused the update$"):
             derive_in_store(_RefusingUpdates(kb), ruleset)
 
 

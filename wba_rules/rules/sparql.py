@@ -13,17 +13,17 @@ endpoint.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 from rdflib import XSD, Literal, URIRef
 
-from wba_rules.kb.namespace import DATA
+from wba_rules.kb.namespace import DATA, WBA
 from wba_rules.rules.engine import MEASURE_COLUMNS, condition_terms
 from wba_rules.rules.hypotheses import affordance_class, derivation_facts, now, ruleset_iri
 from wba_rules.rules.ruleset import Condition, Rule, Ruleset
 
-__all__ = ["compile_rule", "compile_ruleset", "derive_in_store", "stored_hypotheses", "MEASURE_PROPERTY",
-           "DIRECTION_PROPERTY"]
+__all__ = ["compile_rule", "compile_ruleset", "bound_rule", "bound_ruleset", "BoundRule", "derive_in_store",
+           "stored_hypotheses", "MEASURE_PROPERTY", "DIRECTION_PROPERTY"]
 
 _SHAPE_CLASS = {"plane": "wba:Plane", "cylinder": "wba:Cylinder", "sphere": "wba:Sphere"}
 # Measure -> the ontology property holding it; direction -> the property of its z component.
@@ -39,6 +39,44 @@ def _d(x: float) -> str:
     return f'"{float(x)!r}"^^xsd:double'
 
 
+class BoundRule(NamedTuple):
+    """A compiled rule whose values are variables (``?k0``, ``?k1``, ...), and the values to bind to them."""
+
+    rule: str
+    text: str
+    values: dict[str, URIRef | Literal]
+
+
+class _Values:
+    """How a compiled rule writes the values that differ from rule to rule: in place, or as variables.
+
+    The constants of the formulas themselves (0, 1, 0.5) are written in place either way. As variables,
+    the text depends only on the rule's shape (its primitive's class, its conditions' kinds and bounds), so
+    rules and rulesets of one shape share one parse: the shipped rulesets' 40 rules have 12 shapes, and
+    rdflib takes about a third of a second to parse each text.
+    """
+
+    def __init__(self, bound: bool) -> None:
+        self.bound = bound
+        self.values: dict[str, URIRef | Literal] = {}
+
+    def _value(self, term: URIRef | Literal, written: str) -> str:
+        if not self.bound:
+            return written
+        name = f"k{len(self.values)}"
+        self.values[name] = term
+        return f"?{name}"
+
+    def double(self, x: float) -> str:
+        return self._value(Literal(float(x)), _d(x))
+
+    def iri(self, iri: str, written: str | None = None) -> str:
+        return self._value(URIRef(iri), written or f"<{iri}>")
+
+    def string(self, text: str) -> str:
+        return self._value(Literal(text), Literal(text).n3())
+
+
 def _clip01(expr: str) -> str:
     return f"IF({expr} < {_d(0)}, {_d(0)}, IF({expr} > {_d(1)}, {_d(1)}, {expr}))"
 
@@ -50,7 +88,7 @@ def _min(exprs: list[str]) -> str:
     return out
 
 
-def _condition(c: Condition, k: int) -> tuple[list[str], list[str], list[str]]:
+def _condition(c: Condition, k: int, values: _Values) -> tuple[list[str], list[str], list[str]]:
     """(triple patterns, filters, binds) of one condition; its degree is bound to ?d{k}."""
     terms = condition_terms(c)
     binds: list[str] = []
@@ -61,7 +99,7 @@ def _condition(c: Condition, k: int) -> tuple[list[str], list[str], list[str]]:
         return f"?{name}"
 
     if c.kind == "direction":
-        var, threshold, width = f"?v{k}", _d(terms["threshold"]), _d(terms["width"])
+        var, threshold, width = f"?v{k}", values.double(terms["threshold"]), values.double(terms["width"])
         pattern = f"?p wba:{DIRECTION_PROPERTY[c.subject]} {var} ."
         if c.relation == "parallel_to":
             test = f"{var} >= {threshold}"
@@ -70,64 +108,78 @@ def _condition(c: Condition, k: int) -> tuple[list[str], list[str], list[str]]:
             test = f"ABS({var}) <= {threshold}"
             ramp(f"(({threshold} - ABS({var})) / {width})", f"d{k}")
         return [pattern], [test], binds
-    var, width = f"?m{k}", _d(terms["width"])
+    var, width = f"?m{k}", values.double(terms["width"])
     pattern = f"?p wba:{MEASURE_PROPERTY[c.subject]} {var} ."
     tests, ramps = [], []
     if c.lower is not None:
-        tests.append(f"{var} >= {_d(c.lower)}")
-        ramps.append(ramp(f"(({var} - {_d(c.lower)}) / {width})", f"d{k}lo"))
+        lower = values.double(c.lower)
+        tests.append(f"{var} >= {lower}")
+        ramps.append(ramp(f"(({var} - {lower}) / {width})", f"d{k}lo"))
     if c.upper is not None:
-        tests.append(f"{var} <= {_d(c.upper)}")
-        ramps.append(ramp(f"(({_d(c.upper)} - {var}) / {width})", f"d{k}hi"))
+        upper = values.double(c.upper)
+        tests.append(f"{var} <= {upper}")
+        ramps.append(ramp(f"(({upper} - {var}) / {width})", f"d{k}hi"))
     # The engine starts from a degree of 1 and takes the minimum with each bound's ramp.
     binds.append(f"BIND({_min([_d(1), *ramps])} AS ?d{k})")
     return [pattern], tests, binds
 
 
-def compile_rule(ruleset: Ruleset, rule: Rule, scene: str | None = None, generated_at: str | None = None, *,
-                 bound: bool = False) -> str:
-    """The SPARQL Update that derives ``rule``'s hypotheses (on one scene, or all).
-
-    With ``bound``, the scene (when one is given) and the time are the variables ``?scene`` and
-    ``?generatedAt``, for the caller to bind: the text is then the same for every derivation.
-    """
-    if bound:
-        scene_term, time_term = (None if scene is None else "?scene"), "?generatedAt"
-    else:
-        scene_term, time_term = (None if scene is None else f"<{scene}>"), f'"{generated_at or now()}"^^xsd:dateTime'
+def _compiled(ruleset: Ruleset, rule: Rule, scene_term: str | None, time_term: str, values: _Values) -> str:
     base = ruleset_iri(ruleset)
     patterns = [f"?p a {_SHAPE_CLASS[rule.shape]} ; wba:rms ?rms ."]
     if scene_term is not None:
         patterns.append(f"?p wba:inScene {scene_term} .")
     filters, binds = [], []
     for k, c in enumerate(rule.conditions):
-        p, f, b = _condition(c, k)
+        p, f, b = _condition(c, k, values)
         patterns += p
         filters += f
         binds += b
     # the engine's fit_error; a primitive asserted before wba:expectedRms existed has its rms alone
     patterns.append("OPTIONAL { ?p wba:expectedRms ?expectedRms }")
     binds.append("BIND(IF(BOUND(?expectedRms) && ?expectedRms > ?rms, ?expectedRms, ?rms) AS ?err)")
-    quality = _clip01(f"({_d(1)} - (?err / {_d(ruleset.rms_limit_m)}))")
+    quality = _clip01(f"({_d(1)} - (?err / {values.double(ruleset.rms_limit_m)}))")
     degrees = _min([f"?d{k}" for k in range(len(rule.conditions))])
-    binds += [f"BIND({quality} AS ?q)", f"BIND((({_d(rule.prior)} * {degrees}) * ?q) AS ?conf)",
-              f'BIND(IRI(CONCAT("{base}/hypothesis/{rule.name}/", STRAFTER(STR(?p), "{DATA}"))) AS ?h)']
+    binds += [f"BIND({quality} AS ?q)", f"BIND((({values.double(rule.prior)} * {degrees}) * ?q) AS ?conf)",
+              f'BIND(IRI(CONCAT({values.string(f"{base}/hypothesis/{rule.name}/")}, '
+              f'STRAFTER(STR(?p), "{DATA}"))) AS ?h)']
+    strategy = values.iri(str(WBA[f"strategy{rule.strategy}"]), f"wba:strategy{rule.strategy}")
     template = "\n    ".join([
-        f"?h a wba:AffordanceHypothesis , <{affordance_class(ruleset, rule.affordance)}> ;",
+        f"?h a wba:AffordanceHypothesis , {values.iri(affordance_class(ruleset, rule.affordance))} ;",
         "wba:onPrimitive ?p ; prov:wasDerivedFrom ?p ; wba:confidence ?conf ; wba:belief ?conf ;",
-        f"wba:hasStatus wba:hypothesized ; wba:derivedByRule <{base}/rule/{rule.name}> ;",
-        f"wba:derivedWithRuleset <{base}> ; wba:validatedBy wba:strategy{rule.strategy} ;",
-        f"prov:wasGeneratedBy <{base}/derivation> ; prov:generatedAtTime {time_term} ."])
+        f"wba:hasStatus wba:hypothesized ; wba:derivedByRule {values.iri(f'{base}/rule/{rule.name}')} ;",
+        f"wba:derivedWithRuleset {values.iri(base)} ; wba:validatedBy {strategy} ;",
+        f"prov:wasGeneratedBy {values.iri(f'{base}/derivation')} ; prov:generatedAtTime {time_term} ."])
     where = "\n  ".join([*patterns, f"FILTER({' && '.join(filters)})", *binds])
-    return f"# {ruleset.name} {ruleset.version}: rule {rule.name}\nINSERT {{\n    {template}\n}}\n" \
-           f"WHERE {{\n  {where}\n}}"
+    return f"INSERT {{\n    {template}\n}}\nWHERE {{\n  {where}\n}}"
 
 
-def compile_ruleset(ruleset: Ruleset, scene: str | None = None, generated_at: str | None = None, *,
-                    bound: bool = False) -> list[str]:
+def compile_rule(ruleset: Ruleset, rule: Rule, scene: str | None = None, generated_at: str | None = None) -> str:
+    """The SPARQL Update that derives ``rule``'s hypotheses (on one scene, or all), every value written in."""
+    scene_term = None if scene is None else f"<{scene}>"
+    return f"# {ruleset.name} {ruleset.version}: rule {rule.name}\n" + \
+        _compiled(ruleset, rule, scene_term, f'"{generated_at or now()}"^^xsd:dateTime', _Values(False))
+
+
+def compile_ruleset(ruleset: Ruleset, scene: str | None = None, generated_at: str | None = None) -> list[str]:
     """One update per rule (see :func:`compile_rule`)."""
     generated_at = generated_at or now()
-    return [compile_rule(ruleset, rule, scene, generated_at, bound=bound) for rule in ruleset.rules]
+    return [compile_rule(ruleset, rule, scene, generated_at) for rule in ruleset.rules]
+
+
+def bound_rule(ruleset: Ruleset, rule: Rule, scene: str | None = None) -> BoundRule:
+    """The update :func:`compile_rule` gives, with the rule's values, the scene (when one is given) and the time
+    as variables: ``?k0``, ``?k1``, ... bound to ``values``, ``?scene`` and ``?generatedAt`` for the caller to
+    bind. The text is the same for every rule of the same shape; unlike :func:`compile_rule`'s, it has no
+    comment naming the rule (the caller's ``source`` does)."""
+    values = _Values(True)
+    text = _compiled(ruleset, rule, None if scene is None else "?scene", "?generatedAt", values)
+    return BoundRule(rule.name, text, values.values)
+
+
+def bound_ruleset(ruleset: Ruleset, scene: str | None = None) -> list[BoundRule]:
+    """One bound update per rule (see :func:`bound_rule`): what :func:`derive_in_store` runs."""
+    return [bound_rule(ruleset, rule, scene) for rule in ruleset.rules]
 
 
 def derive_in_store(kb, ruleset: Ruleset, scene: str | None = None, *,
@@ -146,13 +198,13 @@ def derive_in_store(kb, ruleset: Ruleset, scene: str | None = None, *,
     kb.replace_derived(ruleset_iri(ruleset), scenes, facts, described)
     from wba_rules.validation.ledger import observed_hypotheses, rederived_beliefs, sync_oacs, write_beliefs
 
-    # the scene and the time bound, not written in: one text per rule for every derivation, parsed once
-    # (kb.sparql.check_update keeps parses by text; rdflib took a third of a second for each rule)
+    # the rule's values, the scene and the time bound, not written in: one text per shape of rule for every
+    # derivation, parsed once (kb.sparql.check_update keeps parses by text; rdflib takes a third of a second each)
     bindings = {"generatedAt": Literal(generated_at, datatype=XSD.dateTime)}
     if scene:
         bindings["scene"] = URIRef(str(scene))
-    for text in compile_ruleset(ruleset, scene or None, bound=True):
-        kb.update(text, bindings, source=f"{ruleset.name}: compiled rule")
+    for bound in bound_ruleset(ruleset, scene or None):
+        kb.update(bound.text, {**bound.values, **bindings}, source=f"{ruleset.name}: compiled rule {bound.rule}")
     stored = stored_hypotheses(kb, ruleset)
     # observations outlive a re-derivation, as on the NumPy path
     observed = observed_hypotheses(kb)
