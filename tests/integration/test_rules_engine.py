@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import re
@@ -414,7 +415,9 @@ def test_rules_of_one_shape_share_a_parse_whatever_their_values_scene_and_time(m
     parsed = []
     original = sparql.prepareUpdate
     monkeypatch.setattr(sparql, "prepareUpdate", lambda text, **kw: parsed.append(text) or original(text, **kw))
-    sparql._prepared_update.cache_clear()
+    # an empty cache of parses for this test alone: the worker's own, cleared, would be parsed again by the next tests
+    fresh = functools.lru_cache(maxsize=256)(sparql._prepared_update.__wrapped__)
+    monkeypatch.setattr(sparql, "_prepared_update", fresh)
     armar, small = load_ruleset(RULESETS / "armar3.yaml"), load_ruleset(RULESETS / "small-humanoid.yaml")
     assert sorted(map(_shape, small.rules)) == sorted(map(_shape, armar.rules))
     assert [r.conditions for r in small.rules] != [r.conditions for r in armar.rules]
