@@ -5,8 +5,9 @@ its conditions read, FILTERs on the crisp tests, and BINDs the degrees, the fit 
 the confidence with the formulas of :mod:`wba_rules.rules.engine`; the INSERT template
 writes the same hypothesis facts as the NumPy path (IRIs, provenance, status), except the
 explanation, which is JSON the NumPy engine writes (``wba rules explain --ruleset``
-recomputes it). Every number is written as an exact ``xsd:double`` (``repr``), so the store
-computes with the same doubles as NumPy. Only SPARQL 1.1 built-ins are used (``IF``,
+recomputes it). Every number is written as an exact ``xsd:double`` (``repr``), or bound as one
+(:func:`bound_rule`, what :func:`derive_in_store` runs), so the store computes with the same
+doubles as NumPy. Only SPARQL 1.1 built-ins are used (``IF``,
 ``ABS``, ``IRI``, ``CONCAT``, ``STRAFTER``), so the text runs on the embedded KB and on any
 endpoint.
 """
