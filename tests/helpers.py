@@ -163,6 +163,16 @@ def sparql_only(kb):
     return SparqlOnly()
 
 
+def own_parse_caches(patch, maxsize: int | None = 256, names=("_prepared_query", "_prepared_update")) -> None:
+    """Give ``wba_rules.kb.sparql`` empty caches of parses of their own through ``patch`` (a pytest
+    MonkeyPatch), so that the worker's caches are back, whole, when it undoes: a test that counts parses
+    needs an empty one, and one that parses more texts than the library keeps can keep them all (None)."""
+    from wba_rules.kb import sparql
+
+    for name in names:
+        patch.setattr(sparql, name, functools.lru_cache(maxsize=maxsize)(getattr(sparql, name).__wrapped__))
+
+
 def absolute_extends(text: str) -> str:
     """A shipped robot ruleset's text, extending its parent by absolute path, to be written elsewhere."""
     from tests.conftest import REPO

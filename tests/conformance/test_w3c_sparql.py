@@ -9,7 +9,6 @@ unlisted failure. ``python -m tests.conformance.report`` writes docs/sparql-conf
 
 from __future__ import annotations
 
-import functools
 import logging
 from pathlib import Path
 
@@ -20,7 +19,7 @@ from rdflib import BNode, Literal, URIRef
 
 from tests.conformance.runner import EmbeddedTarget, RemoteTarget, lexical_forms_kept, run_case
 from tests.conformance.w3c import load_cases, order_keys, same_order, same_solutions
-from wba_rules.kb import sparql
+from tests.helpers import own_parse_caches
 from wba_rules.kb.oxigraph import serve
 from wba_rules.kb.sparql import check_query
 
@@ -40,11 +39,9 @@ def cases():
 def _parses_kept_for_both_stores():
     """Both stores' runs parse the same 949 texts, more than the library keeps (256): kept for this module, the
     second run reuses the first's parses (12 s of a worker's time), and the library's caches are back after it."""
-    patch = pytest.MonkeyPatch()
-    for name in ("_prepared_query", "_prepared_update"):
-        patch.setattr(sparql, name, functools.lru_cache(maxsize=None)(getattr(sparql, name).__wrapped__))
-    yield
-    patch.undo()
+    with pytest.MonkeyPatch.context() as patch:
+        own_parse_caches(patch, maxsize=None)
+        yield
 
 
 def _quiet():

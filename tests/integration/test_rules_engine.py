@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import json
 import math
 import re
@@ -13,7 +12,7 @@ from hypothesis import given, settings, strategies as st
 from rdflib import URIRef
 
 from tests.conftest import REPO
-from tests.helpers import random_document
+from tests.helpers import own_parse_caches, random_document
 from wba_rules.errors import KnowledgeBaseError
 from wba_rules.kb import KnowledgeBase
 from wba_rules.kb.facts import scene_iri, scene_key
@@ -416,8 +415,7 @@ def test_rules_of_one_shape_share_a_parse_whatever_their_values_scene_and_time(m
     original = sparql.prepareUpdate
     monkeypatch.setattr(sparql, "prepareUpdate", lambda text, **kw: parsed.append(text) or original(text, **kw))
     # an empty cache of parses for this test alone: the worker's own, cleared, would be parsed again by the next tests
-    fresh = functools.lru_cache(maxsize=256)(sparql._prepared_update.__wrapped__)
-    monkeypatch.setattr(sparql, "_prepared_update", fresh)
+    own_parse_caches(monkeypatch, names=("_prepared_update",))
     armar, small = load_ruleset(RULESETS / "armar3.yaml"), load_ruleset(RULESETS / "small-humanoid.yaml")
     assert sorted(map(_shape, small.rules)) == sorted(map(_shape, armar.rules))
     assert [r.conditions for r in small.rules] != [r.conditions for r in armar.rules]

@@ -223,7 +223,7 @@ class _Thinned:
             found, lengths[rows] = index.balls(take_rows(self.points, queries[rows]), radius_m[rows])
             starts[rows] = offset + np.cumsum(lengths[rows]) - lengths[rows]
             offset += len(found)
-            flats.append(subset[found])
+            flats.append(found if value == 0 else subset[found])  # level 0's subset is every point
         return np.concatenate([np.zeros(0, dtype=np.int64), *flats]), starts, lengths
 
 
