@@ -217,3 +217,22 @@ def test_a_noisy_far_wall_is_one_plane_of_its_true_area_from_far_fewer_working_p
     # its area is counted on the voxels: on the 2-4 cm cells, a 1 cm area grid would see a quarter of it
     assert wall.area == pytest.approx(1.5 * 1.5, rel=0.1)
     assert found.voxels < len(points) / 10
+
+
+@pytest.mark.parametrize("largest_line", [50, 2**62])
+def test_voxels_are_ordered_by_line_of_sight_then_range_as_lexsort_orders_them(largest_line):
+    """The one-sort order of the runs along each line of sight, against NumPy's lexsort, with lines and ranges
+    that repeat (exactly equal ranges on one line may come in either order: the runs are the same). A line
+    number too large for the combined key takes lexsort itself."""
+    from wba_rules.perception.cells import _by_line_then_range
+
+    rng = np.random.default_rng(5)
+    lateral = rng.integers(0, 50, 4000)
+    lateral[-1] = largest_line
+    ranges = np.round(rng.uniform(1.0, 2.0, 4000), 2)  # a hundred distinct values: many ties
+    order = _by_line_then_range(lateral, ranges)
+    expected = np.lexsort((ranges, lateral))
+    assert sorted(order.tolist()) == list(range(4000))
+    np.testing.assert_array_equal(lateral[order], lateral[expected])
+    np.testing.assert_array_equal(ranges[order], ranges[expected])
+    assert len(_by_line_then_range(lateral[:0], ranges[:0])) == 0

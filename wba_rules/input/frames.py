@@ -387,8 +387,11 @@ def _dominant_plane(sample: np.ndarray, left: np.ndarray, tree, rng: np.random.G
     # 0000's up by 3.5 degrees over the seeds
     for step in range(_AUTO_REFINE_STEPS):
         if step % _AUTO_NEAR_EVERY == 0:
-            # the band moves by millimetres a step: the points near it, found again every few steps, hold it
-            near_plane = take_rows(points, np.abs(minus(points, origin) @ normal) < _AUTO_NEAR * _AUTO_DISTANCE_M)
+            # the band moves by millimetres a step: the points near it, found again every few steps, hold it; a
+            # wide margin found without subtracting the origin from every point (in less than half the time), as the
+            # band itself is measured exactly below
+            level = float(origin @ normal)
+            near_plane = take_rows(points, np.abs(points @ normal - level) < _AUTO_NEAR * _AUTO_DISTANCE_M)
         distance = minus(near_plane, origin) @ normal
         near = np.abs(distance) < _AUTO_DISTANCE_M
         if near.sum() < 3:

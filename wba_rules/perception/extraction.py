@@ -42,7 +42,7 @@ from wba_rules.perception.ransac import (SHAPE_REGISTRY, Model, curved_model, in
                                         residuals_of)
 from wba_rules.perception.sampling import CellIndex
 from wba_rules.perception.segmentation import segment_labels, working_cloud
-from wba_rules.perception.search import ShapeSearch
+from wba_rules.perception.search import ShapeSearch, side_by_side
 
 __all__ = ["Extraction", "SkippedSegment", "STAGES", "extract_primitives"]
 
@@ -616,12 +616,13 @@ def _optimised(model: Model, mask: np.ndarray, points: np.ndarray, normals: np.n
 
 def _searches(points: np.ndarray, normals: np.ndarray, tolerance: np.ndarray,
               params: ExtractionParams) -> dict[str, ShapeSearch]:
-    """One search per shape over a segment, sharing one cell index."""
+    """One search per shape over a segment, sharing one cell index and one array of its points' rows."""
     index = CellIndex.build(points, params.sample_radius_m, params.sample_levels)
+    rows = side_by_side(points, normals, tolerance)
     searches = {}
     for name in params.shape_list:
         key = "sphere/four_points" if name == "sphere" and params.sphere_sampler == "four_points" else name
-        searches[name] = ShapeSearch(SHAPE_REGISTRY[key], points, normals, index, params, tolerance)
+        searches[name] = ShapeSearch(SHAPE_REGISTRY[key], points, normals, index, params, tolerance, rows)
     return searches
 
 

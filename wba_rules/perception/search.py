@@ -18,10 +18,16 @@ from wba_rules.perception.params import ExtractionParams
 from wba_rules.perception.ransac import Model, Shape, inlier_mask
 from wba_rules.perception.sampling import CellIndex, Draws
 
-__all__ = ["ShapeSearch"]
+__all__ = ["ShapeSearch", "side_by_side"]
 
 # Candidates kept between rounds, per shape: the best by their last score.
 _POOL = 32
+
+
+def side_by_side(points: np.ndarray, normals: np.ndarray, tolerance: np.ndarray | None) -> np.ndarray:
+    """``(M, 6)`` points and normals, with each point's tolerance as a seventh column when there is one."""
+    columns = [points, normals] + ([] if tolerance is None else [np.asarray(tolerance, dtype=np.float64)[:, None]])
+    return np.ascontiguousarray(np.hstack(columns), dtype=np.float64)
 
 
 def _rows(model: Model, rows: np.ndarray) -> Model:
@@ -48,12 +54,16 @@ class ShapeSearch:
     params : ExtractionParams
     tolerance : (M,) array, optional
         Each point's inlier distance (from the noise model); the fixed threshold if None.
+    rows : (M, 6 or 7) array, optional
+        ``points``, ``normals`` and ``tolerance`` side by side (:func:`side_by_side`), when another
+        search over the segment made them already.
     """
 
     def __init__(self, shape: Shape, points: np.ndarray, normals: np.ndarray, index: CellIndex,
-                 params: ExtractionParams, tolerance: np.ndarray | None = None) -> None:
+                 params: ExtractionParams, tolerance: np.ndarray | None = None, rows: np.ndarray | None = None) -> None:
         self.shape, self.points, self.normals, self.index, self.params = shape, points, normals, index, params
         self.tolerance = tolerance
+        self._side_by_side = side_by_side(points, normals, tolerance) if rows is None else rows
         self.draws = Draws(index.levels, shape.sample_size)
         self.capped_rounds = 0  # rounds stopped by max_hypotheses, not by the stopping rule
         self._pool: Model | None = None
@@ -66,8 +76,11 @@ class ShapeSearch:
     def _score(self, model: Model, live: np.ndarray, size: int, rng: np.random.Generator) -> np.ndarray:
         """Inlier counts of ``model``'s hypotheses on ``size`` random live points, scaled to all of them."""
         subset = live[rng.choice(len(live), min(len(live), max(size, 20)), replace=False)]
-        tolerance = None if self.tolerance is None else take_rows(self.tolerance, subset)
-        points, normals = take_rows(self.points, subset), take_rows(self.normals, subset)
+        # one gather of rows side by side: the subset is random, and fetching each point's memory once rather than
+        # three times (points, normals, tolerance) was two fifths of the gather on 10,000 points
+        rows = take_rows(self._side_by_side, subset)
+        points, normals = np.ascontiguousarray(rows[:, :3]), np.ascontiguousarray(rows[:, 3:6])
+        tolerance = None if self.tolerance is None else np.ascontiguousarray(rows[:, 6])
         counts = inlier_mask(model, points, normals, self.params, tolerance).sum(axis=1)
         return counts * (len(live) / len(subset))
 
