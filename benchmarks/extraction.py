@@ -443,12 +443,18 @@ def ratio(ours: Run, cgal: Run) -> float:
     return ours.seconds / cgal.seconds
 
 
+# a frame's name, the time of our stages besides the RANSAC rounds, and 0.7x CGAL's time
+Besides = tuple[str, float, float]
+
+
 def bench_real(quick: bool, repeat: int,
-               log: Callable[[str], None]) -> tuple[Table, Table, list[float], list[float]]:
+               log: Callable[[str], None]) -> tuple[Table, Table, list[float], list[float], list[Besides]]:
+    """The frames' tables, each frame's time and ratio to CGAL's, and per frame (name, the time of our stages
+    besides the RANSAC rounds, 0.7x CGAL's time): what is left of the ratio's budget for the rounds."""
     root, paths = real_frame_paths(quick)
     headers = ["frame", "points", "voxels", "ours s", "ours pts/s", "ours found", "open3d s", "open3d planes",
                "CGAL s", "CGAL RANSAC s", "CGAL found", "ours/CGAL"]
-    rows, stage_rows, frame_times, ratios = [], [], [], []
+    rows, stage_rows, frame_times, ratios, besides = [], [], [], [], []
     notes = [f"frames from {root}" if paths else f"no PCD frames found under {root}", TIMES_NOTE]
     for path in paths:
         cloud = wba_rules.load_cloud(path)
@@ -468,13 +474,19 @@ def bench_real(quick: bool, repeat: int,
                      f"{o3d_run.seconds:.2f}", str(o3d_run.found), f"{cgal_run.seconds:.2f}",
                      f"{cgal_run.core_seconds:.2f}", f"{cgal_run.found} ({cgal_run.types})",
                      f"{ratios[-1]:.2f}"])
+        others = sum(ours.stages[name] for name in STAGES if name != "ransac")
+        besides.append((path.name[:24], others, TARGET_CGAL_RATIO * cgal_run.seconds))
         stage_rows.append([path.name[:24], *(f"{ours.stages[name]:.3f}" for name in STAGES),
-                           f"{ours.seconds:.2f}", f"{cgal_run.core_seconds:.2f}", f"{cgal_run.seconds:.2f}"])
+                           f"{ours.seconds:.2f}", f"{others:.2f}", f"{cgal_run.core_seconds:.2f}",
+                           f"{cgal_run.seconds:.2f}", f"{besides[-1][2]:.2f}"])
     stages = Table("Real 640x480 frames: our stages beside CGAL", ["frame", *(f"{name} s" for name in STAGES),
-                                                                   "ours s", "CGAL RANSAC s", "CGAL s"],
+                                                                   "ours s", "besides ransac s", "CGAL RANSAC s",
+                                                                   "CGAL s", f"{TARGET_CGAL_RATIO:g}x CGAL s"],
                    stage_rows, ["each stage's median over the runs (Extraction.timings_s); CGAL runs on our world "
-                                "frame and voxels, and estimates no noise, merges nothing and places no grasp points"])
-    return Table("Real 640x480 frames", headers, rows, notes), stages, frame_times, ratios
+                                "frame and voxels, and estimates no noise, merges nothing and places no grasp points",
+                                "besides ransac s: the other stages' medians summed, which the RANSAC rounds cannot "
+                                f"make faster; {TARGET_CGAL_RATIO:g}x CGAL s: the time the target allows"])
+    return Table("Real 640x480 frames", headers, rows, notes), stages, frame_times, ratios, besides
 
 
 def registered_scene() -> tuple[wba_rules.Cloud, np.ndarray]:
@@ -602,7 +614,8 @@ def markdown_table(table: Table) -> str:
     return "\n".join([f"### {table.title}", "", *body, *notes])
 
 
-def target_lines(frame_times: list[float], ratios: list[float], verdicts: list[str]) -> list[str]:
+def target_lines(frame_times: list[float], ratios: list[float], verdicts: list[str],
+                 besides: list[Besides] = ()) -> list[str]:
     lines = []
     if frame_times:
         slowest, typical = max(frame_times), statistics.median(frame_times)
@@ -610,8 +623,11 @@ def target_lines(frame_times: list[float], ratios: list[float], verdicts: list[s
         lines.append(f"640x480 frame under {TARGET_FRAME_S:g} s: {met} (median {typical:.2f} s, worst {slowest:.2f} s,"
                      f" {os.cpu_count()} cores)")
         met = "met" if max(ratios) <= TARGET_CGAL_RATIO else "MISSED"
+        over = [f"{name} {others:.2f} s of {budget:.2f}" for name, others, budget in besides if others > budget]
+        floor = f"; our stages besides the RANSAC rounds alone take more than that on {len(over)} frame(s): " \
+            + ", ".join(over) if over else ""
         lines.append(f"at most {TARGET_CGAL_RATIO:g}x CGAL's time: {met} (ours/CGAL median "
-                     f"{statistics.median(ratios):.2f}, worst {max(ratios):.2f})")
+                     f"{statistics.median(ratios):.2f}, worst {max(ratios):.2f}{floor})")
     lines += [f"accuracy, {v}" for v in verdicts]
     return lines
 
@@ -637,7 +653,7 @@ def main(argv: list[str] | None = None) -> int:
     started, share = time.perf_counter(), CpuShare()
     warm_up()
     log("real frames")
-    real, stages, frame_times, ratios = bench_real(args.quick, args.repeat, log)
+    real, stages, frame_times, ratios, besides = bench_real(args.quick, args.repeat, log)
     print(text_table(real), end="\n\n", flush=True)
     print(text_table(stages), end="\n\n", flush=True)
     log("synthetic scenes")
@@ -647,7 +663,7 @@ def main(argv: list[str] | None = None) -> int:
     registered, registered_targets = (None, []) if args.quick else bench_registered(args.repeat, log)
     if registered is not None:
         print(text_table(registered), end="\n\n")
-    targets = target_lines(frame_times, ratios, verdicts) + registered_targets
+    targets = target_lines(frame_times, ratios, verdicts, besides) + registered_targets
     print("Targets\n" + "\n".join(f"  {t}" for t in targets))
     elapsed = time.perf_counter() - started
     print(f"\nrepeat {args.repeat} (median), total benchmark time {elapsed:.0f} s")

@@ -219,6 +219,7 @@ def load_benchmark(name: str):
     try:
         spec = importlib.util.spec_from_file_location(f"{name}_benchmark", folder / f"{name}.py")
         module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module  # its dataclasses look their module up there
         spec.loader.exec_module(module)
         return module
     finally:
