@@ -624,8 +624,8 @@ def target_lines(frame_times: list[float], ratios: list[float], verdicts: list[s
                      f" {os.cpu_count()} cores)")
         met = "met" if max(ratios) <= TARGET_CGAL_RATIO else "MISSED"
         over = [f"{name} {others:.2f} s of {budget:.2f}" for name, others, budget in besides if others > budget]
-        floor = f"; our stages besides the RANSAC rounds alone take more than that on {len(over)} frame(s): " \
-            + ", ".join(over) if over else ""
+        floor = (f"; our stages besides the RANSAC rounds alone take more than that on {len(over)} frame(s): "
+                 + ", ".join(over)) if over else ""
         lines.append(f"at most {TARGET_CGAL_RATIO:g}x CGAL's time: {met} (ours/CGAL median "
                      f"{statistics.median(ratios):.2f}, worst {max(ratios):.2f}{floor})")
     lines += [f"accuracy, {v}" for v in verdicts]
