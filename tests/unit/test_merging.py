@@ -371,3 +371,46 @@ def test_a_small_piece_whose_own_plane_leans_is_compared_when_its_centroid_lies_
     pieces = [Piece(_plane([0, 0, 1], 0.0), floor), Piece(own, piece)]
     assert abs(leaning @ points[floor].mean(axis=0) + pieces[1].model.arrays["offset"][0]) > 0.02  # as said above
     assert _groups(pieces, points) == [[0, 1]]
+
+
+def _line_hidden_by_hand(point, sensor, surface, points, occupancy, params):
+    """One line of sight as :func:`_hidden` describes it, sample by sample: nothing beyond the gap within 3 m,
+    or a point off ``surface`` in front of it."""
+    from wba_rules.perception.ransac import residuals_of
+
+    step, eps = params.voxel_size_m, params.cluster_eps_m
+    distance = float(np.linalg.norm(point - sensor))
+    direction = (point - sensor) / distance
+    behind = point + np.arange(eps, 3.0, step)[:, None] * direction
+    if not occupancy.occupied(behind).any():
+        return True
+    along = np.arange(step, distance, step)
+    met = occupancy.lookup(sensor + along[along < distance - eps][:, None] * direction)
+    met = met[met >= 0]
+    return bool((residuals_of(surface, points[met], np.zeros((len(met), 3)))[0][0] > params.distance_threshold_m).any())
+
+def test_gaps_answered_together_are_hidden_as_each_line_of_sight_says(rng):
+    # all the gaps' lines of sight are marched at once, two at a time (a few first): each gap's answer is what its
+    # twelve lines say one by one
+    from wba_rules.perception.merging import _GAP_SAMPLES, _HIDDEN, _gaps_hidden, _Occupancy
+
+    floor, tilted = _plane([0, 0, 1], 0.0), _plane([0, 0.3, 1], -0.1)
+    box = _grid(-0.6, 0.1, 0.0, 0.3)
+    box = np.column_stack([box[:, 0], np.full(len(box), 0.45), box[:, 1]])
+    below = _grid(-1.5, 0.5, 0.0, 3.0, -0.7, step=0.01)  # only part of the passage has something behind it
+    points = np.vstack([_grid(-0.5, 0.5, 0, 0.5), _grid(-0.5, 0.5, 0.8, 1.3), box, below])
+    occupancy = _Occupancy(points, 2 * PARAMS.voxel_size_m)
+    starts = np.column_stack([rng.uniform(-1.0, 1.0, 60), rng.uniform(0.4, 0.6, 60), np.zeros(60)])
+    stops = starts + np.column_stack([rng.uniform(-0.6, 0.6, 60), rng.uniform(0.1, 0.4, 60), np.zeros(60)])
+    starts[:3], stops[:3] = SENSOR + [0.0, 0.01, 0.0], SENSOR + [0.01, 0.01, 0.0]  # at the sensor: nothing in front
+    surfaces = [floor if k % 3 else tilted for k in range(60)]
+    together = _gaps_hidden(starts, stops, surfaces, SENSOR, points, occupancy, PARAMS)
+    t = (np.arange(_GAP_SAMPLES) + 0.5) / _GAP_SAMPLES
+    one_by_one = []
+    for start, stop, surface in zip(starts, stops, surfaces):
+        lines = start + t[:, None] * (stop - start)
+        near_sensor = np.linalg.norm(lines - SENSOR, axis=1).max() - PARAMS.cluster_eps_m <= PARAMS.voxel_size_m
+        hidden = [_line_hidden_by_hand(q, SENSOR, surface, points, occupancy, PARAMS) for q in lines]
+        one_by_one.append(not near_sensor and np.mean(hidden) >= _HIDDEN)
+    assert together.tolist() == one_by_one
+    assert 5 <= together.sum() <= 55 and not together[:3].any()  # both answers, and the gaps at the sensor

@@ -56,6 +56,8 @@ _MAX_COMPARED = 2000
 _SURFACE_SAMPLES = 64
 _MODELS_AT_ONCE = 32
 _THREADED_QUERIES = 20_000
+# Candidate pairs whose touching is answered together (see merge_pieces).
+_TOUCH_AHEAD = 64
 # A grid of at most this many cells is held as one bit per cell (32 MiB): it answers whether a cell is occupied,
 # and sends only the occupied ones to the hash. A larger one has a coarse grid: cells this many fine cells wide
 # (doubled until it has at most _MAX_COARSE_CELLS).
@@ -202,29 +204,48 @@ def _hidden(start: np.ndarray, stop: np.ndarray, sensor: np.ndarray, surface: Mo
     gap either is a hole in the data (no return from a dark patch, sparse sampling), no
     evidence that the surface stops.
     """
+    return bool(_gaps_hidden(start[None], stop[None], [surface], sensor, points, occupancy, params, tolerance)[0])
+
+
+def _gaps_hidden(starts: np.ndarray, stops: np.ndarray, surfaces: list[Model], sensor: np.ndarray,
+                 points: np.ndarray, occupancy: _Occupancy, params: ExtractionParams,
+                 tolerance: np.ndarray | None = None) -> np.ndarray:
+    """:func:`_hidden` for each gap from ``starts[k]`` to ``stops[k]`` (``(G, 3)``) on ``surfaces[k]``, the
+    lines of sight of all of them marched at once: one gap's were a few hundred samples, which numpy's
+    per-call cost made slower than the samples themselves."""
     t = (np.arange(_GAP_SAMPLES) + 0.5) / _GAP_SAMPLES
-    gap = start + t[:, None] * (stop - start)
-    if float(np.linalg.norm(gap - sensor, axis=1).max()) - params.cluster_eps_m <= params.voxel_size_m:
-        return False  # at the sensor: nothing can be in front
-    # most gaps are seen through: a few lines of sight spread over the gap usually show that
+    gaps = starts[:, None, :] + t[None, :, None] * (stops - starts)[:, None, :]  # (G, samples, 3)
+    # at the sensor: nothing can be in front
+    open_gaps = np.linalg.norm(gaps - sensor, axis=2).max(axis=1) - params.cluster_eps_m > params.voxel_size_m
+    # most gaps are seen through: a few lines of sight spread over each gap usually show that
     # too many are not hidden, and the rest need not be marched
     allowed = _GAP_SAMPLES - int(np.ceil(_HIDDEN * _GAP_SAMPLES - 1e-9))  # lines of sight that may be seen through
     first = np.arange(_GAP_SAMPLES) % _FIRST_STRIDE == 0
-    seen = int((~_lines_hidden(gap[first], sensor, surface, points, occupancy, params, tolerance)).sum())
-    if seen > allowed:
-        return False
-    seen += int((~_lines_hidden(gap[~first], sensor, surface, points, occupancy, params, tolerance)).sum())
-    return seen <= allowed
+    seen = np.zeros(len(gaps), dtype=np.int64)
+    undecided = np.flatnonzero(open_gaps)
+    for lines in (first, ~first):
+        if not len(undecided):
+            break
+        asked = gaps[undecided][:, lines]  # (gaps, lines, 3)
+        owner = np.repeat(np.arange(len(undecided)), asked.shape[1])
+        hidden = _lines_hidden(asked.reshape(-1, 3), sensor, [surfaces[k] for k in undecided], points, occupancy,
+                               params, tolerance, owner)
+        seen[undecided] += np.bincount(owner[~hidden], minlength=len(undecided))
+        undecided = undecided[seen[undecided] <= allowed]
+    return open_gaps & (seen <= allowed)
 
 
-def _lines_hidden(gap: np.ndarray, sensor: np.ndarray, surface: Model, points: np.ndarray, occupancy: _Occupancy,
-                  params: ExtractionParams, tolerance: np.ndarray | None = None) -> np.ndarray:
+def _lines_hidden(gap: np.ndarray, sensor: np.ndarray, surface: Model | list[Model], points: np.ndarray,
+                  occupancy: _Occupancy, params: ExtractionParams, tolerance: np.ndarray | None = None,
+                  owner: np.ndarray | None = None) -> np.ndarray:
     """For each point of ``gap``, whether its line of sight is hidden (see :func:`_hidden`).
 
     A line of sight that meets nothing behind the gap is hidden whatever lies in front of it: the
     lines are followed beyond the gap first, and marched from the sensor only where they meet
-    something there.
+    something there. With ``owner`` (ascending), ``surface`` is a list and line k lies on ``surface[owner[k]]``.
     """
+    surfaces = [surface] if owner is None else surface
+    owner = np.zeros(len(gap), dtype=np.int64) if owner is None else owner
     step = params.voxel_size_m
     ranges = np.linalg.norm(gap - sensor, axis=1)
     directions = (gap - sensor) / ranges[:, None]
@@ -235,8 +256,9 @@ def _lines_hidden(gap: np.ndarray, sensor: np.ndarray, surface: Model, points: n
     seen_through = occupancy.occupied(beyond_points.reshape(-1, 3)).reshape(len(gap), len(beyond)).any(axis=1)
     hidden = ~seen_through
     rays = np.flatnonzero(seen_through)
-    # every line of sight left at once: ray k has the samples of s below its own range
-    s = np.arange(step, float(ranges.max()) - params.cluster_eps_m, step)
+    # every line of sight left at once: ray k has the samples of s below its own range (an element of arange
+    # does not depend on where it stops)
+    s = np.arange(step, float(ranges.max(initial=0.0)) - params.cluster_eps_m, step)
     if len(rays) and len(s):
         ray, depth = np.nonzero(s[None, :] < (ranges[rays] - params.cluster_eps_m)[:, None])
         ray = rays[ray]
@@ -246,30 +268,61 @@ def _lines_hidden(gap: np.ndarray, sensor: np.ndarray, surface: Model, points: n
         nearest = occupancy.lookup(marched)
         found = nearest >= 0
         ray, nearest = ray[found], nearest[found]
-        if len(ray):
-            met = take_rows(points, nearest)
-            off_surface = residuals_of(surface, met, np.zeros_like(met))[0][0] \
-                > _limit(tolerance, nearest, params)
-            hidden[ray[off_surface]] = True
+        # the points each surface's lines met, in the order of its lines and then along them
+        bounds = np.searchsorted(owner[ray], np.arange(len(surfaces) + 1))
+        for k in np.flatnonzero(np.diff(bounds)):
+            met_rays, met = ray[bounds[k]:bounds[k + 1]], nearest[bounds[k]:bounds[k + 1]]
+            met_points = take_rows(points, met)
+            off_surface = residuals_of(surfaces[k], met_points, np.zeros_like(met_points))[0][0] \
+                > _limit(tolerance, met, params)
+            hidden[met_rays[off_surface]] = True
     return hidden
 
 
-def _touch(a: Piece, b: Piece, points: np.ndarray, tree_a: cKDTree, sensor: np.ndarray | None,
-           occupancy: _Occupancy | None, params: ExtractionParams, tolerance: np.ndarray | None = None,
-           level: np.ndarray | None = None) -> bool:
-    # threads cost more than they save on a few hundred queries
-    distance, nearest = tree_a.query(take_rows(points, b.members),
-                                     workers=-1 if len(b.members) > _THREADED_QUERIES else 1)
-    k = int(np.argmin(distance))
-    ends = (b.members[k], a.members[nearest[k]])
-    eps = params.cluster_eps_m if level is None else float(link_m(params.cluster_eps_m, level[list(ends)]).max())
-    # a gap narrower than the inlier distance there is noise or a depth step, not space
-    if distance[k] <= max(eps, float(_limit(tolerance, b.members[k], params))):
-        return True
-    if sensor is None or occupancy is None:
-        return False
-    return _hidden(points[a.members[nearest[k]]], points[b.members[k]], sensor, a.model, points, occupancy, params,
-                   tolerance)
+def _touching(pairs: list[tuple[int, int]], pieces: list[Piece], points: np.ndarray, trees: dict[int, cKDTree],
+              sensor: np.ndarray | None, occupancy: _Occupancy | None, params: ExtractionParams,
+              tolerance: np.ndarray | None = None, level: np.ndarray | None = None) -> list[bool]:
+    """Whether piece ``j`` touches piece ``i``, for each pair (i, j): their closest points are within the link
+    distance there (or the inlier distance, where wider), or the gap between them is hidden
+    (:func:`_gaps_hidden`, for all the pairs' gaps at once). ``trees`` holds each piece i's tree, made here
+    when missing."""
+    touching = [False] * len(pairs)
+    gaps: list[tuple[int, np.ndarray, np.ndarray]] = []  # (pair, start on i, stop on j)
+    position = 0
+    while position < len(pairs):
+        i = pairs[position][0]
+        same = position
+        while same < len(pairs) and pairs[same][0] == i:
+            same += 1
+        a = pieces[i]
+        if i not in trees:
+            trees[i] = cKDTree(take_rows(points, a.members), balanced_tree=False)
+        # the points of every j of this i in one query; threads cost more than they save on a few hundred
+        others = [pieces[j].members for _, j in pairs[position:same]]
+        queried = np.concatenate(others)
+        distances, nearests = trees[i].query(take_rows(points, queried),
+                                             workers=-1 if len(queried) > _THREADED_QUERIES else 1)
+        offset = 0
+        for row, members in zip(range(position, same), others):
+            distance, nearest = distances[offset:offset + len(members)], nearests[offset:offset + len(members)]
+            offset += len(members)
+            k = int(np.argmin(distance))
+            ends = (members[k], a.members[nearest[k]])
+            eps = params.cluster_eps_m if level is None else \
+                float(link_m(params.cluster_eps_m, level[list(ends)]).max())
+            # a gap narrower than the inlier distance there is noise or a depth step, not space
+            if distance[k] <= max(eps, float(_limit(tolerance, members[k], params))):
+                touching[row] = True
+            elif sensor is not None and occupancy is not None:
+                gaps.append((row, points[ends[1]], points[ends[0]]))
+        position = same
+    if gaps:
+        hidden = _gaps_hidden(np.array([g[1] for g in gaps]), np.array([g[2] for g in gaps]),
+                              [pieces[pairs[g[0]][0]].model for g in gaps], sensor, points, occupancy, params,
+                              tolerance)
+        for (row, _, _), is_hidden in zip(gaps, hidden):
+            touching[row] = bool(is_hidden)
+    return touching
 
 
 def _median_distances(models: Model, samples: np.ndarray) -> np.ndarray:
@@ -355,18 +408,25 @@ def merge_pieces(pieces: list[Piece], points: np.ndarray, normals: np.ndarray, p
     trees: dict[int, cKDTree] = {}
     occupancy = None
     group = {k: [k] for k in range(len(pieces))}  # the pieces of each root
-    for i, j in _candidate_pairs(pieces, points, params, tolerance):
+    pairs = _candidate_pairs(pieces, points, params, tolerance)
+    touching: dict[int, bool] = {}
+    for n, (i, j) in enumerate(pairs):
         a, b = pieces[i], pieces[j]
         if root(i) == root(j) or not _shares_model(a, b, points, params, rng, tolerance):
             continue
-        if i not in trees:
-            trees[i] = cKDTree(take_rows(points, a.members), balanced_tree=False)
-        if occupancy is None and sensor is not None:
-            # a ray stepping one voxel crosses no wall unseen
-            occupancy = _Occupancy(points, 2 * params.voxel_size_m) if cells is None else \
-                _Occupancy(cells.voxels.centers, 2 * params.voxel_size_m, cells.voxel_cell)
-        if not _touch(a, b, points, trees[i], sensor, occupancy, params, tolerance,
-                      None if cells is None else cells.level):
+        if n not in touching:
+            if occupancy is None and sensor is not None:
+                # a ray stepping one voxel crosses no wall unseen
+                occupancy = _Occupancy(points, 2 * params.voxel_size_m) if cells is None else \
+                    _Occupancy(cells.voxels.centers, 2 * params.voxel_size_m, cells.voxel_cell)
+            # this pair and the next ones not joined yet, at once: touching depends on the two pieces alone, so
+            # answering a pair that a join or its model later skips costs time, never a different answer
+            ahead = [m for m in range(n, min(n + _TOUCH_AHEAD, len(pairs)))
+                     if m == n or root(pairs[m][0]) != root(pairs[m][1])]
+            touching.update(zip(ahead, _touching([pairs[m] for m in ahead], pieces, points, trees, sensor,
+                                                 occupancy, params, tolerance,
+                                                 None if cells is None else cells.level)))
+        if not touching[n]:
             continue
         keep, gone = root(i), root(j)
         joined = group[keep] + group[gone]
