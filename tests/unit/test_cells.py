@@ -236,3 +236,28 @@ def test_voxels_are_ordered_by_line_of_sight_then_range_as_lexsort_orders_them(l
     np.testing.assert_array_equal(lateral[order], lateral[expected])
     np.testing.assert_array_equal(ranges[order], ranges[expected])
     assert len(_by_line_then_range(lateral[:0], ranges[:0])) == 0
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_strips_across_a_change_of_cell_size_are_one_cluster_each(seed, monkeypatch):
+    """Sixty strips 3 cm wide and 25 cm apart, each 40 cm long across x = 1 m, where the cells double (level 0
+    before, 1 after: as along a floor whose cells coarsen with the range), points 5 mm apart: each strip is one
+    cluster, which only a link across the change of level joins, and no two strips are one (their gap is beyond
+    the grid's reach, 2 sqrt(3) of the coarser distance). Looking each coarser cube's neighbours up once for all
+    the finer cubes in it (as here: 1,500 cubes of level 0) gives the clusters that looking them up cube by cube
+    gives."""
+    import wba_rules.perception.clustering as clustering
+
+    rng = np.random.default_rng(seed)
+    eps = 0.02
+    x, y = np.meshgrid(np.arange(0.8, 1.2, 0.005), np.arange(0.0, 0.03, 0.005))
+    strip = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
+    points = np.concatenate([strip + [0.0, 0.25 * k, 0.0] for k in range(60)])
+    points = points + rng.uniform(-0.001, 0.001, points.shape) + rng.uniform(-1.0, 1.0, 3) * [0.0, 1.0, 1.0]
+    level = (points[:, 0] >= 1.0).astype(np.int64)
+    labels = euclidean_clusters(points, eps, level)
+    strips = np.repeat(np.arange(60), len(strip))
+    assert labels.max() + 1 == 60
+    assert all(len(set(labels[strips == k].tolist())) == 1 for k in range(60))
+    monkeypatch.setattr(clustering, "_DISTINCT_FROM", 10**9)
+    np.testing.assert_array_equal(euclidean_clusters(points, eps, level), labels)

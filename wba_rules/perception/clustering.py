@@ -29,6 +29,8 @@ __all__ = ["euclidean_clusters"]
 _FORWARD = np.array([o for o in itertools.product((-1, 0, 1), repeat=3) if o > (0, 0, 0)], dtype=np.int64)
 # All 27: a cube and those around it.
 AROUND = np.array(list(itertools.product((-1, 0, 1), repeat=3)), dtype=np.int64)
+# Cubes from which their keys are looked up once each (fewer: finding the distinct ones costs more than it saves).
+_DISTINCT_FROM = 1000
 
 
 def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | None = None) -> np.ndarray:
@@ -60,11 +62,28 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
     rows, cols = [], []
 
     def link(at: np.ndarray, keys_at: np.ndarray, offsets: np.ndarray) -> None:
-        # every offset at once: the cubes of a call are few, and numpy's cost per call outweighed the work
-        neighbour_keys = (keys_at[:, None] + offsets @ strides).ravel()
+        """Link the cubes ``at`` to the cubes at ``offsets`` from the keys ``keys_at`` (one per cube of ``at``).
+
+        Each distinct key is looked up once, when there are many: the cubes of a finer level that lie in one
+        coarser cube share its neighbours, and on a floor seen to 6 m thousands of them did the same 27 lookups.
+        """
+        inverse = None
+        if len(keys_at) > _DISTINCT_FROM and not (keys_at[1:] > keys_at[:-1]).all():
+            keys_at, inverse = np.unique(keys_at, return_inverse=True)
+        # offset by offset: each a sorted run of keys, which the binary search walks in order
+        neighbour_keys = (keys_at[None, :] + (offsets @ strides)[:, None]).ravel()
         position = np.minimum(np.searchsorted(unique_keys, neighbour_keys), len(unique_keys) - 1)
         found = np.flatnonzero(unique_keys[position] == neighbour_keys)
-        a, b = at[found // len(offsets)], position[found]
+        key_of, b = found % max(len(keys_at), 1), position[found]
+        if inverse is None:
+            a = at[key_of]
+        else:  # every cube of at whose key has that neighbour
+            inverse = inverse.ravel()
+            by_key = np.argsort(inverse, kind="stable")
+            count = np.bincount(inverse, minlength=len(keys_at))
+            repeat = count[key_of]
+            within = np.arange(int(repeat.sum())) - np.repeat(np.cumsum(repeat) - repeat, repeat)
+            a, b = at[by_key[np.repeat((np.cumsum(count) - count)[key_of], repeat) + within]], np.repeat(b, repeat)
         # touching cubes hold points up to 2 sqrt(3) of their edge apart: only those whose points' boxes come
         # within the distance are linked (a pair of points that close always is)
         gap = np.maximum(np.maximum(low[b] - high[a], low[a] - high[b]), 0.0)
