@@ -127,6 +127,10 @@ def estimate_normals(points: np.ndarray, radius_m: float, max_nn: int, sensor_m:
     return normals
 
 
+# (ball, index) keys below this fit in 32 bits.
+_INT32_KEYS = 2**31
+
+
 class RadiusIndex:
     """The points within a radius of each query, each query its own radius, from Open3D's KD-tree.
 
@@ -153,11 +157,14 @@ class RadiusIndex:
             o3d.core.Tensor(np.array(queries, dtype=np.float64)),
             o3d.core.Tensor(np.array(radius_m, dtype=np.float64)))
         lengths = np.diff(splits.numpy().astype(np.int64))
-        # one sort of (ball, index) keys: Open3D gives each ball nearest first
-        key = np.repeat(np.arange(len(lengths), dtype=np.int64) * self._count, lengths)
-        key += found.numpy().astype(np.int64)
+        # one sort of (ball, index) keys: Open3D gives each ball nearest first; in 32 bits when they fit, which
+        # halves the sort of a million of them
+        count = max(self._count, 1)
+        kind = np.int32 if len(lengths) * count < _INT32_KEYS else np.int64
+        key = np.repeat(np.arange(len(lengths), dtype=kind) * kind(count), lengths)
+        key += found.numpy().astype(kind, copy=False)
         key.sort()
-        return key % max(self._count, 1), lengths
+        return (key % kind(count)).astype(np.int64), lengths
 
 
 _SPARSE_RADIUS_FACTOR = 3.0

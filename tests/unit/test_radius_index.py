@@ -1,7 +1,9 @@
 """The points within each query's own radius (wba_rules._open3d.RadiusIndex), against a brute-force count."""
 
 import numpy as np
+import pytest
 
+import wba_rules._open3d as open3d_module
 from wba_rules._open3d import RadiusIndex
 
 
@@ -11,7 +13,11 @@ def _brute_force(points, queries, radius):
     return [np.flatnonzero(row < r) for row, r in zip(distance, radius)]
 
 
-def test_each_ball_holds_the_points_within_its_own_radius_in_index_order():
+@pytest.mark.parametrize("int32_keys", [True, False])
+def test_each_ball_holds_the_points_within_its_own_radius_in_index_order(int32_keys, monkeypatch):
+    # the balls are put in index order by one sort of (ball, index) keys, in 32 bits when they fit, else in 64
+    if not int32_keys:
+        monkeypatch.setattr(open3d_module, "_INT32_KEYS", 0)
     rng = np.random.default_rng(0)
     points = rng.uniform(-1.0, 1.0, (3000, 3))
     queries = np.vstack([rng.uniform(-1.0, 1.0, (40, 3)), [[5.0, 5.0, 5.0]]])  # the last one far from all
