@@ -10,6 +10,10 @@ With several ``--curved-fit`` settings, each run's cylinders and spheres are als
 setting's (the same primitives, in the same order, or it says they differ): how many radii moved, and by how
 much at most.
 
+The digest column hashes everything a run found (:func:`digest`): run the script on two commits, and the scans
+whose digests agree found the same primitives to the last bit. That is how a change meant to give the same
+output with less work is checked.
+
 Run it with ``.venv/bin/python benchmarks/scans.py [--noise none auto] [--segmentation lccp euclidean]
 [--curved-fit auto debiased] [--data DIR]``.
 """
@@ -17,12 +21,16 @@ Run it with ``.venv/bin/python benchmarks/scans.py [--noise none auto] [--segmen
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import hashlib
 import itertools
 import sys
 import time
 import warnings
 from collections import Counter
 from pathlib import Path
+
+import numpy as np
 
 import wba_rules
 from wba_rules.input import load_cloud
@@ -46,7 +54,20 @@ SCANS = {
     "slambook2 1": ("slambook2-rgbd/depth/1.pgm", {"intrinsics": "518,519,325.5,253.5", "depth_scale": 1000}),
 }
 HEADERS = ["scan", "noise", "segments", "cells", "curved fit", "primitives", "cylinders", "spheres", "depth step",
-           "working points", "time s", "radii moved"]
+           "working points", "time s", "radii moved", "digest"]
+
+
+def digest(found) -> str:
+    """12 hex digits of a hash of the world frame and of every field of every primitive (inliers, parameters,
+    grasp points): equal digests, the same primitives to the last bit."""
+    hashed = hashlib.sha256(np.ascontiguousarray(found.frame.world_from_input, dtype=np.float64).tobytes())
+    for primitive in found.primitives:
+        for field in dataclasses.fields(primitive):
+            value = getattr(primitive, field.name)
+            # repr gives every float's shortest exact digits; the inliers as their bytes
+            hashed.update(np.asarray(value, dtype=np.int64).tobytes() if field.name == "inlier_indices"
+                          else repr(value).encode())
+    return hashed.hexdigest()[:12]
 
 
 def radii_moved(found, reference) -> str:
@@ -77,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, (relative, options) in SCANS.items():
         path = args.data / relative
         if not path.exists():
-            rows.append([name, "-", "-", "-", "-", "missing", "", "", "", "", "", ""])
+            rows.append([name, "-", "-", "-", "-", "missing", "", "", "", "", "", "", ""])
             continue
         cloud = load_cloud(path, **options)
         for setting, segmentation, cells in itertools.product(args.noise, args.segmentation, args.cells):
@@ -97,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
                 rows.append([name, setting, segmentation, cells, curved_fit, str(len(found.primitives)),
                              str(types["cylinder"]), str(types["sphere"]), f"{found.noise.step_per_m:.3g}",
                              f"{found.voxels:,}", f"{seconds:.1f}",
-                             "-" if found is first else radii_moved(found, first)])
+                             "-" if found is first else radii_moved(found, first), digest(found)])
     widths = [max(len(h), *(len(r[k]) for r in rows)) for k, h in enumerate(HEADERS)]
     for line in (HEADERS, ["-" * w for w in widths], *rows):
         print("  ".join(c.rjust(w) for c, w in zip(line, widths)))
