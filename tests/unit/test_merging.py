@@ -169,7 +169,7 @@ def test_the_points_asked_for_neighbours_are_all_that_have_another_pieces_point_
 
 def test_a_gap_is_hidden_when_at_least_nine_tenths_of_its_lines_of_sight_are(rng):
     # the early exit (a few lines of sight first) decides as all twelve would
-    from wba_rules.perception.merging import _GAP_SAMPLES, _HIDDEN, _hidden, _lines_hidden, _Occupancy
+    from wba_rules.perception.merging import _GAP_SAMPLES, _HIDDEN, _gaps_hidden, _lines_hidden, _Occupancy
 
     floor = _plane([0, 0, 1], 0.0)
     decided = set()
@@ -182,9 +182,9 @@ def test_a_gap_is_hidden_when_at_least_nine_tenths_of_its_lines_of_sight_are(rng
         occupancy = _Occupancy(points, 2 * PARAMS.voxel_size_m)
         start, stop = np.array([-0.5, 0.5, 0.0]), np.array([0.5, 0.8, 0.0])  # across the passage, left to right
         t = (np.arange(_GAP_SAMPLES) + 0.5) / _GAP_SAMPLES
-        every = _lines_hidden(start + t[:, None] * (stop - start), SENSOR, floor, points, occupancy, PARAMS)
+        every = _lines_hidden(start + t[:, None] * (stop - start), SENSOR, [floor], points, occupancy, PARAMS)
         expected = every.mean() >= _HIDDEN
-        assert _hidden(start, stop, SENSOR, floor, points, occupancy, PARAMS) == expected
+        assert _gaps_hidden(start[None], stop[None], [floor], SENSOR, points, occupancy, PARAMS)[0] == expected
         decided.add((int(every.sum()), bool(expected)))
     counts = {hidden for hidden, _ in decided}
     assert {10, 11} <= counts  # both sides of the threshold were tested

@@ -61,14 +61,15 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
     strides = np.array([dims[1] * dims[2], dims[2], 1], dtype=np.int64)
     rows, cols = [], []
 
-    def link(at: np.ndarray, keys_at: np.ndarray, offsets: np.ndarray) -> None:
-        """Link the cubes ``at`` to the cubes at ``offsets`` from the keys ``keys_at`` (one per cube of ``at``).
+    def link(at: np.ndarray, keys_at: np.ndarray, offsets: np.ndarray, shared: bool = False) -> None:
+        """Link the cubes ``at`` to the cubes at ``offsets`` from the keys ``keys_at`` (one per cube of ``at``;
+        ``shared``: cubes may share a key, the coarser cube they lie in).
 
         Each distinct key is looked up once, when there are many: the cubes of a finer level that lie in one
         coarser cube share its neighbours, and on a floor seen to 6 m thousands of them did the same 27 lookups.
         """
         inverse = None
-        if len(keys_at) > _DISTINCT_FROM and not (keys_at[1:] > keys_at[:-1]).all():
+        if shared and len(keys_at) > _DISTINCT_FROM:
             keys_at, inverse = np.unique(keys_at, return_inverse=True)
         # offset by offset: each a sorted run of keys, which the binary search walks in order
         neighbour_keys = (keys_at[None, :] + (offsets @ strides)[:, None]).ravel()
@@ -78,7 +79,6 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
         if inverse is None:
             a = at[key_of]
         else:  # every cube of at whose key has that neighbour
-            inverse = inverse.ravel()
             by_key = np.argsort(inverse, kind="stable")
             count = np.bincount(inverse, minlength=len(keys_at))
             repeat = count[key_of]
@@ -99,7 +99,7 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
         for coarser in present[present > value]:  # a level no cube has links nothing
             # the cube of the coarser level this one lies in (coordinates shifted by the 1 of the margin)
             inside = ((xyz - 1) >> (coarser - int(value))) + 1
-            link(at, grid_keys(inside, dims, coarser), AROUND)
+            link(at, grid_keys(inside, dims, coarser), AROUND, shared=True)
     rows_all, cols_all = np.concatenate(rows), np.concatenate(cols)
     graph = coo_matrix((np.ones(len(rows_all), dtype=np.int8), (rows_all, cols_all)),
                        shape=(len(unique_keys), len(unique_keys)))

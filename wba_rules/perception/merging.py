@@ -25,6 +25,7 @@ merged pieces are refitted as one primitive by the caller.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -192,27 +193,20 @@ def _bitset(keys: np.ndarray, cells: int) -> np.ndarray:
     return bits
 
 
-def _hidden(start: np.ndarray, stop: np.ndarray, sensor: np.ndarray, surface: Model, points: np.ndarray,
-            occupancy: _Occupancy, params: ExtractionParams, tolerance: np.ndarray | None = None) -> bool:
-    """Whether the gap from ``start`` to ``stop`` is hidden: behind points seen closer to the sensor, or
-    never seen through.
-
-    Lines of sight are marched in steps of a voxel; a cloud point in a cell one passes through
-    hides the gap, unless it lies on ``surface`` itself (a line of sight grazing the surface).
-    Free space is seen: a line of sight through an empty gap meets something behind it (the
-    floor under a passage between two tables). A line of sight that meets nothing behind the
-    gap either is a hole in the data (no return from a dark patch, sparse sampling), no
-    evidence that the surface stops.
-    """
-    return bool(_gaps_hidden(start[None], stop[None], [surface], sensor, points, occupancy, params, tolerance)[0])
-
-
 def _gaps_hidden(starts: np.ndarray, stops: np.ndarray, surfaces: list[Model], sensor: np.ndarray,
                  points: np.ndarray, occupancy: _Occupancy, params: ExtractionParams,
                  tolerance: np.ndarray | None = None) -> np.ndarray:
-    """:func:`_hidden` for each gap from ``starts[k]`` to ``stops[k]`` (``(G, 3)``) on ``surfaces[k]``, the
-    lines of sight of all of them marched at once: one gap's were a few hundred samples, which numpy's
-    per-call cost made slower than the samples themselves."""
+    """Whether each gap from ``starts[k]`` to ``stops[k]`` (``(G, 3)``) on ``surfaces[k]`` is hidden: behind
+    points seen closer to the sensor, or never seen through.
+
+    Lines of sight are marched in steps of a voxel; a cloud point in a cell one passes through
+    hides the gap, unless it lies on the gap's surface itself (a line of sight grazing the surface).
+    Free space is seen: a line of sight through an empty gap meets something behind it (the
+    floor under a passage between two tables). A line of sight that meets nothing behind the
+    gap either is a hole in the data (no return from a dark patch, sparse sampling), no
+    evidence that the surface stops. The lines of sight of all the gaps are marched at once: one gap's were a
+    few hundred samples, which numpy's per-call cost made slower than the samples themselves.
+    """
     t = (np.arange(_GAP_SAMPLES) + 0.5) / _GAP_SAMPLES
     gaps = starts[:, None, :] + t[None, :, None] * (stops - starts)[:, None, :]  # (G, samples, 3)
     # at the sensor: nothing can be in front
@@ -235,16 +229,16 @@ def _gaps_hidden(starts: np.ndarray, stops: np.ndarray, surfaces: list[Model], s
     return open_gaps & (seen <= allowed)
 
 
-def _lines_hidden(gap: np.ndarray, sensor: np.ndarray, surface: Model | list[Model], points: np.ndarray,
+def _lines_hidden(gap: np.ndarray, sensor: np.ndarray, surfaces: list[Model], points: np.ndarray,
                   occupancy: _Occupancy, params: ExtractionParams, tolerance: np.ndarray | None = None,
                   owner: np.ndarray | None = None) -> np.ndarray:
-    """For each point of ``gap``, whether its line of sight is hidden (see :func:`_hidden`).
+    """For each point of ``gap``, whether its line of sight is hidden (see :func:`_gaps_hidden`); line k lies on
+    ``surfaces[owner[k]]`` (``owner`` ascending; all on the first when None).
 
     A line of sight that meets nothing behind the gap is hidden whatever lies in front of it: the
     lines are followed beyond the gap first, and marched from the sensor only where they meet
-    something there. With ``owner`` (ascending), ``surface`` is a list and line k lies on ``surface[owner[k]]``.
+    something there.
     """
-    surfaces = [surface] if owner is None else surface
     owner = np.zeros(len(gap), dtype=np.int64) if owner is None else owner
     step = params.voxel_size_m
     ranges = np.linalg.norm(gap - sensor, axis=1)
@@ -288,22 +282,18 @@ def _touching(pairs: list[tuple[int, int]], pieces: list[Piece], points: np.ndar
     when missing."""
     touching = [False] * len(pairs)
     gaps: list[tuple[int, np.ndarray, np.ndarray]] = []  # (pair, start on i, stop on j)
-    position = 0
-    while position < len(pairs):
-        i = pairs[position][0]
-        same = position
-        while same < len(pairs) and pairs[same][0] == i:
-            same += 1
+    for i, rows in itertools.groupby(range(len(pairs)), key=lambda row: pairs[row][0]):
+        rows = list(rows)
         a = pieces[i]
         if i not in trees:
             trees[i] = cKDTree(take_rows(points, a.members), balanced_tree=False)
         # the points of every j of this i in one query; threads cost more than they save on a few hundred
-        others = [pieces[j].members for _, j in pairs[position:same]]
+        others = [pieces[pairs[row][1]].members for row in rows]
         queried = np.concatenate(others)
         distances, nearests = trees[i].query(take_rows(points, queried),
                                              workers=-1 if len(queried) > _THREADED_QUERIES else 1)
         offset = 0
-        for row, members in zip(range(position, same), others):
+        for row, members in zip(rows, others):
             distance, nearest = distances[offset:offset + len(members)], nearests[offset:offset + len(members)]
             offset += len(members)
             k = int(np.argmin(distance))
@@ -315,7 +305,6 @@ def _touching(pairs: list[tuple[int, int]], pieces: list[Piece], points: np.ndar
                 touching[row] = True
             elif sensor is not None and occupancy is not None:
                 gaps.append((row, points[ends[1]], points[ends[0]]))
-        position = same
     if gaps:
         hidden = _gaps_hidden(np.array([g[1] for g in gaps]), np.array([g[2] for g in gaps]),
                               [pieces[pairs[g[0]][0]].model for g in gaps], sensor, points, occupancy, params,
