@@ -2,9 +2,11 @@
 
 What is measured (see docs/benchmarks.md for the discussion and the latest figures):
 
-* Real frames: every 640x480 PCD of the PCL sample data. For each, the wall time of our
-  whole extraction (``up="auto"``, ``rng=0``, default parameters; loading excluded) and
-  points per second (valid input points / time), beside
+* Real frames: every 640x480 frame of the shared data, the PCDs of the PCL sample data and the
+  depth images that ``benchmarks/scans.py`` reads with their documented intrinsics (TUM, NYU,
+  SUN, a slambook2 frame; the staircase's 512x424 and the SICK scan are listed as skipped). For
+  each, the wall time of our whole extraction (``up="auto"``, ``rng=0``, default parameters;
+  loading excluded) and points per second (valid input points / time), beside
   - open3d: iterative ``segment_plane`` (planes only) on the same voxel grid, and
   - CGAL: ``efficient_RANSAC`` for planes, cylinders and spheres on the same voxel grid,
     with normals estimated by open3d.
@@ -37,6 +39,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
@@ -53,6 +56,7 @@ from wba_rules.perception.extraction import STAGES
 from wba_rules.perception.synthetic import scaled_scene
 from wba_rules.perception.voxels import VoxelGrid, voxelize
 from wba_rules.registration import read_trajectory
+from scans import SCANS  # benchmarks/scans.py: the shared scans and how each is read
 
 REPO = Path(__file__).resolve().parents[1]
 REAL_FRAMES = ("table_scene_mug_stereo_textured.pcd", "milk_cartoon_all_small_clorox.pcd", "office1.pcd",
@@ -424,11 +428,28 @@ class Table:
     notes: list[str]
 
 
-def real_frame_paths(quick: bool) -> tuple[Path, list[Path]]:
-    shared = REPO.parent / "shared" / "data" / "pcl"
-    root = shared if shared.is_dir() else REPO / "examples" / "data" / "pcl"
-    paths = [p for pattern in REAL_FRAMES for p in sorted(root.glob(pattern))]
-    return root, paths[:2] if quick else paths
+@dataclass(frozen=True)
+class RealFrame:
+    relative: str   # under the data folder
+    label: str      # short, for the stages' table
+    options: dict   # load_cloud keywords (intrinsics, depth encoding)
+
+
+def real_frames(quick: bool, root: Path | None = None) -> tuple[Path, list[RealFrame], list[str]]:
+    """The data folder (``root``; by default the shared one, else the bundled copy), the frames in it, and a note
+    per frame missing there: the PCL PCDs, then the other scans of benchmarks/scans.py (only the first two PCDs
+    with ``quick``). Which of them are 640x480 is known once they are read."""
+    if root is None:
+        shared = REPO.parent / "shared" / "data"
+        root = shared if (shared / "pcl").is_dir() else REPO / "examples" / "data"
+    frames = [RealFrame(str(p.relative_to(root)), p.name[:24], {})
+              for pattern in REAL_FRAMES for p in sorted((root / "pcl").glob(pattern))]
+    if quick:
+        return root, frames[:2], []
+    others = [RealFrame(relative, name, options) for name, (relative, options) in SCANS.items()
+              if not relative.startswith("pcl/")]
+    missing = [f"missing {frame.relative}" for frame in others if not (root / frame.relative).exists()]
+    return root, frames + [f for f in others if (root / f.relative).exists()], missing
 
 
 def size_label(size: int) -> str:
@@ -451,32 +472,34 @@ def bench_real(quick: bool, repeat: int,
                log: Callable[[str], None]) -> tuple[Table, Table, list[float], list[float], list[Besides]]:
     """The frames' tables, each frame's time and ratio to CGAL's, and per frame (name, the time of our stages
     besides the RANSAC rounds, 0.7x CGAL's time): what is left of the ratio's budget for the rounds."""
-    root, paths = real_frame_paths(quick)
+    root, frames, missing = real_frames(quick)
     headers = ["frame", "points", "voxels", "ours s", "ours pts/s", "ours found", "open3d s", "open3d planes",
                "CGAL s", "CGAL RANSAC s", "CGAL found", "ours/CGAL"]
     rows, stage_rows, frame_times, ratios, besides = [], [], [], [], []
-    notes = [f"frames from {root}" if paths else f"no PCD frames found under {root}", TIMES_NOTE]
-    for path in paths:
-        cloud = wba_rules.load_cloud(path)
+    notes = [f"frames from {root}" if frames else f"no frames found under {root}", TIMES_NOTE, *missing]
+    for frame in frames:
+        cloud = wba_rules.load_cloud(root / frame.relative, **frame.options)
         if (cloud.width, cloud.height) != FRAME_SHAPE:
-            notes.append(f"skipped {path.name}: {cloud.width}x{cloud.height}, not 640x480")
+            notes.append(f"skipped {frame.relative}: {cloud.width}x{cloud.height}, not 640x480")
             continue
-        log(f"  {path.relative_to(root)} ...")
-        ours, extraction = run_ours(cloud, None, repeat)
+        log(f"  {frame.relative} ...")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a FrameWarning or a SearchCapWarning is the scan's, not the time's
+            ours, extraction = run_ours(cloud, None, repeat)
         work = working_cloud(cloud, extraction.frame, repeat)  # the frame our run estimated
         o3d_run, cgal_run = run_open3d(work, repeat), run_cgal(work, repeat)
         frame_times.append(ours.seconds)
         ratios.append(ratio(ours, cgal_run))
         if extraction.skipped_segments:
-            notes.append(f"{path.name}: ours skipped {len(extraction.skipped_segments)} segment(s) over tau_max")
-        rows.append([str(path.relative_to(root)), f"{len(cloud):,}", f"{extraction.voxels:,}",
+            notes.append(f"{frame.relative}: ours skipped {len(extraction.skipped_segments)} segment(s) over tau_max")
+        rows.append([frame.relative, f"{len(cloud):,}", f"{extraction.voxels:,}",
                      f"{ours.seconds:.2f}", fmt_rate(len(cloud), ours.seconds), f"{ours.found} ({ours.types})",
                      f"{o3d_run.seconds:.2f}", str(o3d_run.found), f"{cgal_run.seconds:.2f}",
                      f"{cgal_run.core_seconds:.2f}", f"{cgal_run.found} ({cgal_run.types})",
                      f"{ratios[-1]:.2f}"])
         others = sum(ours.stages[name] for name in STAGES if name != "ransac")
-        besides.append((path.name[:24], others, TARGET_CGAL_RATIO * cgal_run.seconds))
-        stage_rows.append([path.name[:24], *(f"{ours.stages[name]:.3f}" for name in STAGES),
+        besides.append((frame.label, others, TARGET_CGAL_RATIO * cgal_run.seconds))
+        stage_rows.append([frame.label, *(f"{ours.stages[name]:.3f}" for name in STAGES),
                            f"{ours.seconds:.2f}", f"{others:.2f}", f"{cgal_run.core_seconds:.2f}",
                            f"{cgal_run.seconds:.2f}", f"{besides[-1][2]:.2f}"])
     stages = Table("Real 640x480 frames: our stages beside CGAL", ["frame", *(f"{name} s" for name in STAGES),
@@ -618,16 +641,20 @@ def target_lines(frame_times: list[float], ratios: list[float], verdicts: list[s
                  besides: list[Besides] = ()) -> list[str]:
     lines = []
     if frame_times:
+        names = [name for name, _, _ in besides] if len(besides) == len(frame_times) else []
         slowest, typical = max(frame_times), statistics.median(frame_times)
         met = "met" if slowest < TARGET_FRAME_S else "MISSED"
+        slow = [f"{name} {t:.2f} s" for name, t in zip(names, frame_times) if t >= TARGET_FRAME_S]
         lines.append(f"640x480 frame under {TARGET_FRAME_S:g} s: {met} (median {typical:.2f} s, worst {slowest:.2f} s,"
-                     f" {os.cpu_count()} cores)")
+                     f" {os.cpu_count()} cores" + (f"; over it: {', '.join(slow)})" if slow else ")"))
         met = "met" if max(ratios) <= TARGET_CGAL_RATIO else "MISSED"
+        above = [f"{name} {r:.2f}" for name, r in zip(names, ratios) if r > TARGET_CGAL_RATIO]
         over = [f"{name} {others:.2f} s of {budget:.2f}" for name, others, budget in besides if others > budget]
         floor = (f"; our stages besides the RANSAC rounds alone take more than that on {len(over)} frame(s): "
                  + ", ".join(over)) if over else ""
         lines.append(f"at most {TARGET_CGAL_RATIO:g}x CGAL's time: {met} (ours/CGAL median "
-                     f"{statistics.median(ratios):.2f}, worst {max(ratios):.2f}{floor})")
+                     f"{statistics.median(ratios):.2f}, worst {max(ratios):.2f}"
+                     + (f"; above it: {', '.join(above)}" if above else "") + f"{floor})")
     lines += [f"accuracy, {v}" for v in verdicts]
     return lines
 
