@@ -645,8 +645,11 @@ def target_lines(frame_times: list[float], ratios: list[float], verdicts: list[s
         slowest, typical = max(frame_times), statistics.median(frame_times)
         met = "met" if slowest < TARGET_FRAME_S else "MISSED"
         slow = [f"{name} {t:.2f} s" for name, t in zip(names, frame_times) if t >= TARGET_FRAME_S]
+        beyond = [f"{name} {others:.2f} s" for name, others, _ in besides if others >= TARGET_FRAME_S]
         lines.append(f"640x480 frame under {TARGET_FRAME_S:g} s: {met} (median {typical:.2f} s, worst {slowest:.2f} s,"
-                     f" {os.cpu_count()} cores" + (f"; over it: {', '.join(slow)})" if slow else ")"))
+                     f" {os.cpu_count()} cores" + (f"; over it: {', '.join(slow)}" if slow else "")
+                     + (f"; our stages besides the RANSAC rounds alone take {TARGET_FRAME_S:g} s or more on "
+                        f"{len(beyond)} frame(s): {', '.join(beyond)}" if beyond else "") + ")")
         met = "met" if max(ratios) <= TARGET_CGAL_RATIO else "MISSED"
         above = [f"{name} {r:.2f}" for name, r in zip(names, ratios) if r > TARGET_CGAL_RATIO]
         over = [f"{name} {others:.2f} s of {budget:.2f}" for name, others, budget in besides if others > budget]

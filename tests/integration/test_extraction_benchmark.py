@@ -15,6 +15,12 @@ def test_the_ratio_target_names_the_frames_whose_other_stages_alone_exceed_its_b
     assert lines[1] == "at most 0.7x CGAL's time: MISSED (ours/CGAL median 1.00, worst 1.20; above it: table top " \
         "0.80, office1 1.20; our stages besides the RANSAC rounds alone take more than that on 1 frame(s): " \
         "table top 0.53 s of 0.51)"
+    # a frame whose other stages alone take the second is named: no RANSAC, however fast, brings it under
+    room = bench.target_lines([0.9, 2.5], [0.5, 0.2], [], [("table top", 0.5, 1.3), ("room", 1.4, 8.0)])
+    assert room[0] == "640x480 frame under 1 s: MISSED (median 1.70 s, worst 2.50 s, " \
+        f"{bench.os.cpu_count()} cores; over it: room 2.50 s; our stages besides the RANSAC rounds alone take 1 s " \
+        "or more on 1 frame(s): room 1.40 s)"
+    assert room[1] == "at most 0.7x CGAL's time: met (ours/CGAL median 0.35, worst 0.50)"
     met = bench.target_lines([0.5], [0.6], [], [("table top", 0.3, 0.5)])
     assert met[1] == "at most 0.7x CGAL's time: met (ours/CGAL median 0.60, worst 0.60)"
 
