@@ -32,7 +32,7 @@ import wba_rules
 from wba_rules._columns import take_rows
 from wba_rules.input import load_cloud
 from wba_rules.perception import search
-from wba_rules.perception.ransac import _EPS, Model
+from wba_rules.perception.ransac import _EPS, Model  # residuals_of's floor under a distance from the axis
 
 from extraction import machine_lines  # benchmarks/extraction.py
 from scans import SCANS  # benchmarks/scans.py
@@ -114,10 +114,12 @@ def compiled_score(self, model: Model, live: np.ndarray, size: int, rng: np.rand
 
 
 def best_of(cloud, repeat: int) -> tuple[dict[str, float], wba_rules.Extraction]:
+    """The best of ``repeat`` extractions' rounds stage and whole call, and the last extraction."""
     best, found = None, None
     for _ in range(repeat):
+        start = time.perf_counter()
         found = wba_rules.extract_primitives(cloud, rng=0)
-        times = {"rounds": found.timings_s["ransac"], "whole": sum(found.timings_s.values())}
+        times = {"rounds": found.timings_s["ransac"], "whole": time.perf_counter() - start}
         best = times if best is None else {k: min(best[k], v) for k, v in times.items()}
     return best, found
 
@@ -134,6 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [name for name in args.scans if name not in SCANS]
     if unknown:
         parser.error(f"unknown scan(s): {', '.join(unknown)}; choose from {', '.join(SCANS)}")
+    started = time.strftime("%Y-%m-%d %H:%M")
     print("\n".join(machine_lines()), f"numba {numba.__version__}", sep="\n", end="\n\n")
     numpy_score = search.ShapeSearch._score
     header = f"{'scan':16s} {'rounds s':>9s} {'compiled':>9s} {'whole s':>8s} {'compiled':>9s}  same primitives"
@@ -156,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
             [(p.type, p.inlier_count, p.rms) for p in second.primitives]
         print(f"{name:16s} {a['rounds']:9.3f} {b['rounds']:9.3f} {a['whole']:8.2f} {b['whole']:9.2f}  "
               f"{'yes' if same else 'NO'}", flush=True)
-    print(f"\nbest of {args.repeat} after a first run of each; started {time.strftime('%Y-%m-%d %H:%M')}")
+    print(f"\nbest of {args.repeat} after a first run of each; started {started}")
     return 0
 
 
