@@ -68,22 +68,22 @@ def euclidean_clusters(points: np.ndarray, eps_m: float, level: np.ndarray | Non
         Each distinct key is looked up once, when there are many: the cubes of a finer level that lie in one
         coarser cube share its neighbours, and on a floor seen to 6 m thousands of them did the same 27 lookups.
         """
-        inverse = None
+        by_key = None
         if shared and len(keys_at) > _DISTINCT_FROM:
-            keys_at, inverse = np.unique(keys_at, return_inverse=True)
+            by_key, _, starts = key_groups(keys_at)  # the cubes key by key, and where each key's run starts
+            first, count = starts[:-1], np.diff(starts)
+            keys_at = keys_at[by_key[first]]
         # offset by offset: each a sorted run of keys, which the binary search walks in order
         neighbour_keys = (keys_at[None, :] + (offsets @ strides)[:, None]).ravel()
         position = np.minimum(np.searchsorted(unique_keys, neighbour_keys), len(unique_keys) - 1)
         found = np.flatnonzero(unique_keys[position] == neighbour_keys)
         key_of, b = found % max(len(keys_at), 1), position[found]
-        if inverse is None:
+        if by_key is None:
             a = at[key_of]
         else:  # every cube of at whose key has that neighbour
-            by_key = np.argsort(inverse, kind="stable")
-            count = np.bincount(inverse, minlength=len(keys_at))
             repeat = count[key_of]
             within = np.arange(int(repeat.sum())) - np.repeat(np.cumsum(repeat) - repeat, repeat)
-            a, b = at[by_key[np.repeat((np.cumsum(count) - count)[key_of], repeat) + within]], np.repeat(b, repeat)
+            a, b = at[by_key[np.repeat(first[key_of], repeat) + within]], np.repeat(b, repeat)
         # touching cubes hold points up to 2 sqrt(3) of their edge apart: only those whose points' boxes come
         # within the distance are linked (a pair of points that close always is)
         gap = np.maximum(np.maximum(low[b] - high[a], low[a] - high[b]), 0.0)
